@@ -1,0 +1,20 @@
+#!/usr/bin/env bash
+# Installs the Debian packages TOC Studio needs (only those missing), on a fresh machine.
+# Build: a C toolchain. Headless rendering and tests: Mesa's software Vulkan (lavapipe).
+# Window (xvfb-run toc-studio): X11/xkb client libraries and Xvfb.
+set -euo pipefail
+pkgs=(build-essential pkg-config
+      mesa-vulkan-drivers libvulkan1 libegl1 libegl-mesa0 libgl1-mesa-dri
+      xvfb xauth libx11-6 libx11-xcb1 libxcursor1 libxi6 libxrandr2 libxkbcommon0
+      libxkbcommon-x11-0 libwayland-client0 libgl1 libglx-mesa0)
+missing=()
+for p in "${pkgs[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "setup: installing ${missing[*]}" >&2
+  SUDO=""; [ "$(id -u)" -eq 0 ] || SUDO="sudo"
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+command -v cargo >/dev/null || { echo "setup: cargo not found; install Rust 1.95+ (rustup)" >&2; exit 1; }
