@@ -1,1 +1,68 @@
-//! (in progress)
+//! The world around the robot: scene files, furniture, the person, and collision checking.
+//!
+//! - [`scene`]: the RON scene format ([`Scene`]), its validation, the controllable DoF
+//!   ([`DofSpec`]) and the environment state ([`EnvState`]) that turns a scene into geometry.
+//! - [`furniture`]: the bed (Autobed), the wheelchair with its overlap table, walls, boxes.
+//! - [`person`]: the 50th-percentile male as a jointed skeleton of capsules and boxes, lying on
+//!   the bed or sitting in the wheelchair, with named [`BodyFrame`]s for task goals.
+//! - [`collision`]: [`CollisionWorld`] (environment + person, inflated by a safety margin) and
+//!   [`Collider`] (a prebuilt query shape).
+//! - [`robot_collision`]: [`RobotCollision`], the robot's links against the world and itself.
+//!
+//! World frame: floor z = 0, metres and radians (the scene file uses degrees where people type
+//! angles, and says so in the field name).
+
+pub mod collision;
+pub mod furniture;
+pub mod person;
+pub mod robot_collision;
+pub mod scene;
+
+pub use collision::{Collider, CollisionWorld};
+pub use furniture::{Category, Obstacle};
+pub use person::{BodyFrame, PersonInstance, Posture};
+pub use robot_collision::DEFAULT_PARKED_RIGHT_ARM;
+pub use scene::{
+    BodyModel, Control, DofBounds, DofSpec, EnvState, FloorPose, ObjectKind, PersonSpec,
+    RobotPlacement, Room, SCENE_VERSION, Scene, SceneObject, WorldInstance,
+};
+
+/// Default safety margin (m) added around the environment and the person for planning.
+pub const DEFAULT_MARGIN: f64 = 0.03;
+
+/// A scene file could not be read, parsed or validated.
+#[derive(Debug, thiserror::Error)]
+pub enum SceneError {
+    #[error("{file}: {source}")]
+    Io {
+        file: String,
+        #[source]
+        source: std::io::Error,
+    },
+    /// Malformed RON; line and column are 1-based.
+    #[error("{file}:{line}:{column}: {message}")]
+    Parse {
+        file: String,
+        line: usize,
+        column: usize,
+        message: String,
+    },
+    #[error(
+        "{file}: version = {found} is not supported (this build reads version {SCENE_VERSION})"
+    )]
+    Version { file: String, found: u32 },
+    /// A value is out of range or inconsistent; `message` starts with the field's path.
+    #[error("{file}: {message}")]
+    Invalid { file: String, message: String },
+}
+
+/// A scene could not be turned into geometry for a given state.
+#[derive(Debug, thiserror::Error)]
+pub enum WorldError {
+    #[error("invalid scene: {0}")]
+    Scene(#[from] SceneError),
+    #[error("environment state: {0}")]
+    State(String),
+    #[error("robot model: {0}")]
+    Robot(String),
+}

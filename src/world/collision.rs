@@ -1,0 +1,474 @@
+//! Collision checking against the environment and the person.
+//!
+//! [`CollisionWorld`] holds every obstacle part and body part, inflated by a safety margin, in a
+//! bounding-volume hierarchy (parry's `Bvh`). A query shape is a [`Collider`], built once per
+//! robot link; a query at a pose computes the shape's world AABB, walks the BVH, rejects by
+//! bounding spheres, and only then runs an exact test. Sphere and capsule pairs use closed-form
+//! distances; other pairs go to parry (SAT for boxes, GJK otherwise). Queries do not allocate.
+
+use glam::{DMat3, DQuat, DVec3};
+use parry3d_f64::bounding_volume::Aabb;
+use parry3d_f64::math::Pose as Iso;
+use parry3d_f64::partitioning::{Bvh, BvhBuildStrategy};
+use parry3d_f64::query;
+use parry3d_f64::shape::{self as pshape};
+
+use super::furniture::Category;
+use super::person::BodyFrame;
+use super::scene::WorldInstance;
+use crate::geometry::{Pose, Shape};
+
+/// A query shape prepared for collision tests (parry shape + bounds), built once and reused.
+#[derive(Debug, Clone)]
+pub struct Collider {
+    prim: Prim,
+    /// Half extents of the shape's AABB in its own frame.
+    local_half: DVec3,
+    /// Radius of a sphere about the shape's origin that contains it.
+    radius: f64,
+}
+
+#[derive(Debug, Clone, Copy)]
+enum Prim {
+    Ball(pshape::Ball),
+    /// Along z from −half_height to +half_height.
+    Capsule(pshape::Capsule, f64),
+    Cuboid(pshape::Cuboid),
+    /// parry's cylinders run along y; ours along z.
+    Cylinder(pshape::Cylinder),
+}
+
+/// Turns parry's y-axis cylinder into our z-axis one.
+fn cylinder_fix() -> DQuat {
+    DQuat::from_rotation_x(std::f64::consts::FRAC_PI_2)
+}
+
+impl Collider {
+    pub fn new(shape: &Shape) -> Collider {
+        match *shape {
+            Shape::Sphere { radius } => Collider {
+                prim: Prim::Ball(pshape::Ball::new(radius)),
+                local_half: DVec3::splat(radius),
+                radius,
+            },
+            Shape::Capsule {
+                radius,
+                half_height,
+            } => Collider {
+                prim: Prim::Capsule(pshape::Capsule::new_z(half_height, radius), half_height),
+                local_half: DVec3::new(radius, radius, half_height + radius),
+                radius: radius + half_height,
+            },
+            Shape::Cuboid { half_extents } => Collider {
+                prim: Prim::Cuboid(pshape::Cuboid::new(half_extents)),
+                local_half: half_extents,
+                radius: half_extents.length(),
+            },
+            Shape::Cylinder {
+                radius,
+                half_height,
+            } => Collider {
+                prim: Prim::Cylinder(pshape::Cylinder::new(half_height, radius)),
+                local_half: DVec3::new(radius, radius, half_height),
+                radius: (radius * radius + half_height * half_height).sqrt(),
+            },
+        }
+    }
+
+    /// The shape this collider was built from.
+    pub fn shape(&self) -> Shape {
+        match self.prim {
+            Prim::Ball(b) => Shape::Sphere { radius: b.radius },
+            Prim::Capsule(c, hh) => Shape::Capsule {
+                radius: c.radius,
+                half_height: hh,
+            },
+            Prim::Cuboid(c) => Shape::Cuboid {
+                half_extents: c.half_extents,
+            },
+            Prim::Cylinder(c) => Shape::Cylinder {
+                radius: c.radius,
+                half_height: c.half_height,
+            },
+        }
+    }
+
+    /// Radius of the bounding sphere about the shape's origin.
+    pub fn bounding_radius(&self) -> f64 {
+        self.radius
+    }
+
+    /// The collider placed at `pose`: bounds and exact-test data, on the stack.
+    pub(crate) fn placed(&self, pose: &Pose) -> Placed {
+        let m = DMat3::from_quat(pose.rotation);
+        let abs = DMat3::from_cols(m.x_axis.abs(), m.y_axis.abs(), m.z_axis.abs());
+        let e = abs * self.local_half;
+        let c = pose.translation;
+        let (seg_a, seg_b) = match self.prim {
+            Prim::Capsule(_, hh) => (c - m.z_axis * hh, c + m.z_axis * hh),
+            _ => (c, c),
+        };
+        let rotation = match self.prim {
+            Prim::Cylinder(_) => pose.rotation * cylinder_fix(),
+            _ => pose.rotation,
+        };
+        Placed {
+            prim: self.prim,
+            iso: Iso::from_parts(c, rotation),
+            center: c,
+            radius: self.radius,
+            min: c - e,
+            max: c + e,
+            seg_a,
+            seg_b,
+        }
+    }
+}
+
+/// A collider at a pose, ready for tests.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Placed {
+    prim: Prim,
+    iso: Iso,
+    pub(crate) center: DVec3,
+    pub(crate) radius: f64,
+    pub(crate) min: DVec3,
+    pub(crate) max: DVec3,
+    /// Core segment of a sphere (a point) or capsule.
+    seg_a: DVec3,
+    seg_b: DVec3,
+}
+
+impl Placed {
+    #[inline]
+    fn aabb_overlaps(&self, o: &Placed) -> bool {
+        self.min.cmple(o.max).all() && o.min.cmple(self.max).all()
+    }
+
+    #[inline]
+    fn spheres_overlap(&self, o: &Placed) -> bool {
+        let r = self.radius + o.radius;
+        self.center.distance_squared(o.center) <= r * r
+    }
+
+    /// Exact overlap test (touching counts), after cheap rejections.
+    #[inline]
+    pub(crate) fn overlaps(&self, o: &Placed) -> bool {
+        self.aabb_overlaps(o) && self.spheres_overlap(o) && self.exact(o)
+    }
+
+    fn exact(&self, o: &Placed) -> bool {
+        use Prim::*;
+        match (&self.prim, &o.prim) {
+            (Ball(_) | Capsule(..), Ball(_) | Capsule(..)) => {
+                let r = self.round_radius() + o.round_radius();
+                segment_segment_distance_squared(self.seg_a, self.seg_b, o.seg_a, o.seg_b) <= r * r
+            }
+            (Cuboid(c), Ball(b)) => {
+                point_box_distance_squared(o.center, &self.iso, c.half_extents)
+                    <= b.radius * b.radius
+            }
+            (Ball(b), Cuboid(c)) => {
+                point_box_distance_squared(self.center, &o.iso, c.half_extents)
+                    <= b.radius * b.radius
+            }
+            _ => query::intersection_test(&self.iso, self.parry(), &o.iso, o.parry())
+                .map(|r| r.intersecting)
+                // Every pair of our primitives is supported; a refusal is treated as a hit.
+                .unwrap_or(true),
+        }
+    }
+
+    fn round_radius(&self) -> f64 {
+        match self.prim {
+            Prim::Ball(b) => b.radius,
+            Prim::Capsule(c, _) => c.radius,
+            _ => 0.0,
+        }
+    }
+
+    fn parry(&self) -> &dyn pshape::Shape {
+        match &self.prim {
+            Prim::Ball(b) => b,
+            Prim::Capsule(c, _) => c,
+            Prim::Cuboid(c) => c,
+            Prim::Cylinder(c) => c,
+        }
+    }
+}
+
+/// Squared distance from a point to a box (centre and orientation in `iso`).
+fn point_box_distance_squared(p: DVec3, iso: &Iso, half: DVec3) -> f64 {
+    let local = iso.rotation.inverse() * (p - iso.translation);
+    let d = (local.abs() - half).max(DVec3::ZERO);
+    d.length_squared()
+}
+
+/// Squared distance between segments [p1, q1] and [p2, q2] (either may be a point).
+pub(crate) fn segment_segment_distance_squared(p1: DVec3, q1: DVec3, p2: DVec3, q2: DVec3) -> f64 {
+    let d1 = q1 - p1;
+    let d2 = q2 - p2;
+    let r = p1 - p2;
+    let a = d1.length_squared();
+    let e = d2.length_squared();
+    let f = d2.dot(r);
+    const EPS: f64 = 1e-18;
+    let (s, t);
+    if a <= EPS && e <= EPS {
+        return r.length_squared();
+    }
+    if a <= EPS {
+        s = 0.0;
+        t = (f / e).clamp(0.0, 1.0);
+    } else {
+        let c = d1.dot(r);
+        if e <= EPS {
+            t = 0.0;
+            s = (-c / a).clamp(0.0, 1.0);
+        } else {
+            let b = d1.dot(d2);
+            let denom = a * e - b * b;
+            let mut s0 = if denom > EPS {
+                ((b * f - c * e) / denom).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let mut t0 = (b * s0 + f) / e;
+            if t0 < 0.0 {
+                t0 = 0.0;
+                s0 = (-c / a).clamp(0.0, 1.0);
+            } else if t0 > 1.0 {
+                t0 = 1.0;
+                s0 = ((b - c) / a).clamp(0.0, 1.0);
+            }
+            s = s0;
+            t = t0;
+        }
+    }
+    let c1 = p1 + d1 * s;
+    let c2 = p2 + d2 * t;
+    c1.distance_squared(c2)
+}
+
+/// What a world item belongs to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ItemOwner {
+    /// Index into [`WorldInstance::obstacles`].
+    Obstacle(usize),
+    /// A body segment of the person.
+    Person(BodyFrame),
+}
+
+/// The first world item a query overlaps, for messages and the editor.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Hit {
+    pub owner: ItemOwner,
+    /// Obstacle name, or "person".
+    pub name: String,
+    pub category: Option<Category>,
+}
+
+/// The environment and the person as inflated solids, ready for queries.
+#[derive(Debug, Clone)]
+pub struct CollisionWorld {
+    items: Vec<Placed>,
+    owners: Vec<ItemOwner>,
+    names: Vec<(String, Category)>,
+    bvh: Bvh,
+    /// Union of every item's AABB (empty world: min > max).
+    min: DVec3,
+    max: DVec3,
+    margin: f64,
+}
+
+impl CollisionWorld {
+    /// Every obstacle and body part inflated by `margin` (m).
+    pub fn new(world: &WorldInstance, margin: f64) -> CollisionWorld {
+        CollisionWorld::with_margins(world, margin, margin)
+    }
+
+    /// Separate margins for the environment and for the person (e.g. a smaller one near the
+    /// face, where tools have to come close).
+    pub fn with_margins(
+        world: &WorldInstance,
+        environment_margin: f64,
+        person_margin: f64,
+    ) -> CollisionWorld {
+        let mut items = Vec::new();
+        let mut owners = Vec::new();
+        for (i, o) in world.obstacles.iter().enumerate() {
+            for p in &o.parts {
+                items.push(Collider::new(&p.shape.inflated(environment_margin)).placed(&p.pose));
+                owners.push(ItemOwner::Obstacle(i));
+            }
+        }
+        for (f, p) in &world.person.parts {
+            items.push(Collider::new(&p.shape.inflated(person_margin)).placed(&p.pose));
+            owners.push(ItemOwner::Person(*f));
+        }
+        let aabbs: Vec<Aabb> = items.iter().map(|it| Aabb::new(it.min, it.max)).collect();
+        let bvh = Bvh::from_leaves(BvhBuildStrategy::Binned, &aabbs);
+        let mut min = DVec3::splat(f64::INFINITY);
+        let mut max = DVec3::splat(f64::NEG_INFINITY);
+        for it in &items {
+            min = min.min(it.min);
+            max = max.max(it.max);
+        }
+        CollisionWorld {
+            items,
+            owners,
+            names: world
+                .obstacles
+                .iter()
+                .map(|o| (o.name.clone(), o.category))
+                .collect(),
+            bvh,
+            min,
+            max,
+            margin: environment_margin,
+        }
+    }
+
+    /// The environment margin this world was built with.
+    pub fn margin(&self) -> f64 {
+        self.margin
+    }
+
+    /// Number of solids (obstacle parts + body parts).
+    pub fn len(&self) -> usize {
+        self.items.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.items.is_empty()
+    }
+
+    /// Does the collider at `pose` overlap anything?
+    pub fn intersects(&self, collider: &Collider, pose: &Pose) -> bool {
+        self.first_item(&collider.placed(pose)).is_some()
+    }
+
+    /// The first item the collider at `pose` overlaps (a slower, descriptive query).
+    pub fn hit(&self, collider: &Collider, pose: &Pose) -> Option<Hit> {
+        let i = self.first_item(&collider.placed(pose))?;
+        let owner = self.owners[i];
+        Some(match owner {
+            ItemOwner::Obstacle(o) => Hit {
+                owner,
+                name: self.names[o].0.clone(),
+                category: Some(self.names[o].1),
+            },
+            ItemOwner::Person(_) => Hit {
+                owner,
+                name: "person".to_string(),
+                category: None,
+            },
+        })
+    }
+
+    /// Index of the first overlapping item, if any.
+    #[inline]
+    pub(crate) fn first_item(&self, q: &Placed) -> Option<usize> {
+        if !(q.min.cmple(self.max).all() && self.min.cmple(q.max).all()) {
+            return None;
+        }
+        let aabb = Aabb::new(q.min, q.max);
+        self.bvh
+            .intersect_aabb(&aabb)
+            .map(|i| i as usize)
+            .find(|&i| self.items[i].overlaps(q))
+    }
+
+    /// Is a point-like sphere at `p` with radius `r` clear of everything? (For quick probes.)
+    pub fn sphere_intersects(&self, p: DVec3, r: f64) -> bool {
+        self.intersects(
+            &Collider::new(&Shape::Sphere { radius: r }),
+            &Pose::from_translation(p),
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn segment_distance_known_values() {
+        let d = segment_segment_distance_squared(
+            DVec3::new(0.0, 0.0, 0.0),
+            DVec3::new(1.0, 0.0, 0.0),
+            DVec3::new(0.5, 1.0, -1.0),
+            DVec3::new(0.5, 1.0, 1.0),
+        );
+        assert!((d - 1.0).abs() < 1e-12);
+        // Parallel, overlapping in x.
+        let d = segment_segment_distance_squared(
+            DVec3::ZERO,
+            DVec3::X,
+            DVec3::new(0.5, 0.0, 2.0),
+            DVec3::new(1.5, 0.0, 2.0),
+        );
+        assert!((d - 4.0).abs() < 1e-12);
+        // Point to segment end.
+        let d = segment_segment_distance_squared(
+            DVec3::new(3.0, 0.0, 0.0),
+            DVec3::new(3.0, 0.0, 0.0),
+            DVec3::ZERO,
+            DVec3::X,
+        );
+        assert!((d - 4.0).abs() < 1e-12);
+    }
+
+    /// Closed-form tests agree with parry on random sphere/capsule/box pairs.
+    #[test]
+    fn fast_paths_agree_with_parry() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let mut random_shape = |rng: &mut rand_chacha::ChaCha8Rng| match rng.random_range(0..3) {
+            0 => Shape::Sphere {
+                radius: rng.random_range(0.05..0.3),
+            },
+            1 => Shape::Capsule {
+                radius: rng.random_range(0.05..0.2),
+                half_height: rng.random_range(0.0..0.4),
+            },
+            _ => Shape::cuboid(
+                rng.random_range(0.05..0.5),
+                rng.random_range(0.05..0.5),
+                rng.random_range(0.05..0.5),
+            ),
+        };
+        let mut hits = 0;
+        for _ in 0..4000 {
+            let a = Collider::new(&random_shape(&mut rng));
+            let b = Collider::new(&random_shape(&mut rng));
+            let mut pose = |rng: &mut rand_chacha::ChaCha8Rng| {
+                let q = DQuat::from_euler(
+                    glam::EulerRot::XYZ,
+                    rng.random_range(-3.0..3.0),
+                    rng.random_range(-3.0..3.0),
+                    rng.random_range(-3.0..3.0),
+                );
+                let t = DVec3::new(
+                    rng.random_range(-0.6..0.6),
+                    rng.random_range(-0.6..0.6),
+                    rng.random_range(-0.6..0.6),
+                );
+                Pose::new(t, q)
+            };
+            let pa = a.placed(&pose(&mut rng));
+            let pb = b.placed(&pose(&mut rng));
+            let fast = pa.overlaps(&pb);
+            let slow = query::intersection_test(&pa.iso, pa.parry(), &pb.iso, pb.parry())
+                .unwrap()
+                .intersecting;
+            if fast != slow {
+                // Disagreement is only acceptable at grazing contact.
+                let d = query::distance(&pa.iso, pa.parry(), &pb.iso, pb.parry()).unwrap();
+                assert!(d < 1e-6, "fast {fast} parry {slow} distance {d}");
+            }
+            hits += fast as usize;
+        }
+        assert!(hits > 500 && hits < 3500, "{hits}");
+    }
+}

@@ -1,0 +1,508 @@
+//! The person: a jointed skeleton of a 50th-percentile male, lying on the bed or sitting in the
+//! wheelchair, with the named body frames that task goals are written in.
+//!
+//! Segment lengths are the authors' human model (neck base → mid torso 0.351, mid → lower
+//! torso 0.151, shoulders ±0.175, upper arm 0.282 (0.286 with its outward slant), forearm 0.251,
+//! hips ±0.086, thigh 0.427, shin 0.414). The posture angles were fitted so that the frames land
+//! where the authors' model puts them (bed flat, head-rest 45° and 75°, wheelchair), within a
+//! few millimetres; `tests/world.rs` checks this. On the bed the upper body bends at the lumbar
+//! and thoracic joints as the head rest rises, like the authors' piecewise-linear schedule; the
+//! authors' body does not stay on the raised head rest either, it sits up ahead of it.
+//!
+//! Frame conventions (every frame right-handed):
+//! - trunk frames (hips, torso, neck, shoulders) and the head: x anterior (out of the chest or
+//!   face), y to the person's left, z cranial (toward the crown);
+//! - limb frames (upper_arm at the shoulder, forearm at the elbow, hand at the wrist, thigh at
+//!   the hip, shin at the knee, foot at the ankle): x along the limb toward its distal end
+//!   (the foot: toward the toes), y anterior (straight up when supine; the foot: its top),
+//!   z = x × y;
+//! - knee and elbow: origin at the joint, x pointing back up the distal segment (−x runs down
+//!   the shin toward the foot, or down the forearm toward the hand; for a straight leg x points
+//!   toward the hip), y anterior;
+//! - mouth and chin: the head's orientation at the mouth and chin surface points.
+
+use std::f64::consts::{FRAC_PI_2, PI};
+use std::fmt;
+use std::str::FromStr;
+
+use glam::{DMat3, DQuat, DVec2, DVec3};
+use serde::{Deserialize, Serialize};
+
+use crate::geometry::{PlacedShape, Pose, Shape};
+
+/// A named frame on the body that task goals are expressed in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BodyFrame {
+    Head,
+    Mouth,
+    Chin,
+    Neck,
+    Torso,
+    Hips,
+    LeftShoulder,
+    RightShoulder,
+    LeftUpperArm,
+    RightUpperArm,
+    LeftElbow,
+    RightElbow,
+    LeftForearm,
+    RightForearm,
+    LeftHand,
+    RightHand,
+    LeftThigh,
+    RightThigh,
+    LeftKnee,
+    RightKnee,
+    LeftShin,
+    RightShin,
+    LeftFoot,
+    RightFoot,
+}
+
+impl BodyFrame {
+    /// Every frame, in the order [`PersonInstance::frames`] lists them.
+    pub const ALL: [BodyFrame; 24] = [
+        BodyFrame::Head,
+        BodyFrame::Mouth,
+        BodyFrame::Chin,
+        BodyFrame::Neck,
+        BodyFrame::Torso,
+        BodyFrame::Hips,
+        BodyFrame::LeftShoulder,
+        BodyFrame::RightShoulder,
+        BodyFrame::LeftUpperArm,
+        BodyFrame::RightUpperArm,
+        BodyFrame::LeftElbow,
+        BodyFrame::RightElbow,
+        BodyFrame::LeftForearm,
+        BodyFrame::RightForearm,
+        BodyFrame::LeftHand,
+        BodyFrame::RightHand,
+        BodyFrame::LeftThigh,
+        BodyFrame::RightThigh,
+        BodyFrame::LeftKnee,
+        BodyFrame::RightKnee,
+        BodyFrame::LeftShin,
+        BodyFrame::RightShin,
+        BodyFrame::LeftFoot,
+        BodyFrame::RightFoot,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            BodyFrame::Head => "head",
+            BodyFrame::Mouth => "mouth",
+            BodyFrame::Chin => "chin",
+            BodyFrame::Neck => "neck",
+            BodyFrame::Torso => "torso",
+            BodyFrame::Hips => "hips",
+            BodyFrame::LeftShoulder => "left_shoulder",
+            BodyFrame::RightShoulder => "right_shoulder",
+            BodyFrame::LeftUpperArm => "left_upper_arm",
+            BodyFrame::RightUpperArm => "right_upper_arm",
+            BodyFrame::LeftElbow => "left_elbow",
+            BodyFrame::RightElbow => "right_elbow",
+            BodyFrame::LeftForearm => "left_forearm",
+            BodyFrame::RightForearm => "right_forearm",
+            BodyFrame::LeftHand => "left_hand",
+            BodyFrame::RightHand => "right_hand",
+            BodyFrame::LeftThigh => "left_thigh",
+            BodyFrame::RightThigh => "right_thigh",
+            BodyFrame::LeftKnee => "left_knee",
+            BodyFrame::RightKnee => "right_knee",
+            BodyFrame::LeftShin => "left_shin",
+            BodyFrame::RightShin => "right_shin",
+            BodyFrame::LeftFoot => "left_foot",
+            BodyFrame::RightFoot => "right_foot",
+        }
+    }
+}
+
+impl fmt::Display for BodyFrame {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// The name is not one of [`BodyFrame::ALL`].
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown body frame \"{0}\"")]
+pub struct UnknownBodyFrame(pub String);
+
+impl FromStr for BodyFrame {
+    type Err = UnknownBodyFrame;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        BodyFrame::ALL
+            .iter()
+            .copied()
+            .find(|f| f.name() == s)
+            .ok_or_else(|| UnknownBodyFrame(s.to_string()))
+    }
+}
+
+/// How the person is posed, set by what they are on.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Posture {
+    /// Lying on the bed, head toward the bed's head end; `headrest` (rad) raises the upper body.
+    Supine { headrest: f64 },
+    /// Sitting in the wheelchair, facing its +x, forearms on the overlap table.
+    Seated,
+}
+
+/// The person made concrete: every body frame and every solid, in the world frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PersonInstance {
+    /// One entry per [`BodyFrame::ALL`], in that order.
+    pub frames: Vec<(BodyFrame, Pose)>,
+    /// The solids, each tagged with the segment it belongs to.
+    pub parts: Vec<(BodyFrame, PlacedShape)>,
+}
+
+impl PersonInstance {
+    /// The pose of a body frame in the world.
+    pub fn frame(&self, f: BodyFrame) -> Pose {
+        if let Some((g, p)) = self.frames.get(f as usize)
+            && *g == f
+        {
+            return *p;
+        }
+        match self.frames.iter().find(|(g, _)| *g == f) {
+            Some((_, p)) => *p,
+            // Instances are only built by `build`, which lists every frame.
+            None => panic!("PersonInstance lacks body frame {f}"),
+        }
+    }
+}
+
+// Segment lengths (m).
+const HIP_TO_LUMBAR: f64 = 0.0515;
+const LUMBAR_TO_MID: f64 = 0.151;
+const MID_TO_NECK_BASE: f64 = 0.351;
+const SHOULDER_BELOW_NECK_BASE: f64 = 0.0965;
+const SHOULDER_HALF_WIDTH: f64 = 0.175;
+const NECK_BASE_TO_NECK: f64 = 0.0724;
+/// Neck joint → head centre: (anterior, cranial).
+const NECK_TO_HEAD: [f64; 2] = [0.0154, 0.0778];
+const UPPER_ARM: f64 = 0.286;
+const FOREARM: f64 = 0.251;
+const HIP_HALF_WIDTH: f64 = 0.086;
+const THIGH: f64 = 0.427;
+const SHIN: f64 = 0.414;
+/// Upper-arm slant away from the body: 0.286 long, 0.282 of it along the body.
+const ARM_ABDUCTION_DEG: f64 = 9.6;
+/// Mouth and chin surface points in the head frame.
+pub const MOUTH_IN_HEAD: [f64; 3] = [0.09, 0.0, -0.065];
+pub const CHIN_IN_HEAD: [f64; 3] = [0.07, 0.0, -0.105];
+
+// Capsule radii (m), from the authors' 50th-percentile capsule model (mean of the two ends).
+const HEAD_RADIUS: f64 = 0.0975;
+const HEAD_HALF_HEIGHT: f64 = 0.013;
+const NECK_RADIUS: f64 = 0.05;
+const UPPER_ARM_RADIUS: f64 = 0.045;
+const FOREARM_RADIUS: f64 = 0.035;
+const HAND_RADIUS: f64 = 0.03;
+const THIGH_RADIUS: f64 = 0.08;
+const SHIN_RADIUS: f64 = 0.055;
+const FOOT_RADIUS: f64 = 0.04;
+
+/// Joint angles (rad) and the pelvis placement for one posture.
+#[derive(Debug, Clone, Copy)]
+struct Joints {
+    /// Centre between the hip joints, in the support frame.
+    pelvis: DVec3,
+    /// Pelvis pitch: 0 lying flat (cranial = −x), π/2 upright (cranial = +z).
+    pelvis_pitch: f64,
+    lumbar: f64,
+    thoracic: f64,
+    neck_lower: f64,
+    neck_upper: f64,
+    shoulder_flexion: f64,
+    elbow: f64,
+    hip_flexion: f64,
+    knee: f64,
+    /// Plantar flexion: 0 = foot at 90° to the shin.
+    ankle: f64,
+    /// Neck yaw about the world vertical (seated) or the torso axis (lying).
+    yaw_about_vertical: bool,
+}
+
+/// Piecewise-linear interpolation through `(x, y)` knots (x increasing), clamped at the ends.
+fn interp(knots: &[(f64, f64)], x: f64) -> f64 {
+    let first = knots[0];
+    if x <= first.0 {
+        return first.1;
+    }
+    for w in knots.windows(2) {
+        let ((x0, y0), (x1, y1)) = (w[0], w[1]);
+        if x <= x1 {
+            return y0 + (y1 - y0) * (x - x0) / (x1 - x0);
+        }
+    }
+    knots[knots.len() - 1].1
+}
+
+fn joints(posture: Posture) -> Joints {
+    let d = f64::to_radians;
+    match posture {
+        Posture::Supine { headrest } => {
+            let a = headrest.to_degrees();
+            // Knots at head-rest 0°, 45°, 75° (degrees → degrees).
+            let k = |v: [f64; 3]| d(interp(&[(0.0, v[0]), (45.0, v[1]), (75.0, v[2])], a));
+            Joints {
+                pelvis: DVec3::new(1.049, 0.0, 0.63),
+                pelvis_pitch: 0.0,
+                lumbar: k([0.0, 18.735, 18.767]),
+                thoracic: k([0.0, 29.173, 60.92]),
+                neck_lower: 0.0,
+                neck_upper: k([0.0, 10.46, 43.291]),
+                shoulder_flexion: 0.0,
+                elbow: k([5.73, 50.4, 68.8]),
+                // The thigh sinks 16 mm from hip to knee.
+                hip_flexion: -d(2.147),
+                knee: 0.0,
+                ankle: d(20.0),
+                yaw_about_vertical: false,
+            }
+        }
+        Posture::Seated => Joints {
+            pelvis: DVec3::new(0.506, 0.0, 0.744),
+            pelvis_pitch: d(51.216),
+            lumbar: 0.0,
+            thoracic: d(32.1),
+            neck_lower: d(73.717),
+            neck_upper: -d(49.08),
+            shoulder_flexion: d(10.4),
+            elbow: d(72.9),
+            hip_flexion: d(51.216 - 6.19),
+            knee: d(73.81),
+            ankle: d(10.0),
+            yaw_about_vertical: true,
+        },
+    }
+}
+
+/// Limb frame from the trunk frame: x caudal (−z), y anterior (x), z = x × y (−y).
+fn limb_base() -> DQuat {
+    DQuat::from_mat3(&DMat3::from_cols(
+        DVec3::new(0.0, 0.0, -1.0),
+        DVec3::new(1.0, 0.0, 0.0),
+        DVec3::new(0.0, -1.0, 0.0),
+    ))
+}
+
+fn t(x: f64, y: f64, z: f64) -> Pose {
+    Pose::from_translation(DVec3::new(x, y, z))
+}
+
+fn ry(a: f64) -> Pose {
+    Pose::from_rotation(DQuat::from_rotation_y(a))
+}
+
+fn rz(a: f64) -> Pose {
+    Pose::from_rotation(DQuat::from_rotation_z(a))
+}
+
+/// A capsule along the frame's x from `from` to `to`.
+fn capsule_x(frame: &Pose, from: f64, to: f64, radius: f64) -> PlacedShape {
+    PlacedShape {
+        pose: frame
+            .mul_pose(&t((from + to) / 2.0, 0.0, 0.0))
+            .mul_pose(&Pose::from_rotation(DQuat::from_rotation_y(FRAC_PI_2))),
+        shape: Shape::Capsule {
+            radius,
+            half_height: (to - from).abs() / 2.0,
+        },
+    }
+}
+
+/// A capsule along the frame's y (across the body), centred at `center`.
+fn capsule_y(frame: &Pose, center: DVec3, half_height: f64, radius: f64) -> PlacedShape {
+    PlacedShape {
+        pose: frame
+            .mul_pose(&Pose::from_translation(center))
+            .mul_pose(&Pose::from_rotation(DQuat::from_rotation_x(-FRAC_PI_2))),
+        shape: Shape::Capsule {
+            radius,
+            half_height,
+        },
+    }
+}
+
+/// Builds the person on a support: `support` is the bed frame (raised by the lift) or the
+/// wheelchair frame; `offset` shifts the body in the support's x and y; `neck_yaw` (rad) turns
+/// the head (positive = toward the person's left).
+pub fn build(posture: Posture, support: &Pose, offset: DVec2, neck_yaw: f64) -> PersonInstance {
+    let j = joints(posture);
+    let hips = support
+        .mul_pose(&t(offset.x, offset.y, 0.0))
+        .mul_pose(&Pose::from_translation(j.pelvis))
+        .mul_pose(&ry(j.pelvis_pitch - FRAC_PI_2));
+    let lumbar = hips
+        .mul_pose(&t(0.0, 0.0, HIP_TO_LUMBAR))
+        .mul_pose(&ry(j.lumbar));
+    let thorax = lumbar
+        .mul_pose(&t(0.0, 0.0, LUMBAR_TO_MID))
+        .mul_pose(&ry(j.thoracic));
+    let neck_base = thorax
+        .mul_pose(&t(0.0, 0.0, MID_TO_NECK_BASE))
+        .mul_pose(&ry(j.neck_lower));
+    let neck = neck_base.mul_pose(&t(0.0, 0.0, NECK_BASE_TO_NECK));
+    let nodded = neck.mul_pose(&ry(j.neck_upper));
+    let yaw_axis = if j.yaw_about_vertical {
+        DVec3::Z
+    } else {
+        thorax.rotation * DVec3::Z
+    };
+    let yaw = DQuat::from_axis_angle(yaw_axis, neck_yaw);
+    let head_joint = Pose::new(neck.translation, (yaw * nodded.rotation).normalize());
+    let head = head_joint.mul_pose(&t(NECK_TO_HEAD[0], 0.0, NECK_TO_HEAD[1]));
+    let mouth = head.mul_pose(&Pose::from_translation(DVec3::from_array(MOUTH_IN_HEAD)));
+    let chin = head.mul_pose(&Pose::from_translation(DVec3::from_array(CHIN_IN_HEAD)));
+
+    let limb = Pose::from_rotation(limb_base());
+    let abduction = ARM_ABDUCTION_DEG.to_radians();
+    // Index 0 = left (+y), 1 = right.
+    let mut shoulder = [Pose::IDENTITY; 2];
+    let mut upper_arm = [Pose::IDENTITY; 2];
+    let mut elbow = [Pose::IDENTITY; 2];
+    let mut forearm = [Pose::IDENTITY; 2];
+    let mut hand = [Pose::IDENTITY; 2];
+    let mut thigh = [Pose::IDENTITY; 2];
+    let mut knee = [Pose::IDENTITY; 2];
+    let mut shin = [Pose::IDENTITY; 2];
+    let mut foot = [Pose::IDENTITY; 2];
+    for (i, s) in [1.0, -1.0].into_iter().enumerate() {
+        shoulder[i] = thorax.mul_pose(&t(
+            0.0,
+            s * SHOULDER_HALF_WIDTH,
+            MID_TO_NECK_BASE - SHOULDER_BELOW_NECK_BASE,
+        ));
+        // Limb z points to the person's right, so abduction of the left arm is +y rotation.
+        upper_arm[i] = shoulder[i]
+            .mul_pose(&limb)
+            .mul_pose(&rz(j.shoulder_flexion))
+            .mul_pose(&ry(s * abduction));
+        forearm[i] = upper_arm[i]
+            .mul_pose(&t(UPPER_ARM, 0.0, 0.0))
+            .mul_pose(&rz(j.elbow));
+        elbow[i] = forearm[i].mul_pose(&ry(PI));
+        hand[i] = forearm[i].mul_pose(&t(FOREARM, 0.0, 0.0));
+        thigh[i] = hips
+            .mul_pose(&t(0.0, s * HIP_HALF_WIDTH, 0.0))
+            .mul_pose(&limb)
+            .mul_pose(&rz(j.hip_flexion));
+        shin[i] = thigh[i]
+            .mul_pose(&t(THIGH, 0.0, 0.0))
+            .mul_pose(&rz(-j.knee));
+        knee[i] = shin[i].mul_pose(&ry(PI));
+        foot[i] = shin[i]
+            .mul_pose(&t(SHIN, 0.0, 0.0))
+            .mul_pose(&rz(FRAC_PI_2 - j.ankle));
+    }
+
+    let frames = vec![
+        (BodyFrame::Head, head),
+        (BodyFrame::Mouth, mouth),
+        (BodyFrame::Chin, chin),
+        (BodyFrame::Neck, neck),
+        (BodyFrame::Torso, thorax),
+        (BodyFrame::Hips, hips),
+        (BodyFrame::LeftShoulder, shoulder[0]),
+        (BodyFrame::RightShoulder, shoulder[1]),
+        (BodyFrame::LeftUpperArm, upper_arm[0]),
+        (BodyFrame::RightUpperArm, upper_arm[1]),
+        (BodyFrame::LeftElbow, elbow[0]),
+        (BodyFrame::RightElbow, elbow[1]),
+        (BodyFrame::LeftForearm, forearm[0]),
+        (BodyFrame::RightForearm, forearm[1]),
+        (BodyFrame::LeftHand, hand[0]),
+        (BodyFrame::RightHand, hand[1]),
+        (BodyFrame::LeftThigh, thigh[0]),
+        (BodyFrame::RightThigh, thigh[1]),
+        (BodyFrame::LeftKnee, knee[0]),
+        (BodyFrame::RightKnee, knee[1]),
+        (BodyFrame::LeftShin, shin[0]),
+        (BodyFrame::RightShin, shin[1]),
+        (BodyFrame::LeftFoot, foot[0]),
+        (BodyFrame::RightFoot, foot[1]),
+    ];
+
+    let mut parts = vec![
+        (
+            BodyFrame::Hips,
+            capsule_y(&hips, DVec3::new(0.03, 0.0, 0.0), 0.06, 0.11),
+        ),
+        (
+            BodyFrame::Torso,
+            capsule_y(&lumbar, DVec3::new(0.03, 0.0, 0.075), 0.06, 0.10),
+        ),
+        (
+            BodyFrame::Torso,
+            PlacedShape {
+                pose: thorax.mul_pose(&t(0.045, 0.0, 0.18)),
+                shape: Shape::Cuboid {
+                    half_extents: DVec3::new(0.11, 0.155, 0.19),
+                },
+            },
+        ),
+        (
+            BodyFrame::Neck,
+            PlacedShape {
+                pose: neck_base.mul_pose(&t(0.0, 0.0, 0.045)),
+                shape: Shape::Capsule {
+                    radius: NECK_RADIUS,
+                    half_height: 0.03,
+                },
+            },
+        ),
+        (
+            BodyFrame::Head,
+            PlacedShape {
+                pose: head,
+                shape: Shape::Capsule {
+                    radius: HEAD_RADIUS,
+                    half_height: HEAD_HALF_HEIGHT,
+                },
+            },
+        ),
+    ];
+    let sides = [
+        (
+            BodyFrame::LeftUpperArm,
+            BodyFrame::LeftForearm,
+            BodyFrame::LeftHand,
+            BodyFrame::LeftThigh,
+            BodyFrame::LeftShin,
+            BodyFrame::LeftFoot,
+        ),
+        (
+            BodyFrame::RightUpperArm,
+            BodyFrame::RightForearm,
+            BodyFrame::RightHand,
+            BodyFrame::RightThigh,
+            BodyFrame::RightShin,
+            BodyFrame::RightFoot,
+        ),
+    ];
+    for (i, (ua, fa, ha, th, sh, fo)) in sides.into_iter().enumerate() {
+        parts.push((
+            ua,
+            capsule_x(&upper_arm[i], 0.0, UPPER_ARM, UPPER_ARM_RADIUS),
+        ));
+        parts.push((fa, capsule_x(&forearm[i], 0.0, FOREARM, FOREARM_RADIUS)));
+        parts.push((ha, capsule_x(&hand[i], 0.03, 0.14, HAND_RADIUS)));
+        parts.push((th, capsule_x(&thigh[i], 0.0, THIGH, THIGH_RADIUS)));
+        parts.push((sh, capsule_x(&shin[i], 0.0, SHIN, SHIN_RADIUS)));
+        parts.push((
+            fo,
+            capsule_x(
+                &foot[i].mul_pose(&t(0.0, -0.02, 0.0)),
+                -0.01,
+                0.13,
+                FOOT_RADIUS,
+            ),
+        ));
+    }
+    PersonInstance { frames, parts }
+}

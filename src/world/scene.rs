@@ -1,0 +1,1025 @@
+//! The scene file: room, furniture, the person and the robot's search bounds.
+//!
+//! Scenes are RON (`version: 1`), meant to be read and edited by hand. Lengths are metres;
+//! angles people type are degrees and their fields say so (`yaw_deg`, `headrest_deg`).
+//! World frame: floor z = 0. Every object stands on the floor at `pose` (x, y, yaw about +z).
+//!
+//! ```ron
+//! (
+//!     version: 1,
+//!     name: "bed_wall",
+//!     description: "Autobed against a wall",
+//!     room: (floor_x: (-0.5, 3.5), floor_y: (-2.0, 2.0)),
+//!     objects: [
+//!         (
+//!             name: "wall",
+//!             kind: Wall(length: 3.0, height: 2.5, thickness: 0.011),
+//!             pose: (x: -0.0925, y: 0.0, yaw_deg: 0.0),
+//!         ),
+//!         (
+//!             name: "bed",
+//!             // The bed's setting when Fixed, and the starting point when Controllable.
+//!             kind: Bed(height: 0.0, headrest_deg: 0.0),
+//!             pose: (x: 0.0, y: 0.0, yaw_deg: 0.0),
+//!             // Both DoF join the optimisation; the head-rest only up to 45°.
+//!             control: Controllable(height: Full, headrest_deg: Range(0.0, 45.0)),
+//!         ),
+//!         (
+//!             name: "nightstand",
+//!             kind: Nightstand(size: (0.45, 0.45, 0.6)),
+//!             pose: (x: 0.3, y: 0.8, yaw_deg: 0.0),
+//!             // Not under our control: it may stand here or at the listed alternatives.
+//!             control: Uncontrollable(poses: [(x: 2.5, y: 0.8, yaw_deg: 90.0)]),
+//!         ),
+//!     ],
+//!     // Lies on the bed (posture from the object's kind); offsets are in the bed's frame.
+//!     person: (on: "bed", model: Male50, offset_x: (0.0, 0.0), offset_y: (-0.05, 0.05),
+//!              neck_yaw_deg: (-45.0, 45.0)),
+//!     // urdf: None = the shipped PR2; otherwise a path relative to this file.
+//!     robot: (urdf: None, base_x: (0.3, 3.0), base_y: (-1.7, 1.7), torso: (0.0, 0.3)),
+//!     free_neck_yaw_deg: [0.0],
+//! )
+//! ```
+//!
+//! Fields with defaults may be left out: `control` (Fixed), `description`, `name`, the person's
+//! `model` (Male50), offsets (0), `neck_yaw_deg` (±45°), `urdf` (None).
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use glam::DVec2;
+use serde::{Deserialize, Serialize};
+
+use super::furniture::{self, BED_HEADREST_MAX_DEG, BED_HEIGHT_MAX, Obstacle};
+use super::person::{self, PersonInstance, Posture};
+use super::{SceneError, WorldError};
+use crate::geometry::Pose;
+
+/// The only scene-file version this build reads and writes.
+pub const SCENE_VERSION: u32 = 1;
+
+/// The PR2 torso lift range (m), used to check the torso bounds of scenes with the shipped robot.
+const PR2_TORSO_RANGE: [f64; 2] = [0.0, 0.33];
+
+/// Hard limit on neck yaw (rad) when instantiating; the scene's own range may be narrower.
+const NECK_YAW_HARD_LIMIT: f64 = std::f64::consts::FRAC_PI_2;
+
+/// A whole scene. Angles in the file are degrees except where noted.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    pub version: u32,
+    #[serde(default)]
+    pub name: String,
+    #[serde(default)]
+    pub description: String,
+    pub room: Room,
+    pub objects: Vec<SceneObject>,
+    pub person: PersonSpec,
+    pub robot: RobotPlacement,
+    /// Samples of the free parameter b (neck yaw), **radians** in memory; written in the file as
+    /// `free_neck_yaw_deg` in degrees. The wheelchair uses [-45°, 0, 45°]; the bed just [0].
+    #[serde(
+        rename = "free_neck_yaw_deg",
+        with = "degrees_vec",
+        default = "default_free_neck_yaw"
+    )]
+    pub free_neck_yaw: Vec<f64>,
+}
+
+fn default_free_neck_yaw() -> Vec<f64> {
+    vec![0.0]
+}
+
+/// The floor's extent (m), for drawing and for sanity checks of object positions.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Room {
+    pub floor_x: [f64; 2],
+    pub floor_y: [f64; 2],
+}
+
+/// An object's place on the floor: position of its reference point and yaw about +z (degrees).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FloorPose {
+    pub x: f64,
+    pub y: f64,
+    #[serde(default)]
+    pub yaw_deg: f64,
+}
+
+impl FloorPose {
+    /// The object's frame in the world (on the floor).
+    pub fn pose(&self) -> Pose {
+        Pose::planar(self.x, self.y, 0.0, self.yaw_deg.to_radians())
+    }
+}
+
+/// One piece of furniture (or wall) in the room.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneObject {
+    pub name: String,
+    pub kind: ObjectKind,
+    pub pose: FloorPose,
+    #[serde(default)]
+    pub control: Control,
+}
+
+/// What an object is, with its size. Every box-like kind stands on the floor, centred on its
+/// pose in x and y; `size` is (x, y, z) extent in metres in the object's frame.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum ObjectKind {
+    /// A thin vertical slab: `length` along the object's y, `thickness` along its x.
+    Wall {
+        length: f64,
+        height: f64,
+        thickness: f64,
+    },
+    Box {
+        size: [f64; 3],
+    },
+    Nightstand {
+        size: [f64; 3],
+    },
+    /// A top of `size` (x, y, height to the top surface) on four legs.
+    Table {
+        size: [f64; 3],
+    },
+    Dresser {
+        size: [f64; 3],
+    },
+    /// The Autobed: head end at the pose, running along +x. `height` is the lift (0…0.25 m) and
+    /// `headrest_deg` the head-rest angle (0…75°): the setting when Fixed, the start when
+    /// Controllable.
+    Bed {
+        height: f64,
+        headrest_deg: f64,
+    },
+    /// A wheelchair facing +x, its reference point on the floor below the back of the frame.
+    Wheelchair {
+        #[serde(default = "default_true")]
+        overlap_table: bool,
+    },
+}
+
+fn default_true() -> bool {
+    true
+}
+
+impl ObjectKind {
+    pub fn kind_name(&self) -> &'static str {
+        match self {
+            ObjectKind::Wall { .. } => "Wall",
+            ObjectKind::Box { .. } => "Box",
+            ObjectKind::Nightstand { .. } => "Nightstand",
+            ObjectKind::Table { .. } => "Table",
+            ObjectKind::Dresser { .. } => "Dresser",
+            ObjectKind::Bed { .. } => "Bed",
+            ObjectKind::Wheelchair { .. } => "Wheelchair",
+        }
+    }
+}
+
+/// Who decides an object's state.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub enum Control {
+    /// Stays as written.
+    #[default]
+    Fixed,
+    /// Its DoF join the optimisation (only the bed has DoF: height and head-rest).
+    Controllable {
+        #[serde(default)]
+        height: DofBounds,
+        #[serde(default)]
+        headrest_deg: DofBounds,
+    },
+    /// Not ours to choose: the object may stand at `pose` (variant 0) or at any of `poses`.
+    Uncontrollable { poses: Vec<FloorPose> },
+}
+
+/// How far one controllable DoF may move.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub enum DofBounds {
+    /// The DoF's whole physical range.
+    #[default]
+    Full,
+    /// A narrower (user-preference) range, in the field's unit.
+    Range(f64, f64),
+    /// Not optimised: stays at the value in `kind`.
+    Fixed,
+}
+
+/// The body model; only the 50th-percentile male exists today.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum BodyModel {
+    #[default]
+    Male50,
+}
+
+/// The person: which bed or wheelchair they are on (this sets the posture), and the ranges of
+/// what we do not control.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PersonSpec {
+    /// Name of a Bed (lying supine, head toward the bed's head end) or a Wheelchair (seated).
+    pub on: String,
+    #[serde(default)]
+    pub model: BodyModel,
+    /// Uncontrollable shift of the whole body (m) along the support's x (along the bed) and y.
+    #[serde(default)]
+    pub offset_x: [f64; 2],
+    #[serde(default)]
+    pub offset_y: [f64; 2],
+    /// Neck yaw range (degrees), bounds for the free-parameter samples and for editing.
+    #[serde(default = "default_neck_yaw_deg")]
+    pub neck_yaw_deg: [f64; 2],
+}
+
+fn default_neck_yaw_deg() -> [f64; 2] {
+    [-45.0, 45.0]
+}
+
+impl PersonSpec {
+    /// The neck yaw range in radians.
+    pub fn neck_yaw_range(&self) -> [f64; 2] {
+        [
+            self.neck_yaw_deg[0].to_radians(),
+            self.neck_yaw_deg[1].to_radians(),
+        ]
+    }
+}
+
+/// The robot and the box its configuration is searched in.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotPlacement {
+    /// None = the shipped PR2; otherwise a URDF path relative to the scene file.
+    #[serde(default)]
+    pub urdf: Option<String>,
+    /// base_footprint x and y bounds (m, world frame).
+    pub base_x: [f64; 2],
+    pub base_y: [f64; 2],
+    /// Torso lift bounds (m).
+    pub torso: [f64; 2],
+}
+
+/// One controllable degree of freedom, in SI units (m, rad).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DofSpec {
+    /// `<object>.<dof>`, e.g. "bed.height", "bed.headrest".
+    pub name: String,
+    pub min: f64,
+    pub max: f64,
+    pub default: f64,
+    /// "m" or "rad".
+    pub unit: &'static str,
+}
+
+/// Everything that varies between instantiations of one scene.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EnvState {
+    /// Values of [`Scene::controllable_dofs`], in that order and unit.
+    pub dofs: Vec<f64>,
+    /// The person's shift (m) in the support's frame (x along the bed / chair).
+    pub person_offset: DVec2,
+    /// Neck yaw (rad): about the torso axis on the bed, about the vertical in the wheelchair.
+    pub neck_yaw: f64,
+}
+
+/// A scene made concrete: obstacles and the person, all in the world frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WorldInstance {
+    pub obstacles: Vec<Obstacle>,
+    pub person: PersonInstance,
+}
+
+/// Which DoF of the bed a [`DofSpec`] drives.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum BedDof {
+    Height,
+    Headrest,
+}
+
+impl Scene {
+    /// Reads, parses and validates a scene file, and checks that its URDF (if any) exists.
+    pub fn load(path: &Path) -> Result<Scene, SceneError> {
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io {
+            file: file.clone(),
+            source,
+        })?;
+        let scene = Scene::from_ron_str(&text, &file)?;
+        if let Some(urdf) = scene.urdf_path(path)
+            && !urdf.is_file()
+        {
+            return Err(SceneError::Invalid {
+                file,
+                message: format!(
+                    "robot.urdf = {:?}: no such file ({} relative to the scene)",
+                    scene.robot.urdf.as_deref().unwrap_or_default(),
+                    urdf.display()
+                ),
+            });
+        }
+        Ok(scene)
+    }
+
+    /// Parses and validates scene text; `source_name` names it in error messages.
+    pub fn from_ron_str(text: &str, source_name: &str) -> Result<Scene, SceneError> {
+        let options = ron::Options::default()
+            .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME);
+        let parse_error = |e: ron::error::SpannedError| SceneError::Parse {
+            file: source_name.to_string(),
+            line: e.span.start.line,
+            column: e.span.start.col,
+            message: e.code.to_string(),
+        };
+        // Read the version first, so a future file gets a version error, not a field error.
+        #[derive(Deserialize)]
+        struct VersionOnly {
+            version: Option<u32>,
+        }
+        if let Ok(v) = options.from_str::<VersionOnly>(text) {
+            match v.version {
+                Some(SCENE_VERSION) => {}
+                Some(found) => {
+                    return Err(SceneError::Version {
+                        file: source_name.to_string(),
+                        found,
+                    });
+                }
+                None => {
+                    return Err(SceneError::Invalid {
+                        file: source_name.to_string(),
+                        message: format!("version is missing (write `version: {SCENE_VERSION}`)"),
+                    });
+                }
+            }
+        }
+        let scene: Scene = options.from_str(text).map_err(parse_error)?;
+        scene.validate_as(source_name)?;
+        Ok(scene)
+    }
+
+    /// The scene as RON text (what [`Scene::save`] writes).
+    pub fn to_ron_string(&self) -> Result<String, SceneError> {
+        let config = ron::ser::PrettyConfig::new()
+            .struct_names(false)
+            .depth_limit(4)
+            .separate_tuple_members(false)
+            .indentor("    ".to_string());
+        ron::ser::to_string_pretty(self, config).map_err(|e| SceneError::Invalid {
+            file: self.display_name(),
+            message: format!("cannot serialise: {e}"),
+        })
+    }
+
+    /// Validates, then writes atomically: a temporary file in the same directory, fsync, rename.
+    pub fn save(&self, path: &Path) -> Result<(), SceneError> {
+        let file = path.display().to_string();
+        self.validate_as(&file)?;
+        let mut text = self.to_ron_string()?;
+        text.push('\n');
+        let io = |source| SceneError::Io {
+            file: file.clone(),
+            source,
+        };
+        let dir = match path.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        let base = path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "scene.ron".to_string());
+        let tmp = dir.join(format!(".{base}.tmp{}", std::process::id()));
+        let result = (|| {
+            let mut f = std::fs::File::create(&tmp)?;
+            f.write_all(text.as_bytes())?;
+            f.sync_all()?;
+            drop(f);
+            std::fs::rename(&tmp, path)?;
+            // Make the rename itself durable where the platform allows opening a directory.
+            if let Ok(d) = std::fs::File::open(&dir) {
+                let _ = d.sync_all();
+            }
+            Ok(())
+        })();
+        if result.is_err() {
+            let _ = std::fs::remove_file(&tmp);
+        }
+        result.map_err(io)
+    }
+
+    /// Checks every value; the error names the field (e.g. `objects[1] "bed": headrest_deg`).
+    pub fn validate(&self) -> Result<(), SceneError> {
+        self.validate_as(&self.display_name())
+    }
+
+    fn display_name(&self) -> String {
+        if self.name.is_empty() {
+            "scene".to_string()
+        } else {
+            format!("scene \"{}\"", self.name)
+        }
+    }
+
+    /// Where the scene's URDF is, given the scene file's path (None = the shipped PR2).
+    pub fn urdf_path(&self, scene_path: &Path) -> Option<PathBuf> {
+        self.robot.urdf.as_ref().map(|u| {
+            let dir = scene_path.parent().unwrap_or(Path::new("."));
+            dir.join(u)
+        })
+    }
+
+    /// The object the person is on (validated to exist and to be a Bed or Wheelchair).
+    pub fn support(&self) -> Option<&SceneObject> {
+        self.objects.iter().find(|o| o.name == self.person.on)
+    }
+
+    /// The person's posture family, from the kind of the object they are on.
+    pub fn posture_kind(&self) -> Option<&'static str> {
+        match self.support()?.kind {
+            ObjectKind::Bed { .. } => Some("supine"),
+            ObjectKind::Wheelchair { .. } => Some("seated"),
+            _ => None,
+        }
+    }
+
+    /// The controllable DoF of every object, in object order (bed: height, then head-rest).
+    pub fn controllable_dofs(&self) -> Vec<DofSpec> {
+        self.dof_map()
+            .into_iter()
+            .map(|(_, _, spec)| spec)
+            .collect()
+    }
+
+    /// (object index, which DoF, spec) for every controllable DoF.
+    fn dof_map(&self) -> Vec<(usize, BedDof, DofSpec)> {
+        let mut out = Vec::new();
+        for (i, o) in self.objects.iter().enumerate() {
+            let (
+                Control::Controllable {
+                    height,
+                    headrest_deg,
+                },
+                ObjectKind::Bed {
+                    height: h,
+                    headrest_deg: a,
+                },
+            ) = (&o.control, &o.kind)
+            else {
+                continue;
+            };
+            let bounds = |b: &DofBounds, full: [f64; 2]| match *b {
+                DofBounds::Full => Some(full),
+                DofBounds::Range(lo, hi) => Some([lo, hi]),
+                DofBounds::Fixed => None,
+            };
+            if let Some([lo, hi]) = bounds(height, [0.0, BED_HEIGHT_MAX]) {
+                out.push((
+                    i,
+                    BedDof::Height,
+                    DofSpec {
+                        name: format!("{}.height", o.name),
+                        min: lo,
+                        max: hi,
+                        default: *h,
+                        unit: "m",
+                    },
+                ));
+            }
+            if let Some([lo, hi]) = bounds(headrest_deg, [0.0, BED_HEADREST_MAX_DEG]) {
+                out.push((
+                    i,
+                    BedDof::Headrest,
+                    DofSpec {
+                        name: format!("{}.headrest", o.name),
+                        min: lo.to_radians(),
+                        max: hi.to_radians(),
+                        default: a.to_radians(),
+                        unit: "rad",
+                    },
+                ));
+            }
+        }
+        out
+    }
+
+    /// Uncontrollable objects with alternative poses: (object name, number of variants
+    /// including `pose`), in object order; the index order of `variants` in
+    /// [`Scene::instantiate_variant`].
+    pub fn uncontrollable_objects(&self) -> Vec<(String, usize)> {
+        self.objects
+            .iter()
+            .filter_map(|o| match &o.control {
+                Control::Uncontrollable { poses } => Some((o.name.clone(), poses.len() + 1)),
+                _ => None,
+            })
+            .collect()
+    }
+
+    /// DoF at their defaults, the person's offset at 0 (clamped into its range), neck yaw 0
+    /// (clamped into the neck range).
+    pub fn default_state(&self) -> EnvState {
+        let p = &self.person;
+        let clamp = |r: [f64; 2]| 0.0f64.max(r[0]).min(r[1]);
+        EnvState {
+            dofs: self.controllable_dofs().iter().map(|d| d.default).collect(),
+            person_offset: DVec2::new(clamp(p.offset_x), clamp(p.offset_y)),
+            neck_yaw: clamp(p.neck_yaw_range()),
+        }
+    }
+
+    /// The world for a state, every uncontrollable object at its nominal `pose`.
+    pub fn instantiate(&self, state: &EnvState) -> Result<WorldInstance, WorldError> {
+        self.instantiate_variant(state, &[])
+    }
+
+    /// The world for a state, with uncontrollable object `k` (in
+    /// [`Scene::uncontrollable_objects`] order) at its variant `variants[k]` (0 = `pose`,
+    /// i = `poses[i-1]`); missing entries mean 0.
+    pub fn instantiate_variant(
+        &self,
+        state: &EnvState,
+        variants: &[usize],
+    ) -> Result<WorldInstance, WorldError> {
+        let map = self.dof_map();
+        if state.dofs.len() != map.len() {
+            return Err(WorldError::State(format!(
+                "expected {} DoF values ({}), got {}",
+                map.len(),
+                map.iter()
+                    .map(|(_, _, d)| d.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                state.dofs.len()
+            )));
+        }
+        for ((_, which, spec), &v) in map.iter().zip(&state.dofs) {
+            let (lo, hi) = match which {
+                BedDof::Height => (0.0, BED_HEIGHT_MAX),
+                BedDof::Headrest => (0.0, BED_HEADREST_MAX_DEG.to_radians()),
+            };
+            if !(v.is_finite() && v >= lo - 1e-9 && v <= hi + 1e-9) {
+                return Err(WorldError::State(format!(
+                    "{} = {v} {} is outside the physical range {lo}…{hi}",
+                    spec.name, spec.unit
+                )));
+            }
+        }
+        if !state.person_offset.is_finite() {
+            return Err(WorldError::State(format!(
+                "person_offset = {} must be finite",
+                state.person_offset
+            )));
+        }
+        if !(state.neck_yaw.is_finite() && state.neck_yaw.abs() <= NECK_YAW_HARD_LIMIT) {
+            return Err(WorldError::State(format!(
+                "neck_yaw = {} rad must be finite and within ±90°",
+                state.neck_yaw
+            )));
+        }
+        let uncontrollable = self.uncontrollable_objects();
+        if variants.len() > uncontrollable.len() {
+            return Err(WorldError::State(format!(
+                "{} variant indices given for {} uncontrollable objects",
+                variants.len(),
+                uncontrollable.len()
+            )));
+        }
+        for (k, &v) in variants.iter().enumerate() {
+            if v >= uncontrollable[k].1 {
+                return Err(WorldError::State(format!(
+                    "object \"{}\": variant {v} does not exist (it has {})",
+                    uncontrollable[k].0, uncontrollable[k].1
+                )));
+            }
+        }
+
+        let mut obstacles = Vec::with_capacity(self.objects.len());
+        let mut person_support: Option<(Pose, Posture)> = None;
+        let mut uncontrollable_index = 0;
+        for (i, o) in self.objects.iter().enumerate() {
+            let mut floor = o.pose;
+            if let Control::Uncontrollable { poses } = &o.control {
+                let v = variants.get(uncontrollable_index).copied().unwrap_or(0);
+                uncontrollable_index += 1;
+                if v > 0 {
+                    floor = poses[v - 1];
+                }
+            }
+            let (height, headrest) = match o.kind {
+                ObjectKind::Bed {
+                    height,
+                    headrest_deg,
+                } => {
+                    let mut h = height;
+                    let mut a = headrest_deg.to_radians();
+                    for ((oi, which, _), &v) in map.iter().zip(&state.dofs) {
+                        if *oi == i {
+                            match which {
+                                BedDof::Height => h = v,
+                                BedDof::Headrest => a = v,
+                            }
+                        }
+                    }
+                    (
+                        h.clamp(0.0, BED_HEIGHT_MAX),
+                        a.clamp(0.0, BED_HEADREST_MAX_DEG.to_radians()),
+                    )
+                }
+                _ => (0.0, 0.0),
+            };
+            let pose = floor.pose();
+            let obstacle = furniture::build(&o.name, &o.kind, &pose, height, headrest);
+            if o.name == self.person.on {
+                person_support = match o.kind {
+                    ObjectKind::Bed { .. } => Some((
+                        pose.mul_pose(&Pose::from_translation(glam::DVec3::new(0.0, 0.0, height))),
+                        Posture::Supine { headrest },
+                    )),
+                    ObjectKind::Wheelchair { .. } => Some((pose, Posture::Seated)),
+                    _ => None,
+                };
+            }
+            obstacles.push(obstacle);
+        }
+        let (support, posture) = person_support.ok_or_else(|| {
+            WorldError::Scene(SceneError::Invalid {
+                file: self.display_name(),
+                message: format!(
+                    "person.on = \"{}\" is not a Bed or Wheelchair of this scene",
+                    self.person.on
+                ),
+            })
+        })?;
+        let person = person::build(posture, &support, state.person_offset, state.neck_yaw);
+        Ok(WorldInstance { obstacles, person })
+    }
+
+    fn validate_as(&self, file: &str) -> Result<(), SceneError> {
+        let err = |message: String| SceneError::Invalid {
+            file: file.to_string(),
+            message,
+        };
+        if self.version != SCENE_VERSION {
+            return Err(SceneError::Version {
+                file: file.to_string(),
+                found: self.version,
+            });
+        }
+        range_ok("room.floor_x", self.room.floor_x, true).map_err(err)?;
+        range_ok("room.floor_y", self.room.floor_y, true).map_err(err)?;
+
+        let mut names: Vec<&str> = Vec::new();
+        for (i, o) in self.objects.iter().enumerate() {
+            let at = format!("objects[{i}] \"{}\"", o.name);
+            if o.name.trim().is_empty() {
+                return Err(err(format!("objects[{i}]: name is empty")));
+            }
+            if names.contains(&o.name.as_str()) {
+                return Err(err(format!("{at}: name is used by another object")));
+            }
+            names.push(&o.name);
+            floor_pose_ok(&format!("{at}: pose"), &o.pose).map_err(err)?;
+            kind_ok(&at, &o.kind).map_err(err)?;
+            match &o.control {
+                Control::Fixed => {}
+                Control::Controllable {
+                    height,
+                    headrest_deg,
+                } => {
+                    let ObjectKind::Bed {
+                        height: h,
+                        headrest_deg: a,
+                    } = o.kind
+                    else {
+                        return Err(err(format!(
+                            "{at}: control = Controllable, but a {} has no controllable DoF \
+                             (only a Bed has: height, headrest_deg)",
+                            o.kind.kind_name()
+                        )));
+                    };
+                    if *height == DofBounds::Fixed && *headrest_deg == DofBounds::Fixed {
+                        return Err(err(format!(
+                            "{at}: control = Controllable with every DoF Fixed; write `control: Fixed`"
+                        )));
+                    }
+                    bounds_ok(
+                        &format!("{at}: control.height"),
+                        height,
+                        [0.0, BED_HEIGHT_MAX],
+                        h,
+                    )
+                    .map_err(err)?;
+                    bounds_ok(
+                        &format!("{at}: control.headrest_deg"),
+                        headrest_deg,
+                        [0.0, BED_HEADREST_MAX_DEG],
+                        a,
+                    )
+                    .map_err(err)?;
+                }
+                Control::Uncontrollable { poses } => {
+                    if poses.is_empty() {
+                        return Err(err(format!(
+                            "{at}: control = Uncontrollable needs at least one alternative in `poses`"
+                        )));
+                    }
+                    for (k, p) in poses.iter().enumerate() {
+                        floor_pose_ok(&format!("{at}: control.poses[{k}]"), p).map_err(err)?;
+                    }
+                }
+            }
+        }
+
+        let p = &self.person;
+        match self.objects.iter().position(|o| o.name == p.on) {
+            None => {
+                return Err(err(format!(
+                    "person.on = \"{}\": no object has that name (objects: {})",
+                    p.on,
+                    names.join(", ")
+                )));
+            }
+            Some(i) => {
+                let o = &self.objects[i];
+                if !matches!(
+                    o.kind,
+                    ObjectKind::Bed { .. } | ObjectKind::Wheelchair { .. }
+                ) {
+                    return Err(err(format!(
+                        "person.on = \"{}\": objects[{i}] is a {}; the person lies on a Bed or sits in a Wheelchair",
+                        p.on,
+                        o.kind.kind_name()
+                    )));
+                }
+                if matches!(o.control, Control::Uncontrollable { .. }) {
+                    return Err(err(format!(
+                        "person.on = \"{}\": the person's support cannot be Uncontrollable \
+                         (use person.offset_x / offset_y for an uncertain position)",
+                        p.on
+                    )));
+                }
+            }
+        }
+        range_ok("person.offset_x", p.offset_x, false).map_err(err)?;
+        range_ok("person.offset_y", p.offset_y, false).map_err(err)?;
+        for (field, r) in [
+            ("person.offset_x", p.offset_x),
+            ("person.offset_y", p.offset_y),
+        ] {
+            if r[0] < -0.5 || r[1] > 0.5 {
+                return Err(err(format!(
+                    "{field} = ({}, {}) m: offsets beyond ±0.5 m would put the person off the support",
+                    r[0], r[1]
+                )));
+            }
+        }
+        range_ok("person.neck_yaw_deg", p.neck_yaw_deg, false).map_err(err)?;
+        if p.neck_yaw_deg[0] < -90.0 || p.neck_yaw_deg[1] > 90.0 {
+            return Err(err(format!(
+                "person.neck_yaw_deg = ({}, {}) is outside -90…90",
+                p.neck_yaw_deg[0], p.neck_yaw_deg[1]
+            )));
+        }
+        if self.free_neck_yaw.is_empty() {
+            return Err(err(
+                "free_neck_yaw_deg is empty; list at least one sample (e.g. [0.0])".to_string(),
+            ));
+        }
+        let [lo, hi] = p.neck_yaw_range();
+        for (k, &b) in self.free_neck_yaw.iter().enumerate() {
+            if !b.is_finite() || b < lo - 1e-9 || b > hi + 1e-9 {
+                return Err(err(format!(
+                    "free_neck_yaw_deg[{k}] = {} is outside person.neck_yaw_deg {}…{}",
+                    b.to_degrees(),
+                    p.neck_yaw_deg[0],
+                    p.neck_yaw_deg[1]
+                )));
+            }
+        }
+
+        let r = &self.robot;
+        if let Some(u) = &r.urdf
+            && u.trim().is_empty()
+        {
+            return Err(err(
+                "robot.urdf is an empty path (use None for the shipped PR2)".to_string(),
+            ));
+        }
+        range_ok("robot.base_x", r.base_x, false).map_err(err)?;
+        range_ok("robot.base_y", r.base_y, false).map_err(err)?;
+        range_ok("robot.torso", r.torso, false).map_err(err)?;
+        if r.torso[0] < 0.0 {
+            return Err(err(format!(
+                "robot.torso = ({}, {}): the torso lift cannot be negative",
+                r.torso[0], r.torso[1]
+            )));
+        }
+        if r.urdf.is_none() && r.torso[1] > PR2_TORSO_RANGE[1] + 1e-12 {
+            return Err(err(format!(
+                "robot.torso = ({}, {}) is outside the PR2's torso range {}…{} m",
+                r.torso[0], r.torso[1], PR2_TORSO_RANGE[0], PR2_TORSO_RANGE[1]
+            )));
+        }
+        Ok(())
+    }
+}
+
+/// A finite `[min, max]` with min ≤ max (min < max when `strict`).
+fn range_ok(field: &str, r: [f64; 2], strict: bool) -> Result<(), String> {
+    if !(r[0].is_finite() && r[1].is_finite()) {
+        return Err(format!(
+            "{field} = ({}, {}) must be finite numbers",
+            r[0], r[1]
+        ));
+    }
+    if r[0] > r[1] || (strict && r[0] == r[1]) {
+        return Err(format!(
+            "{field} = ({}, {}): the minimum must be {} the maximum",
+            r[0],
+            r[1],
+            if strict { "below" } else { "at most" }
+        ));
+    }
+    Ok(())
+}
+
+fn floor_pose_ok(at: &str, p: &FloorPose) -> Result<(), String> {
+    for (name, v) in [("x", p.x), ("y", p.y), ("yaw_deg", p.yaw_deg)] {
+        if !v.is_finite() {
+            return Err(format!("{at}.{name} = {v} must be a finite number"));
+        }
+    }
+    if p.x.abs() > 1000.0 || p.y.abs() > 1000.0 {
+        return Err(format!("{at} = ({}, {}) is more than 1 km away", p.x, p.y));
+    }
+    Ok(())
+}
+
+fn positive(at: &str, field: &str, v: f64) -> Result<(), String> {
+    if !v.is_finite() {
+        return Err(format!("{at}: {field} = {v} must be a finite number"));
+    }
+    if v <= 0.0 {
+        return Err(format!("{at}: {field} = {v} must be greater than 0"));
+    }
+    if v > 100.0 {
+        return Err(format!("{at}: {field} = {v} m is implausibly large"));
+    }
+    Ok(())
+}
+
+fn kind_ok(at: &str, kind: &ObjectKind) -> Result<(), String> {
+    let size3 = |s: &[f64; 3]| -> Result<(), String> {
+        for (k, v) in s.iter().enumerate() {
+            positive(at, &format!("size[{k}]"), *v)?;
+        }
+        Ok(())
+    };
+    match kind {
+        ObjectKind::Wall {
+            length,
+            height,
+            thickness,
+        } => {
+            positive(at, "length", *length)?;
+            positive(at, "height", *height)?;
+            positive(at, "thickness", *thickness)
+        }
+        ObjectKind::Box { size }
+        | ObjectKind::Nightstand { size }
+        | ObjectKind::Dresser { size } => size3(size),
+        ObjectKind::Table { size } => {
+            size3(size)?;
+            if size[2] < furniture::TABLE_TOP_THICKNESS + 0.01 {
+                return Err(format!(
+                    "{at}: size[2] = {} (the table's height) must exceed its top's thickness {} m",
+                    size[2],
+                    furniture::TABLE_TOP_THICKNESS
+                ));
+            }
+            Ok(())
+        }
+        ObjectKind::Bed {
+            height,
+            headrest_deg,
+        } => {
+            in_range(at, "height", *height, [0.0, BED_HEIGHT_MAX])?;
+            in_range(
+                at,
+                "headrest_deg",
+                *headrest_deg,
+                [0.0, BED_HEADREST_MAX_DEG],
+            )
+        }
+        ObjectKind::Wheelchair { .. } => Ok(()),
+    }
+}
+
+fn in_range(at: &str, field: &str, v: f64, r: [f64; 2]) -> Result<(), String> {
+    if !v.is_finite() {
+        return Err(format!("{at}: {field} = {v} must be a finite number"));
+    }
+    if v < r[0] || v > r[1] {
+        return Err(format!("{at}: {field} = {v} is outside {}…{}", r[0], r[1]));
+    }
+    Ok(())
+}
+
+/// User bounds must lie inside the physical range and contain the kind's (starting) value.
+fn bounds_ok(at: &str, b: &DofBounds, full: [f64; 2], value: f64) -> Result<(), String> {
+    let DofBounds::Range(lo, hi) = *b else {
+        return Ok(());
+    };
+    range_ok(at, [lo, hi], false)?;
+    if lo < full[0] || hi > full[1] {
+        return Err(format!(
+            "{at} = Range({lo}, {hi}) is outside the physical range {}…{}",
+            full[0], full[1]
+        ));
+    }
+    if value < lo || value > hi {
+        return Err(format!(
+            "{at} = Range({lo}, {hi}) does not contain the starting value {value} given in kind"
+        ));
+    }
+    Ok(())
+}
+
+/// Radians in memory, degrees in the file, without drift: a value read from the file is
+/// written back as the same decimal, so load → save → load is exact.
+mod degrees_vec {
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    pub fn serialize<S: Serializer>(v: &[f64], s: S) -> Result<S::Ok, S::Error> {
+        v.iter()
+            .map(|&r| exact_degrees(r))
+            .collect::<Vec<_>>()
+            .serialize(s)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
+        let deg = Vec::<f64>::deserialize(d)?;
+        Ok(deg.into_iter().map(f64::to_radians).collect())
+    }
+
+    /// The shortest decimal (in degrees) whose conversion to radians gives back `rad` exactly.
+    pub fn exact_degrees(rad: f64) -> f64 {
+        let d = rad.to_degrees();
+        if !d.is_finite() {
+            return d;
+        }
+        for digits in 1..=17 {
+            if let Ok(c) = format!("{d:.*e}", digits - 1).parse::<f64>()
+                && c.to_radians() == rad
+            {
+                return c;
+            }
+        }
+        // Nearby floats (the conversion is off by at most a few ulps).
+        let mut up = d;
+        let mut down = d;
+        for _ in 0..8 {
+            up = up.next_up();
+            down = down.next_down();
+            if up.to_radians() == rad {
+                return up;
+            }
+            if down.to_radians() == rad {
+                return down;
+            }
+        }
+        d
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::degrees_vec::exact_degrees;
+
+    #[test]
+    fn degrees_round_trip_exactly() {
+        for d in [
+            0.0,
+            45.0,
+            -45.0,
+            30.0,
+            12.345,
+            0.1,
+            89.999,
+            -7.25e-3,
+            1.0 / 3.0,
+        ] {
+            let r = f64::to_radians(d);
+            let back = exact_degrees(r);
+            assert_eq!(back.to_radians(), r, "{d}");
+        }
+        assert_eq!(exact_degrees(45f64.to_radians()), 45.0);
+    }
+}
