@@ -45,12 +45,15 @@ pub struct BenchArgs {
     pub what: BenchKind,
     #[command(flatten)]
     pub robot: robot_cmds::RobotSelect,
+    #[command(flatten)]
+    pub render: render_cmds::BenchRenderArgs,
 }
 
 #[derive(clap::ValueEnum, Clone, Copy, Debug)]
 pub enum BenchKind {
     Ik,
     Collision,
+    Render,
 }
 
 /// Entry point: parses arguments, runs the command, returns the process exit code.
@@ -64,6 +67,7 @@ pub fn main() -> i32 {
         Some(Command::Bench(b)) => match b.what {
             BenchKind::Ik => robot_cmds::bench_ik(&b.robot),
             BenchKind::Collision => world_cmds::bench_collision(),
+            BenchKind::Render => render_cmds::bench_render(&b.render),
         },
     };
     match result {

@@ -1,1 +1,211 @@
-//! (in progress)
+//! wgpu drawing of a plain draw list, on screen or offscreen to an image.
+//!
+//! The renderer knows nothing about tasks, scores or the app: callers hand it a [`DrawList`]
+//! (placed primitive shapes with colours, arrows, an optional floor heatmap) and a [`Camera`].
+//! [`Renderer`] owns the pipelines and GPU buffers and can draw into any render pass with a
+//! Depth32Float attachment; [`OffscreenRenderer`] adds a device of its own (lavapipe on a
+//! machine without a GPU), an MSAA target and a read-back to an [`image::RgbaImage`].
+//!
+//! Colours in a draw list are sRGB with straight alpha; alpha < 1 marks a translucent item
+//! (a "ghost"), drawn after the opaque ones, depth-tested without writing depth, back to front.
+
+mod camera;
+pub mod colormap;
+pub mod demo;
+pub mod golden;
+mod mesh;
+mod offscreen;
+pub mod overlay;
+mod renderer;
+
+pub use camera::{Bounds, Camera, CameraPreset, OrbitCamera};
+pub use offscreen::{OFFSCREEN_FORMAT, OFFSCREEN_SAMPLES, OffscreenRenderer, RenderTarget};
+pub use renderer::{DEPTH_FORMAT, Renderer};
+
+use crate::geometry::{PlacedShape, Shape};
+use glam::DVec3;
+
+/// Everything one frame shows, in world coordinates (metres, floor at z = 0, z up).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct DrawList {
+    pub items: Vec<DrawItem>,
+    pub arrows: Vec<Arrow>,
+    pub floor_heatmap: Option<FloorHeatmap>,
+}
+
+/// One primitive solid with an sRGB colour; `color[3] < 1` draws it as a translucent ghost.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DrawItem {
+    pub shape: PlacedShape,
+    pub color: [f32; 4],
+}
+
+/// An arrow (shaft and cone) from `from` to `to`, e.g. a goal pose's approach direction.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Arrow {
+    pub from: DVec3,
+    pub to: DVec3,
+    pub color: [f32; 4],
+}
+
+/// A grid of scores drawn on the floor: cell (i, j) covers
+/// `x[0] + i·dx .. x[0] + (i+1)·dx` × `y[0] + j·dy ..`, value `values[j·nx + i]`.
+/// NaN cells are left transparent. Colours: viridis from `vmin` to `vmax`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FloorHeatmap {
+    pub x: [f64; 2],
+    pub y: [f64; 2],
+    pub nx: usize,
+    pub ny: usize,
+    pub values: Vec<f64>,
+    pub vmin: f64,
+    pub vmax: f64,
+    pub label: String,
+}
+
+impl FloorHeatmap {
+    /// Checks sizes, ranges and finiteness; the renderer refuses a heatmap that fails this.
+    pub fn validate(&self) -> Result<(), RenderError> {
+        let bad = |m: String| Err(RenderError::InvalidDrawList(format!("heatmap: {m}")));
+        if self.nx == 0 || self.ny == 0 {
+            return bad(format!(
+                "nx and ny must be positive (got {}×{})",
+                self.nx, self.ny
+            ));
+        }
+        if self.values.len() != self.nx * self.ny {
+            return bad(format!(
+                "{} values for a {}×{} grid (expected {})",
+                self.values.len(),
+                self.nx,
+                self.ny,
+                self.nx * self.ny
+            ));
+        }
+        let range_ok = |r: [f64; 2]| r[0].is_finite() && r[1].is_finite() && r[1] > r[0];
+        if !range_ok(self.x) || !range_ok(self.y) {
+            return bad(format!(
+                "x {:?} and y {:?} must be finite with min < max",
+                self.x, self.y
+            ));
+        }
+        if !self.vmin.is_finite() || !self.vmax.is_finite() || self.vmax < self.vmin {
+            return bad(format!(
+                "vmin {} and vmax {} must be finite with vmin <= vmax",
+                self.vmin, self.vmax
+            ));
+        }
+        if self.values.iter().any(|v| v.is_infinite()) {
+            return bad("values must be finite or NaN (no data)".into());
+        }
+        Ok(())
+    }
+
+    /// The value mapped to [0, 1] for the colour map (NaN stays NaN).
+    pub fn normalized(&self, v: f64) -> f64 {
+        let span = self.vmax - self.vmin;
+        if span <= 0.0 {
+            return if v.is_nan() { f64::NAN } else { 0.5 };
+        }
+        ((v - self.vmin) / span).clamp(0.0, 1.0)
+    }
+}
+
+impl DrawList {
+    /// Appends one item.
+    pub fn push(&mut self, shape: PlacedShape, color: [f32; 4]) {
+        self.items.push(DrawItem { shape, color });
+    }
+
+    /// Axis-aligned bounds of every item, arrow and the heatmap; `None` for an empty list.
+    pub fn bounds(&self) -> Option<Bounds> {
+        let mut b = Bounds::EMPTY;
+        for item in &self.items {
+            b.include_shape(&item.shape);
+        }
+        for a in &self.arrows {
+            b.include_point(a.from);
+            b.include_point(a.to);
+        }
+        if let Some(h) = &self.floor_heatmap {
+            b.include_point(DVec3::new(h.x[0], h.y[0], 0.0));
+            b.include_point(DVec3::new(h.x[1], h.y[1], 0.0));
+        }
+        b.is_valid().then_some(b)
+    }
+
+    /// Rejects non-finite poses, invalid shapes and colours outside [0, 1], naming the item.
+    pub fn validate(&self) -> Result<(), RenderError> {
+        let color_ok = |c: &[f32; 4]| c.iter().all(|v| v.is_finite() && (0.0..=1.0).contains(v));
+        for (i, item) in self.items.iter().enumerate() {
+            if !item.shape.pose.is_finite() || !item.shape.shape.is_valid() {
+                return Err(RenderError::InvalidDrawList(format!(
+                    "item {i}: invalid pose or shape {:?}",
+                    item.shape
+                )));
+            }
+            if !color_ok(&item.color) {
+                return Err(RenderError::InvalidDrawList(format!(
+                    "item {i}: colour {:?} outside [0, 1]",
+                    item.color
+                )));
+            }
+        }
+        for (i, a) in self.arrows.iter().enumerate() {
+            if !a.from.is_finite() || !a.to.is_finite() || !color_ok(&a.color) {
+                return Err(RenderError::InvalidDrawList(format!(
+                    "arrow {i}: non-finite end points or bad colour {a:?}"
+                )));
+            }
+        }
+        if let Some(h) = &self.floor_heatmap {
+            h.validate()?;
+        }
+        Ok(())
+    }
+}
+
+/// Errors of the render layer.
+#[derive(Debug, thiserror::Error)]
+pub enum RenderError {
+    /// No graphics adapter at all (no GPU driver and no software Vulkan).
+    #[error(
+        "no graphics adapter found ({0}). For headless rendering without a GPU install Mesa's \
+software Vulkan driver (lavapipe): `apt-get install mesa-vulkan-drivers libvulkan1` on Debian/Ubuntu \
+(scripts/setup.sh does this)"
+    )]
+    NoAdapter(String),
+    #[error("could not create the graphics device on {adapter}: {message}")]
+    Device { adapter: String, message: String },
+    #[error("invalid image size {width}×{height} (each side must be 1..={max})")]
+    InvalidSize { width: u32, height: u32, max: u32 },
+    #[error("invalid draw list: {0}")]
+    InvalidDrawList(String),
+    #[error("GPU error: {0}")]
+    Gpu(String),
+}
+
+/// sRGB-encoded component → linear light.
+pub(crate) fn srgb_to_linear(c: f32) -> f32 {
+    if c <= 0.04045 {
+        c / 12.92
+    } else {
+        ((c + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+/// Half extents of the local axis-aligned box of a shape (for bounds).
+pub(crate) fn local_half_extents(shape: &Shape) -> DVec3 {
+    match *shape {
+        Shape::Cuboid { half_extents } => half_extents,
+        Shape::Sphere { radius } => DVec3::splat(radius),
+        Shape::Cylinder {
+            radius,
+            half_height,
+        } => DVec3::new(radius, radius, half_height),
+        Shape::Capsule {
+            radius,
+            half_height,
+        } => DVec3::new(radius, radius, half_height + radius),
+    }
+}
