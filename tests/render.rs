@@ -373,3 +373,39 @@ fn demo_room_renders() {
     let c = img.get_pixel(2, 2).0;
     assert!(c[0] > 200, "background {c:?}");
 }
+
+#[test]
+fn pr2_renders_solid_and_ghost() {
+    use toc_studio::render::scene::{RobotStyle, add_robot};
+    let Some(mut r) = renderer() else { return };
+    let model = toc_studio::robot::RobotModel::pr2().unwrap();
+    let q = model.default_q();
+    let mut poses = Vec::new();
+    let mut list = DrawList::default();
+    add_robot(
+        &mut list,
+        &model,
+        &q,
+        &Pose::IDENTITY,
+        RobotStyle::Solid,
+        &mut poses,
+    );
+    add_robot(
+        &mut list,
+        &model,
+        &q,
+        &Pose::planar(1.2, 0.6, 0.0, 1.0),
+        RobotStyle::GHOST,
+        &mut poses,
+    );
+    let b = list.bounds().unwrap();
+    let cam = CameraPreset::Iso.camera(&b, 4.0 / 3.0, None);
+    let img = r.render(&list, &cam, 640, 480).unwrap();
+    save_for_inspection("pr2_iso", &img);
+    let c = px(
+        &img,
+        cam.project(DVec3::new(0.0, 0.0, 0.2), 640, 480, &b)
+            .unwrap(),
+    );
+    assert!(c[0] < 235, "base pixel {c:?} looks like background");
+}

@@ -7,7 +7,9 @@
 //! machine without a GPU), an MSAA target and a read-back to an [`image::RgbaImage`].
 //!
 //! Colours in a draw list are sRGB with straight alpha; alpha < 1 marks a translucent item
-//! (a "ghost"), drawn after the opaque ones, depth-tested without writing depth, back to front.
+//! (a "ghost"), drawn after the opaque ones and depth-tested against them, back to front.
+//! Among translucent items only the nearest surface of each pixel is blended (a depth
+//! pre-pass), so a ghost robot reads as one body rather than a stack of overlapping links.
 
 mod camera;
 pub mod colormap;
@@ -17,6 +19,7 @@ mod mesh;
 mod offscreen;
 pub mod overlay;
 mod renderer;
+pub mod scene;
 
 pub use camera::{Bounds, Camera, CameraPreset, OrbitCamera};
 pub use offscreen::{OFFSCREEN_FORMAT, OFFSCREEN_SAMPLES, OffscreenRenderer, RenderTarget};
@@ -31,6 +34,15 @@ pub struct DrawList {
     pub items: Vec<DrawItem>,
     pub arrows: Vec<Arrow>,
     pub floor_heatmap: Option<FloorHeatmap>,
+    /// The floor to draw (e.g. a scene's room); `None`: the items' footprint plus a margin.
+    pub floor: Option<FloorRect>,
+}
+
+/// A rectangle of floor at z = 0.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FloorRect {
+    pub x: [f64; 2],
+    pub y: [f64; 2],
 }
 
 /// One primitive solid with an sRGB colour; `color[3] < 1` draws it as a translucent ghost.
@@ -134,6 +146,16 @@ impl DrawList {
         b.is_valid().then_some(b)
     }
 
+    /// [`DrawList::bounds`] plus the floor rectangle, if any.
+    pub fn bounds_with_floor(&self) -> Option<Bounds> {
+        let mut b = self.bounds().unwrap_or(Bounds::EMPTY);
+        if let Some(f) = &self.floor {
+            b.include_point(DVec3::new(f.x[0], f.y[0], 0.0));
+            b.include_point(DVec3::new(f.x[1], f.y[1], 0.0));
+        }
+        b.is_valid().then_some(b)
+    }
+
     /// Rejects non-finite poses, invalid shapes and colours outside [0, 1], naming the item.
     pub fn validate(&self) -> Result<(), RenderError> {
         let color_ok = |c: &[f32; 4]| c.iter().all(|v| v.is_finite() && (0.0..=1.0).contains(v));
@@ -160,6 +182,15 @@ impl DrawList {
         }
         if let Some(h) = &self.floor_heatmap {
             h.validate()?;
+        }
+        if let Some(f) = &self.floor {
+            let ok = |r: [f64; 2]| r[0].is_finite() && r[1].is_finite() && r[1] > r[0];
+            if !ok(f.x) || !ok(f.y) {
+                return Err(RenderError::InvalidDrawList(format!(
+                    "floor x {:?}, y {:?} must be finite with min < max",
+                    f.x, f.y
+                )));
+            }
         }
         Ok(())
     }

@@ -95,6 +95,7 @@ struct Pipelines {
     floor: wgpu::RenderPipeline,
     opaque: wgpu::RenderPipeline,
     translucent: wgpu::RenderPipeline,
+    translucent_depth: wgpu::RenderPipeline,
     heatmap: wgpu::RenderPipeline,
     shadow: wgpu::RenderPipeline,
 }
@@ -369,12 +370,15 @@ impl Renderer {
             DVec3::new(1.0, 1.0, 1.0),
         ));
         let m = style::FLOOR_MARGIN;
-        let floor_rect = [
-            content.min.x - m,
-            content.min.y - m,
-            content.max.x + m,
-            content.max.y + m,
-        ];
+        let floor_rect = match &list.floor {
+            Some(f) => [f.x[0], f.y[0], f.x[1], f.y[1]],
+            None => [
+                content.min.x - m,
+                content.min.y - m,
+                content.max.x + m,
+                content.max.y + m,
+            ],
+        };
         let mut scene = content;
         scene.include_point(DVec3::new(floor_rect[0], floor_rect[1], 0.0));
         scene.include_point(DVec3::new(floor_rect[2], floor_rect[3], 0.0));
@@ -476,9 +480,18 @@ impl Renderer {
             pass.set_bind_group(1, &self.heat_bind_group, &[]);
             pass.draw(0..6, 0..1);
         }
-        pass.set_pipeline(&self.pipelines.translucent);
-        for b in &self.translucent {
-            self.draw_batch(pass, b);
+        // Translucent items: a depth-only pass first, so each pixel blends only the nearest
+        // translucent surface — a ghost robot reads as one translucent body instead of a
+        // stack of overlapping links — then colour, back to front, without writing depth.
+        if !self.translucent.is_empty() {
+            pass.set_pipeline(&self.pipelines.translucent_depth);
+            for b in &self.translucent {
+                self.draw_batch(pass, b);
+            }
+            pass.set_pipeline(&self.pipelines.translucent);
+            for b in &self.translucent {
+                self.draw_batch(pass, b);
+            }
         }
     }
 
@@ -843,8 +856,23 @@ fn build_pipelines(
         "fs_translucent",
         &mesh_buffers,
         culled,
-        depth(false, Less),
+        depth(false, LessEqual),
         &blend_t,
+    );
+    let no_color = [Some(wgpu::ColorTargetState {
+        format,
+        blend: None,
+        write_mask: wgpu::ColorWrites::empty(),
+    })];
+    let translucent_depth = make(
+        "translucent depth pre-pass",
+        main_pl,
+        "vs_mesh",
+        "fs_translucent",
+        &mesh_buffers,
+        culled,
+        depth(true, Less),
+        &no_color,
     );
     let heatmap = make(
         "heatmap",
@@ -887,6 +915,7 @@ fn build_pipelines(
         floor,
         opaque,
         translucent,
+        translucent_depth,
         heatmap,
         shadow,
     }
