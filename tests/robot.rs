@@ -9,6 +9,36 @@ use toc_studio::robot::{
     RobotModel, pose_distance, wrap_angle,
 };
 
+/// Counts heap allocations made by the current thread (to show the IK hot path makes none).
+struct CountingAlloc;
+
+thread_local! {
+    static ALLOCATIONS: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
+}
+
+// SAFETY: forwards to the system allocator; the counter is a const-initialised thread-local
+// without a destructor, so touching it never allocates.
+unsafe impl std::alloc::GlobalAlloc for CountingAlloc {
+    unsafe fn alloc(&self, layout: std::alloc::Layout) -> *mut u8 {
+        let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
+        unsafe { std::alloc::System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: std::alloc::Layout) {
+        unsafe { std::alloc::System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: std::alloc::Layout, size: usize) -> *mut u8 {
+        let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
+        unsafe { std::alloc::System.realloc(ptr, layout, size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: CountingAlloc = CountingAlloc;
+
+fn allocations() -> usize {
+    ALLOCATIONS.with(|c| c.get())
+}
+
 fn pr2() -> RobotModel {
     RobotModel::pr2().expect("the shipped PR2 loads")
 }
@@ -211,4 +241,551 @@ fn wrap_angle_is_half_open() {
     assert!((wrap_angle(3.0 * pi + 0.5) - (-pi + 0.5)).abs() < 1e-12);
     let _ = DEFAULT_IK_STEP;
     let _ = NumericIk::new;
+}
+
+fn chain_q(torso: f64, q: &[f64; 7]) -> Vec<f64> {
+    let mut v = vec![torso];
+    v.extend_from_slice(q);
+    v
+}
+
+fn in_limits(ik: &Pr2ArmIk, q: &[f64; 7]) -> bool {
+    let lim = ik.limits();
+    let cont = ik.is_continuous();
+    (0..7).all(|i| {
+        let pi = std::f64::consts::PI;
+        if cont[i] {
+            q[i] > -pi && q[i] <= pi
+        } else {
+            q[i] >= lim[i].0 && q[i] <= lim[i].1
+        }
+    })
+}
+
+fn same_config(ik: &Pr2ArmIk, a: &[f64; 7], b: &[f64; 7], tol: f64) -> bool {
+    let cont = ik.is_continuous();
+    (0..7).all(|i| {
+        let d = a[i] - b[i];
+        (if cont[i] { wrap_angle(d) } else { d }).abs() < tol
+    })
+}
+
+#[test]
+fn analytic_ik_round_trip_10k() {
+    let m = pr2();
+    let ik = Pr2ArmIk::new(&m, ArmSide::Left).unwrap();
+    let chain = m.chain("base_link", "l_gripper_tool_frame").unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(2024);
+    let mut sols = Vec::new();
+    let mut fixed = Vec::new();
+    let (mut found, mut family_found, mut total_solutions) = (0, 0, 0);
+    let (mut worst_p, mut worst_r) = (0.0_f64, 0.0_f64);
+    let n = 10_000;
+    for _ in 0..n {
+        let q = random_arm(&mut rng, &ik);
+        let torso = rng.random_range(0.0..=0.33);
+        let target = chain.fk(&m, &chain_q(torso, &q));
+        ik.solve(&target, torso, DEFAULT_IK_STEP, &mut sols);
+        if !sols.is_empty() {
+            found += 1;
+        }
+        total_solutions += sols.len();
+        for s in &sols {
+            assert!(in_limits(&ik, s), "{s:?}");
+            let (dp, dr) = pose_distance(&chain.fk(&m, &chain_q(torso, s)), &target);
+            worst_p = worst_p.max(dp);
+            worst_r = worst_r.max(dr);
+        }
+        // No two returned solutions are near-duplicates.
+        for i in 0..sols.len() {
+            for j in i + 1..sols.len() {
+                assert!(!same_config(&ik, &sols[i], &sols[j], 1e-8));
+            }
+        }
+        // With the pan at the original value, the original configuration is among the answers.
+        ik.solve_with_free(&target, torso, q[0], &mut fixed);
+        if fixed.iter().any(|s| same_config(&ik, s, &q, 1e-6)) {
+            family_found += 1;
+        }
+        for s in &fixed {
+            let (dp, dr) = pose_distance(&chain.fk(&m, &chain_q(torso, s)), &target);
+            worst_p = worst_p.max(dp);
+            worst_r = worst_r.max(dr);
+        }
+    }
+    eprintln!(
+        "round trip: found {found}/{n}, original recovered {family_found}/{n}, mean {:.1} solutions, worst {worst_p:.2e} m {worst_r:.2e} rad",
+        total_solutions as f64 / n as f64
+    );
+    assert!(worst_p < 1e-9 && worst_r < 1e-9, "{worst_p} {worst_r}");
+    assert!(found as f64 >= 0.99 * n as f64, "found {found}/{n}");
+    assert!(
+        family_found as f64 >= 0.999 * n as f64,
+        "recovered {family_found}/{n}"
+    );
+}
+
+#[test]
+fn analytic_ik_samples_the_pan_on_the_grid() {
+    let m = pr2();
+    let ik = Pr2ArmIk::new(&m, ArmSide::Left).unwrap();
+    let q = [0.4, 0.3, 1.2, -1.1, 0.7, -0.9, 0.3];
+    let target = ik.fk(&q, 0.15);
+    let mut coarse = Vec::new();
+    let mut fine = Vec::new();
+    ik.solve(&target, 0.15, 0.1, &mut coarse);
+    ik.solve(&target, 0.15, 0.01, &mut fine);
+    assert!(
+        fine.len() > 5 * coarse.len() && !coarse.is_empty(),
+        "{} {}",
+        fine.len(),
+        coarse.len()
+    );
+    let lo = ik.limits()[0].0;
+    // Interior samples lie on lo + k·step; the two ends of each feasible interval are extra.
+    let off_grid = fine
+        .iter()
+        .filter(|s| {
+            let k = (s[0] - lo) / 0.01;
+            (k - k.round()).abs() > 1e-6
+        })
+        .count();
+    assert!(off_grid <= 4 * 4, "{off_grid}");
+    // The family closest to the original pan contains a configuration close to q.
+    let near = fine.iter().any(|s| same_config(&ik, s, &q, 0.05));
+    assert!(near);
+    // Unreachable target: far away, no solutions.
+    let far = Pose::from_translation(DVec3::new(3.0, 0.0, 1.0));
+    assert_eq!(ik.solve(&far, 0.1, DEFAULT_IK_STEP, &mut fine), 0);
+    assert!(fine.is_empty());
+    // Invalid inputs give nothing rather than garbage.
+    assert_eq!(ik.solve(&target, 0.15, 0.0, &mut fine), 0);
+    assert_eq!(ik.solve(&target, 0.15, f64::NAN, &mut fine), 0);
+    assert_eq!(ik.solve(&target, 0.5, DEFAULT_IK_STEP, &mut fine), 0);
+}
+
+#[test]
+fn right_arm_ik_round_trip() {
+    let m = pr2();
+    let ik = Pr2ArmIk::new(&m, ArmSide::Right).unwrap();
+    let chain = m.chain("base_link", "r_gripper_tool_frame").unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(99);
+    let mut sols = Vec::new();
+    let mut found = 0;
+    for _ in 0..500 {
+        let q = random_arm(&mut rng, &ik);
+        let target = chain.fk(&m, &chain_q(0.1, &q));
+        ik.solve(&target, 0.1, DEFAULT_IK_STEP, &mut sols);
+        found += usize::from(!sols.is_empty());
+        for s in &sols {
+            let (dp, dr) = pose_distance(&chain.fk(&m, &chain_q(0.1, s)), &target);
+            assert!(dp < 1e-9 && dr < 1e-9);
+        }
+    }
+    assert!(found >= 495, "{found}");
+}
+
+#[test]
+fn jacobians_match_finite_differences() {
+    let m = pr2();
+    let ik = Pr2ArmIk::new(&m, ArmSide::Left).unwrap();
+    let chain = m.chain("base_link", "l_gripper_tool_frame").unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let h = 1e-6;
+    let mut cols = vec![[0.0; 6]; chain.dof()];
+    for _ in 0..50 {
+        let q = random_arm(&mut rng, &ik);
+        let torso = rng.random_range(0.0..=0.33);
+        let qc = chain_q(torso, &q);
+        chain.jacobian(&m, &qc, &mut cols);
+        let ja = ik.jacobian(&q, torso);
+        for k in 0..chain.dof() {
+            let (mut qp, mut qm) = (qc.clone(), qc.clone());
+            qp[k] += h;
+            qm[k] -= h;
+            let (tp, tm) = (chain.fk(&m, &qp), chain.fk(&m, &qm));
+            let v = (tp.translation - tm.translation) / (2.0 * h);
+            // Angular velocity: log(Rp Rmᵀ) / 2h in the base frame.
+            let d = tp.rotation * tm.rotation.conjugate();
+            let (axis, angle) = d.to_axis_angle();
+            let w = axis * angle / (2.0 * h);
+            let fd = [v.x, v.y, v.z, w.x, w.y, w.z];
+            for r in 0..6 {
+                assert!(
+                    (cols[k][r] - fd[r]).abs() < 1e-6,
+                    "chain col {k} row {r}: {} vs {}",
+                    cols[k][r],
+                    fd[r]
+                );
+                if k >= 1 {
+                    assert!(
+                        (ja[r][k - 1] - fd[r]).abs() < 1e-6,
+                        "arm col {} row {r}",
+                        k - 1
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn bad_urdfs_give_clear_errors() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/bad_urdf");
+    // (file, substrings the message must contain besides the file name)
+    let cases: &[(&str, &[&str])] = &[
+        (
+            "missing_parent.urdf",
+            &["joint 'j2' (line 13)", "parent link 'forearm'"],
+        ),
+        ("cycle.urdf", &["cycle", "'a_to_b'", "'b_to_a'"]),
+        (
+            "unknown_joint_type.urdf",
+            &["joint 'shoulder' (line 6)", "unknown joint type 'hinge'"],
+        ),
+        ("nan_origin.urdf", &["joint 'elbow' (line 6)", "not finite"]),
+        (
+            "malformed.urdf",
+            &["malformed XML", "</robot>", "<link> opened at line 5"],
+        ),
+        (
+            "two_roots.urdf",
+            &[
+                "2 root links",
+                "link 'base' (line 4)",
+                "link 'tool' (line 6)",
+            ],
+        ),
+        (
+            "limits_inverted.urdf",
+            &[
+                "joint 'wrist' (line 6)",
+                "lower (1.5) is greater than upper (-1.5)",
+            ],
+        ),
+        (
+            "floating_joint.urdf",
+            &["joint 'free_flyer' (line 6)", "'floating' is not supported"],
+        ),
+        ("missing_limit.urdf", &["joint 'pan' (line 6)", "<limit"]),
+        ("duplicate_link.urdf", &["link 'arm'", "second link"]),
+        ("bad_shape.urdf", &["link 'base' (line 4)", "collision 1"]),
+        ("bad_number.urdf", &["line 9", "joint 'lift'", "<origin>"]),
+    ];
+    let listed: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(listed.len(), cases.len(), "every corpus file has a case");
+    for (file, needles) in cases {
+        let path = dir.join(file);
+        let err = RobotModel::from_urdf_file(&path).expect_err(file);
+        let msg = err.to_string();
+        eprintln!("{msg}");
+        assert!(matches!(err, RobotError::Urdf { .. }), "{file}: {err:?}");
+        assert!(
+            msg.contains(file),
+            "{file}: message does not name the file: {msg}"
+        );
+        for n in *needles {
+            assert!(msg.contains(n), "{file}: expected {n:?} in: {msg}");
+        }
+    }
+    // A missing file names the path.
+    let err = RobotModel::from_urdf_file(&dir.join("nope.urdf")).unwrap_err();
+    assert!(matches!(err, RobotError::Io { .. }) && err.to_string().contains("nope.urdf"));
+}
+
+#[test]
+fn meshes_are_skipped_with_a_warning_naming_the_link() {
+    let text = r#"<robot name="m"><link name="base"><visual><geometry><mesh filename="base.stl"/></geometry></visual>
+        <collision><geometry><sphere radius="0.2"/></geometry></collision></link></robot>"#;
+    let m = RobotModel::from_urdf_str(text, "m.urdf").unwrap();
+    assert_eq!(m.warnings.len(), 1);
+    assert!(
+        m.warnings[0].contains("link 'base'") && m.warnings[0].contains("mesh"),
+        "{:?}",
+        m.warnings
+    );
+    assert!(m.links[0].visuals.is_empty());
+    assert_eq!(m.links[0].collisions.len(), 1);
+}
+
+#[test]
+fn numerical_ik_agrees_with_analytic() {
+    let m = pr2();
+    let ik = Pr2ArmIk::new(&m, ArmSide::Left).unwrap();
+    let chain = m.chain("base_link", "l_gripper_tool_frame").unwrap();
+    let num = NumericIk::new(&m, chain.clone());
+    let mut rng = ChaCha8Rng::seed_from_u64(77);
+    let (mut num_ok, mut both, mut total) = (0, 0, 0);
+    let mut fam = Vec::new();
+    let mut sols = Vec::new();
+    for _ in 0..300 {
+        let q = random_arm(&mut rng, &ik);
+        let torso = rng.random_range(0.0..=0.33);
+        let target = chain.fk(&m, &chain_q(torso, &q));
+        let mut fixed = vec![None; 8];
+        fixed[0] = Some(torso);
+        let found = num.solve(&target, &fixed);
+        total += 1;
+        ik.solve(&target, torso, DEFAULT_IK_STEP, &mut sols);
+        if found.is_empty() {
+            continue;
+        }
+        num_ok += 1;
+        if !sols.is_empty() {
+            both += 1;
+        }
+        for s in &found {
+            assert_eq!(s.len(), 8);
+            assert_eq!(s[0], torso, "the torso stays locked");
+            let (dp, dr) = pose_distance(&chain.fk(&m, s), &target);
+            assert!(dp < 1e-9 && dr < 1e-9, "{dp} {dr}");
+            // Each numerical solution is a member of the analytic family at its own pan.
+            let arm: [f64; 7] = std::array::from_fn(|i| s[i + 1]);
+            assert!(in_limits(&ik, &arm), "{arm:?}");
+            // The descent projects onto the limits, so a solution can sit exactly on one,
+            // where the closed form lands a rounding error outside: skip those.
+            let lim = ik.limits();
+            if (0..7).any(|i| {
+                !ik.is_continuous()[i] && (arm[i] - lim[i].0).min(lim[i].1 - arm[i]) < 1e-8
+            }) {
+                continue;
+            }
+            ik.solve_with_free(&target, torso, arm[0], &mut fam);
+            // (1e-4: near the straight-elbow singularity the two rolls are poorly separated.)
+            assert!(
+                fam.iter().any(|a| same_config(&ik, a, &arm, 1e-4)),
+                "{arm:?} not in {fam:?}"
+            );
+        }
+    }
+    eprintln!("numerical solved {num_ok}/{total}, both {both}");
+    assert!(num_ok as f64 >= 0.95 * total as f64, "{num_ok}/{total}");
+    assert!(both as f64 >= 0.95 * total as f64);
+}
+
+#[test]
+fn numerical_ik_on_another_chain() {
+    // A generic chain with no analytic solver: torso_lift_link → l_wrist_roll_link.
+    let m = pr2();
+    let chain = m.chain("torso_lift_link", "l_wrist_roll_link").unwrap();
+    assert_eq!(chain.dof(), 7);
+    let num = NumericIk::new(&m, chain.clone());
+    let ranges = chain.ranges(&m);
+    let mut rng = ChaCha8Rng::seed_from_u64(8);
+    let mut ok = 0;
+    for _ in 0..40 {
+        let q: Vec<f64> = ranges
+            .iter()
+            .map(|&(lo, hi)| rng.random_range(lo..=hi))
+            .collect();
+        let target = chain.fk(&m, &q);
+        if let Some(s) = num.solve_first(&target, &[]) {
+            let (dp, dr) = pose_distance(&chain.fk(&m, &s), &target);
+            assert!(dp < 1e-9 && dr < 1e-9);
+            ok += 1;
+        }
+    }
+    assert!(ok >= 38, "{ok}/40");
+    // Deterministic: the same call twice gives the same answer.
+    let target = chain.fk(&m, &[0.3; 7]);
+    assert_eq!(num.solve(&target, &[]), num.solve(&target, &[]));
+}
+
+// ---- CLI ----
+
+fn cli(args: &[&str]) -> (bool, String, String) {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_toc-studio"))
+        .args(args)
+        .output()
+        .expect("run toc-studio");
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn json(s: &str) -> serde_json::Value {
+    serde_json::from_str(s.trim()).unwrap_or_else(|e| panic!("{e}: {s}"))
+}
+
+#[test]
+fn cli_fk_and_ik_round_trip() {
+    let (ok, out, err) = cli(&["fk", "--joints", "0,0,0,0,0,0,0", "--torso", "0.1"]);
+    assert!(ok, "{err}");
+    let v = json(&out);
+    let p: Vec<f64> = serde_json::from_value(v["position"].clone()).unwrap();
+    assert!(
+        (p[0] - 0.951).abs() < 1e-12
+            && (p[1] - 0.188).abs() < 1e-12
+            && (p[2] - 0.839675).abs() < 1e-12
+    );
+    let q: Vec<f64> = serde_json::from_value(v["quaternion"].clone()).unwrap();
+    assert_eq!(q, vec![0.0, 0.0, 0.0, 1.0]);
+
+    let joints = "0.3,0.2,1.0,-1.2,0.4,-0.8,0.2";
+    let (ok, out, _) = cli(&["fk", &format!("--joints={joints}"), "--torso", "0.2"]);
+    assert!(ok);
+    let v = json(&out);
+    let p: Vec<f64> = serde_json::from_value(v["position"].clone()).unwrap();
+    let q: Vec<f64> = serde_json::from_value(v["quaternion"].clone()).unwrap();
+    let pose: Vec<String> = p.iter().chain(&q).map(|x| format!("{x}")).collect();
+    let pose = pose.join(",");
+    let (ok, out, err) = cli(&["ik", &format!("--pose={pose}"), "--torso", "0.2"]);
+    assert!(ok, "{err}");
+    let sols: Vec<Vec<f64>> = serde_json::from_value(json(&out)["solutions"].clone()).unwrap();
+    assert!(sols.len() > 3);
+    let m = pr2();
+    let ik = Pr2ArmIk::new(&m, ArmSide::Left).unwrap();
+    let target = Pose::from_array([p[0], p[1], p[2], q[0], q[1], q[2], q[3]]).unwrap();
+    for s in &sols {
+        let s: [f64; 7] = s.as_slice().try_into().unwrap();
+        let (dp, dr) = pose_distance(&ik.fk(&s, 0.2), &target);
+        assert!(dp < 1e-9 && dr < 1e-9);
+    }
+    // A coarser step gives fewer solutions.
+    let (_, out2, _) = cli(&[
+        "ik",
+        &format!("--pose={pose}"),
+        "--torso",
+        "0.2",
+        "--step",
+        "0.2",
+    ]);
+    let coarse: Vec<Vec<f64>> = serde_json::from_value(json(&out2)["solutions"].clone()).unwrap();
+    assert!(!coarse.is_empty() && coarse.len() < sols.len());
+}
+
+#[test]
+fn cli_ik_poses_file_one_line_per_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let good = dir.path().join("poses.jsonl");
+    std::fs::write(
+        &good,
+        "{\"pose\":[0.7,0.3,0.6,0,0,0,1],\"torso\":0.1}\n\n{\"pose\":[3,0,1,0,0,0,1],\"torso\":0.0}\n{\"pose\":[0.951,0.188,0.839675,0,0,0,1],\"torso\":0.1}\n",
+    )
+    .unwrap();
+    let (ok, out, err) = cli(&["ik", "--poses", good.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    let lines: Vec<&str> = out.lines().collect();
+    assert_eq!(lines.len(), 3, "{out}");
+    let n: Vec<usize> = lines
+        .iter()
+        .map(|l| json(l)["solutions"].as_array().unwrap().len())
+        .collect();
+    assert!(n[0] > 0 && n[1] == 0 && n[2] > 0, "{n:?}");
+
+    let bad = dir.path().join("bad.jsonl");
+    std::fs::write(
+        &bad,
+        "{\"pose\":[0.7,0.3,0.6,0,0,0,1],\"torso\":0.1}\n{\"pose\":[1,2,3]}\n",
+    )
+    .unwrap();
+    let (ok, out, err) = cli(&["ik", "--poses", bad.to_str().unwrap()]);
+    assert!(!ok && out.is_empty());
+    assert!(err.contains("bad.jsonl:2"), "{err}");
+    std::fs::write(&bad, "{\"pose\":[0.7,0.3,0.6,0,0,0,1],\"torso\":0.9}\n").unwrap();
+    let (ok, _, err) = cli(&["ik", "--poses", bad.to_str().unwrap()]);
+    assert!(
+        !ok && err.contains("bad.jsonl:1") && err.contains("torso"),
+        "{err}"
+    );
+}
+
+#[test]
+fn cli_errors_and_other_robots() {
+    let (ok, _, err) = cli(&["fk", "--joints", "0,0,0"]);
+    assert!(!ok && err.contains("expected 7 values"), "{err}");
+    let (ok, _, err) = cli(&["ik", "--pose", "1,2,3,0,0,0,0"]);
+    assert!(!ok && err.contains("--pose"), "{err}");
+    let (ok, _, err) = cli(&["ik", "--pose", "0.7,0.3,0.6,0,0,0,1", "--step", "0"]);
+    assert!(!ok && err.contains("--step"), "{err}");
+    let bad = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/bad_urdf/cycle.urdf"
+    );
+    let (ok, _, err) = cli(&["fk", "--urdf", bad, "--joints", "0"]);
+    assert!(
+        !ok && err.contains("cycle.urdf") && err.contains("cycle"),
+        "{err}"
+    );
+
+    // A simple 2-link planar arm through --urdf: numerical solver, no torso.
+    let dir = tempfile::tempdir().unwrap();
+    let urdf = dir.path().join("planar.urdf");
+    std::fs::write(&urdf, PLANAR).unwrap();
+    let u = urdf.to_str().unwrap();
+    let sel = ["--urdf", u, "--base", "base", "--tip", "tool"];
+    let mut args = vec!["fk"];
+    args.extend(sel);
+    args.push("--joints=0.3,-0.6,0.2");
+    let (ok, out, err) = cli(&args);
+    assert!(ok, "{err}");
+    let v = json(&out);
+    let p: Vec<f64> = serde_json::from_value(v["position"].clone()).unwrap();
+    let q: Vec<f64> = serde_json::from_value(v["quaternion"].clone()).unwrap();
+    let pose = p
+        .iter()
+        .chain(&q)
+        .map(|x| x.to_string())
+        .collect::<Vec<_>>()
+        .join(",");
+    let mut args = vec!["ik"];
+    args.extend(sel);
+    let pose_arg = format!("--pose={pose}");
+    args.push(&pose_arg);
+    let (ok, out, err) = cli(&args);
+    assert!(ok, "{err}");
+    let sols: Vec<Vec<f64>> = serde_json::from_value(json(&out)["solutions"].clone()).unwrap();
+    assert!(
+        sols.iter().any(|s| (s[0] - 0.3).abs() < 1e-6
+            && (s[1] + 0.6).abs() < 1e-6
+            && (s[2] - 0.2).abs() < 1e-6),
+        "{sols:?}"
+    );
+    let mut args = vec!["fk"];
+    args.extend(sel);
+    args.extend(["--joints", "0,0,0", "--torso", "0.1"]);
+    let (ok, _, err) = cli(&args);
+    assert!(!ok && err.contains("torso_lift_joint"), "{err}");
+}
+
+const PLANAR: &str = r#"<robot name="planar">
+  <link name="base"/><link name="l1"/><link name="l2"/><link name="tool"/>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>
+    <axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+  <joint name="j2" type="revolute"><parent link="l1"/><child link="l2"/>
+    <origin xyz="0.5 0 0"/><axis xyz="0 0 1"/><limit lower="-2.5" upper="2.5" effort="1" velocity="1"/></joint>
+  <joint name="j3" type="prismatic"><parent link="l2"/><child link="tool"/>
+    <origin xyz="0.4 0 0"/><axis xyz="1 0 0"/><limit lower="0" upper="0.3" effort="1" velocity="1"/></joint>
+</robot>"#;
+
+#[test]
+fn analytic_ik_does_not_allocate() {
+    let m = pr2();
+    let ik = Pr2ArmIk::new(&m, ArmSide::Left).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(4);
+    let targets: Vec<(Pose, f64)> = (0..500)
+        .map(|_| {
+            let q = random_arm(&mut rng, &ik);
+            let h = rng.random_range(0.0..=0.33);
+            (ik.fk(&q, h), h)
+        })
+        .collect();
+    let mut buf = Vec::with_capacity(4096);
+    let before = allocations();
+    let mut total = 0;
+    for (t, h) in &targets {
+        total += ik.solve(t, *h, DEFAULT_IK_STEP, &mut buf);
+        total += ik.solve_with_free(t, *h, 0.3, &mut buf);
+    }
+    assert_eq!(allocations() - before, 0);
+    assert!(total > 1000);
+    // The counter does count.
+    let before = allocations();
+    std::hint::black_box(Vec::<u8>::with_capacity(10));
+    assert_eq!(allocations() - before, 1);
 }

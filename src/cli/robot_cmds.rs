@@ -1,6 +1,22 @@
 //! `fk`, `ik`, `bench ik`.
+//!
+//! The default robot is the shipped PR2 and the chain base_link → l_gripper_tool_frame; its
+//! joint vector is the seven left-arm joints, with the torso height given separately.
+//! For any chain, a joint named `torso_lift_joint` is set by `--torso` and the other movable
+//! joints are the `--joints` / solution values, in chain order. Chains base_link →
+//! `{l,r}_gripper_tool_frame` of a PR2-shaped robot use the analytic solver; all others the
+//! numerical one.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{Context, bail};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::geometry::Pose;
+use crate::robot::{ArmSide, Chain, DEFAULT_IK_STEP, NumericIk, Pr2ArmIk, RobotModel};
 
 /// Which robot file and chain to use (default: the shipped PR2 left arm).
 #[derive(clap::Args, Debug, Clone)]
@@ -20,22 +36,438 @@ pub struct RobotSelect {
 pub struct FkArgs {
     #[command(flatten)]
     pub robot: RobotSelect,
+    /// Joint values (rad or m), comma-separated, in chain order. PR2 left arm: shoulder pan,
+    /// shoulder lift, upper-arm roll, elbow flex, forearm roll, wrist flex, wrist roll.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        allow_hyphen_values = true,
+        required = true
+    )]
+    pub joints: Vec<f64>,
+    /// Torso lift height (m); default 0.
+    #[arg(long, allow_hyphen_values = true)]
+    pub torso: Option<f64>,
 }
 
 #[derive(clap::Args, Debug)]
 pub struct IkArgs {
     #[command(flatten)]
     pub robot: RobotSelect,
+    /// Tool pose in the chain base frame: x,y,z,qx,qy,qz,qw.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        allow_hyphen_values = true,
+        conflicts_with = "poses",
+        required_unless_present = "poses"
+    )]
+    pub pose: Option<Vec<f64>>,
+    /// JSON-lines file of {"pose":[x,y,z,qx,qy,qz,qw],"torso":H}; one output line per input line.
+    #[arg(long)]
+    pub poses: Option<PathBuf>,
+    /// Torso lift height (m); default 0 (in --poses, the default for lines without "torso").
+    #[arg(long, allow_hyphen_values = true)]
+    pub torso: Option<f64>,
+    /// Sampling step of the free joint (rad), analytic solver only.
+    #[arg(long)]
+    pub step: Option<f64>,
 }
 
-pub fn fk(_a: &FkArgs) -> anyhow::Result<()> {
-    anyhow::bail!("fk: not implemented yet")
+/// A loaded robot, its chain and the solver that fits it.
+struct Selected {
+    model: RobotModel,
+    chain: Chain,
+    /// Chain position of `torso_lift_joint`, if the chain has one.
+    torso_k: Option<usize>,
+    analytic: Option<Pr2ArmIk>,
+    label: String,
 }
 
-pub fn ik(_a: &IkArgs) -> anyhow::Result<()> {
-    anyhow::bail!("ik: not implemented yet")
+impl Selected {
+    fn load(r: &RobotSelect) -> anyhow::Result<Selected> {
+        let (model, label) = match &r.urdf {
+            Some(p) => (RobotModel::from_urdf_file(p)?, p.display().to_string()),
+            None => (RobotModel::pr2()?, "pr2 (built in)".to_string()),
+        };
+        for w in &model.warnings {
+            eprintln!("warning: {w}");
+        }
+        let chain = model.chain(&r.base, &r.tip)?;
+        let torso_k = chain
+            .joints
+            .iter()
+            .position(|&j| model.joints[j].name == "torso_lift_joint");
+        let side = match r.tip.as_str() {
+            "l_gripper_tool_frame" => Some(ArmSide::Left),
+            "r_gripper_tool_frame" => Some(ArmSide::Right),
+            _ => None,
+        };
+        let analytic = match side {
+            Some(side) if r.base == "base_link" => match Pr2ArmIk::new(&model, side) {
+                Ok(ik) => Some(ik),
+                Err(e) => {
+                    eprintln!("note: using the numerical solver: {e}");
+                    None
+                }
+            },
+            _ => None,
+        };
+        Ok(Selected {
+            model,
+            chain,
+            torso_k,
+            analytic,
+            label,
+        })
+    }
+
+    /// Number of values in `--joints` and in each solution.
+    fn n_free(&self) -> usize {
+        self.chain.dof() - usize::from(self.torso_k.is_some())
+    }
+
+    fn torso_value(&self, torso: Option<f64>, what: &str) -> anyhow::Result<f64> {
+        let Some(k) = self.torso_k else {
+            if torso.is_some() {
+                bail!(
+                    "{what}: the chain {} has no torso_lift_joint",
+                    self.chain_name()
+                );
+            }
+            return Ok(0.0);
+        };
+        let h = torso.unwrap_or(0.0);
+        let joint = &self.model.joints[self.chain.joints[k]];
+        let (lo, hi) = joint.range();
+        if !h.is_finite() || h < lo || h > hi {
+            bail!(
+                "{what}: torso height {h} is outside the limits [{lo}, {hi}] of torso_lift_joint"
+            );
+        }
+        Ok(h)
+    }
+
+    fn chain_name(&self) -> String {
+        format!(
+            "{} → {}",
+            self.model.links[self.chain.base].name, self.model.links[self.chain.tip].name
+        )
+    }
+
+    /// Full chain vector from the free values and the torso height.
+    fn chain_q(&self, free: &[f64], torso: f64) -> Vec<f64> {
+        let mut q = free.to_vec();
+        if let Some(k) = self.torso_k {
+            q.insert(k, torso);
+        }
+        q
+    }
+
+    fn free_part(&self, q: &[f64]) -> Vec<f64> {
+        q.iter()
+            .enumerate()
+            .filter(|(k, _)| Some(*k) != self.torso_k)
+            .map(|(_, v)| *v)
+            .collect()
+    }
+
+    fn numeric(&self) -> NumericIk<'_> {
+        NumericIk::new(&self.model, self.chain.clone())
+    }
+
+    /// Every solution (free joints only) for one target.
+    fn solve(
+        &self,
+        numeric: &NumericIk,
+        target: &Pose,
+        torso: f64,
+        step: f64,
+        buf: &mut Vec<[f64; 7]>,
+    ) -> Vec<Vec<f64>> {
+        match &self.analytic {
+            Some(ik) => {
+                ik.solve(target, torso, step, buf);
+                buf.iter().map(|s| s.to_vec()).collect()
+            }
+            None => {
+                let mut fixed = vec![None; self.chain.dof()];
+                if let Some(k) = self.torso_k {
+                    fixed[k] = Some(torso);
+                }
+                numeric
+                    .solve(target, &fixed)
+                    .iter()
+                    .map(|q| self.free_part(q))
+                    .collect()
+            }
+        }
+    }
 }
 
-pub fn bench_ik(_r: &RobotSelect) -> anyhow::Result<()> {
-    anyhow::bail!("bench ik: not implemented yet")
+#[derive(Serialize)]
+struct FkOut {
+    position: [f64; 3],
+    quaternion: [f64; 4],
+}
+
+#[derive(Serialize)]
+struct IkOut {
+    solutions: Vec<Vec<f64>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PoseLine {
+    pose: [f64; 7],
+    torso: Option<f64>,
+}
+
+pub fn fk(a: &FkArgs) -> anyhow::Result<()> {
+    let sel = Selected::load(&a.robot)?;
+    let n = sel.n_free();
+    if a.joints.len() != n {
+        bail!(
+            "--joints: expected {n} values for the chain {}, got {}",
+            sel.chain_name(),
+            a.joints.len()
+        );
+    }
+    if let Some(i) = a.joints.iter().position(|v| !v.is_finite()) {
+        bail!("--joints: value {} is not finite", i + 1);
+    }
+    let torso = sel.torso_value(a.torso, "--torso")?;
+    let q = sel.chain_q(&a.joints, torso);
+    for (k, &j) in sel.chain.joints.iter().enumerate() {
+        let joint = &sel.model.joints[j];
+        let (lo, hi) = joint.range();
+        if joint.limits.is_some() && (q[k] < lo || q[k] > hi) {
+            eprintln!(
+                "warning: joint '{}' = {} is outside its limits [{lo}, {hi}]",
+                joint.name, q[k]
+            );
+        }
+    }
+    let t = sel.chain.fk(&sel.model, &q);
+    let r = if t.rotation.w < 0.0 {
+        -t.rotation
+    } else {
+        t.rotation
+    };
+    let out = FkOut {
+        position: t.translation.to_array(),
+        quaternion: [r.x, r.y, r.z, r.w],
+    };
+    println!("{}", serde_json::to_string(&out)?);
+    Ok(())
+}
+
+fn pose_from(values: &[f64], what: &str) -> anyhow::Result<Pose> {
+    let arr: [f64; 7] = values.try_into().map_err(|_| {
+        anyhow::anyhow!(
+            "{what}: expected 7 values x,y,z,qx,qy,qz,qw, got {}",
+            values.len()
+        )
+    })?;
+    Pose::from_array(arr)
+        .ok_or_else(|| anyhow::anyhow!("{what}: values must be finite and the quaternion non-zero"))
+}
+
+fn check_step(step: Option<f64>, analytic: bool) -> anyhow::Result<f64> {
+    match step {
+        Some(s) if !analytic => {
+            eprintln!("note: --step {s} is ignored by the numerical solver");
+            Ok(DEFAULT_IK_STEP)
+        }
+        Some(s) if !(1e-4..=1.0).contains(&s) => {
+            bail!("--step must be between 0.0001 and 1 rad, got {s}")
+        }
+        Some(s) => Ok(s),
+        None => Ok(DEFAULT_IK_STEP),
+    }
+}
+
+pub fn ik(a: &IkArgs) -> anyhow::Result<()> {
+    let sel = Selected::load(&a.robot)?;
+    let step = check_step(a.step, sel.analytic.is_some())?;
+    let numeric = sel.numeric();
+    let mut buf = Vec::with_capacity(256);
+    let jobs: Vec<(Pose, f64)> = match (&a.pose, &a.poses) {
+        (Some(p), _) => vec![(
+            pose_from(p, "--pose")?,
+            sel.torso_value(a.torso, "--torso")?,
+        )],
+        (None, Some(file)) => read_pose_lines(&sel, file, a.torso)?,
+        (None, None) => bail!("give --pose or --poses"),
+    };
+    for (target, torso) in &jobs {
+        let solutions = sel.solve(&numeric, target, *torso, step, &mut buf);
+        println!("{}", serde_json::to_string(&IkOut { solutions })?);
+    }
+    Ok(())
+}
+
+/// Parses every line first, so a bad line stops the command before any output.
+fn read_pose_lines(
+    sel: &Selected,
+    file: &Path,
+    torso: Option<f64>,
+) -> anyhow::Result<Vec<(Pose, f64)>> {
+    let text = std::fs::read_to_string(file)
+        .with_context(|| format!("{}: cannot read the poses file", file.display()))?;
+    let mut jobs = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        if line.trim().is_empty() {
+            continue;
+        }
+        let at = format!("{}:{}", file.display(), i + 1);
+        let parsed: PoseLine = serde_json::from_str(line).with_context(|| {
+            format!("{at}: expected {{\"pose\":[x,y,z,qx,qy,qz,qw],\"torso\":H}}")
+        })?;
+        let pose = pose_from(&parsed.pose, &format!("{at}: \"pose\""))?;
+        let h = sel.torso_value(parsed.torso.or(torso), &format!("{at}: \"torso\""))?;
+        jobs.push((pose, h));
+    }
+    Ok(jobs)
+}
+
+#[derive(Serialize)]
+struct SolverFigures {
+    poses_per_s: f64,
+    mean_solutions: f64,
+    solved_fraction: f64,
+}
+
+#[derive(Serialize)]
+struct BenchOut {
+    robot: String,
+    chain: [String; 2],
+    poses: usize,
+    seed: u64,
+    step: Option<f64>,
+    numerical_restarts: usize,
+    analytic: Option<SolverFigures>,
+    /// Full solution sets: every restart runs, distinct solutions kept.
+    numerical: SolverFigures,
+    /// analytic / numerical poses per second (full sets).
+    ratio: Option<f64>,
+    /// The numerical solver stopping at its first solution, for reference.
+    numerical_first_solution: SolverFigures,
+}
+
+const BENCH_POSES: usize = 200;
+const BENCH_SEED: u64 = 1;
+const BENCH_MIN_SECONDS: f64 = 1.0;
+
+/// Runs `solve` over all poses, repeating until `BENCH_MIN_SECONDS` have passed.
+fn time_solver(
+    targets: &[(Pose, f64)],
+    mut solve: impl FnMut(&Pose, f64) -> usize,
+) -> SolverFigures {
+    let start = Instant::now();
+    let (mut solved, mut solutions, mut count) = (0usize, 0usize, 0usize);
+    loop {
+        for (t, h) in targets {
+            let n = solve(t, *h);
+            solved += usize::from(n > 0);
+            solutions += n;
+            count += 1;
+        }
+        if start.elapsed().as_secs_f64() >= BENCH_MIN_SECONDS {
+            break;
+        }
+    }
+    let secs = start.elapsed().as_secs_f64();
+    SolverFigures {
+        poses_per_s: count as f64 / secs,
+        mean_solutions: solutions as f64 / count as f64,
+        solved_fraction: solved as f64 / count as f64,
+    }
+}
+
+pub fn bench_ik(r: &RobotSelect) -> anyhow::Result<()> {
+    let sel = Selected::load(r)?;
+    // Seeded reachable poses: FK of random joint vectors within the limits.
+    let mut rng = ChaCha8Rng::seed_from_u64(BENCH_SEED);
+    let ranges = sel.chain.ranges(&sel.model);
+    let targets: Vec<(Pose, f64)> = (0..BENCH_POSES)
+        .map(|_| {
+            let q: Vec<f64> = ranges
+                .iter()
+                .map(|&(lo, hi)| {
+                    if hi > lo {
+                        rng.random_range(lo..=hi)
+                    } else {
+                        lo
+                    }
+                })
+                .collect();
+            let torso = sel.torso_k.map_or(0.0, |k| q[k]);
+            (sel.chain.fk(&sel.model, &q), torso)
+        })
+        .collect();
+    eprintln!(
+        "bench ik: {} seeded poses on {} ({}), single thread",
+        targets.len(),
+        sel.chain_name(),
+        sel.label
+    );
+    let analytic = sel.analytic.as_ref().map(|ik| {
+        let mut buf = Vec::with_capacity(256);
+        let f = time_solver(&targets, |t, h| ik.solve(t, h, DEFAULT_IK_STEP, &mut buf));
+        eprintln!(
+            "analytic  (step {DEFAULT_IK_STEP} rad): {:>10.0} poses/s, {:.1} solutions per pose",
+            f.poses_per_s, f.mean_solutions
+        );
+        f
+    });
+    let numeric = sel.numeric();
+    let mut fixed = vec![None; sel.chain.dof()];
+    let numerical = time_solver(&targets, |t, h| {
+        if let Some(k) = sel.torso_k {
+            fixed[k] = Some(h);
+        }
+        numeric.solve(t, &fixed).len()
+    });
+    eprintln!(
+        "numerical ({} restarts):   {:>10.0} poses/s, {:.1} solutions per pose, {:.1}% solved",
+        numeric.params.restarts,
+        numerical.poses_per_s,
+        numerical.mean_solutions,
+        100.0 * numerical.solved_fraction
+    );
+    let ratio = analytic
+        .as_ref()
+        .map(|a| a.poses_per_s / numerical.poses_per_s);
+    if let Some(x) = ratio {
+        eprintln!("ratio analytic/numerical (full sets): {x:.0}×");
+    }
+    let numerical_first_solution = time_solver(&targets, |t, h| {
+        if let Some(k) = sel.torso_k {
+            fixed[k] = Some(h);
+        }
+        usize::from(numeric.solve_first(t, &fixed).is_some())
+    });
+    eprintln!(
+        "numerical, first solution only: {:>10.0} poses/s, {:.1}% solved",
+        numerical_first_solution.poses_per_s,
+        100.0 * numerical_first_solution.solved_fraction
+    );
+    let out = BenchOut {
+        robot: sel.label.clone(),
+        chain: [
+            sel.model.links[sel.chain.base].name.clone(),
+            sel.model.links[sel.chain.tip].name.clone(),
+        ],
+        poses: targets.len(),
+        seed: BENCH_SEED,
+        step: analytic.as_ref().map(|_| DEFAULT_IK_STEP),
+        numerical_restarts: numeric.params.restarts,
+        analytic,
+        numerical,
+        ratio,
+        numerical_first_solution,
+    };
+    println!("{}", serde_json::to_string(&out)?);
+    Ok(())
 }

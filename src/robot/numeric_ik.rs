@@ -97,19 +97,7 @@ impl<'a> NumericIk<'a> {
         let mut q = vec![0.0; n];
         let mut jac = vec![[0.0; 6]; n];
         for _ in 0..self.params.restarts {
-            for k in 0..n {
-                q[k] = match fixed.get(k).copied().flatten() {
-                    Some(v) => v,
-                    None => {
-                        let (lo, hi) = self.ranges[k];
-                        if hi > lo {
-                            rng.random_range(lo..=hi)
-                        } else {
-                            lo
-                        }
-                    }
-                };
-            }
+            self.random_start(&mut rng, fixed, &mut q);
             if self.descend(target, fixed, &mut q, &mut jac)
                 && !out.iter().any(|o| self.near(o, &q))
             {
@@ -117,6 +105,37 @@ impl<'a> NumericIk<'a> {
             }
         }
         out
+    }
+
+    /// The first solution found (same seeded starts as [`NumericIk::solve`]), or `None`.
+    pub fn solve_first(&self, target: &Pose, fixed: &[Option<f64>]) -> Option<Vec<f64>> {
+        let mut rng = ChaCha8Rng::seed_from_u64(self.params.seed);
+        let n = self.chain.dof();
+        let mut q = vec![0.0; n];
+        let mut jac = vec![[0.0; 6]; n];
+        for _ in 0..self.params.restarts {
+            self.random_start(&mut rng, fixed, &mut q);
+            if self.descend(target, fixed, &mut q, &mut jac) {
+                return Some(q);
+            }
+        }
+        None
+    }
+
+    fn random_start(&self, rng: &mut ChaCha8Rng, fixed: &[Option<f64>], q: &mut [f64]) {
+        for (k, v) in q.iter_mut().enumerate() {
+            *v = match fixed.get(k).copied().flatten() {
+                Some(x) => x,
+                None => {
+                    let (lo, hi) = self.ranges[k];
+                    if hi > lo {
+                        rng.random_range(lo..=hi)
+                    } else {
+                        lo
+                    }
+                }
+            };
+        }
     }
 
     /// One damped-least-squares descent from `q` (modified in place); true on convergence.

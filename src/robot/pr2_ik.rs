@@ -51,8 +51,8 @@ pub const PR2_ARM_JOINTS: [&str; 7] = [
     "wrist_roll_joint",
 ];
 
-/// Joint values within this of a limit are clamped onto it (pose change ≤ 1e-11 m).
-const LIMIT_TOL: f64 = 1e-11;
+/// Joint values within this of a limit are clamped onto it (pose change ≤ 1e-10 m).
+const LIMIT_TOL: f64 = 1e-10;
 /// Two solutions closer than this (max over joints, rad) are one solution.
 const DUPLICATE_TOL: f64 = 1e-7;
 /// End samples sit this far inside each feasible pan interval (rad).

@@ -105,13 +105,13 @@ fn fmt3(v: &[f64; 3]) -> String {
 fn pose_of(o: &urdf_rs::Pose, what: &str) -> Result<Pose, String> {
     if !finite3(&o.xyz) {
         return Err(format!(
-            "{what} origin xyz is not finite ({})",
+            "{what}: origin xyz is not finite ({})",
             fmt3(&o.xyz)
         ));
     }
     if !finite3(&o.rpy) {
         return Err(format!(
-            "{what} origin rpy is not finite ({})",
+            "{what}: origin rpy is not finite ({})",
             fmt3(&o.rpy)
         ));
     }
@@ -135,22 +135,34 @@ fn shape_of(g: &urdf_rs::Geometry, what: &str) -> Result<Option<Shape>, String> 
         urdf_rs::Geometry::Mesh { .. } => return Ok(None),
     };
     if !shape.is_valid() {
+        let dims = match g {
+            urdf_rs::Geometry::Box { size } => format!("box size {}", fmt3(size)),
+            urdf_rs::Geometry::Sphere { radius } => format!("sphere radius {radius}"),
+            urdf_rs::Geometry::Cylinder { radius, length } => {
+                format!("cylinder radius {radius} length {length}")
+            }
+            urdf_rs::Geometry::Capsule { radius, length } => {
+                format!("capsule radius {radius} length {length}")
+            }
+            urdf_rs::Geometry::Mesh { .. } => String::new(),
+        };
         return Err(format!(
-            "{what} has non-positive or non-finite dimensions: {shape:?}"
+            "{what}: dimensions must be positive and finite ({dims})"
         ));
     }
     Ok(Some(shape))
 }
 
 fn build(robot: &urdf_rs::Robot, scan: &Scan) -> Result<RobotModel, String> {
-    let link_at = |name: &str| match scan.line_of("link", name) {
-        Some(l) => format!("link '{name}' (line {l})"),
-        None => format!("link '{name}'"),
+    // urdf-rs keeps the file order of links and of joints, so the i-th <link> tag is links[i].
+    let link_lines: Vec<usize> = scan.top_level("link").map(|(_, e)| e.line).collect();
+    let joint_lines: Vec<usize> = scan.top_level("joint").map(|(_, e)| e.line).collect();
+    let at = |kind: &str, name: &str, line: Option<&usize>| match line {
+        Some(l) => format!("{kind} '{name}' (line {l})"),
+        None => format!("{kind} '{name}'"),
     };
-    let joint_at = |name: &str| match scan.line_of("joint", name) {
-        Some(l) => format!("joint '{name}' (line {l})"),
-        None => format!("joint '{name}'"),
-    };
+    let link_at = |i: usize| at("link", &robot.links[i].name, link_lines.get(i));
+    let joint_at = |i: usize| at("joint", &robot.joints[i].name, joint_lines.get(i));
     if robot.links.is_empty() {
         return Err("the robot has no <link>".to_string());
     }
@@ -165,7 +177,7 @@ fn build(robot: &urdf_rs::Robot, scan: &Scan) -> Result<RobotModel, String> {
     let mut index: HashMap<&str, usize> = HashMap::new();
     let mut links = Vec::with_capacity(robot.links.len());
     for (i, l) in robot.links.iter().enumerate() {
-        let at = link_at(&l.name);
+        let at = link_at(i);
         if l.name.is_empty() {
             return Err(format!("link number {} has an empty name", i + 1));
         }
@@ -225,7 +237,7 @@ fn build(robot: &urdf_rs::Robot, scan: &Scan) -> Result<RobotModel, String> {
     let mut joints = Vec::with_capacity(robot.joints.len());
     let mut next_q = 0;
     for (i, j) in robot.joints.iter().enumerate() {
-        let at = joint_at(&j.name);
+        let at = joint_at(i);
         if j.name.is_empty() {
             return Err(format!("joint number {} has an empty name", i + 1));
         }
@@ -273,8 +285,9 @@ fn build(robot: &urdf_rs::Robot, scan: &Scan) -> Result<RobotModel, String> {
                 .find(|(_, e)| e.attr("name") == Some(j.name.as_str()))
                 .is_some_and(|(ji, _)| scan.children(ji).any(|c| c.name == "limit"));
             if !has_limit {
+                let kind = format!("{kind:?}").to_lowercase();
                 return Err(format!(
-                    "{at}: a {kind:?} joint needs a <limit lower=... upper=...>"
+                    "{at}: a {kind} joint needs a <limit lower=... upper=...>"
                 ));
             }
             let (lo, hi) = (j.limit.lower, j.limit.upper);
@@ -326,11 +339,7 @@ fn build(robot: &urdf_rs::Robot, scan: &Scan) -> Result<RobotModel, String> {
         }
         1 => {}
         _ => {
-            let names: Vec<String> = roots
-                .iter()
-                .take(3)
-                .map(|&r| link_at(&links[r].name))
-                .collect();
+            let names: Vec<String> = roots.iter().take(3).map(|&r| link_at(r)).collect();
             return Err(format!(
                 "{} root links ({}): all links but one must be the child of a joint",
                 roots.len(),

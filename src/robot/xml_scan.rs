@@ -38,6 +38,7 @@ impl Scan {
     }
 
     /// The line of the top-level `<tag name="name">` element.
+    #[cfg(test)]
     pub fn line_of(&self, tag: &str, name: &str) -> Option<usize> {
         self.top_level(tag)
             .find(|(_, e)| e.attr("name") == Some(name))
