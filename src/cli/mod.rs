@@ -36,6 +36,14 @@ pub enum Command {
     Bench(BenchArgs),
     /// Validate a scene file and print a summary of its objects, DoF and body frames.
     Check(world_cmds::CheckArgs),
+    /// Open the desktop app (the default with no command) on a scene file.
+    App(AppArgs),
+}
+
+#[derive(clap::Args, Debug)]
+pub struct AppArgs {
+    /// The scene to open (default: scenes/bed_wall.ron).
+    pub scene: Option<std::path::PathBuf>,
 }
 
 #[derive(clap::Args, Debug)]
@@ -60,7 +68,8 @@ pub enum BenchKind {
 pub fn main() -> i32 {
     let cli = Cli::parse();
     let result = match cli.command {
-        None => run_app(),
+        None => run_app(None),
+        Some(Command::App(a)) => run_app(a.scene),
         Some(Command::Fk(a)) => robot_cmds::fk(&a),
         Some(Command::Ik(a)) => robot_cmds::ik(&a),
         Some(Command::Check(a)) => world_cmds::check(&a),
@@ -79,6 +88,15 @@ pub fn main() -> i32 {
     }
 }
 
-fn run_app() -> anyhow::Result<()> {
-    anyhow::bail!("the desktop app is not built yet; run `toc-studio --help` for the commands")
+#[cfg(feature = "gui")]
+fn run_app(scene: Option<std::path::PathBuf>) -> anyhow::Result<()> {
+    crate::app::run(scene)
+}
+
+#[cfg(not(feature = "gui"))]
+fn run_app(_scene: Option<std::path::PathBuf>) -> anyhow::Result<()> {
+    anyhow::bail!(
+        "this toc-studio was built without the desktop app (feature `gui`); rebuild with \
+         `cargo build --features gui`, or run `toc-studio --help` for the headless commands"
+    )
 }

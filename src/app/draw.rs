@@ -1,0 +1,467 @@
+//! A layout → the renderer's draw list: room, furniture, person, goal arrows, the robot's
+//! search region, result configurations (the second as a ghost) and the heatmap. Also the
+//! geometry the viewport needs for picking and for camera presets.
+
+use glam::{DQuat, DVec2, DVec3};
+
+use super::engine::ConfigResult;
+use super::state::{Layout, Selection};
+use crate::geometry::{PlacedShape, Pose, Shape};
+use crate::render::scene::{RobotStyle, add_robot};
+use crate::render::{Bounds, DrawList, FloorHeatmap, FloorRect};
+use crate::robot::RobotModel;
+use crate::robot::PR2_ARM_JOINTS;
+use crate::world::{BodyFrame, Category, DEFAULT_PARKED_RIGHT_ARM, EnvState, WorldInstance};
+
+/// Colours (sRGB). One place to tune the look of the scene.
+pub mod palette {
+    pub const WALL: [f32; 4] = [0.91, 0.90, 0.87, 1.0];
+    pub const WOOD: [f32; 4] = [0.66, 0.50, 0.36, 1.0];
+    pub const WOOD_DARK: [f32; 4] = [0.50, 0.37, 0.27, 1.0];
+    pub const BED_BASE: [f32; 4] = [0.36, 0.38, 0.42, 1.0];
+    pub const BED_FRAME: [f32; 4] = [0.80, 0.81, 0.83, 1.0];
+    pub const MATTRESS: [f32; 4] = [0.72, 0.82, 0.90, 1.0];
+    pub const CHAIR: [f32; 4] = [0.22, 0.25, 0.30, 1.0];
+    pub const CHAIR_SEAT: [f32; 4] = [0.28, 0.40, 0.55, 1.0];
+    pub const CHAIR_TABLE: [f32; 4] = [0.90, 0.90, 0.88, 1.0];
+    pub const SKIN: [f32; 4] = [0.89, 0.71, 0.58, 1.0];
+    pub const GOWN: [f32; 4] = [0.55, 0.72, 0.70, 1.0];
+    pub const GOAL_PENDING: [f32; 4] = [0.96, 0.62, 0.10, 1.0];
+    pub const SEARCH_BOX: [f32; 4] = [0.18, 0.45, 0.85, 1.0];
+    pub const SELECTED: [f32; 3] = [1.0, 0.55, 0.10];
+}
+
+/// What to draw besides the room.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DrawOptions {
+    pub goals: bool,
+    pub search_box: bool,
+    pub robots: bool,
+    pub heatmap: bool,
+    pub highlight: Option<Selection>,
+}
+
+impl Default for DrawOptions {
+    fn default() -> Self {
+        DrawOptions {
+            goals: true,
+            search_box: true,
+            robots: true,
+            heatmap: true,
+            highlight: None,
+        }
+    }
+}
+
+/// A layout made drawable, plus what the viewport needs to pick and to aim cameras.
+#[derive(Debug, Clone)]
+pub struct SceneView {
+    pub list: DrawList,
+    pub world: WorldInstance,
+    /// The person's head frame (for the person-view preset).
+    pub head: Pose,
+    /// Goal poses in the world (empty without a task).
+    pub goals: Vec<Pose>,
+    /// Head camera of each drawn result configuration: (eye, look-at target).
+    pub robot_eyes: Vec<(DVec3, DVec3)>,
+    /// Bounds of the room and everything in it.
+    pub bounds: Bounds,
+}
+
+/// The environment state a layout is shown in: the shown result configuration's DoF values
+/// when there is a fresh result, the scene's own values otherwise.
+pub fn shown_state(layout: &Layout) -> EnvState {
+    let scene = &layout.doc.scene;
+    let mut state = scene.default_state();
+    state.person_offset = layout.doc.person_offset;
+    state.neck_yaw = layout.doc.view_neck_yaw;
+    if let Some(c) = shown_config(layout) {
+        for (v, d) in state.dofs.iter_mut().zip(scene.controllable_dofs()) {
+            if let Some(x) = c.dofs.get(&d.name) {
+                *v = x.clamp(d.min.min(*v), d.max.max(*v));
+            }
+        }
+    }
+    state
+}
+
+fn shown_config(layout: &Layout) -> Option<&ConfigResult> {
+    if layout.result_is_stale() {
+        return None;
+    }
+    let o = layout.outcome.as_ref()?;
+    o.result
+        .configs
+        .get(layout.shown_config.min(o.result.configs.len().saturating_sub(1)))
+}
+
+/// Builds the draw list of a layout. `goals` are the task's goals relative to body frames.
+pub fn build(
+    layout: &Layout,
+    robot: Option<&RobotModel>,
+    goals: &[(BodyFrame, Pose)],
+    opts: &DrawOptions,
+) -> Result<SceneView, String> {
+    let scene = &layout.doc.scene;
+    let state = shown_state(layout);
+    let world = scene.instantiate(&state).map_err(|e| e.to_string())?;
+    let mut list = DrawList {
+        floor: Some(FloorRect {
+            x: scene.room.floor_x,
+            y: scene.room.floor_y,
+        }),
+        ..Default::default()
+    };
+    let selected_object = match opts.highlight {
+        Some(Selection::Object(i)) => Some(i),
+        _ => None,
+    };
+    for (i, o) in world.obstacles.iter().enumerate() {
+        let sel = selected_object == Some(i);
+        for (k, part) in o.parts.iter().enumerate() {
+            let c = part_color(o.category, k, &scene.objects[i].kind);
+            list.push(*part, if sel { highlight(c) } else { c });
+        }
+    }
+    let person_sel = opts.highlight == Some(Selection::Person);
+    for (frame, part) in &world.person.parts {
+        let c = match frame {
+            BodyFrame::Head
+            | BodyFrame::Neck
+            | BodyFrame::LeftHand
+            | BodyFrame::RightHand
+            | BodyFrame::LeftForearm
+            | BodyFrame::RightForearm => palette::SKIN,
+            _ => palette::GOWN,
+        };
+        list.push(*part, if person_sel { highlight(c) } else { c });
+    }
+
+    // Goals in this world.
+    let goal_poses: Vec<Pose> = goals
+        .iter()
+        .map(|(f, p)| world.person.frame(*f).mul_pose(p))
+        .collect();
+    let reached: Option<Vec<bool>> = layout.outcome.as_ref().map(|o| {
+        (0..goal_poses.len())
+            .map(|k| o.result.configs.iter().any(|c| c.goals_reached.contains(&k)))
+            .collect()
+    });
+    if opts.goals {
+        for (k, g) in goal_poses.iter().enumerate() {
+            let mut a = crate::render::scene::goal_arrow(g, true);
+            a.color = match &reached {
+                Some(r) if r.get(k) == Some(&true) => crate::render::scene::REACHED,
+                Some(_) => crate::render::scene::NOT_REACHED,
+                None => palette::GOAL_PENDING,
+            };
+            list.arrows.push(a);
+        }
+    }
+
+    if opts.search_box {
+        let r = &scene.robot;
+        let sel = opts.highlight == Some(Selection::Robot);
+        let c = if sel {
+            highlight(palette::SEARCH_BOX)
+        } else {
+            palette::SEARCH_BOX
+        };
+        outline(&mut list, r.base_x, r.base_y, if sel { 0.03 } else { 0.018 }, c);
+    }
+
+    let mut robot_eyes = Vec::new();
+    if let (Some(model), Some(o), true) = (robot, &layout.outcome, opts.robots) {
+        let mut poses = Vec::new();
+        let stale = layout.result_is_stale();
+        let n = o.result.configs.len();
+        // The shown configuration solid, the others as ghosts.
+        let shown = layout.shown_config.min(n.saturating_sub(1));
+        let order: Vec<usize> = std::iter::once(shown).chain((0..n).filter(|&i| i != shown)).collect();
+        for (rank, &ci) in order.iter().enumerate() {
+            let c = &o.result.configs[ci];
+            let q = robot_q(model, c, layout.shown_goal);
+            let base = Pose::planar(c.base[0], c.base[1], 0.0, c.base[2]);
+            let style = if rank == 0 && !stale {
+                RobotStyle::Solid
+            } else {
+                RobotStyle::GHOST
+            };
+            add_robot(&mut list, model, &q, &base, style, &mut poses);
+            robot_eyes.push((ci, robot_eye(model, &poses, &base, c, &goal_poses)));
+        }
+        robot_eyes.sort_by_key(|(ci, _)| *ci);
+    }
+    let robot_eyes = robot_eyes.into_iter().map(|(_, e)| e).collect();
+
+    if opts.heatmap
+        && let Some(h) = &layout.heatmap
+    {
+        let d = &h.data;
+        list.floor_heatmap = Some(FloorHeatmap {
+            x: d.x,
+            y: d.y,
+            nx: d.nx,
+            ny: d.ny,
+            values: d.values.clone(),
+            vmin: d.vmin,
+            vmax: d.vmax,
+            label: d.label.clone(),
+        });
+    }
+
+    let mut bounds = list.bounds_with_floor().unwrap_or(Bounds::new(
+        DVec3::new(-1.0, -1.0, 0.0),
+        DVec3::new(1.0, 1.0, 1.0),
+    ));
+    bounds.include_point(DVec3::new(scene.room.floor_x[0], scene.room.floor_y[0], 0.0));
+    bounds.include_point(DVec3::new(scene.room.floor_x[1], scene.room.floor_y[1], 1.0));
+    let head = world.person.frame(BodyFrame::Head);
+    Ok(SceneView {
+        list,
+        head,
+        goals: goal_poses,
+        robot_eyes,
+        bounds,
+        world,
+    })
+}
+
+/// The full joint vector of a result configuration: torso, parked right arm, left arm at the
+/// IK solution of goal `goal` (or the first goal the configuration reaches).
+pub fn robot_q(model: &RobotModel, c: &ConfigResult, goal: Option<usize>) -> Vec<f64> {
+    let mut q = model.default_q();
+    let mut set = |name: &str, v: f64| {
+        if let Some(i) = model.q_index(name) {
+            q[i] = v;
+        }
+    };
+    set("torso_lift_joint", c.torso);
+    for (name, v) in DEFAULT_PARKED_RIGHT_ARM {
+        set(name, v);
+    }
+    let arm = match goal {
+        Some(k) => c.arm.get(k).copied().flatten(),
+        None => None,
+    }
+    .or_else(|| c.arm.iter().flatten().next().copied());
+    if let Some(a) = arm {
+        for (j, v) in PR2_ARM_JOINTS.iter().zip(a) {
+            set(&format!("l_{j}"), v);
+        }
+    }
+    q
+}
+
+/// Eye and target for "view from this configuration": the robot's head, looking at the goals.
+fn robot_eye(
+    model: &RobotModel,
+    link_poses: &[Pose],
+    base: &Pose,
+    c: &ConfigResult,
+    goals: &[Pose],
+) -> (DVec3, DVec3) {
+    let eye = ["head_tilt_link", "head_plate_frame", "head_pan_link"]
+        .iter()
+        .find_map(|n| model.link_index(n))
+        .and_then(|i| link_poses.get(i))
+        .map(|p| base.mul_pose(p).transform_point(DVec3::new(0.08, 0.0, 0.1)))
+        .unwrap_or_else(|| DVec3::new(c.base[0], c.base[1], 1.3 + c.torso));
+    let target = if goals.is_empty() {
+        base.transform_point(DVec3::new(1.0, 0.0, 0.6))
+    } else {
+        goals.iter().map(|g| g.translation).sum::<DVec3>() / goals.len() as f64
+    };
+    (eye, target)
+}
+
+fn part_color(category: Category, k: usize, kind: &crate::world::ObjectKind) -> [f32; 4] {
+    use crate::world::ObjectKind;
+    match category {
+        Category::Wall => palette::WALL,
+        Category::Furniture => match kind {
+            ObjectKind::Table { .. } if k > 0 => palette::WOOD_DARK,
+            ObjectKind::Dresser { .. } => palette::WOOD_DARK,
+            ObjectKind::Box { .. } => [0.74, 0.66, 0.52, 1.0],
+            _ => palette::WOOD,
+        },
+        Category::Bed => match k {
+            0 => palette::BED_BASE,
+            1..=3 => palette::BED_FRAME,
+            _ => palette::MATTRESS,
+        },
+        Category::Wheelchair => match k {
+            0 | 2 => palette::CHAIR_SEAT,
+            14 => palette::CHAIR_TABLE,
+            _ => palette::CHAIR,
+        },
+    }
+}
+
+fn highlight(c: [f32; 4]) -> [f32; 4] {
+    let s = palette::SELECTED;
+    [
+        c[0] * 0.45 + s[0] * 0.55,
+        c[1] * 0.45 + s[1] * 0.55,
+        c[2] * 0.45 + s[2] * 0.55,
+        c[3],
+    ]
+}
+
+/// A rectangle outline on the floor of thin flat bars.
+fn outline(list: &mut DrawList, x: [f64; 2], y: [f64; 2], width: f64, color: [f32; 4]) {
+    let h = 0.004;
+    let bar = |list: &mut DrawList, c: DVec3, sx: f64, sy: f64| {
+        list.push(
+            PlacedShape {
+                pose: Pose::from_translation(c),
+                shape: Shape::cuboid(sx, sy, h),
+            },
+            color,
+        );
+    };
+    let (cx, cy) = (0.5 * (x[0] + x[1]), 0.5 * (y[0] + y[1]));
+    let (w, d) = (x[1] - x[0], y[1] - y[0]);
+    bar(list, DVec3::new(cx, y[0], h / 2.0), w + width, width);
+    bar(list, DVec3::new(cx, y[1], h / 2.0), w + width, width);
+    bar(list, DVec3::new(x[0], cy, h / 2.0), width, d + width);
+    bar(list, DVec3::new(x[1], cy, h / 2.0), width, d + width);
+}
+
+/// A ray (origin, unit direction) in the world.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Ray {
+    pub origin: DVec3,
+    pub dir: DVec3,
+}
+
+impl Ray {
+    /// Where the ray meets the horizontal plane z = `z`, if it does (in front of the origin).
+    pub fn hit_plane_z(&self, z: f64) -> Option<DVec2> {
+        if self.dir.z.abs() < 1e-9 {
+            return None;
+        }
+        let t = (z - self.origin.z) / self.dir.z;
+        (t > 0.0).then(|| (self.origin + self.dir * t).truncate())
+    }
+}
+
+/// Distance along the ray to a placed shape (its bounding box for non-boxes), if hit.
+pub fn ray_hit(ray: &Ray, shape: &PlacedShape) -> Option<f64> {
+    let inv: DQuat = shape.pose.rotation.inverse();
+    let o = inv * (ray.origin - shape.pose.translation);
+    let d = inv * ray.dir;
+    let h = match shape.shape {
+        Shape::Cuboid { half_extents } => half_extents,
+        Shape::Sphere { radius } => DVec3::splat(radius),
+        Shape::Cylinder {
+            radius,
+            half_height,
+        } => DVec3::new(radius, radius, half_height),
+        Shape::Capsule {
+            radius,
+            half_height,
+        } => DVec3::new(radius, radius, half_height + radius),
+    };
+    let mut t0 = 0.0f64;
+    let mut t1 = f64::INFINITY;
+    for a in 0..3 {
+        let (oa, da, ha) = (o[a], d[a], h[a]);
+        if da.abs() < 1e-12 {
+            if oa.abs() > ha {
+                return None;
+            }
+        } else {
+            let (mut ta, mut tb) = ((-ha - oa) / da, (ha - oa) / da);
+            if ta > tb {
+                std::mem::swap(&mut ta, &mut tb);
+            }
+            t0 = t0.max(ta);
+            t1 = t1.min(tb);
+            if t0 > t1 {
+                return None;
+            }
+        }
+    }
+    Some(t0)
+}
+
+/// What the ray hits first: an object (by index), the person, or nothing.
+pub fn pick(view: &SceneView, ray: &Ray) -> Option<Selection> {
+    let mut best: Option<(f64, Selection)> = None;
+    let mut consider = |t: Option<f64>, s: Selection| {
+        if let Some(t) = t
+            && best.is_none_or(|(b, _)| t < b)
+        {
+            best = Some((t, s));
+        }
+    };
+    for (i, o) in view.world.obstacles.iter().enumerate() {
+        for p in &o.parts {
+            consider(ray_hit(ray, p), Selection::Object(i));
+        }
+    }
+    for (_, p) in &view.world.person.parts {
+        consider(ray_hit(ray, p), Selection::Person);
+    }
+    best.map(|(_, s)| s)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::app::state::{Layout, builtin_default_scene};
+
+    #[test]
+    fn default_scene_draws_room_person_and_search_box() {
+        let layout = Layout::new("A", builtin_default_scene(), None);
+        let v = build(&layout, None, &[], &DrawOptions::default()).expect("draws");
+        v.list.validate().expect("valid draw list");
+        // Wall (1 part) + bed (8 parts) + person + 4 search-box bars.
+        assert!(v.list.items.len() > 1 + 8 + 4 + 10, "{}", v.list.items.len());
+        assert!(v.list.arrows.is_empty());
+        assert!(v.bounds.max.x >= 3.5 && v.bounds.min.y <= -2.0);
+    }
+
+    #[test]
+    fn picking_finds_the_bed_from_above() {
+        let layout = Layout::new("A", builtin_default_scene(), None);
+        let v = build(&layout, None, &[], &DrawOptions::default()).unwrap();
+        let down = Ray {
+            origin: DVec3::new(1.8, 0.3, 5.0),
+            dir: -DVec3::Z,
+        };
+        assert_eq!(pick(&v, &down), Some(Selection::Object(1)));
+        let wall = Ray {
+            origin: DVec3::new(-0.0925, 1.0, 5.0),
+            dir: -DVec3::Z,
+        };
+        assert_eq!(pick(&v, &wall), Some(Selection::Object(0)));
+        let nothing = Ray {
+            origin: DVec3::new(3.0, -1.8, 5.0),
+            dir: -DVec3::Z,
+        };
+        assert_eq!(pick(&v, &nothing), None);
+        assert!(
+            (down.hit_plane_z(0.0).unwrap() - DVec2::new(1.8, 0.3)).length() < 1e-12
+        );
+    }
+
+    #[test]
+    fn ray_box_distance() {
+        let b = PlacedShape {
+            pose: Pose::planar(0.0, 0.0, 1.0, 0.7),
+            shape: Shape::cuboid(1.0, 1.0, 1.0),
+        };
+        let r = Ray {
+            origin: DVec3::new(0.0, 0.0, 10.0),
+            dir: -DVec3::Z,
+        };
+        assert!((ray_hit(&r, &b).unwrap() - 8.5).abs() < 1e-9);
+        let miss = Ray {
+            origin: DVec3::new(2.0, 0.0, 10.0),
+            dir: -DVec3::Z,
+        };
+        assert!(ray_hit(&miss, &b).is_none());
+    }
+}

@@ -1,0 +1,848 @@
+//! The app's logic, free of any UI: the edited layouts (scene, undo history, selection), the
+//! file operations, the background runs and heatmaps, and the message shown to the user.
+//!
+//! The UI reads this state and calls its methods; tests drive it directly.
+
+use std::collections::VecDeque;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::Instant;
+
+use glam::DVec2;
+
+use super::edits::{self, NewObject};
+use super::engine::{
+    HeatmapData, HeatmapEvent, HeatmapJob, HeatmapRequest, OptimizeResult, Progress, RunEvent,
+    RunJob, RunRequest, SearchParams,
+};
+use super::history::History;
+use crate::world::{Scene, SceneError};
+
+/// The scene shipped as the default (also used when the file cannot be found).
+pub const DEFAULT_SCENE_TEXT: &str = include_str!("../../scenes/bed_wall.ron");
+/// Where the default scene lives in a checkout.
+pub const DEFAULT_SCENE_PATH: &str = "scenes/bed_wall.ron";
+/// The app's default heatmap cell size (m): coarse, so it is ready in seconds.
+pub const DEFAULT_HEATMAP_RESOLUTION: f64 = 0.10;
+/// Recent files kept.
+pub const MAX_RECENT: usize = 8;
+
+/// Search budgets offered in the run panel.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Budget {
+    /// Seconds: a first look while editing.
+    Quick,
+    /// The app's default: usually converges on the shipped scenes.
+    Standard,
+    /// The paper's settings (population 40, up to 1000 generations, 2 restarts).
+    Paper,
+}
+
+impl Budget {
+    pub const ALL: [Budget; 3] = [Budget::Quick, Budget::Standard, Budget::Paper];
+
+    pub fn label(self) -> &'static str {
+        match self {
+            Budget::Quick => "Quick",
+            Budget::Standard => "Standard",
+            Budget::Paper => "Paper",
+        }
+    }
+
+    pub fn params(self) -> SearchParams {
+        let (population, max_iter, max_restarts) = match self {
+            Budget::Quick => (12, 40, 0),
+            Budget::Standard => (24, 150, 1),
+            Budget::Paper => (40, 1000, 2),
+        };
+        SearchParams {
+            population,
+            max_iter,
+            max_restarts,
+            ..SearchParams::default()
+        }
+    }
+
+    /// The budget whose settings `p` has (ignoring the seed and cardinality), if any.
+    pub fn of(p: &SearchParams) -> Option<Budget> {
+        Budget::ALL.into_iter().find(|b| {
+            let q = b.params();
+            q.population == p.population
+                && q.max_iter == p.max_iter
+                && q.max_restarts == p.max_restarts
+                && q.tolfun == p.tolfun
+                && q.tolx == p.tolx
+        })
+    }
+}
+
+/// What an undo step restores: the scene plus the person's state used for viewing and runs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Document {
+    pub scene: Scene,
+    /// The person's offset on the bed or chair (m), the uncontrollable parameter h of a run.
+    pub person_offset: DVec2,
+    /// Neck yaw shown in the viewport (rad). With a single free-parameter sample the slider
+    /// also sets that sample, so the run uses what is shown.
+    pub view_neck_yaw: f64,
+}
+
+impl Document {
+    pub fn new(scene: Scene) -> Document {
+        let view_neck_yaw = scene.free_neck_yaw.first().copied().unwrap_or(0.0);
+        let s = scene.default_state();
+        Document {
+            person_offset: s.person_offset,
+            view_neck_yaw,
+            scene,
+        }
+    }
+}
+
+/// What is selected in the tree / viewport.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Selection {
+    Object(usize),
+    Person,
+    Room,
+    Robot,
+}
+
+/// How important a message is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Level {
+    Info,
+    Warning,
+    Error,
+}
+
+/// The last thing the app told the user (status bar).
+#[derive(Debug, Clone)]
+pub struct Message {
+    pub level: Level,
+    pub text: String,
+    pub at: Instant,
+}
+
+/// A finished run and what it was computed for.
+#[derive(Debug, Clone)]
+pub struct RunOutcome {
+    pub result: Box<OptimizeResult>,
+    /// The document the run used; the result is stale once the document differs.
+    pub document: Document,
+    pub task: String,
+}
+
+/// A run in progress.
+pub struct ActiveRun {
+    pub job: RunJob,
+    pub progress: Option<Progress>,
+    pub started: Instant,
+    pub document: Document,
+    pub task: String,
+    pub params: SearchParams,
+}
+
+/// A heatmap in progress.
+pub struct ActiveHeatmap {
+    pub job: HeatmapJob,
+    pub done: usize,
+    pub total: usize,
+    pub document: Document,
+}
+
+/// A computed heatmap and what it was computed for.
+#[derive(Debug, Clone)]
+pub struct HeatmapOutcome {
+    pub data: HeatmapData,
+    pub document: Document,
+    pub task: String,
+}
+
+/// One layout being edited (the app keeps up to two, A and B, to compare).
+pub struct Layout {
+    pub label: String,
+    pub doc: Document,
+    pub path: Option<PathBuf>,
+    /// The scene as last opened or saved (None: never saved).
+    saved: Option<Scene>,
+    pub history: History<Document>,
+    pub selection: Option<Selection>,
+    /// Increases with every change of `doc` (caches key on it).
+    pub revision: u64,
+    /// Increases whenever the result or the heatmap changes.
+    pub output_revision: u64,
+    pub run: Option<ActiveRun>,
+    pub outcome: Option<RunOutcome>,
+    pub heatmap_job: Option<ActiveHeatmap>,
+    pub heatmap: Option<HeatmapOutcome>,
+    /// Which result configuration the views focus on (0 = the first).
+    pub shown_config: usize,
+    /// Which goal's arm solution is drawn (None = the first goal each configuration reaches).
+    pub shown_goal: Option<usize>,
+}
+
+impl Layout {
+    pub fn new(label: &str, scene: Scene, path: Option<PathBuf>) -> Layout {
+        let saved = path.as_ref().map(|_| scene.clone());
+        Layout {
+            label: label.to_string(),
+            doc: Document::new(scene),
+            path,
+            saved,
+            history: History::default(),
+            selection: None,
+            revision: 0,
+            output_revision: 0,
+            run: None,
+            outcome: None,
+            heatmap_job: None,
+            heatmap: None,
+            shown_config: 0,
+            shown_goal: None,
+        }
+    }
+
+    /// True when the scene differs from the file (or was never saved).
+    pub fn is_dirty(&self) -> bool {
+        self.saved.as_ref() != Some(&self.doc.scene)
+    }
+
+    /// "bed_wall.ron" or "untitled".
+    pub fn file_name(&self) -> String {
+        self.path
+            .as_ref()
+            .and_then(|p| p.file_name())
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "untitled".into())
+    }
+
+    /// The result exists but the layout was edited since the run.
+    pub fn result_is_stale(&self) -> bool {
+        self.outcome
+            .as_ref()
+            .is_some_and(|o| o.document != self.doc)
+    }
+
+    pub fn heatmap_is_stale(&self) -> bool {
+        self.heatmap
+            .as_ref()
+            .is_some_and(|h| h.document != self.doc)
+    }
+
+    pub fn is_running(&self) -> bool {
+        self.run.is_some()
+    }
+
+    fn replace_doc(&mut self, doc: Document) {
+        self.doc = doc;
+        self.revision += 1;
+        if let Some(Selection::Object(i)) = self.selection
+            && i >= self.doc.scene.objects.len()
+        {
+            self.selection = None;
+        }
+    }
+}
+
+/// Everything the app knows, minus the UI.
+pub struct AppState {
+    pub layouts: Vec<Layout>,
+    pub active: usize,
+    /// The task to optimise for (a shipped task name).
+    pub task: String,
+    pub params: SearchParams,
+    pub heatmap_resolution: f64,
+    pub message: Option<Message>,
+    pub recent: Vec<PathBuf>,
+    /// Layouts waiting to run after the current run ("Run A and B").
+    run_queue: VecDeque<usize>,
+    wake: Arc<dyn Fn() + Send + Sync>,
+}
+
+impl AppState {
+    /// A state editing `scene` (from `path`, if it came from a file). `wake` is called from
+    /// background threads when they have news (the UI passes its repaint request).
+    pub fn new(scene: Scene, path: Option<PathBuf>, wake: Arc<dyn Fn() + Send + Sync>) -> Self {
+        AppState {
+            layouts: vec![Layout::new("A", scene, path)],
+            active: 0,
+            task: "shaving".into(),
+            params: Budget::Standard.params(),
+            heatmap_resolution: DEFAULT_HEATMAP_RESOLUTION,
+            message: None,
+            recent: Vec::new(),
+            run_queue: VecDeque::new(),
+            wake,
+        }
+    }
+
+    /// Opens `path`, or the default scene (the built-in copy if the file is missing).
+    pub fn startup(path: Option<&Path>, wake: Arc<dyn Fn() + Send + Sync>) -> Self {
+        match path {
+            Some(p) => match Scene::load(p) {
+                Ok(scene) => {
+                    let mut s = AppState::new(scene, Some(p.to_path_buf()), wake);
+                    s.push_recent(p);
+                    s.info(format!("Opened {}", p.display()));
+                    s
+                }
+                Err(e) => {
+                    let mut s = AppState::new(builtin_default_scene(), None, wake);
+                    s.error(format!("Could not open the scene: {e}"));
+                    s
+                }
+            },
+            None => {
+                let p = Path::new(DEFAULT_SCENE_PATH);
+                if p.is_file() {
+                    AppState::startup(Some(p), wake)
+                } else {
+                    let mut s = AppState::new(builtin_default_scene(), None, wake);
+                    s.info(format!(
+                        "{DEFAULT_SCENE_PATH} not found here; showing the built-in bed-and-wall scene"
+                    ));
+                    s
+                }
+            }
+        }
+    }
+
+    // ----- layouts -----
+
+    pub fn layout(&self) -> &Layout {
+        &self.layouts[self.active]
+    }
+
+    pub fn layout_mut(&mut self) -> &mut Layout {
+        &mut self.layouts[self.active]
+    }
+
+    pub fn doc(&self) -> &Document {
+        &self.layout().doc
+    }
+
+    pub fn scene(&self) -> &Scene {
+        &self.layout().doc.scene
+    }
+
+    pub fn set_active(&mut self, i: usize) {
+        if i < self.layouts.len() {
+            self.active = i;
+        }
+    }
+
+    /// Makes layout B a copy of the active layout (unsaved) and switches to it.
+    pub fn duplicate_as_b(&mut self) {
+        let src = self.layout();
+        let mut b = Layout::new("B", src.doc.scene.clone(), None);
+        b.doc = src.doc.clone();
+        if self.layouts.len() > 1 {
+            self.layouts[1] = b;
+        } else {
+            self.layouts.push(b);
+        }
+        self.layouts[0].label = "A".into();
+        self.active = 1;
+        self.info("Layout B is a copy of A: edit it, then compare".to_string());
+    }
+
+    /// Removes layout B (its run is cancelled).
+    pub fn close_b(&mut self) {
+        if self.layouts.len() > 1 {
+            self.layouts.truncate(1);
+            self.active = 0;
+            self.run_queue.retain(|&i| i == 0);
+        }
+    }
+
+    // ----- messages -----
+
+    pub fn info(&mut self, text: String) {
+        self.message = Some(Message {
+            level: Level::Info,
+            text,
+            at: Instant::now(),
+        });
+    }
+
+    pub fn warn(&mut self, text: String) {
+        self.message = Some(Message {
+            level: Level::Warning,
+            text,
+            at: Instant::now(),
+        });
+    }
+
+    pub fn error(&mut self, text: String) {
+        self.message = Some(Message {
+            level: Level::Error,
+            text,
+            at: Instant::now(),
+        });
+    }
+
+    // ----- editing -----
+
+    /// Applies an edit to a copy of the document; keeps it only if the scene still validates
+    /// and instantiates, otherwise refuses with a message. `merge` groups continuous edits
+    /// (a drag, a slider) into one undo step. Returns whether the edit was applied.
+    pub fn edit(
+        &mut self,
+        label: &str,
+        merge: Option<&str>,
+        f: impl FnOnce(&mut Document),
+    ) -> bool {
+        let mut next = self.doc().clone();
+        f(&mut next);
+        if next == *self.doc() {
+            return true;
+        }
+        if let Err(e) = check_document(&next) {
+            self.error(format!("{label} refused: {e}"));
+            return false;
+        }
+        let layout = self.layout_mut();
+        let before = layout.doc.clone();
+        layout.history.record(label, before, merge);
+        layout.replace_doc(next);
+        true
+    }
+
+    /// Ends a continuous edit (pointer released).
+    pub fn end_edit_group(&mut self) {
+        for l in &mut self.layouts {
+            l.history.end_group();
+        }
+    }
+
+    pub fn undo(&mut self) {
+        let layout = self.layout_mut();
+        let current = layout.doc.clone();
+        match layout.history.undo(current) {
+            Some((doc, label)) => {
+                layout.replace_doc(doc);
+                self.info(format!("Undid: {label}"));
+            }
+            None => self.info("Nothing to undo".into()),
+        }
+    }
+
+    pub fn redo(&mut self) {
+        let layout = self.layout_mut();
+        let current = layout.doc.clone();
+        match layout.history.redo(current) {
+            Some((doc, label)) => {
+                layout.replace_doc(doc);
+                self.info(format!("Redid: {label}"));
+            }
+            None => self.info("Nothing to redo".into()),
+        }
+    }
+
+    pub fn select(&mut self, s: Option<Selection>) {
+        self.layout_mut().selection = s;
+    }
+
+    pub fn selection(&self) -> Option<Selection> {
+        self.layout().selection
+    }
+
+    /// Adds a new object of the given kind at a free spot and selects it.
+    pub fn add_object(&mut self, what: NewObject) -> bool {
+        let obj = edits::new_object(self.scene(), what);
+        let name = obj.name.clone();
+        let ok = self.edit(&format!("Add {name}"), None, |d| d.scene.objects.push(obj));
+        if ok {
+            let i = self.scene().objects.len() - 1;
+            self.select(Some(Selection::Object(i)));
+            self.info(format!("Added {name}"));
+        }
+        ok
+    }
+
+    /// Deletes the selected object (refused if the person is on it).
+    pub fn delete_selected(&mut self) -> bool {
+        let Some(Selection::Object(i)) = self.selection() else {
+            self.info("Select an object to delete".into());
+            return false;
+        };
+        let name = self.scene().objects[i].name.clone();
+        if self.scene().person.on == name {
+            self.error(format!(
+                "Delete refused: the person is on \"{name}\"; put them on another bed or wheelchair first"
+            ));
+            return false;
+        }
+        let ok = self.edit(&format!("Delete {name}"), None, |d| {
+            d.scene.objects.remove(i);
+        });
+        if ok {
+            self.select(None);
+            self.info(format!("Deleted {name}"));
+        }
+        ok
+    }
+
+    // ----- files -----
+
+    /// Starts a new, empty-room scene (a bed and a person) in the active layout.
+    pub fn new_scene(&mut self) {
+        let label = self.layout().label.clone();
+        self.replace_layout(Layout::new(&label, edits::empty_scene(), None));
+        self.info("New scene".into());
+    }
+
+    /// Opens a scene file into the active layout (the history starts afresh).
+    pub fn open(&mut self, path: &Path) -> Result<(), SceneError> {
+        match Scene::load(path) {
+            Ok(scene) => {
+                let label = self.layout().label.clone();
+                self.replace_layout(Layout::new(&label, scene, Some(path.to_path_buf())));
+                self.push_recent(path);
+                self.info(format!("Opened {}", path.display()));
+                Ok(())
+            }
+            Err(e) => {
+                self.error(format!("Open failed: {e}"));
+                Err(e)
+            }
+        }
+    }
+
+    fn replace_layout(&mut self, layout: Layout) {
+        let i = self.active;
+        self.run_queue.retain(|&q| q != i);
+        self.layouts[i] = layout;
+    }
+
+    /// Saves the active layout to its file; an error if it has none (use `save_as`).
+    pub fn save(&mut self) -> Result<(), String> {
+        match self.layout().path.clone() {
+            Some(p) => self.save_as(&p),
+            None => Err("this scene has no file yet; use Save As".into()),
+        }
+    }
+
+    /// Saves atomically to `path` and makes it the layout's file.
+    pub fn save_as(&mut self, path: &Path) -> Result<(), String> {
+        let scene = self.scene().clone();
+        match scene.save(path) {
+            Ok(()) => {
+                let layout = self.layout_mut();
+                layout.path = Some(path.to_path_buf());
+                layout.saved = Some(scene);
+                self.push_recent(path);
+                self.info(format!("Saved {}", path.display()));
+                Ok(())
+            }
+            Err(e) => {
+                let msg = format!("Save failed: {e}");
+                self.error(msg.clone());
+                Err(msg)
+            }
+        }
+    }
+
+    pub fn any_dirty(&self) -> bool {
+        self.layouts.iter().any(|l| l.is_dirty())
+    }
+
+    pub fn push_recent(&mut self, path: &Path) {
+        let p = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf());
+        self.recent.retain(|r| r != &p);
+        self.recent.insert(0, p);
+        self.recent.truncate(MAX_RECENT);
+    }
+
+    // ----- runs -----
+
+    /// Starts TOC on the active layout in the background.
+    pub fn start_run(&mut self) -> bool {
+        let i = self.active;
+        self.start_run_for(i)
+    }
+
+    /// Runs every layout, one after another.
+    pub fn start_run_all(&mut self) {
+        self.run_queue = (0..self.layouts.len()).collect();
+        self.run_next_queued();
+    }
+
+    fn run_next_queued(&mut self) {
+        if self.layouts.iter().any(|l| l.is_running()) {
+            return;
+        }
+        while let Some(i) = self.run_queue.pop_front() {
+            if i < self.layouts.len() && self.start_run_for(i) {
+                return;
+            }
+        }
+    }
+
+    fn start_run_for(&mut self, i: usize) -> bool {
+        if self.layouts.iter().any(|l| l.is_running()) {
+            self.warn("A run is already in progress; cancel it or wait".into());
+            return false;
+        }
+        let layout = &self.layouts[i];
+        let request = RunRequest {
+            scene: layout.doc.scene.clone(),
+            scene_path: layout.path.clone(),
+            task: self.task.clone(),
+            person_offset: layout.doc.person_offset,
+            params: self.params.clone(),
+        };
+        let wake = self.wake.clone();
+        match RunJob::spawn(request, Box::new(move || wake())) {
+            Ok(job) => {
+                let label = layout.label.clone();
+                let layout = &mut self.layouts[i];
+                layout.run = Some(ActiveRun {
+                    job,
+                    progress: None,
+                    started: Instant::now(),
+                    document: layout.doc.clone(),
+                    task: self.task.clone(),
+                    params: self.params.clone(),
+                });
+                self.info(format!("Running {} on layout {label}…", self.task));
+                true
+            }
+            Err(e) => {
+                self.error(format!("Could not start the run: {e}"));
+                false
+            }
+        }
+    }
+
+    /// Cancels every run (the job stops after its current generation).
+    pub fn cancel_run(&mut self) {
+        self.run_queue.clear();
+        for l in &mut self.layouts {
+            if let Some(r) = l.run.take() {
+                r.job.cancel();
+            }
+        }
+        self.info("Run cancelled".into());
+    }
+
+    pub fn any_running(&self) -> bool {
+        self.layouts.iter().any(|l| l.is_running())
+    }
+
+    /// Drains the background jobs' channels without waiting (call once per frame).
+    /// Returns true when something changed.
+    pub fn poll(&mut self) -> bool {
+        let mut changed = false;
+        let mut finished_any = false;
+        let mut notes: Vec<(Level, String)> = Vec::new();
+        for l in &mut self.layouts {
+            if let Some(run) = &mut l.run {
+                let mut finished = None;
+                for e in run.job.poll() {
+                    changed = true;
+                    match e {
+                        RunEvent::Progress(p) => run.progress = Some(p),
+                        RunEvent::Finished(r) => finished = Some(r),
+                    }
+                }
+                if let Some(r) = finished {
+                    let run = l.run.take().expect("run is active");
+                    finished_any = true;
+                    match r {
+                        Ok(result) => {
+                            notes.push((
+                                Level::Info,
+                                format!(
+                                    "Layout {}: {} done in {:.1} s: objective {:.3}, P_R {:.2}, {} configuration(s)",
+                                    l.label,
+                                    run.task,
+                                    result.seconds,
+                                    result.objective,
+                                    result.reachability,
+                                    result.configs.len()
+                                ),
+                            ));
+                            l.outcome = Some(RunOutcome {
+                                result,
+                                document: run.document,
+                                task: run.task,
+                            });
+                            l.shown_config = 0;
+                            l.shown_goal = None;
+                            l.output_revision += 1;
+                        }
+                        Err(e) => notes.push((Level::Error, format!("Run failed: {e}"))),
+                    }
+                }
+            }
+            if let Some(h) = &mut l.heatmap_job {
+                let mut finished = None;
+                for e in h.job.poll() {
+                    changed = true;
+                    match e {
+                        HeatmapEvent::Progress(d, t) => {
+                            h.done = d;
+                            h.total = t;
+                        }
+                        HeatmapEvent::Finished(r) => finished = Some(r),
+                    }
+                }
+                if let Some(r) = finished {
+                    let job = l.heatmap_job.take().expect("heatmap is active");
+                    match r {
+                        Ok(data) => {
+                            notes.push((Level::Info, format!("Layout {}: heatmap ready", l.label)));
+                            l.heatmap = Some(HeatmapOutcome {
+                                data,
+                                document: job.document,
+                                task: self.task.clone(),
+                            });
+                            l.output_revision += 1;
+                        }
+                        Err(e) => notes.push((Level::Error, format!("Heatmap failed: {e}"))),
+                    }
+                }
+            }
+        }
+        for (level, text) in notes {
+            match level {
+                Level::Error => self.error(text),
+                Level::Warning => self.warn(text),
+                Level::Info => self.info(text),
+            }
+        }
+        if finished_any {
+            self.run_next_queued();
+        }
+        changed
+    }
+
+    /// Shows a result (e.g. from `toc-studio optimize`) on the active layout, as if it had
+    /// just been computed for the current document.
+    pub fn show_result(&mut self, result: OptimizeResult) {
+        let task = result.task.clone();
+        if super::engine::task_names().contains(&task) {
+            self.task = task.clone();
+        }
+        let l = self.layout_mut();
+        l.outcome = Some(RunOutcome {
+            result: Box::new(result),
+            document: l.doc.clone(),
+            task,
+        });
+        l.shown_config = 0;
+        l.shown_goal = None;
+        l.output_revision += 1;
+    }
+
+    /// Reads a result JSON file (what `optimize` prints and "Export result" writes).
+    pub fn load_result_json(&mut self, path: &Path) -> Result<(), String> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| format!("{}: {e}", path.display()))?;
+        let result: OptimizeResult = serde_json::from_str(&text).map_err(|e| {
+            format!(
+                "{}:{}:{}: not a TOC result: {e}",
+                path.display(),
+                e.line(),
+                e.column()
+            )
+        })?;
+        if result.configs.iter().any(|c| !c.base.iter().all(|v| v.is_finite())) {
+            return Err(format!("{}: a configuration has a non-finite base pose", path.display()));
+        }
+        self.show_result(result);
+        self.info(format!("Loaded the result {}", path.display()));
+        Ok(())
+    }
+
+    // ----- heatmaps -----
+
+    /// Computes the base-pose heatmap of the active layout in the background, at the best
+    /// configuration's torso and DoF values when a fresh result exists, else at the defaults.
+    pub fn start_heatmap(&mut self) -> bool {
+        let i = self.active;
+        let layout = &self.layouts[i];
+        if layout.heatmap_job.is_some() {
+            return false;
+        }
+        let scene = &layout.doc.scene;
+        let specs = scene.controllable_dofs();
+        let (torso, dofs) = match layout.outcome.as_ref().filter(|_| !layout.result_is_stale()) {
+            Some(o) if !o.result.configs.is_empty() => {
+                let c = &o.result.configs[layout.shown_config.min(o.result.configs.len() - 1)];
+                (
+                    c.torso,
+                    specs
+                        .iter()
+                        .map(|d| c.dofs.get(&d.name).copied().unwrap_or(d.default))
+                        .collect(),
+                )
+            }
+            _ => (
+                0.5 * (scene.robot.torso[0] + scene.robot.torso[1]),
+                specs.iter().map(|d| d.default).collect(),
+            ),
+        };
+        let request = HeatmapRequest {
+            scene: scene.clone(),
+            scene_path: layout.path.clone(),
+            task: self.task.clone(),
+            person_offset: layout.doc.person_offset,
+            resolution: self.heatmap_resolution,
+            torso,
+            dofs,
+        };
+        let wake = self.wake.clone();
+        match HeatmapJob::spawn(request, Box::new(move || wake())) {
+            Ok(job) => {
+                let layout = &mut self.layouts[i];
+                layout.heatmap_job = Some(ActiveHeatmap {
+                    job,
+                    done: 0,
+                    total: 0,
+                    document: layout.doc.clone(),
+                });
+                self.info(format!(
+                    "Computing the heatmap ({:.0} cm cells)…",
+                    self.heatmap_resolution * 100.0
+                ));
+                true
+            }
+            Err(e) => {
+                self.error(format!("Could not start the heatmap: {e}"));
+                false
+            }
+        }
+    }
+
+    pub fn clear_heatmap(&mut self) {
+        let l = self.layout_mut();
+        if let Some(h) = l.heatmap_job.take() {
+            h.job.cancel();
+        }
+        l.heatmap = None;
+        l.output_revision += 1;
+    }
+}
+
+/// The default scene from the copy built into the binary.
+pub fn builtin_default_scene() -> Scene {
+    // The embedded file is part of the build and covered by tests; a failure is a build bug.
+    Scene::from_ron_str(DEFAULT_SCENE_TEXT, DEFAULT_SCENE_PATH)
+        .unwrap_or_else(|_| edits::empty_scene())
+}
+
+/// A document is acceptable when its scene validates and instantiates at the shown state.
+pub fn check_document(doc: &Document) -> Result<(), String> {
+    doc.scene.validate().map_err(|e| e.to_string())?;
+    if !(doc.person_offset.is_finite() && doc.view_neck_yaw.is_finite()) {
+        return Err("the person's offset and neck yaw must be finite".into());
+    }
+    let mut state = doc.scene.default_state();
+    state.person_offset = doc.person_offset;
+    state.neck_yaw = doc.view_neck_yaw;
+    doc.scene.instantiate(&state).map_err(|e| e.to_string())?;
+    Ok(())
+}
