@@ -602,7 +602,7 @@ fn dof_bounds_row(
     full: [f64; 2],
     is_height: bool,
 ) {
-    ui.label(label);
+    let l = ui.label(label);
     ui.horizontal(|ui| {
         let mut kind = match b {
             DofBounds::Full => 0,
@@ -617,7 +617,9 @@ fn dof_bounds_row(
                 ui.selectable_value(&mut kind, 0, "Full");
                 ui.selectable_value(&mut kind, 1, "Range");
                 ui.selectable_value(&mut kind, 2, "Fixed");
-            });
+            })
+            .response
+            .labelled_by(l.id);
         let mut next = match (kind, b) {
             (0, _) => DofBounds::Full,
             (1, DofBounds::Range(a, c)) => DofBounds::Range(a, c),

@@ -113,6 +113,8 @@ pub struct UiState {
     allow_close: bool,
     rename: Option<(usize, String, String)>,
     show_help: bool,
+    /// Show the frame time in the status bar (off for reproducible snapshots).
+    pub show_timing: bool,
 }
 
 impl Default for UiState {
@@ -125,6 +127,7 @@ impl Default for UiState {
             allow_close: false,
             rename: None,
             show_help: false,
+            show_timing: true,
         }
     }
 }
@@ -778,10 +781,12 @@ impl StudioApp {
                         ui.label(RichText::new("Ready").weak());
                     }
                     ui.with_layout(egui::Layout::right_to_left(egui::Align::Center), |ui| {
-                        ui.label(
-                            RichText::new(format!("{:.1} ms", self.last_ui_ms)).small().weak(),
-                        )
-                        .on_hover_text("time to build the last frame's UI");
+                        if self.ui_state.show_timing {
+                            ui.label(
+                                RichText::new(format!("{:.1} ms", self.last_ui_ms)).small().weak(),
+                            )
+                            .on_hover_text("time to build the last frame's UI");
+                        }
                         let gpu = match (&self.gpu, self.gpu.as_ref().and_then(|g| g.last_error())) {
                             (_, Some(e)) => RichText::new(format!("3-D error: {e}")).small().color(Color32::RED),
                             (Some(g), None) => RichText::new(g.adapter_name.clone()).small().weak(),

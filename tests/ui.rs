@@ -1,0 +1,245 @@
+//! The desktop app driven headless through egui_kittest: widgets are found by their
+//! accessible labels, the logic is checked on the app's state.
+#![cfg(feature = "gui")]
+
+use std::path::{Path, PathBuf};
+
+use egui::accesskit::Role;
+use egui::{Key, Modifiers};
+use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable;
+use toc_studio::app::gpu::GpuContext;
+use toc_studio::app::{NoDialogs, Selection, StudioApp};
+use toc_studio::world::{ObjectKind, Scene};
+
+const SIZE: [f32; 2] = [1400.0, 900.0];
+
+fn default_scene() -> PathBuf {
+    // Relative, so messages (and the snapshot) do not depend on the checkout's location.
+    PathBuf::from("scenes/bed_wall.ron")
+}
+
+fn app() -> StudioApp {
+    StudioApp::new(Some(&default_scene()), None, Box::new(NoDialogs))
+}
+
+fn harness(app: StudioApp) -> Harness<'static, StudioApp> {
+    let mut h = Harness::builder()
+        .with_size(SIZE)
+        .build_ui_state(|ui, app: &mut StudioApp| app.ui(ui), app);
+    h.run();
+    h
+}
+
+#[test]
+fn add_a_wall_and_undo_it() {
+    let mut h = harness(app());
+    assert_eq!(h.state().state.scene().objects.len(), 2);
+    h.get_by_label("➕ Add").click();
+    h.run();
+    h.get_by_label("Wall").click();
+    h.run();
+    let scene = h.state().state.scene();
+    assert_eq!(scene.objects.len(), 3);
+    assert_eq!(scene.objects[2].name, "wall 2");
+    assert!(matches!(scene.objects[2].kind, ObjectKind::Wall { .. }));
+    assert_eq!(h.state().state.selection(), Some(Selection::Object(2)));
+    // The tree shows it, and the layout is modified.
+    h.get_by_role_and_label(Role::Button, "wall 2");
+    assert!(h.state().state.layout().is_dirty());
+
+    h.key_press_modifiers(Modifiers::COMMAND, Key::Z);
+    h.run();
+    assert_eq!(h.state().state.scene().objects.len(), 2);
+    assert!(h.query_by_role_and_label(Role::Button, "wall 2").is_none());
+    assert!(!h.state().state.layout().is_dirty());
+
+    // Redo brings it back; the toolbar's Undo removes it again.
+    h.key_press_modifiers(Modifiers::COMMAND | Modifiers::SHIFT, Key::Z);
+    h.run();
+    assert_eq!(h.state().state.scene().objects.len(), 3);
+    h.get_by_label("⟲ Undo").click();
+    h.run();
+    assert_eq!(h.state().state.scene().objects.len(), 2);
+}
+
+#[test]
+fn move_the_bed_by_its_numeric_field() {
+    let mut h = harness(app());
+    h.get_by_role_and_label(Role::Button, "bed").click();
+    h.run();
+    assert_eq!(h.state().state.selection(), Some(Selection::Object(1)));
+    h.get_by_label("x (m)").set_value_accesskit(0.75);
+    h.run();
+    let bed = &h.state().state.scene().objects[1];
+    assert_eq!(bed.name, "bed");
+    assert!((bed.pose.x - 0.75).abs() < 1e-12, "{}", bed.pose.x);
+    assert_eq!(
+        h.state().state.layout().history.undo_label(),
+        Some("Set x (m)")
+    );
+    // The bed's height slider.
+    h.get_by_role_and_label(Role::Slider, "Bed height")
+        .set_value_accesskit(0.2);
+    h.run();
+    let ObjectKind::Bed { height, .. } = h.state().state.scene().objects[1].kind else {
+        panic!("not a bed");
+    };
+    assert!((height - 0.2).abs() < 1e-12);
+    h.key_press_modifiers(Modifiers::COMMAND, Key::Z);
+    h.key_press_modifiers(Modifiers::COMMAND, Key::Z);
+    h.run();
+    assert_eq!(h.state().state.scene().objects[1].pose.x, 0.0);
+}
+
+#[test]
+fn an_invalid_edit_is_refused_with_a_message() {
+    let mut h = harness(app());
+    h.get_by_role_and_label(Role::Button, "bed").click();
+    h.run();
+    // The person lies on the bed: deleting it is refused, nothing changes.
+    h.key_press(Key::Delete);
+    h.run();
+    assert_eq!(h.state().state.scene().objects.len(), 2);
+    let msg = h.state().state.message.clone().expect("a message");
+    assert_eq!(msg.level, toc_studio::app::state::Level::Error);
+    assert!(msg.text.contains("the person is on"), "{}", msg.text);
+    h.get_by_label_contains("Delete refused");
+    // A duplicate name is refused by the scene's validation.
+    let ok = h.state_mut().state.edit("Rename", None, |d| {
+        d.scene.objects[1].name = "wall".into();
+    });
+    assert!(!ok);
+    assert_eq!(h.state().state.scene().objects[1].name, "bed");
+    assert!(!h.state().state.layout().history.can_undo());
+}
+
+#[test]
+fn open_and_save_a_scene_in_a_temp_dir() {
+    let dir = tempfile::tempdir().unwrap();
+    let src = dir.path().join("bedroom.ron");
+    std::fs::copy("scenes/bedroom.ron", &src).unwrap();
+    let mut h = harness(app());
+    let state = &mut h.state_mut().state;
+    state.open(&src).expect("opens");
+    assert_eq!(state.scene().name, "bedroom");
+    assert_eq!(state.layout().path.as_deref(), Some(src.as_path()));
+    assert!(!state.layout().is_dirty());
+    assert_eq!(state.recent.first().map(|p| p.file_name()), Some(src.file_name()));
+
+    // Edit, save as a new file, read it back.
+    state.add_object(toc_studio::app::edits::NewObject::Table);
+    assert!(state.layout().is_dirty());
+    let out = dir.path().join("bedroom_table.ron");
+    state.save_as(&out).expect("saves");
+    assert!(!state.layout().is_dirty());
+    let back = Scene::load(&out).expect("reloads");
+    assert_eq!(&back, state.scene());
+    assert!(back.objects.iter().any(|o| o.name == "table"));
+    // No temporary file left behind.
+    let names: Vec<String> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(names.len(), 2, "{names:?}");
+
+    // Save goes to the same file.
+    state.edit("Move", None, |d| d.scene.objects[0].pose.x += 0.1);
+    state.save().expect("saves");
+    assert_eq!(&Scene::load(&out).unwrap(), state.scene());
+
+    // A broken file is refused with a message naming it; the open scene stays.
+    let bad = dir.path().join("bad.ron");
+    std::fs::write(&bad, "(version: 1, name: \"x\", room: oops)").unwrap();
+    assert!(state.open(&bad).is_err());
+    assert_eq!(state.scene().name, "bedroom");
+    let msg = state.message.as_ref().unwrap().text.clone();
+    assert!(msg.contains("bad.ron"), "{msg}");
+}
+
+#[test]
+fn new_with_unsaved_changes_asks_first() {
+    let mut h = harness(app());
+    h.state_mut()
+        .state
+        .add_object(toc_studio::app::edits::NewObject::Nightstand);
+    h.run();
+    h.get_by_label("🗋 New").click();
+    h.run();
+    h.get_by_label("Unsaved changes");
+    h.get_by_label("Cancel").click();
+    h.run();
+    assert_eq!(h.state().state.scene().objects.len(), 3);
+    h.get_by_label("🗋 New").click();
+    h.run();
+    h.get_by_label("Don't save").click();
+    h.run();
+    assert_eq!(h.state().state.scene().objects.len(), 1);
+    assert!(h.query_by_label("Unsaved changes").is_none());
+}
+
+#[test]
+fn a_loaded_result_fills_the_table_and_goes_stale_after_an_edit() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("result.json");
+    std::fs::write(&p, RESULT_JSON).unwrap();
+    let mut h = harness(app());
+    h.state_mut().state.load_result_json(&p).expect("loads");
+    h.run();
+    h.get_by_label("Configuration 1");
+    h.get_by_label("Configuration 2");
+    assert!(!h.state().state.layout().result_is_stale());
+    h.get_by_label("Configuration 2").click();
+    h.run();
+    assert_eq!(h.state().state.layout().shown_config, 1);
+    h.state_mut()
+        .state
+        .edit("Move", None, |d| d.scene.objects[0].pose.x -= 0.05);
+    h.run();
+    assert!(h.state().state.layout().result_is_stale());
+    h.get_by_label_contains("stale");
+    // A file that is not a result names the file, line and column.
+    std::fs::write(&p, "{\"task\": 3}").unwrap();
+    let e = h.state_mut().state.load_result_json(&p).unwrap_err();
+    assert!(e.contains("result.json:1:"), "{e}");
+}
+
+/// A two-configuration result in the format `toc-studio optimize` prints.
+const RESULT_JSON: &str = r#"{
+  "task": "shaving", "scene": "bed_wall", "seed": 1, "person_offset": [0.0, 0.0],
+  "configs": [
+    {"base": [1.0, -0.7, 1.2], "torso": 0.2, "dofs": {"bed.height": 0.1, "bed.headrest": 0.3},
+     "goals_reached": [0, 1], "jlwki": [0.4, 0.5, 0.0],
+     "arm": [[0.3, 0.2, 0.0, -1.0, 0.0, -0.5, 0.0], [0.2, 0.1, 0.0, -1.1, 0.0, -0.4, 0.0], null]},
+    {"base": [1.2, 0.8, -1.5], "torso": 0.1, "dofs": {"bed.height": 0.1, "bed.headrest": 0.3},
+     "goals_reached": [2], "jlwki": [0.0, 0.0, 0.3],
+     "arm": [null, null, [0.1, 0.2, 0.0, -0.9, 0.0, -0.6, 0.0]]}
+  ],
+  "objective": 1.4, "reachability": 1.0, "manipulability": 0.4, "evaluations": 1000, "seconds": 2.5
+}"#;
+
+fn gpu_harness(app_fn: impl FnOnce(Option<GpuContext>) -> StudioApp) -> Harness<'static, StudioApp> {
+    let rs = egui_kittest::wgpu::create_render_state(
+        egui_kittest::wgpu::default_wgpu_setup(),
+        eframe::egui_wgpu::RendererOptions::PREDICTABLE,
+    );
+    let gpu = GpuContext::install(&rs);
+    let app = app_fn(Some(gpu));
+    let mut h = Harness::builder()
+        .with_size(SIZE)
+        .renderer(egui_kittest::wgpu::WgpuTestRenderer::from_render_state(rs))
+        .build_ui_state(|ui, app: &mut StudioApp| app.ui(ui), app);
+    h.run();
+    h
+}
+
+#[test]
+fn snapshot_of_the_main_window() {
+    let mut h = gpu_harness(|gpu| {
+        let mut a = StudioApp::new(Some(Path::new("scenes/bed_wall.ron")), gpu, Box::new(NoDialogs));
+        a.ui_state.show_timing = false;
+        a
+    });
+    h.run();
+    h.snapshot("main_window");
+}
