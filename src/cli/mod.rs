@@ -63,7 +63,7 @@ pub fn main() -> i32 {
         Some(Command::Check(a)) => world_cmds::check(&a),
         Some(Command::Bench(b)) => match b.what {
             BenchKind::Ik => robot_cmds::bench_ik(&b.robot),
-            BenchKind::Collision => world_cmds::bench_collision(),
+            BenchKind::Collision => world_cmds::bench_collision(&b.robot),
         },
     };
     match result {

@@ -3,8 +3,10 @@
 //! [`CollisionWorld`] holds every obstacle part and body part, inflated by a safety margin, in a
 //! bounding-volume hierarchy (parry's `Bvh`). A query shape is a [`Collider`], built once per
 //! robot link; a query at a pose computes the shape's world AABB, walks the BVH, rejects by
-//! bounding spheres, and only then runs an exact test. Sphere and capsule pairs use closed-form
-//! distances; other pairs go to parry (SAT for boxes, GJK otherwise). Queries do not allocate.
+//! bounding spheres, and only then runs an exact test. Sphere, capsule and box pairs use
+//! closed-form distances (box–box: parry's SAT); a cylinder is first tested as the capsule that
+//! contains it and the capsule inside it, and only the thin band between goes to parry's GJK.
+//! Queries do not allocate.
 
 use glam::{DMat3, DQuat, DVec3};
 use parry3d_f64::bounding_volume::Aabb;
@@ -106,6 +108,7 @@ impl Collider {
         let c = pose.translation;
         let (seg_a, seg_b) = match self.prim {
             Prim::Capsule(_, hh) => (c - m.z_axis * hh, c + m.z_axis * hh),
+            Prim::Cylinder(cy) => (c - m.z_axis * cy.half_height, c + m.z_axis * cy.half_height),
             _ => (c, c),
         };
         let rotation = match self.prim {
@@ -114,6 +117,7 @@ impl Collider {
         };
         Placed {
             prim: self.prim,
+            rot_t: m.transpose(),
             iso: Iso::from_parts(c, rotation),
             center: c,
             radius: self.radius,
@@ -129,14 +133,58 @@ impl Collider {
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Placed {
     prim: Prim,
+    /// Transpose of the shape's rotation matrix: world → shape frame.
+    rot_t: DMat3,
     iso: Iso,
     pub(crate) center: DVec3,
     pub(crate) radius: f64,
     pub(crate) min: DVec3,
     pub(crate) max: DVec3,
-    /// Core segment of a sphere (a point) or capsule.
+    /// Core segment of a sphere (a point) or capsule; axis of a cylinder (cap to cap).
     seg_a: DVec3,
     seg_b: DVec3,
+}
+
+/// A shape reduced for closed-form tests: a swept sphere or a box.
+#[derive(Clone, Copy)]
+enum Core<'a> {
+    Round {
+        a: DVec3,
+        b: DVec3,
+        r: f64,
+    },
+    Box {
+        center: DVec3,
+        rot_t: &'a DMat3,
+        half: DVec3,
+    },
+}
+
+/// Squared distance test between two cores: do they overlap (touching counts)?
+#[inline]
+fn cores_overlap(x: Core, y: Core) -> Option<bool> {
+    match (x, y) {
+        (Core::Round { a, b, r }, Core::Round { a: c, b: d, r: s }) => {
+            Some(segment_segment_distance_squared(a, b, c, d) <= (r + s) * (r + s))
+        }
+        (
+            Core::Round { a, b, r },
+            Core::Box {
+                center,
+                rot_t,
+                half,
+            },
+        )
+        | (
+            Core::Box {
+                center,
+                rot_t,
+                half,
+            },
+            Core::Round { a, b, r },
+        ) => Some(segment_box_distance_squared(a, b, center, rot_t, half) <= r * r),
+        (Core::Box { .. }, Core::Box { .. }) => None,
+    }
 }
 
 impl Placed {
@@ -158,32 +206,73 @@ impl Placed {
     }
 
     fn exact(&self, o: &Placed) -> bool {
-        use Prim::*;
-        match (&self.prim, &o.prim) {
-            (Ball(_) | Capsule(..), Ball(_) | Capsule(..)) => {
-                let r = self.round_radius() + o.round_radius();
-                segment_segment_distance_squared(self.seg_a, self.seg_b, o.seg_a, o.seg_b) <= r * r
-            }
-            (Cuboid(c), Ball(b)) => {
-                point_box_distance_squared(o.center, &self.iso, c.half_extents)
-                    <= b.radius * b.radius
-            }
-            (Ball(b), Cuboid(c)) => {
-                point_box_distance_squared(self.center, &o.iso, c.half_extents)
-                    <= b.radius * b.radius
-            }
-            _ => query::intersection_test(&self.iso, self.parry(), &o.iso, o.parry())
-                .map(|r| r.intersecting)
-                // Every pair of our primitives is supported; a refusal is treated as a hit.
-                .unwrap_or(true),
+        // Outer cores contain the shapes, inner cores are contained in them; they coincide
+        // except for cylinders.
+        let (xo, xi) = self.cores();
+        let (yo, yi) = o.cores();
+        match cores_overlap(xo, yo) {
+            Some(false) => return false,
+            Some(true) if !self.is_cylinder() && !o.is_cylinder() => return true,
+            _ => {}
         }
+        if cores_overlap(xi, yi) == Some(true) {
+            return true;
+        }
+        query::intersection_test(&self.iso, self.parry(), &o.iso, o.parry())
+            .map(|r| r.intersecting)
+            // Every pair of our primitives is supported; a refusal is treated as a hit.
+            .unwrap_or(true)
     }
 
-    fn round_radius(&self) -> f64 {
+    fn is_cylinder(&self) -> bool {
+        matches!(self.prim, Prim::Cylinder(_))
+    }
+
+    /// (outer, inner) closed-form stand-ins for the shape.
+    #[inline]
+    fn cores(&self) -> (Core<'_>, Core<'_>) {
         match self.prim {
-            Prim::Ball(b) => b.radius,
-            Prim::Capsule(c, _) => c.radius,
-            _ => 0.0,
+            Prim::Ball(b) => {
+                let c = Core::Round {
+                    a: self.center,
+                    b: self.center,
+                    r: b.radius,
+                };
+                (c, c)
+            }
+            Prim::Capsule(cap, _) => {
+                let c = Core::Round {
+                    a: self.seg_a,
+                    b: self.seg_b,
+                    r: cap.radius,
+                };
+                (c, c)
+            }
+            Prim::Cuboid(cu) => {
+                let c = Core::Box {
+                    center: self.center,
+                    rot_t: &self.rot_t,
+                    half: cu.half_extents,
+                };
+                (c, c)
+            }
+            Prim::Cylinder(cy) => {
+                let (r, hh) = (cy.radius, cy.half_height);
+                let outer = Core::Round {
+                    a: self.seg_a,
+                    b: self.seg_b,
+                    r,
+                };
+                // The capsule inside: radius min(r, hh), core shortened so its caps stay in.
+                let k = if hh > r { (hh - r) / hh } else { 0.0 };
+                let half = (self.seg_b - self.seg_a) * 0.5 * k;
+                let inner = Core::Round {
+                    a: self.center - half,
+                    b: self.center + half,
+                    r: r.min(hh),
+                };
+                (outer, inner)
+            }
         }
     }
 
@@ -197,11 +286,73 @@ impl Placed {
     }
 }
 
-/// Squared distance from a point to a box (centre and orientation in `iso`).
-fn point_box_distance_squared(p: DVec3, iso: &Iso, half: DVec3) -> f64 {
-    let local = iso.rotation.inverse() * (p - iso.translation);
-    let d = (local.abs() - half).max(DVec3::ZERO);
-    d.length_squared()
+/// Squared distance from the segment [a, b] to a box at `center` whose world → box rotation
+/// is `rot_t`.
+///
+/// In the box frame the squared distance along the segment, f(t), is a convex piecewise
+/// quadratic; its pieces change where a coordinate crosses a face plane. The minimum of each
+/// piece is found in closed form.
+pub(crate) fn segment_box_distance_squared(
+    a: DVec3,
+    b: DVec3,
+    center: DVec3,
+    rot_t: &DMat3,
+    half: DVec3,
+) -> f64 {
+    let p = *rot_t * (a - center);
+    let d = *rot_t * (b - a);
+    let (p, d, h) = (p.to_array(), d.to_array(), half.to_array());
+    let f = |t: f64| -> f64 {
+        let mut s = 0.0;
+        for k in 0..3 {
+            let e = (p[k] + t * d[k]).abs() - h[k];
+            if e > 0.0 {
+                s += e * e;
+            }
+        }
+        s
+    };
+    // Breakpoints in (0, 1), sorted, bracketed by 0 and 1.
+    let mut ts = [0.0f64; 8];
+    let mut n = 1;
+    for k in 0..3 {
+        if d[k] != 0.0 {
+            for plane in [-h[k], h[k]] {
+                let t = (plane - p[k]) / d[k];
+                if t > 0.0 && t < 1.0 {
+                    ts[n] = t;
+                    n += 1;
+                }
+            }
+        }
+    }
+    ts[n] = 1.0;
+    n += 1;
+    ts[1..n - 1].sort_unstable_by(f64::total_cmp);
+    let mut best = f(0.0).min(f(1.0));
+    for w in 0..n - 1 {
+        let (lo, hi) = (ts[w], ts[w + 1]);
+        if hi <= lo {
+            continue;
+        }
+        // On this piece each coordinate is either inside its slab or past one fixed face.
+        let mid = 0.5 * (lo + hi);
+        let (mut qa, mut qb) = (0.0, 0.0);
+        for k in 0..3 {
+            let x = p[k] + mid * d[k];
+            if x.abs() > h[k] {
+                let face = h[k].copysign(x);
+                // (p + t d − face)²: t² d² + 2 t d (p − face) + …
+                qa += d[k] * d[k];
+                qb += 2.0 * d[k] * (p[k] - face);
+            }
+        }
+        if qa > 0.0 {
+            let t = (-qb / (2.0 * qa)).clamp(lo, hi);
+            best = best.min(f(t));
+        }
+    }
+    best
 }
 
 /// Squared distance between segments [p1, q1] and [p2, q2] (either may be a point).
@@ -424,13 +575,17 @@ mod tests {
     fn fast_paths_agree_with_parry() {
         use rand::{Rng, SeedableRng};
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
-        let mut random_shape = |rng: &mut rand_chacha::ChaCha8Rng| match rng.random_range(0..3) {
+        let random_shape = |rng: &mut rand_chacha::ChaCha8Rng| match rng.random_range(0..4) {
             0 => Shape::Sphere {
                 radius: rng.random_range(0.05..0.3),
             },
             1 => Shape::Capsule {
                 radius: rng.random_range(0.05..0.2),
                 half_height: rng.random_range(0.0..0.4),
+            },
+            2 => Shape::Cylinder {
+                radius: rng.random_range(0.03..0.2),
+                half_height: rng.random_range(0.02..0.4),
             },
             _ => Shape::cuboid(
                 rng.random_range(0.05..0.5),
@@ -439,10 +594,10 @@ mod tests {
             ),
         };
         let mut hits = 0;
-        for _ in 0..4000 {
+        for _ in 0..6000 {
             let a = Collider::new(&random_shape(&mut rng));
             let b = Collider::new(&random_shape(&mut rng));
-            let mut pose = |rng: &mut rand_chacha::ChaCha8Rng| {
+            let pose = |rng: &mut rand_chacha::ChaCha8Rng| {
                 let q = DQuat::from_euler(
                     glam::EulerRot::XYZ,
                     rng.random_range(-3.0..3.0),
@@ -464,11 +619,46 @@ mod tests {
                 .intersecting;
             if fast != slow {
                 // Disagreement is only acceptable at grazing contact.
-                let d = query::distance(&pa.iso, pa.parry(), &pb.iso, pb.parry()).unwrap();
+                let d = query::distance(&pa.iso, pa.parry(), &pb.iso, pb.parry())
+                    .unwrap()
+                    .distance;
                 assert!(d < 1e-6, "fast {fast} parry {slow} distance {d}");
             }
             hits += fast as usize;
         }
-        assert!(hits > 500 && hits < 3500, "{hits}");
+        assert!(hits > 300 && hits < 5000, "{hits}");
+    }
+
+    #[test]
+    fn segment_box_distance_matches_parry() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        for _ in 0..3000 {
+            let half = DVec3::new(
+                rng.random_range(0.02..0.5),
+                rng.random_range(0.02..0.5),
+                rng.random_range(0.02..0.5),
+            );
+            let iso = Iso::from_parts(
+                DVec3::new(rng.random_range(-0.3..0.3), 0.1, -0.2),
+                DQuat::from_euler(glam::EulerRot::ZYX, rng.random_range(-3.0..3.0), 0.4, -1.1),
+            );
+            let p = |rng: &mut rand_chacha::ChaCha8Rng| {
+                DVec3::new(
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                )
+            };
+            let a = p(&mut rng);
+            let b = if rng.random_bool(0.1) { a } else { p(&mut rng) };
+            let rot_t = DMat3::from_quat(iso.rotation).transpose();
+            let ours = segment_box_distance_squared(a, b, iso.translation, &rot_t, half).sqrt();
+            let seg = pshape::Segment::new(a, b);
+            let theirs = query::distance(&Iso::IDENTITY, &seg, &iso, &pshape::Cuboid::new(half))
+                .unwrap()
+                .distance;
+            assert!((ours - theirs).abs() < 1e-7, "ours {ours} parry {theirs}");
+        }
     }
 }

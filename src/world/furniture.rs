@@ -25,8 +25,9 @@ pub const BED_HEADREST_TOP: f64 = 0.58;
 pub const BED_MATTRESS_HALF_WIDTH: f64 = 0.438;
 /// Thickness of a table's top (m).
 pub const TABLE_TOP_THICKNESS: f64 = 0.03;
-/// Top of the wheelchair's overlap table (m).
-pub const WHEELCHAIR_TABLE_TOP: f64 = 0.85;
+/// Top of the wheelchair's overlap table (m): the forearms rest on it, and the thigh goals of
+/// the leg-cleaning task (20 cm above the thigh axis) fall inside the board.
+pub const WHEELCHAIR_TABLE_TOP: f64 = 0.92;
 
 /// What an obstacle is, for colouring and for rules that treat kinds differently.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
@@ -174,7 +175,7 @@ pub fn headrest_transform(lift: f64, headrest: f64) -> Pose {
 }
 
 /// The wheelchair in its own frame, facing +x: seat, back, arm rests, wheels, footrest and
-/// (optionally) an overlap table across the lap at elbow height.
+/// (optionally) an overlap table across the lap at elbow height, 7 cm above the thighs.
 ///
 /// Outer bounds as the authors' mesh: x −0.067…1.226, y ±0.37, z 0…1.194. The table covers the
 /// thighs from above but leaves the face, the forearms on it and the front of the knees open.
@@ -203,7 +204,7 @@ pub fn wheelchair_parts(overlap_table: bool) -> Vec<PlacedShape> {
     ];
     if overlap_table {
         parts.push(aabox(
-            [0.56, -0.34, WHEELCHAIR_TABLE_TOP - 0.02],
+            [0.56, -0.34, WHEELCHAIR_TABLE_TOP - 0.03],
             [1.02, 0.34, WHEELCHAIR_TABLE_TOP],
         ));
     }

@@ -272,8 +272,9 @@ fn joints(posture: Posture) -> Joints {
             thoracic: d(32.1),
             neck_lower: d(73.717),
             neck_upper: -d(49.08),
-            shoulder_flexion: d(10.4),
-            elbow: d(72.9),
+            // Upper arms forward, forearms level on the overlap table (top 0.92 m).
+            shoulder_flexion: d(38.26),
+            elbow: d(45.06),
             hip_flexion: d(51.216 - 6.19),
             knee: d(73.81),
             ankle: d(10.0),

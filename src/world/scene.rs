@@ -797,7 +797,7 @@ impl Scene {
             if !b.is_finite() || b < lo - 1e-9 || b > hi + 1e-9 {
                 return Err(err(format!(
                     "free_neck_yaw_deg[{k}] = {} is outside person.neck_yaw_deg {}…{}",
-                    b.to_degrees(),
+                    degrees_vec::exact_degrees(b),
                     p.neck_yaw_deg[0],
                     p.neck_yaw_deg[1]
                 )));
@@ -970,7 +970,7 @@ mod degrees_vec {
     }
 
     /// The shortest decimal (in degrees) whose conversion to radians gives back `rad` exactly.
-    pub fn exact_degrees(rad: f64) -> f64 {
+    pub(super) fn exact_degrees(rad: f64) -> f64 {
         let d = rad.to_degrees();
         if !d.is_finite() {
             return d;
@@ -1002,6 +1002,24 @@ mod degrees_vec {
 #[cfg(test)]
 mod tests {
     use super::degrees_vec::exact_degrees;
+    use super::*;
+
+    /// The example in this module's documentation is a valid scene.
+    #[test]
+    fn documented_example_parses() {
+        let src = include_str!("scene.rs");
+        let start = src.find("//! ```ron\n").expect("example start") + "//! ```ron\n".len();
+        let len = src[start..].find("//! ```").expect("example end");
+        let text: String = src[start..start + len]
+            .lines()
+            .map(|l| l.strip_prefix("//!").unwrap_or(l).strip_prefix(' ').unwrap_or(""))
+            .collect::<Vec<_>>()
+            .join("\n");
+        let s = Scene::from_ron_str(&text, "example").expect("example parses");
+        assert_eq!(s.controllable_dofs().len(), 2);
+        assert_eq!(s.uncontrollable_objects(), vec![("nightstand".to_string(), 2)]);
+        s.instantiate(&s.default_state()).expect("instantiates");
+    }
 
     #[test]
     fn degrees_round_trip_exactly() {
