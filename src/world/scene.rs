@@ -1012,12 +1012,20 @@ mod tests {
         let len = src[start..].find("//! ```").expect("example end");
         let text: String = src[start..start + len]
             .lines()
-            .map(|l| l.strip_prefix("//!").unwrap_or(l).strip_prefix(' ').unwrap_or(""))
+            .map(|l| {
+                l.strip_prefix("//!")
+                    .unwrap_or(l)
+                    .strip_prefix(' ')
+                    .unwrap_or("")
+            })
             .collect::<Vec<_>>()
             .join("\n");
         let s = Scene::from_ron_str(&text, "example").expect("example parses");
         assert_eq!(s.controllable_dofs().len(), 2);
-        assert_eq!(s.uncontrollable_objects(), vec![("nightstand".to_string(), 2)]);
+        assert_eq!(
+            s.uncontrollable_objects(),
+            vec![("nightstand".to_string(), 2)]
+        );
         s.instantiate(&s.default_state()).expect("instantiates");
     }
 
