@@ -958,6 +958,28 @@ fn the_overlap_table_blocks_the_thighs_from_above_but_face_knees_and_forearms_ar
 }
 
 #[test]
+fn part_margins_keep_the_head_at_its_true_size() {
+    let w = bed(0.0, 0.0);
+    let head = w.person.frame(BodyFrame::Head);
+    // A point 2 cm in front of the face (head capsule radius 0.0975).
+    let probe = Collider::new(&Shape::Sphere { radius: 0.001 });
+    let near_face = Pose::from_translation(head.transform_point(DVec3::new(0.1175, 0.0, 0.0)));
+    assert!(CollisionWorld::new(&w, DEFAULT_MARGIN).intersects(&probe, &near_face));
+    let true_head = CollisionWorld::with_part_margins(&w, DEFAULT_MARGIN, &|f| {
+        if f == BodyFrame::Head {
+            0.0
+        } else {
+            DEFAULT_MARGIN
+        }
+    });
+    assert!(!true_head.intersects(&probe, &near_face));
+    // Other parts keep the margin: 2 cm above the thigh is still a collision.
+    let thigh = w.person.frame(BodyFrame::LeftThigh);
+    let above = Pose::from_translation(thigh.transform_point(DVec3::new(0.2, 0.1, 0.0)));
+    assert!(true_head.intersects(&probe, &above));
+}
+
+#[test]
 fn hit_names_the_obstacle_or_the_person() {
     let w = instance(&scene("bedroom.ron"), |_| {});
     let cw = CollisionWorld::new(&w, 0.0);
@@ -1295,45 +1317,46 @@ fn hot_paths_do_not_allocate() {
 
 #[test]
 fn check_command_prints_a_summary_and_fails_on_bad_scenes() {
-    let exe = env!("CARGO_BIN_EXE_toc-studio");
-    let out = std::process::Command::new(exe)
-        .args(["check", "scenes/bed_wall.ron"])
-        .current_dir(root())
-        .output()
-        .expect("runs");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    use clap::Parser;
+    use toc_studio::cli::world_cmds;
+    use toc_studio::cli::{Cli, Command};
+    // Parsed like the binary parses its arguments (run in-process: no shared binary needed).
+    let run = |args: &[&str]| {
+        let cli = Cli::try_parse_from(args).expect("arguments parse");
+        let Some(Command::Check(mut a)) = cli.command else {
+            panic!("not a check command")
+        };
+        a.scene = root().join(&a.scene);
+        world_cmds::check(&a)
+    };
+    run(&["toc-studio", "check", "scenes/bed_wall.ron"]).expect("valid scene");
+    run(&["toc-studio", "check", "--text", "scenes/wheelchair.ron"]).expect("valid scene");
+    let e = run(&[
+        "toc-studio",
+        "check",
+        "tests/data/bad_scenes/headrest_out_of_range.ron",
+    ])
+    .unwrap_err();
+    has(&format!("{e:#}"), &["headrest_deg = 90 is outside 0…75"]);
+
+    let path = root().join("scenes/bed_wall.ron");
+    let v = world_cmds::scene_summary(&Scene::load(&path).unwrap(), &path).unwrap();
     assert_eq!(v["objects"][1]["kind"], "Bed");
     assert_eq!(v["objects"][1]["control"], "Controllable");
     assert_eq!(v["objects"][1]["dofs"][1], "bed.headrest");
+    assert_eq!(v["dofs"][0]["name"], "bed.height");
     assert_eq!(v["robot"]["base_x"][1], 3.0);
+    assert_eq!(v["robot"]["torso"][1], 0.3);
     let frames = v["person"]["frames"].as_array().unwrap();
     assert_eq!(frames.len(), 24);
     assert_eq!(frames[0]["frame"], "head");
     assert!((frames[0]["position"][2].as_f64().unwrap() - 0.645).abs() < 0.005);
 
-    let out = std::process::Command::new(exe)
-        .args(["check", "--text", "scenes/wheelchair.ron"])
-        .current_dir(root())
-        .output()
-        .unwrap();
-    assert!(out.status.success());
-    let text = String::from_utf8_lossy(&out.stdout);
+    let path = root().join("scenes/wheelchair.ron");
+    let v = world_cmds::scene_summary(&Scene::load(&path).unwrap(), &path).unwrap();
+    let text = world_cmds::summary_text(&v);
     assert!(
         text.contains("person on wheelchair (seated)") && text.contains("left_knee"),
         "{text}"
     );
-
-    let out = std::process::Command::new(exe)
-        .args(["check", "tests/data/bad_scenes/headrest_out_of_range.ron"])
-        .current_dir(root())
-        .output()
-        .unwrap();
-    assert!(!out.status.success());
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("headrest_deg = 90 is outside 0…75"), "{err}");
 }

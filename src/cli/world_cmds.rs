@@ -111,7 +111,8 @@ pub fn scene_summary(scene: &Scene, path: &Path) -> Result<Value> {
     }))
 }
 
-fn summary_text(s: &Value) -> String {
+/// The `check --text` rendering of a [`scene_summary`].
+pub fn summary_text(s: &Value) -> String {
     use std::fmt::Write;
     let mut out = String::new();
     let str_of = |v: &Value| v.as_str().unwrap_or("").to_string();
