@@ -5,8 +5,8 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use toc_studio::geometry::Pose;
 use toc_studio::robot::{
-    ArmSide, DEFAULT_IK_STEP, JointKind, NumericIk, PR2_ARM_JOINTS, Pr2ArmIk, RobotError,
-    RobotModel, pose_distance, wrap_angle,
+    ArmSide, DEFAULT_IK_STEP, JointKind, NumericIk, PR2_ARM_JOINTS, PR2_RIGHT_ARM_TUCKED, Pr2ArmIk,
+    RobotError, RobotModel, pose_distance, wrap_angle,
 };
 
 /// Counts heap allocations made by the current thread (to show the IK hot path makes none).
@@ -788,4 +788,112 @@ fn analytic_ik_does_not_allocate() {
     let before = allocations();
     std::hint::black_box(Vec::<u8>::with_capacity(10));
     assert_eq!(allocations() - before, 1);
+}
+
+/// Pairs of links more than two movable joints apart whose collision shapes intersect.
+fn distant_overlaps(m: &RobotModel, q: &[f64]) -> Vec<(String, String)> {
+    use parry3d_f64::math::{Pose as PPose, Rot3, Vector};
+    use parry3d_f64::shape::{Ball, Capsule, Cuboid, Cylinder, SharedShape};
+    use toc_studio::geometry::Shape;
+    let to_parry = |p: &Pose| {
+        let (t, r) = (p.translation, p.rotation);
+        PPose::from_parts(
+            Vector::new(t.x, t.y, t.z),
+            Rot3::from_xyzw(r.x, r.y, r.z, r.w),
+        )
+    };
+    // parry cylinders run along y; ours along z.
+    let shape = |s: &Shape| match *s {
+        Shape::Cuboid { half_extents: h } => (
+            SharedShape::new(Cuboid::new(Vector::new(h.x, h.y, h.z))),
+            Pose::IDENTITY,
+        ),
+        Shape::Sphere { radius } => (SharedShape::new(Ball::new(radius)), Pose::IDENTITY),
+        Shape::Cylinder {
+            radius,
+            half_height,
+        } => (
+            SharedShape::new(Cylinder::new(half_height, radius)),
+            Pose::from_rotation(DQuat::from_rotation_x(std::f64::consts::FRAC_PI_2)),
+        ),
+        Shape::Capsule {
+            radius,
+            half_height,
+        } => (
+            SharedShape::new(Capsule::new_z(half_height, radius)),
+            Pose::IDENTITY,
+        ),
+    };
+    let mut poses = Vec::new();
+    m.link_poses(q, &mut poses);
+    let mut hits = Vec::new();
+    for a in 0..m.links.len() {
+        for b in a + 1..m.links.len() {
+            if m.movable_joints_between(a, b) <= 2 {
+                continue;
+            }
+            for sa in &m.links[a].collisions {
+                for sb in &m.links[b].collisions {
+                    let (ga, fa) = shape(&sa.shape);
+                    let (gb, fb) = shape(&sb.shape);
+                    let pa = to_parry(&poses[a].mul_pose(&sa.pose).mul_pose(&fa));
+                    let pb = to_parry(&poses[b].mul_pose(&sb.pose).mul_pose(&fb));
+                    let hit =
+                        parry3d_f64::query::intersection_test(&pa, ga.as_ref(), &pb, gb.as_ref())
+                            .unwrap()
+                            .intersecting;
+                    if hit {
+                        hits.push((m.links[a].name.clone(), m.links[b].name.clone()));
+                    }
+                }
+            }
+        }
+    }
+    hits
+}
+
+#[test]
+fn body_shapes_leave_room_for_typical_poses() {
+    let m = pr2();
+    assert_eq!(
+        m.movable_joints_between(
+            m.link_index("l_upper_arm_link").unwrap(),
+            m.link_index("l_forearm_link").unwrap()
+        ),
+        2
+    );
+    assert_eq!(
+        m.movable_joints_between(
+            m.link_index("l_gripper_palm_link").unwrap(),
+            m.link_index("l_gripper_tool_frame").unwrap()
+        ),
+        0
+    );
+    let set = |q: &mut Vec<f64>, side: &str, v: &[f64; 7]| {
+        for (i, n) in PR2_ARM_JOINTS.iter().enumerate() {
+            q[m.q_index(&format!("{side}{n}")).unwrap()] = v[i];
+        }
+    };
+    let left_poses = [
+        [0.0; 7],
+        [0.5, 0.3, 1.5, -1.2, 0.0, -0.8, 0.0],
+        [0.0, 0.0, 0.0, -1.6, 0.0, -1.2, 0.0],
+        [0.2, 0.0, 1.57, -2.0, 0.0, -0.6, 0.0],
+        [-0.7, 0.0, 0.0, -0.5, 0.0, -1.0, 0.0],
+        [1.0, 1.3, 0.0, -0.2, 0.0, -0.3, 0.0],
+    ];
+    for torso in [0.0, 0.3] {
+        for l in &left_poses {
+            let mut q = m.default_q();
+            q[m.q_index("torso_lift_joint").unwrap()] = torso;
+            set(&mut q, "r_", &PR2_RIGHT_ARM_TUCKED);
+            set(&mut q, "l_", l);
+            let hits = distant_overlaps(&m, &q);
+            assert!(hits.is_empty(), "torso {torso}, left {l:?}: {hits:?}");
+        }
+    }
+    // The check does fire: the left arm folded back through the torso.
+    let mut q = m.default_q();
+    set(&mut q, "l_", &[-0.7, 1.3, 0.0, -2.3, 0.0, 0.0, 0.0]);
+    assert!(!distant_overlaps(&m, &q).is_empty());
 }

@@ -14,7 +14,7 @@ mod xml_scan;
 
 pub use model::{Chain, Joint, JointKind, Link, RobotModel, Visual};
 pub use numeric_ik::{NumericIk, NumericIkParams};
-pub use pr2_ik::{ArmSide, DEFAULT_IK_STEP, PR2_ARM_JOINTS, Pr2ArmIk};
+pub use pr2_ik::{ArmSide, DEFAULT_IK_STEP, PR2_ARM_JOINTS, PR2_RIGHT_ARM_TUCKED, Pr2ArmIk};
 
 use crate::geometry::Pose;
 use glam::DQuat;

@@ -51,6 +51,13 @@ pub const PR2_ARM_JOINTS: [&str; 7] = [
     "wrist_roll_joint",
 ];
 
+/// The right arm's parking pose (IK joint order): folded in front of the torso, as in the
+/// PR2's usual "tuck arms" posture. In the shipped model no right-arm link touches a link
+/// more than two movable joints away in this pose.
+pub const PR2_RIGHT_ARM_TUCKED: [f64; 7] = [
+    -0.023593, 1.10728, -1.5566882, -2.124408, -1.4175, -1.8417, 0.21436,
+];
+
 /// Joint values within this of a limit are clamped onto it (pose change ≤ 1e-10 m).
 const LIMIT_TOL: f64 = 1e-10;
 /// Two solutions closer than this (max over joints, rad) are one solution.

@@ -30,16 +30,16 @@
     <child link="base_link"/>
     <origin xyz="0 0 0.051" rpy="0 0 0"/>
   </joint>
-  <!-- Base: the 0.668 x 0.668 footprint box, plus the fixed rear housing of the torso lift. -->
+  <!-- Base: the 0.668 x 0.668 footprint (top 0.286 above the floor, under the shoulders at the lowest torso), plus the fixed rear housing of the torso lift. -->
   <link name="base_link">
     <visual>
-      <origin xyz="0 0 0.165" rpy="0 0 0"/>
-      <geometry><box size="0.668 0.668 0.33"/></geometry>
+      <origin xyz="0 0 0.1175" rpy="0 0 0"/>
+      <geometry><box size="0.668 0.668 0.235"/></geometry>
       <material name="pr2_light_grey"/>
     </visual>
     <visual>
-      <origin xyz="-0.207 0 0.493" rpy="0 0 0"/>
-      <geometry><box size="0.254 0.528 0.326"/></geometry>
+      <origin xyz="-0.262 0 0.4455" rpy="0 0 0"/>
+      <geometry><box size="0.144 0.4 0.421"/></geometry>
       <material name="pr2_light_grey"/>
     </visual>
     <visual>
@@ -63,12 +63,12 @@
       <material name="pr2_black"/>
     </visual>
     <collision>
-      <origin xyz="0 0 0.165" rpy="0 0 0"/>
-      <geometry><box size="0.668 0.668 0.33"/></geometry>
+      <origin xyz="0 0 0.1175" rpy="0 0 0"/>
+      <geometry><box size="0.668 0.668 0.235"/></geometry>
     </collision>
     <collision>
-      <origin xyz="-0.207 0 0.493" rpy="0 0 0"/>
-      <geometry><box size="0.254 0.528 0.326"/></geometry>
+      <origin xyz="-0.262 0 0.4455" rpy="0 0 0"/>
+      <geometry><box size="0.144 0.4 0.421"/></geometry>
     </collision>
   </link>
 
@@ -84,22 +84,22 @@
   <!-- Torso: the spine behind the shoulders and a narrow plate between them. -->
   <link name="torso_lift_link">
     <visual>
-      <origin xyz="-0.184 0 -0.096" rpy="0 0 0"/>
-      <geometry><box size="0.208 0.528 0.82"/></geometry>
+      <origin xyz="-0.194 0 -0.096" rpy="0 0 0"/>
+      <geometry><box size="0.188 0.4 0.82"/></geometry>
       <material name="pr2_light_grey"/>
     </visual>
     <visual>
-      <origin xyz="0 0 -0.128" rpy="0 0 0"/>
-      <geometry><box size="0.16 0.12 0.756"/></geometry>
+      <origin xyz="-0.04 0 -0.128" rpy="0 0 0"/>
+      <geometry><box size="0.12 0.12 0.756"/></geometry>
       <material name="pr2_light_grey"/>
     </visual>
     <collision>
-      <origin xyz="-0.184 0 -0.096" rpy="0 0 0"/>
-      <geometry><box size="0.208 0.528 0.82"/></geometry>
+      <origin xyz="-0.194 0 -0.096" rpy="0 0 0"/>
+      <geometry><box size="0.188 0.4 0.82"/></geometry>
     </collision>
     <collision>
-      <origin xyz="0 0 -0.128" rpy="0 0 0"/>
-      <geometry><box size="0.16 0.12 0.756"/></geometry>
+      <origin xyz="-0.04 0 -0.128" rpy="0 0 0"/>
+      <geometry><box size="0.12 0.12 0.756"/></geometry>
     </collision>
   </link>
   <joint name="head_pan_joint" type="revolute">
@@ -148,16 +148,25 @@
     <limit lower="-0.714602" upper="2.285398" effort="30" velocity="2.088"/>
     <safety_controller soft_lower_limit="-0.564602" soft_upper_limit="2.135398" k_position="100" k_velocity="10"/>
   </joint>
-  <!-- Shoulder housing around the pan axis. -->
+  <!-- Shoulder housing around the pan axis, narrower below the lift joint. -->
   <link name="l_shoulder_pan_link">
     <visual>
-      <origin xyz="0 0 -0.1745" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.127" length="0.633"/></geometry>
+      <origin xyz="0 0 0.006" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.127" length="0.272"/></geometry>
+      <material name="pr2_light_grey"/>
+    </visual>
+    <visual>
+      <origin xyz="-0.02 0 -0.3105" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.09" length="0.361"/></geometry>
       <material name="pr2_light_grey"/>
     </visual>
     <collision>
-      <origin xyz="0 0 -0.1745" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.127" length="0.633"/></geometry>
+      <origin xyz="0 0 0.006" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.127" length="0.272"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="-0.02 0 -0.3105" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.09" length="0.361"/></geometry>
     </collision>
   </link>
   <joint name="l_shoulder_lift_joint" type="revolute">
@@ -388,16 +397,25 @@
     <limit lower="-2.285398" upper="0.714602" effort="30" velocity="2.088"/>
     <safety_controller soft_lower_limit="-2.135398" soft_upper_limit="0.564602" k_position="100" k_velocity="10"/>
   </joint>
-  <!-- Shoulder housing around the pan axis. -->
+  <!-- Shoulder housing around the pan axis, narrower below the lift joint. -->
   <link name="r_shoulder_pan_link">
     <visual>
-      <origin xyz="0 0 -0.1745" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.127" length="0.633"/></geometry>
+      <origin xyz="0 0 0.006" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.127" length="0.272"/></geometry>
+      <material name="pr2_light_grey"/>
+    </visual>
+    <visual>
+      <origin xyz="-0.02 0 -0.3105" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.09" length="0.361"/></geometry>
       <material name="pr2_light_grey"/>
     </visual>
     <collision>
-      <origin xyz="0 0 -0.1745" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.127" length="0.633"/></geometry>
+      <origin xyz="0 0 0.006" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.127" length="0.272"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="-0.02 0 -0.3105" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.09" length="0.361"/></geometry>
     </collision>
   </link>
   <joint name="r_shoulder_lift_joint" type="revolute">
