@@ -36,6 +36,8 @@ pub enum Command {
     Bench(BenchArgs),
     /// Validate a scene file and print a summary of its objects, DoF and body frames.
     Check(world_cmds::CheckArgs),
+    /// Render a scene (with a result and a heatmap) to a PNG, headless.
+    Render(render_cmds::RenderArgs),
 }
 
 #[derive(clap::Args, Debug)]
@@ -64,6 +66,7 @@ pub fn main() -> i32 {
         Some(Command::Fk(a)) => robot_cmds::fk(&a),
         Some(Command::Ik(a)) => robot_cmds::ik(&a),
         Some(Command::Check(a)) => world_cmds::check(&a),
+        Some(Command::Render(a)) => render_cmds::render_cmd(&a),
         Some(Command::Bench(b)) => match b.what {
             BenchKind::Ik => robot_cmds::bench_ik(&b.robot),
             BenchKind::Collision => world_cmds::bench_collision(),

@@ -1,8 +1,47 @@
 //! `render` (scene → PNG, headless) and `bench render`.
 
-use crate::render::{CameraPreset, DrawList, OffscreenRenderer};
-use anyhow::{Context, Result};
+use crate::geometry::Pose;
+use crate::render::scene::{RobotPose, SceneView, build_draw_list, focus_bounds, pr2_display_q};
+use crate::render::{Bounds, Camera, CameraPreset, DrawList, FloorHeatmap, FloorRect, OffscreenRenderer, overlay};
+use crate::robot::RobotModel;
+use crate::world::{BodyFrame, Scene, WorldInstance};
+use anyhow::{Context, Result, anyhow, bail};
+use glam::{DVec2, DVec3};
+use serde::Deserialize;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
+
+#[derive(clap::Args, Debug)]
+pub struct RenderArgs {
+    /// Scene file (RON).
+    pub scene: PathBuf,
+    /// Result JSON of `optimize`: draws its configurations (the first solid, the others as
+    /// ghosts) and sets the bed's DoF to the first configuration's values.
+    #[arg(long)]
+    pub result: Option<PathBuf>,
+    /// Heatmap JSON ({"x":[min,max],"y":[min,max],"nx","ny","values","vmin","vmax","label"}).
+    #[arg(long)]
+    pub heatmap: Option<PathBuf>,
+    /// Task name or task file for goal arrows (default: the result's task, if its file is found).
+    #[arg(long)]
+    pub task: Option<String>,
+    /// Camera preset.
+    #[arg(long, default_value = "iso")]
+    pub camera: CameraPreset,
+    /// Image size, WIDTHxHEIGHT.
+    #[arg(long, default_value = "1280x720", value_parser = parse_size)]
+    pub size: (u32, u32),
+    /// Draw no robot (without --result the robot stands at a default pose beside the person).
+    #[arg(long)]
+    pub no_robot: bool,
+    /// A caption written in the top-left corner.
+    #[arg(long)]
+    pub caption: Option<String>,
+    /// Output PNG file.
+    #[arg(long)]
+    pub out: PathBuf,
+}
 
 #[derive(clap::Args, Debug, Clone)]
 pub struct BenchRenderArgs {
@@ -12,6 +51,9 @@ pub struct BenchRenderArgs {
     /// Image size of `bench render`, WIDTHxHEIGHT.
     #[arg(long = "render-size", default_value = "1280x720", value_parser = parse_size)]
     pub render_size: (u32, u32),
+    /// Scene `bench render` draws (with the robot at its default pose).
+    #[arg(long = "render-scene", default_value = "scenes/bed_wall.ron")]
+    pub render_scene: PathBuf,
 }
 
 /// Parses "1280x720".
@@ -29,19 +71,450 @@ pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
     Ok((p(w)?, p(h)?))
 }
 
-/// The draw list `bench render` times.
-fn bench_scene() -> DrawList {
-    crate::render::demo::demo_list()
+/// One configuration of a result file (the fields `render` uses; others are ignored).
+#[derive(Debug, Clone, Deserialize)]
+pub struct ResultConfig {
+    /// base_footprint x, y (m) and yaw (rad).
+    pub base: [f64; 3],
+    pub torso: f64,
+    /// Controllable DoF by name, in the scene's DoF units (m, rad).
+    #[serde(default)]
+    pub dofs: BTreeMap<String, f64>,
+    #[serde(default)]
+    pub goals_reached: Vec<usize>,
+    /// The left-arm solution per goal (IK joint order), `null` when unreached.
+    #[serde(default)]
+    pub arm: Vec<Option<[f64; 7]>>,
 }
+
+/// The parts of an `optimize` result that `render` draws.
+#[derive(Debug, Clone, Deserialize)]
+pub struct ResultFile {
+    #[serde(default)]
+    pub task: Option<String>,
+    #[serde(default)]
+    pub person_offset: Option<[f64; 2]>,
+    pub configs: Vec<ResultConfig>,
+}
+
+/// Parses a result JSON, checking that every number is finite; errors name the field.
+pub fn parse_result(text: &str, source: &str) -> Result<ResultFile> {
+    let r: ResultFile =
+        serde_json::from_str(text).with_context(|| format!("{source}: not a result file"))?;
+    if r.configs.is_empty() {
+        bail!("{source}: configs is empty");
+    }
+    for (k, c) in r.configs.iter().enumerate() {
+        let finite = c.base.iter().all(|v| v.is_finite()) && c.torso.is_finite();
+        if !finite {
+            bail!("{source}: configs[{k}]: base {:?} / torso {} must be finite", c.base, c.torso);
+        }
+        if let Some((name, v)) = c.dofs.iter().find(|(_, v)| !v.is_finite()) {
+            bail!("{source}: configs[{k}].dofs.{name} = {v} is not finite");
+        }
+        for (g, a) in c.arm.iter().enumerate() {
+            if let Some(a) = a
+                && !a.iter().all(|v| v.is_finite())
+            {
+                bail!("{source}: configs[{k}].arm[{g}] = {a:?} is not finite");
+            }
+        }
+    }
+    if let Some(o) = r.person_offset
+        && !o.iter().all(|v| v.is_finite())
+    {
+        bail!("{source}: person_offset {o:?} is not finite");
+    }
+    Ok(r)
+}
+
+#[derive(Debug, Deserialize)]
+struct HeatmapFile {
+    x: [f64; 2],
+    y: [f64; 2],
+    nx: usize,
+    ny: usize,
+    /// `null` = no data (JSON has no NaN).
+    values: Vec<Option<f64>>,
+    #[serde(default)]
+    vmin: Option<f64>,
+    #[serde(default)]
+    vmax: Option<f64>,
+    #[serde(default)]
+    label: Option<String>,
+    /// Cells where the robot's base cannot stand at all (drawn as no data), if given.
+    #[serde(default)]
+    blocked: Option<Vec<bool>>,
+}
+
+/// Parses a heatmap JSON into a floor heatmap; `vmin`/`vmax` default to the data range.
+/// `null` values and cells flagged in an optional `blocked` array are drawn as no data.
+pub fn parse_heatmap(text: &str, source: &str) -> Result<FloorHeatmap> {
+    let h: HeatmapFile =
+        serde_json::from_str(text).with_context(|| format!("{source}: not a heatmap file"))?;
+    let mut values: Vec<f64> = h.values.iter().map(|v| v.unwrap_or(f64::NAN)).collect();
+    if let Some(blocked) = &h.blocked {
+        if blocked.len() != values.len() {
+            bail!(
+                "{source}: blocked has {} entries but values has {}",
+                blocked.len(),
+                values.len()
+            );
+        }
+        for (v, &b) in values.iter_mut().zip(blocked) {
+            if b {
+                *v = f64::NAN;
+            }
+        }
+    }
+    let finite = || values.iter().copied().filter(|v| v.is_finite());
+    let vmin = h.vmin.unwrap_or_else(|| finite().fold(f64::INFINITY, f64::min));
+    let vmax = h.vmax.unwrap_or_else(|| finite().fold(f64::NEG_INFINITY, f64::max));
+    let heat = FloorHeatmap {
+        x: h.x,
+        y: h.y,
+        nx: h.nx,
+        ny: h.ny,
+        values,
+        vmin: if vmin.is_finite() { vmin } else { 0.0 },
+        vmax: if vmax.is_finite() { vmax } else { 1.0 },
+        label: h.label.unwrap_or_else(|| "score".into()),
+    };
+    heat.validate().map_err(|e| anyhow!("{source}: {e}"))?;
+    Ok(heat)
+}
+
+/// The environment state of a result configuration: its DoF by name (each checked against
+/// the scene's range), the result's person offset, the scene's defaults otherwise.
+fn state_for(
+    scene: &Scene,
+    config: &ResultConfig,
+    offset: Option<[f64; 2]>,
+    source: &str,
+    k: usize,
+) -> Result<crate::world::EnvState> {
+    let specs = scene.controllable_dofs();
+    let mut state = scene.default_state();
+    for (name, &v) in &config.dofs {
+        let Some(i) = specs.iter().position(|d| &d.name == name) else {
+            bail!(
+                "{source}: configs[{k}].dofs.{name}: the scene has no such DoF (it has: {})",
+                specs.iter().map(|d| d.name.as_str()).collect::<Vec<_>>().join(", ")
+            );
+        };
+        let d = &specs[i];
+        let tol = 1e-6 * (1.0 + d.max.abs());
+        if v < d.min - tol || v > d.max + tol {
+            let hint = if d.unit == "rad" && v.to_radians() >= d.min && v.to_radians() <= d.max {
+                format!(" (the value looks like degrees; write {:.4} rad)", v.to_radians())
+            } else {
+                String::new()
+            };
+            bail!(
+                "{source}: configs[{k}].dofs.{name} = {v} is outside [{}, {}] {}{hint}",
+                d.min,
+                d.max,
+                d.unit
+            );
+        }
+        state.dofs[i] = v.clamp(d.min, d.max);
+    }
+    if let Some([x, y]) = offset {
+        state.person_offset = DVec2::new(x, y);
+    }
+    Ok(state)
+}
+
+/// The robot's joint vector for drawing a configuration: PR2-like models get the torso,
+/// the parked right arm and the left arm (first reached goal's solution); others their
+/// default joints.
+fn display_q(model: &RobotModel, torso: f64, arm: Option<&[f64; 7]>) -> Vec<f64> {
+    if model.joint_index("torso_lift_joint").is_some() {
+        pr2_display_q(model, torso, arm)
+    } else {
+        model.default_q()
+    }
+}
+
+/// Robot half size used to keep the default pose clear of furniture (PR2 base: 0.67 m square).
+const ROBOT_CLEARANCE: f64 = 0.4;
+
+/// Without a result: the robot beside the person, facing them, on the first side of the
+/// support that is inside the scene's base box and clear of obstacles; `None` if neither is.
+fn default_robot_base(scene: &Scene, world: &WorldInstance) -> Option<Pose> {
+    let support = scene.support()?.pose.pose();
+    let torso = world.person.frame(BodyFrame::Torso).translation;
+    let side = support.transform_vector(DVec3::Y);
+    let r = &scene.robot;
+    let along = support.transform_vector(DVec3::X);
+    // The far side (+y of the support) first, so the iso camera sees robot and person;
+    // then spots further along the support.
+    let spots = [0.0, 0.35, 0.7, -0.35]
+        .into_iter()
+        .flat_map(|a| [(1.0, a), (-1.0, a)]);
+    for (s, a) in spots {
+        let p = DVec3::new(torso.x, torso.y, 0.0) + side * (s * 0.95) + along * a;
+        let inside = (r.base_x[0]..=r.base_x[1]).contains(&p.x)
+            && (r.base_y[0]..=r.base_y[1]).contains(&p.y);
+        let clear = world.obstacles.iter().flat_map(|o| &o.parts).all(|part| {
+            let mut b = Bounds::EMPTY;
+            b.include_shape(part);
+            let dx = (b.min.x - p.x).max(p.x - b.max.x).max(0.0);
+            let dy = (b.min.y - p.y).max(p.y - b.max.y).max(0.0);
+            dx.hypot(dy) > ROBOT_CLEARANCE
+        });
+        if inside && clear {
+            // Facing the support squarely.
+            let facing = side * -s;
+            return Some(Pose::planar(p.x, p.y, 0.0, facing.y.atan2(facing.x)));
+        }
+    }
+    None
+}
+
+/// A task file's goals (only the fields drawing needs), for goal arrows.
+#[derive(Debug, Deserialize)]
+struct TaskGoals {
+    goals: Vec<TaskGoal>,
+}
+
+#[derive(Debug, Deserialize)]
+struct TaskGoal {
+    frame: String,
+    position: (f64, f64, f64),
+    quaternion: (f64, f64, f64, f64),
+}
+
+/// Where a task named `spec` lives: `spec` itself if it is a file, else
+/// `assets/tasks/{spec}.ron` in the working directory or the crate.
+fn find_task_file(spec: &str) -> Option<PathBuf> {
+    let direct = PathBuf::from(spec);
+    if direct.is_file() {
+        return Some(direct);
+    }
+    let rel = Path::new("assets").join("tasks").join(format!("{spec}.ron"));
+    [rel.clone(), Path::new(env!("CARGO_MANIFEST_DIR")).join(&rel)]
+        .into_iter()
+        .find(|p| p.is_file())
+}
+
+/// The task's goal poses in the world (goal pose relative to its body frame).
+fn task_goal_poses(path: &Path, world: &WorldInstance) -> Result<Vec<Pose>> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let t: TaskGoals = ron::Options::default()
+        .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
+        .from_str(&text)
+        .map_err(|e| anyhow!("{}:{}: {}", path.display(), e.span.start, e.code))?;
+    t.goals
+        .iter()
+        .enumerate()
+        .map(|(k, g)| {
+            let frame: BodyFrame = g.frame.parse().map_err(|e| {
+                anyhow!("{}: goals[{k}].frame '{}': {e}", path.display(), g.frame)
+            })?;
+            let (x, y, z) = g.position;
+            let (qx, qy, qz, qw) = g.quaternion;
+            let local = Pose::from_array([x, y, z, qx, qy, qz, qw])
+                .ok_or_else(|| anyhow!("{}: goals[{k}]: bad pose", path.display()))?;
+            Ok(world.person.frame(frame).mul_pose(&local))
+        })
+        .collect()
+}
+
+/// A scene made ready to draw.
+pub struct SceneDrawing {
+    pub list: DrawList,
+    /// What the camera frames (the scene without its walls).
+    pub focus: Bounds,
+    /// The person's head pose (the person-view camera's focus).
+    pub head: Pose,
+    pub configs: usize,
+    pub goals: usize,
+}
+
+/// What to draw of a scene (the file options of `render`).
+#[derive(Debug, Clone, Default)]
+pub struct SceneInputs<'a> {
+    pub result: Option<&'a Path>,
+    pub heatmap: Option<&'a Path>,
+    pub task: Option<&'a str>,
+    pub no_robot: bool,
+}
+
+/// Loads the scene and the optional files and builds the draw list.
+pub fn scene_drawing(scene_path: &Path, inputs: &SceneInputs<'_>) -> Result<SceneDrawing> {
+    let scene = Scene::load(scene_path)?;
+    scene_drawing_of(&scene, scene_path, inputs)
+}
+
+/// [`scene_drawing`] of a scene already in memory (`scene_path` locates its URDF).
+pub fn scene_drawing_of(
+    scene: &Scene,
+    scene_path: &Path,
+    inputs: &SceneInputs<'_>,
+) -> Result<SceneDrawing> {
+    let scene_name = scene_path.display().to_string();
+    let result = match inputs.result {
+        Some(p) => {
+            let text =
+                std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
+            Some(parse_result(&text, &p.display().to_string())?)
+        }
+        None => None,
+    };
+    let heatmap = match inputs.heatmap {
+        Some(p) => {
+            let text =
+                std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
+            Some(parse_heatmap(&text, &p.display().to_string())?)
+        }
+        None => None,
+    };
+    let state = match &result {
+        Some(r) => state_for(
+            scene,
+            &r.configs[0],
+            r.person_offset,
+            &inputs
+                .result
+                .map(|p| p.display().to_string())
+                .unwrap_or_default(),
+            0,
+        )?,
+        None => scene.default_state(),
+    };
+    let world = scene
+        .instantiate(&state)
+        .with_context(|| format!("{scene_name}: building the world"))?;
+    let model = match scene.urdf_path(scene_path) {
+        Some(p) => RobotModel::from_urdf_file(&p)?,
+        None => RobotModel::pr2()?,
+    };
+    let configs: Vec<RobotPose> = if inputs.no_robot {
+        Vec::new()
+    } else if let Some(r) = &result {
+        r.configs
+            .iter()
+            .map(|c| RobotPose {
+                base: Pose::planar(c.base[0], c.base[1], 0.0, c.base[2]),
+                q: display_q(&model, c.torso, c.arm.iter().flatten().next()),
+            })
+            .collect()
+    } else {
+        match default_robot_base(scene, &world) {
+            Some(base) => vec![RobotPose {
+                base,
+                q: display_q(&model, scene.robot.torso[1].min(0.2), None),
+            }],
+            None => {
+                eprintln!("note: no free spot beside the person for the robot; drawing none");
+                Vec::new()
+            }
+        }
+    };
+    let task_spec = inputs
+        .task
+        .map(str::to_string)
+        .or_else(|| result.as_ref().and_then(|r| r.task.clone()));
+    let goals: Vec<(Pose, bool)> = match &task_spec {
+        Some(spec) => match find_task_file(spec) {
+            Some(path) => {
+                let poses = task_goal_poses(&path, &world)?;
+                poses
+                    .into_iter()
+                    .enumerate()
+                    .map(|(k, p)| {
+                        let reached = result
+                            .as_ref()
+                            .is_some_and(|r| r.configs.iter().any(|c| c.goals_reached.contains(&k)));
+                        (p, reached)
+                    })
+                    .collect()
+            }
+            None if inputs.task.is_some() => bail!("task '{spec}': no such file (nor assets/tasks/{spec}.ron)"),
+            None => {
+                eprintln!("note: task '{spec}' file not found; goal arrows omitted (pass --task FILE)");
+                Vec::new()
+            }
+        },
+        None => Vec::new(),
+    };
+    let room = scene.room;
+    let view = SceneView {
+        world: &world,
+        robot: (!configs.is_empty()).then_some((&model, configs.as_slice())),
+        goals: &goals,
+        heatmap: heatmap.as_ref(),
+        floor: Some(FloorRect {
+            x: room.floor_x,
+            y: room.floor_y,
+        }),
+    };
+    let list = build_draw_list(&view);
+    let focus = focus_bounds(&view).context("nothing to draw")?;
+    Ok(SceneDrawing {
+        list,
+        focus,
+        head: world.person.frame(BodyFrame::Head),
+        configs: configs.len(),
+        goals: goals.len(),
+    })
+}
+
+/// The preset camera for a scene drawing at the given size.
+pub fn scene_camera(d: &SceneDrawing, preset: CameraPreset, w: u32, h: u32) -> Result<Camera> {
+    Ok(preset.camera(&d.focus, w as f64 / h as f64, Some(&d.head)))
+}
+
+/// `toc-studio render`: the scene (optionally a result and a heatmap) to a PNG.
+pub fn render_cmd(a: &RenderArgs) -> Result<()> {
+    let t0 = Instant::now();
+    let d = scene_drawing(
+        &a.scene,
+        &SceneInputs {
+            result: a.result.as_deref(),
+            heatmap: a.heatmap.as_deref(),
+            task: a.task.as_deref(),
+            no_robot: a.no_robot,
+        },
+    )?;
+    let (w, h) = a.size;
+    let cam = scene_camera(&d, a.camera, w, h)?;
+    let mut r = OffscreenRenderer::new()?;
+    let mut img = r.render(&d.list, &cam, w, h)?;
+    if let Some(c) = &a.caption {
+        overlay::draw_caption(&mut img, c);
+    }
+    if let Some(dir) = a.out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
+    img.save(&a.out)
+        .with_context(|| format!("writing {}", a.out.display()))?;
+    let out = serde_json::json!({
+        "out": a.out.display().to_string(),
+        "scene": a.scene.display().to_string(),
+        "size": [w, h],
+        "camera": a.camera.name(),
+        "configs": d.configs,
+        "goals": d.goals,
+        "items": d.list.items.len(),
+        "adapter": r.adapter_name(),
+        "seconds": t0.elapsed().as_secs_f64(),
+    });
+    println!("{}", serde_json::to_string_pretty(&out)?);
+    Ok(())
+}
+
 
 /// Frame rate of the iso view with and without read-back, and the time of one headless
 /// render including adapter/device start-up.
 pub fn bench_render(a: &BenchRenderArgs) -> Result<()> {
     let (w, h) = a.render_size;
     let frames = a.frames.max(1);
-    let list = bench_scene();
-    let bounds = list.bounds().context("empty bench scene")?;
-    let cam = CameraPreset::Iso.camera(&bounds, w as f64 / h as f64, None);
+    let d = scene_drawing(&a.render_scene, &SceneInputs::default())?;
+    let cam = scene_camera(&d, CameraPreset::Iso, w, h)?;
+    let list = d.list;
 
     let t0 = Instant::now();
     let mut r = OffscreenRenderer::new()?;
@@ -64,6 +537,7 @@ pub fn bench_render(a: &BenchRenderArgs) -> Result<()> {
     let readback_fps = frames as f64 / t.elapsed().as_secs_f64();
 
     let out = serde_json::json!({
+        "scene": a.render_scene.display().to_string(),
         "adapter": r.adapter_name(),
         "backend": format!("{:?}", r.adapter_info().backend),
         "device_type": format!("{:?}", r.adapter_info().device_type),

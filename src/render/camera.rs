@@ -220,14 +220,16 @@ impl CameraPreset {
 
     /// The camera for `bounds` and an image of the given aspect (width / height).
     ///
-    /// `focus` is the person's head pose (x out of the face) for [`CameraPreset::PersonView`]:
-    /// the eye sits just in front of the face looking along the gaze, tilted down a little.
+    /// `focus` is the person's head pose (x out of the face, z toward the crown) for
+    /// [`CameraPreset::PersonView`]: the eye sits just in front of the face looking along the
+    /// gaze, tilted 30° toward the chin.
     /// Without a focus the person view is a standing eye height (1.6 m) at the bounds' front
     /// edge looking at the centre. The other presets ignore `focus`.
     pub fn camera(self, bounds: &Bounds, aspect: f64, focus: Option<&Pose>) -> Camera {
         let fov = Camera::DEFAULT_FOV_Y_DEG;
         match self {
-            CameraPreset::Top => Camera::fit(bounds, -DVec3::Z, DVec3::Y, fov, aspect),
+            // A narrow field of view keeps walls from splaying outward seen from above.
+            CameraPreset::Top => Camera::fit(bounds, -DVec3::Z, DVec3::Y, 22.0, aspect),
             CameraPreset::Iso => {
                 let (az, el) = ((-60.0f64).to_radians(), 35.0f64.to_radians());
                 let from = DVec3::new(az.cos() * el.cos(), az.sin() * el.cos(), el.sin());
@@ -240,15 +242,12 @@ impl CameraPreset {
             }
             CameraPreset::PersonView => match focus {
                 Some(head) => {
-                    let gaze = head.transform_vector(DVec3::X);
-                    let eye = head.transform_point(DVec3::new(0.09, 0.0, 0.03));
-                    // Look slightly downward of the gaze so the hands/body region shows.
-                    let dir = (gaze - DVec3::Z * 0.25).normalize();
-                    let up = if dir.cross(DVec3::Z).length() > 1e-3 {
-                        DVec3::Z
-                    } else {
-                        head.transform_vector(DVec3::Z)
-                    };
+                    // Along the gaze, tilted 30° toward the chin so the body and whoever
+                    // stands beside it come into view; image up = toward the crown.
+                    let (s, c) = 30.0f64.to_radians().sin_cos();
+                    let dir = head.transform_vector(DVec3::new(c, 0.0, -s));
+                    let eye = head.transform_point(DVec3::new(0.10, 0.0, 0.03));
+                    let up = head.transform_vector(DVec3::Z);
                     Camera::look_at(eye, eye + dir, up, 70.0)
                 }
                 None => {
@@ -425,7 +424,9 @@ mod tests {
         let head = Pose::planar(1.0, 0.0, 1.2, std::f64::consts::FRAC_PI_2);
         let cam = CameraPreset::PersonView.camera(&room(), 1.0, Some(&head));
         let dir = (cam.target - cam.eye).normalize();
-        assert!(dir.y > 0.9, "{dir}");
+        // Gaze along +y (head x), tilted 30° toward the chin (−z of an upright head).
+        assert!((dir.y - 30f64.to_radians().cos()).abs() < 1e-9, "{dir}");
+        assert!(dir.z < -0.49, "{dir}");
         assert!("person".parse::<CameraPreset>().unwrap() == CameraPreset::PersonView);
         assert!("front".parse::<CameraPreset>().is_err());
     }

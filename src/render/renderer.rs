@@ -26,8 +26,9 @@ mod style {
     /// Floor and grid lines, sRGB.
     pub const FLOOR: [f32; 3] = [0.86, 0.85, 0.82];
     pub const GRID: [f32; 3] = [0.70, 0.69, 0.66];
-    /// Direction toward the key light: high, from the front (−y) and a little right (+x), so the faces an iso or side camera sees are lit and a room's inner wall faces are not black.
-    pub const LIGHT_DIR: [f64; 3] = [0.35, -0.75, 1.1];
+    /// Direction toward the key light: high, from the iso camera's side (+x, −y), so the
+    /// faces the camera sees are lit (unequally, to show shape) and shadows fall behind.
+    pub const LIGHT_DIR: [f64; 3] = [0.6, -0.4, 1.0];
     pub const KEY: [f32; 3] = [0.80, 0.77, 0.72];
     pub const SKY: [f32; 3] = [0.36, 0.38, 0.42];
     pub const GROUND: [f32; 3] = [0.17, 0.16, 0.15];
@@ -536,8 +537,8 @@ impl Renderer {
             let dir = d / len;
             let rot = DQuat::from_rotation_arc(DVec3::Z, dir);
             let head = (len * 0.35).min(0.06);
-            let head_r = (len * 0.11).clamp(0.006, 0.02);
-            let shaft_r = head_r * 0.42;
+            let head_r = (len * 0.15).clamp(0.008, 0.025);
+            let shaft_r = head_r * 0.4;
             let shaft = len - head;
             let shaft_mid = a.from + dir * (shaft * 0.5);
             self.pending.push(pending(

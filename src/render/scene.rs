@@ -1,10 +1,27 @@
 //! Scene → draw list: robot configurations (link visuals at FK poses), goal arrows, and
 //! (with the world layer) the room, furniture and person.
 
-use super::{Arrow, DrawList};
-use crate::geometry::{PlacedShape, Pose};
+use super::{Arrow, Bounds, DrawList, FloorHeatmap, FloorRect};
+use crate::geometry::{PlacedShape, Pose, Shape};
 use crate::robot::RobotModel;
+use crate::world::{BodyFrame, Category, Obstacle, PersonInstance, WorldInstance};
 use glam::DVec3;
+
+/// Scene colours (sRGB). One place to tune what each thing looks like.
+pub mod palette {
+    pub const WALL: [f32; 4] = [0.93, 0.91, 0.87, 1.0];
+    pub const BED_BASE: [f32; 4] = [0.42, 0.43, 0.46, 1.0];
+    pub const BED_FRAME: [f32; 4] = [0.62, 0.63, 0.66, 1.0];
+    pub const MATTRESS: [f32; 4] = [0.64, 0.79, 0.93, 1.0];
+    pub const WHEELCHAIR: [f32; 4] = [0.24, 0.25, 0.28, 1.0];
+    pub const TYRE: [f32; 4] = [0.09, 0.09, 0.10, 1.0];
+    pub const TRAY: [f32; 4] = [0.80, 0.80, 0.78, 1.0];
+    pub const WOOD: [f32; 4] = [0.66, 0.47, 0.30, 1.0];
+    pub const SKIN: [f32; 4] = [0.91, 0.71, 0.58, 1.0];
+    pub const SHIRT: [f32; 4] = [0.38, 0.62, 0.58, 1.0];
+    pub const TROUSERS: [f32; 4] = [0.30, 0.36, 0.52, 1.0];
+    pub const SOCKS: [f32; 4] = [0.92, 0.92, 0.90, 1.0];
+}
 
 /// How a robot configuration is drawn.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -80,6 +97,165 @@ pub fn goal_arrow(goal: &Pose, reached: bool) -> Arrow {
         color: if reached { REACHED } else { NOT_REACHED },
     }
 }
+
+/// One robot configuration to draw: base_footprint in the world and a full joint vector.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobotPose {
+    pub base: Pose,
+    pub q: Vec<f64>,
+}
+
+/// What [`build_draw_list`] draws.
+#[derive(Debug, Clone, Copy)]
+pub struct SceneView<'a> {
+    pub world: &'a WorldInstance,
+    /// The robot model and its configurations: the first solid, the others as ghosts.
+    pub robot: Option<(&'a RobotModel, &'a [RobotPose])>,
+    /// Goal poses in the world with "reached" flags.
+    pub goals: &'a [(Pose, bool)],
+    pub heatmap: Option<&'a FloorHeatmap>,
+    /// The room's floor; `None` draws the footprint plus a margin.
+    pub floor: Option<FloorRect>,
+}
+
+/// What a camera should frame: everything but the walls (which may run far beyond the
+/// furniture and would shrink the interesting part of the picture).
+pub fn focus_bounds(view: &SceneView<'_>) -> Option<Bounds> {
+    let mut only = view.world.clone();
+    only.obstacles.retain(|o| o.category != Category::Wall);
+    let list = build_draw_list(&SceneView {
+        world: &only,
+        floor: None,
+        ..*view
+    });
+    list.bounds()
+}
+
+/// The whole scene as a draw list.
+pub fn build_draw_list(view: &SceneView<'_>) -> DrawList {
+    let mut list = DrawList {
+        floor: view.floor,
+        floor_heatmap: view.heatmap.cloned(),
+        ..DrawList::default()
+    };
+    for o in &view.world.obstacles {
+        add_obstacle(&mut list, o);
+    }
+    add_person(&mut list, &view.world.person);
+    if let Some((model, configs)) = view.robot {
+        let mut poses = Vec::new();
+        for (k, c) in configs.iter().enumerate() {
+            let style = if k == 0 {
+                RobotStyle::Solid
+            } else {
+                RobotStyle::GHOST
+            };
+            add_robot(&mut list, model, &c.q, &c.base, style, &mut poses);
+        }
+    }
+    list.arrows
+        .extend(view.goals.iter().map(|(g, reached)| goal_arrow(g, *reached)));
+    list
+}
+
+/// An obstacle's parts coloured by category. Beds: the base on the floor dark grey, the
+/// frame (head/footboard, the platform things rest on) grey, the cushions (parts nothing
+/// rests on) mattress blue. Wheelchairs: dark, tyres black, the overlap table light.
+pub fn add_obstacle(list: &mut DrawList, o: &Obstacle) {
+    let boxes: Vec<Bounds> = o
+        .parts
+        .iter()
+        .map(|p| {
+            let mut b = Bounds::EMPTY;
+            b.include_shape(p);
+            b
+        })
+        .collect();
+    for (i, part) in o.parts.iter().enumerate() {
+        let color = match o.category {
+            Category::Wall => palette::WALL,
+            Category::Furniture => palette::WOOD,
+            Category::Bed => bed_part_color(i, &boxes),
+            Category::Wheelchair => match part.shape {
+                Shape::Cylinder { .. } => palette::TYRE,
+                _ if boxes[i].min.z > 0.7 && boxes[i].size().z < 0.05 => palette::TRAY,
+                _ => palette::WHEELCHAIR,
+            },
+        };
+        list.push(*part, color);
+    }
+}
+
+fn bed_part_color(i: usize, boxes: &[Bounds]) -> [f32; 4] {
+    let b = &boxes[i];
+    let size = b.size();
+    if b.min.z < 0.01 {
+        return palette::BED_BASE;
+    }
+    if size.x.min(size.y) < 0.1 {
+        return palette::BED_FRAME;
+    }
+    let supports_another = boxes.iter().enumerate().any(|(j, o)| {
+        j != i
+            && (o.min.z - b.max.z).abs() < 0.01
+            && o.min.x < b.max.x - 0.01
+            && o.max.x > b.min.x + 0.01
+            && o.min.y < b.max.y - 0.01
+            && o.max.y > b.min.y + 0.01
+    });
+    if supports_another {
+        palette::BED_FRAME
+    } else {
+        palette::MATTRESS
+    }
+}
+
+/// The person's solids: skin for head, neck, forearms and hands, a shirt on the trunk and
+/// upper arms, trousers on the legs, socks on the feet.
+pub fn add_person(list: &mut DrawList, person: &PersonInstance) {
+    use BodyFrame as F;
+    for (frame, part) in &person.parts {
+        let color = match frame {
+            F::Head | F::Mouth | F::Chin | F::Neck => palette::SKIN,
+            F::LeftForearm | F::RightForearm | F::LeftHand | F::RightHand => palette::SKIN,
+            F::LeftElbow | F::RightElbow => palette::SKIN,
+            F::Torso | F::Hips | F::LeftShoulder | F::RightShoulder => palette::SHIRT,
+            F::LeftUpperArm | F::RightUpperArm => palette::SHIRT,
+            F::LeftThigh | F::RightThigh | F::LeftKnee | F::RightKnee => palette::TROUSERS,
+            F::LeftShin | F::RightShin => palette::TROUSERS,
+            F::LeftFoot | F::RightFoot => palette::SOCKS,
+        };
+        list.push(*part, color);
+    }
+}
+
+/// A PR2 joint vector for drawing: torso lift, the right arm parked as the collision model
+/// parks it, the left arm at `left_arm` (IK order) or [`LEFT_ARM_READY`], head level.
+pub fn pr2_display_q(model: &RobotModel, torso: f64, left_arm: Option<&[f64; 7]>) -> Vec<f64> {
+    let mut q = model.default_q();
+    let mut set = |name: &str, v: f64| {
+        if let Some(j) = model.joint_index(name) {
+            let joint = &model.joints[j];
+            if let Some(k) = joint.q_index {
+                let (lo, hi) = joint.range();
+                q[k] = v.clamp(lo, hi);
+            }
+        }
+    };
+    set("torso_lift_joint", torso);
+    for (name, v) in crate::world::DEFAULT_PARKED_RIGHT_ARM {
+        set(name, v);
+    }
+    let arm = left_arm.copied().unwrap_or(LEFT_ARM_READY);
+    for (name, v) in crate::robot::PR2_ARM_JOINTS.iter().zip(arm) {
+        set(&format!("l_{name}"), v);
+    }
+    q
+}
+
+/// The left arm's pose when no solution is given: swung out to the left, elbow bent, clear
+/// of the parked right arm (IK order).
+pub const LEFT_ARM_READY: [f64; 7] = [1.1, 0.0, 0.3, -1.3, 0.0, -0.6, 0.0];
 
 #[cfg(test)]
 mod tests {
