@@ -7,25 +7,13 @@ use glam::{DQuat, DVec2, DVec3};
 use super::engine::ConfigResult;
 use super::state::{Layout, Selection};
 use crate::geometry::{PlacedShape, Pose, Shape};
-use crate::render::scene::{RobotStyle, add_robot};
+use crate::render::scene::{RobotStyle, add_obstacle, add_person, add_robot, pr2_display_q};
 use crate::render::{Bounds, DrawList, FloorHeatmap, FloorRect};
 use crate::robot::RobotModel;
-use crate::robot::PR2_ARM_JOINTS;
-use crate::world::{BodyFrame, Category, DEFAULT_PARKED_RIGHT_ARM, EnvState, WorldInstance};
+use crate::world::{BodyFrame, Category, EnvState, WorldInstance};
 
 /// Colours (sRGB). One place to tune the look of the scene.
 pub mod palette {
-    pub const WALL: [f32; 4] = [0.91, 0.90, 0.87, 1.0];
-    pub const WOOD: [f32; 4] = [0.66, 0.50, 0.36, 1.0];
-    pub const WOOD_DARK: [f32; 4] = [0.50, 0.37, 0.27, 1.0];
-    pub const BED_BASE: [f32; 4] = [0.36, 0.38, 0.42, 1.0];
-    pub const BED_FRAME: [f32; 4] = [0.80, 0.81, 0.83, 1.0];
-    pub const MATTRESS: [f32; 4] = [0.72, 0.82, 0.90, 1.0];
-    pub const CHAIR: [f32; 4] = [0.22, 0.25, 0.30, 1.0];
-    pub const CHAIR_SEAT: [f32; 4] = [0.28, 0.40, 0.55, 1.0];
-    pub const CHAIR_TABLE: [f32; 4] = [0.90, 0.90, 0.88, 1.0];
-    pub const SKIN: [f32; 4] = [0.89, 0.71, 0.58, 1.0];
-    pub const GOWN: [f32; 4] = [0.55, 0.72, 0.70, 1.0];
     pub const GOAL_PENDING: [f32; 4] = [0.96, 0.62, 0.10, 1.0];
     pub const SEARCH_BOX: [f32; 4] = [0.18, 0.45, 0.85, 1.0];
     pub const SELECTED: [f32; 3] = [1.0, 0.55, 0.10];
@@ -64,7 +52,8 @@ pub struct SceneView {
     pub goals: Vec<Pose>,
     /// Head camera of each drawn result configuration: (eye, look-at target).
     pub robot_eyes: Vec<(DVec3, DVec3)>,
-    /// Bounds of the room and everything in it.
+    /// What camera presets frame: furniture, person, robots and the search region (walls
+    /// may run far beyond them).
     pub bounds: Bounds,
 }
 
@@ -116,26 +105,30 @@ pub fn build(
         Some(Selection::Object(i)) => Some(i),
         _ => None,
     };
+    // Everything but the walls: what the camera presets frame.
+    let mut focus = Bounds::EMPTY;
     for (i, o) in world.obstacles.iter().enumerate() {
-        let sel = selected_object == Some(i);
-        for (k, part) in o.parts.iter().enumerate() {
-            let c = part_color(o.category, k, &scene.objects[i].kind);
-            list.push(*part, if sel { highlight(c) } else { c });
+        let start = list.items.len();
+        add_obstacle(&mut list, o);
+        if selected_object == Some(i) {
+            tint(&mut list.items[start..]);
+        }
+        if o.category != Category::Wall {
+            for p in &o.parts {
+                focus.include_shape(p);
+            }
         }
     }
-    let person_sel = opts.highlight == Some(Selection::Person);
-    for (frame, part) in &world.person.parts {
-        let c = match frame {
-            BodyFrame::Head
-            | BodyFrame::Neck
-            | BodyFrame::LeftHand
-            | BodyFrame::RightHand
-            | BodyFrame::LeftForearm
-            | BodyFrame::RightForearm => palette::SKIN,
-            _ => palette::GOWN,
-        };
-        list.push(*part, if person_sel { highlight(c) } else { c });
+    let start = list.items.len();
+    add_person(&mut list, &world.person);
+    if opts.highlight == Some(Selection::Person) {
+        tint(&mut list.items[start..]);
     }
+    for (_, p) in &world.person.parts {
+        focus.include_shape(p);
+    }
+    focus.include_point(DVec3::new(scene.robot.base_x[0], scene.robot.base_y[0], 0.0));
+    focus.include_point(DVec3::new(scene.robot.base_x[1], scene.robot.base_y[1], 0.0));
 
     // Goals in this world.
     let goal_poses: Vec<Pose> = goals
@@ -210,12 +203,17 @@ pub fn build(
         });
     }
 
-    let mut bounds = list.bounds_with_floor().unwrap_or(Bounds::new(
-        DVec3::new(-1.0, -1.0, 0.0),
-        DVec3::new(1.0, 1.0, 1.0),
-    ));
-    bounds.include_point(DVec3::new(scene.room.floor_x[0], scene.room.floor_y[0], 0.0));
-    bounds.include_point(DVec3::new(scene.room.floor_x[1], scene.room.floor_y[1], 1.0));
+    for item in &list.items[start..] {
+        focus.include_shape(&item.shape);
+    }
+    let bounds = if focus.is_valid() {
+        focus
+    } else {
+        list.bounds_with_floor().unwrap_or(Bounds::new(
+            DVec3::new(-1.0, -1.0, 0.0),
+            DVec3::new(1.0, 1.0, 1.0),
+        ))
+    };
     let head = world.person.frame(BodyFrame::Head);
     Ok(SceneView {
         list,
@@ -230,27 +228,12 @@ pub fn build(
 /// The full joint vector of a result configuration: torso, parked right arm, left arm at the
 /// IK solution of goal `goal` (or the first goal the configuration reaches).
 pub fn robot_q(model: &RobotModel, c: &ConfigResult, goal: Option<usize>) -> Vec<f64> {
-    let mut q = model.default_q();
-    let mut set = |name: &str, v: f64| {
-        if let Some(i) = model.q_index(name) {
-            q[i] = v;
-        }
-    };
-    set("torso_lift_joint", c.torso);
-    for (name, v) in DEFAULT_PARKED_RIGHT_ARM {
-        set(name, v);
-    }
     let arm = match goal {
         Some(k) => c.arm.get(k).copied().flatten(),
         None => None,
     }
     .or_else(|| c.arm.iter().flatten().next().copied());
-    if let Some(a) = arm {
-        for (j, v) in PR2_ARM_JOINTS.iter().zip(a) {
-            set(&format!("l_{j}"), v);
-        }
-    }
-    q
+    pr2_display_q(model, c.torso, arm.as_ref())
 }
 
 /// Eye and target for "view from this configuration": the robot's head, looking at the goals.
@@ -275,26 +258,10 @@ fn robot_eye(
     (eye, target)
 }
 
-fn part_color(category: Category, k: usize, kind: &crate::world::ObjectKind) -> [f32; 4] {
-    use crate::world::ObjectKind;
-    match category {
-        Category::Wall => palette::WALL,
-        Category::Furniture => match kind {
-            ObjectKind::Table { .. } if k > 0 => palette::WOOD_DARK,
-            ObjectKind::Dresser { .. } => palette::WOOD_DARK,
-            ObjectKind::Box { .. } => [0.74, 0.66, 0.52, 1.0],
-            _ => palette::WOOD,
-        },
-        Category::Bed => match k {
-            0 => palette::BED_BASE,
-            1..=3 => palette::BED_FRAME,
-            _ => palette::MATTRESS,
-        },
-        Category::Wheelchair => match k {
-            0 | 2 => palette::CHAIR_SEAT,
-            14 => palette::CHAIR_TABLE,
-            _ => palette::CHAIR,
-        },
+/// Pulls the colours of freshly added items toward the selection colour.
+fn tint(items: &mut [crate::render::DrawItem]) {
+    for it in items {
+        it.color = highlight(it.color);
     }
 }
 
@@ -420,7 +387,7 @@ mod tests {
         // Wall (1 part) + bed (8 parts) + person + 4 search-box bars.
         assert!(v.list.items.len() > 1 + 8 + 4 + 10, "{}", v.list.items.len());
         assert!(v.list.arrows.is_empty());
-        assert!(v.bounds.max.x >= 3.5 && v.bounds.min.y <= -2.0);
+        assert!(v.bounds.max.x >= 3.0 && v.bounds.min.y <= -1.7 && v.bounds.max.z < 1.5);
     }
 
     #[test]

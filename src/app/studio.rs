@@ -271,7 +271,11 @@ impl StudioApp {
     /// The (cached) scene view of layout `i`.
     fn view(&mut self, i: usize) -> Option<(Arc<SceneView>, Arc<DrawList>, u64)> {
         let mut options = self.ui_state.options.clone();
-        options.highlight = self.state.layouts[i].selection;
+        options.highlight = if i == self.state.active {
+            self.state.layouts[i].selection
+        } else {
+            None
+        };
         let key = ViewKey {
             revision: self.state.layouts[i].revision,
             output_revision: self.state.layouts[i].output_revision,
