@@ -9,6 +9,8 @@ use egui::{Key, Modifiers};
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
 use toc_studio::app::gpu::GpuContext;
+use glam::DVec3;
+use toc_studio::app::edits::NewObject;
 use toc_studio::app::{NoDialogs, Selection, StudioApp};
 use toc_studio::world::{ObjectKind, Scene};
 
@@ -157,6 +159,64 @@ fn open_and_save_a_scene_in_a_temp_dir() {
     assert!(msg.contains("bad.ron"), "{msg}");
 }
 
+/// Screen position of a world point in layout 0's viewport.
+fn screen_pos(h: &mut Harness<'static, StudioApp>, p: DVec3) -> egui::Pos2 {
+    let app = h.state_mut();
+    let rect = app.ui_state.viewport_rects[0].expect("viewport drawn");
+    let cam = app.ui_state.viewports[0].camera.expect("camera set").camera();
+    let bounds = app.scene_view(0).expect("view").bounds;
+    let px = cam
+        .project(p, rect.width() as u32, rect.height() as u32, &bounds)
+        .expect("in front of the camera");
+    rect.min + egui::vec2(px[0] as f32, px[1] as f32)
+}
+
+#[test]
+fn drag_a_nightstand_in_the_top_view_until_it_snaps_to_the_wall() {
+    let mut h = harness(app());
+    h.state_mut().state.add_object(NewObject::Nightstand);
+    let i = h.state().state.scene().objects.len() - 1;
+    h.state_mut().state.edit("Place", None, |d| {
+        d.scene.objects[i].pose.x = 1.2;
+        d.scene.objects[i].pose.y = 1.0;
+    });
+    h.get_by_label("Top").click();
+    h.run();
+    h.state_mut().state.select(None);
+    let from = screen_pos(&mut h, DVec3::new(1.2, 1.0, 0.0));
+    // Drop 2.7 cm from the wall's face (x = -0.087 + 0.225 + 0.027).
+    let to = screen_pos(&mut h, DVec3::new(0.165, 1.012, 0.0));
+    h.hover_at(from);
+    h.step();
+    h.drag_at(from);
+    h.step();
+    for k in 1..=8 {
+        h.hover_at(from + (to - from) * (k as f32 / 8.0));
+        h.step();
+    }
+    h.drop_at(to);
+    h.run();
+    let o = &h.state().state.scene().objects[i];
+    // Flush against the wall in x, on the 5 cm grid in y; the drag selected it.
+    assert!((o.pose.x - (-0.0925 + 0.0055 + 0.225)).abs() < 1e-6, "x = {}", o.pose.x);
+    assert!((o.pose.y - 1.0).abs() < 1e-6, "y = {}", o.pose.y);
+    assert_eq!(h.state().state.selection(), Some(Selection::Object(i)));
+    // The whole drag is one undo step.
+    assert_eq!(h.state().state.layout().history.undo_label(), Some("Move nightstand"));
+    h.state_mut().state.undo();
+    let o = &h.state().state.scene().objects[i];
+    assert_eq!((o.pose.x, o.pose.y), (1.2, 1.0));
+    // A click in the view picks the bed.
+    let bed = screen_pos(&mut h, DVec3::new(1.8, 0.3, 0.5));
+    h.hover_at(bed);
+    h.step();
+    h.drag_at(bed);
+    h.step();
+    h.drop_at(bed);
+    h.run();
+    assert_eq!(h.state().state.selection(), Some(Selection::Object(1)));
+}
+
 #[test]
 fn new_with_unsaved_changes_asks_first() {
     let mut h = harness(app());
@@ -215,7 +275,8 @@ const RESULT_JSON: &str = r#"{
      "goals_reached": [2], "jlwki": [0.0, 0.0, 0.3],
      "arm": [null, null, [0.1, 0.2, 0.0, -0.9, 0.0, -0.6, 0.0]]}
   ],
-  "objective": 1.4, "reachability": 1.0, "manipulability": 0.4, "evaluations": 1000, "seconds": 2.5
+  "objective": 1.4, "reachability": 1.0, "manipulability": 0.4, "evaluations": 1000, "seconds": 2.5,
+  "by_cardinality": []
 }"#;
 
 fn gpu_harness(app_fn: impl FnOnce(Option<GpuContext>) -> StudioApp) -> Harness<'static, StudioApp> {

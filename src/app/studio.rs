@@ -115,6 +115,8 @@ pub struct UiState {
     show_help: bool,
     /// Show the frame time in the status bar (off for reproducible snapshots).
     pub show_timing: bool,
+    /// Where each layout's viewport was drawn last frame.
+    pub viewport_rects: [Option<egui::Rect>; 2],
 }
 
 impl Default for UiState {
@@ -128,6 +130,7 @@ impl Default for UiState {
             rename: None,
             show_help: false,
             show_timing: true,
+            viewport_rects: [None, None],
         }
     }
 }
@@ -230,6 +233,11 @@ impl StudioApp {
             }
         }
         app
+    }
+
+    /// The geometry layout `i` is drawn with (for tests and tools).
+    pub fn scene_view(&mut self, i: usize) -> Option<Arc<SceneView>> {
+        self.view(i).map(|v| v.0)
     }
 
     /// The GPU adapter's name, if the 3-D view has one.
@@ -859,6 +867,7 @@ impl StudioApp {
             1
         };
         let full = ui.available_rect_before_wrap();
+        self.ui_state.viewport_rects = [None, None];
         let gap = 4.0;
         let w = (full.width() - gap * (n as f32 - 1.0)) / n as f32;
         for k in 0..n {
@@ -870,6 +879,7 @@ impl StudioApp {
             let Some((view, list, rev)) = self.view(i) else {
                 continue;
             };
+            self.ui_state.viewport_rects[i] = Some(rect);
             let mut child = ui.new_child(egui::UiBuilder::new().max_rect(rect).id_salt(("viewport", i)));
             let editable = i == self.state.active;
             let mut vp = std::mem::take(&mut self.ui_state.viewports[i]);
