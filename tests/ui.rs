@@ -8,9 +8,9 @@ use egui::accesskit::Role;
 use egui::{Key, Modifiers};
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
-use toc_studio::app::gpu::GpuContext;
 use glam::DVec3;
 use toc_studio::app::edits::NewObject;
+use toc_studio::app::gpu::GpuContext;
 use toc_studio::app::{NoDialogs, Selection, StudioApp};
 use toc_studio::world::{ObjectKind, Scene};
 
@@ -127,7 +127,10 @@ fn open_and_save_a_scene_in_a_temp_dir() {
     assert_eq!(state.scene().name, "bedroom");
     assert_eq!(state.layout().path.as_deref(), Some(src.as_path()));
     assert!(!state.layout().is_dirty());
-    assert_eq!(state.recent.first().map(|p| p.file_name()), Some(src.file_name()));
+    assert_eq!(
+        state.recent.first().map(|p| p.file_name()),
+        Some(src.file_name())
+    );
 
     // Edit, save as a new file, read it back.
     state.add_object(toc_studio::app::edits::NewObject::Table);
@@ -163,7 +166,10 @@ fn open_and_save_a_scene_in_a_temp_dir() {
 fn screen_pos(h: &mut Harness<'static, StudioApp>, p: DVec3) -> egui::Pos2 {
     let app = h.state_mut();
     let rect = app.ui_state.viewport_rects[0].expect("viewport drawn");
-    let cam = app.ui_state.viewports[0].camera.expect("camera set").camera();
+    let cam = app.ui_state.viewports[0]
+        .camera
+        .expect("camera set")
+        .camera();
     let bounds = app.scene_view(0).expect("view").bounds;
     let px = cam
         .project(p, rect.width() as u32, rect.height() as u32, &bounds)
@@ -198,11 +204,18 @@ fn drag_a_nightstand_in_the_top_view_until_it_snaps_to_the_wall() {
     h.run();
     let o = &h.state().state.scene().objects[i];
     // Flush against the wall in x, on the 5 cm grid in y; the drag selected it.
-    assert!((o.pose.x - (-0.0925 + 0.0055 + 0.225)).abs() < 1e-6, "x = {}", o.pose.x);
+    assert!(
+        (o.pose.x - (-0.0925 + 0.0055 + 0.225)).abs() < 1e-6,
+        "x = {}",
+        o.pose.x
+    );
     assert!((o.pose.y - 1.0).abs() < 1e-6, "y = {}", o.pose.y);
     assert_eq!(h.state().state.selection(), Some(Selection::Object(i)));
     // The whole drag is one undo step.
-    assert_eq!(h.state().state.layout().history.undo_label(), Some("Move nightstand"));
+    assert_eq!(
+        h.state().state.layout().history.undo_label(),
+        Some("Move nightstand")
+    );
     h.state_mut().state.undo();
     let o = &h.state().state.scene().objects[i];
     assert_eq!((o.pose.x, o.pose.y), (1.2, 1.0));
@@ -279,7 +292,9 @@ const RESULT_JSON: &str = r#"{
   "by_cardinality": []
 }"#;
 
-fn gpu_harness(app_fn: impl FnOnce(Option<GpuContext>) -> StudioApp) -> Harness<'static, StudioApp> {
+fn gpu_harness(
+    app_fn: impl FnOnce(Option<GpuContext>) -> StudioApp,
+) -> Harness<'static, StudioApp> {
     let rs = egui_kittest::wgpu::create_render_state(
         egui_kittest::wgpu::default_wgpu_setup(),
         eframe::egui_wgpu::RendererOptions::PREDICTABLE,
@@ -297,7 +312,11 @@ fn gpu_harness(app_fn: impl FnOnce(Option<GpuContext>) -> StudioApp) -> Harness<
 #[test]
 fn snapshot_of_the_main_window() {
     let mut h = gpu_harness(|gpu| {
-        let mut a = StudioApp::new(Some(Path::new("scenes/bed_wall.ron")), gpu, Box::new(NoDialogs));
+        let mut a = StudioApp::new(
+            Some(Path::new("scenes/bed_wall.ron")),
+            gpu,
+            Box::new(NoDialogs),
+        );
         a.ui_state.show_timing = false;
         a
     });

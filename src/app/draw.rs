@@ -79,9 +79,11 @@ fn shown_config(layout: &Layout) -> Option<&ConfigResult> {
         return None;
     }
     let o = layout.outcome.as_ref()?;
-    o.result
-        .configs
-        .get(layout.shown_config.min(o.result.configs.len().saturating_sub(1)))
+    o.result.configs.get(
+        layout
+            .shown_config
+            .min(o.result.configs.len().saturating_sub(1)),
+    )
 }
 
 /// Builds the draw list of a layout. `goals` are the task's goals relative to body frames.
@@ -127,8 +129,16 @@ pub fn build(
     for (_, p) in &world.person.parts {
         focus.include_shape(p);
     }
-    focus.include_point(DVec3::new(scene.robot.base_x[0], scene.robot.base_y[0], 0.0));
-    focus.include_point(DVec3::new(scene.robot.base_x[1], scene.robot.base_y[1], 0.0));
+    focus.include_point(DVec3::new(
+        scene.robot.base_x[0],
+        scene.robot.base_y[0],
+        0.0,
+    ));
+    focus.include_point(DVec3::new(
+        scene.robot.base_x[1],
+        scene.robot.base_y[1],
+        0.0,
+    ));
 
     // Goals in this world.
     let goal_poses: Vec<Pose> = goals
@@ -137,7 +147,12 @@ pub fn build(
         .collect();
     let reached: Option<Vec<bool>> = layout.outcome.as_ref().map(|o| {
         (0..goal_poses.len())
-            .map(|k| o.result.configs.iter().any(|c| c.goals_reached.contains(&k)))
+            .map(|k| {
+                o.result
+                    .configs
+                    .iter()
+                    .any(|c| c.goals_reached.contains(&k))
+            })
             .collect()
     });
     if opts.goals {
@@ -160,7 +175,13 @@ pub fn build(
         } else {
             palette::SEARCH_BOX
         };
-        outline(&mut list, r.base_x, r.base_y, if sel { 0.03 } else { 0.018 }, c);
+        outline(
+            &mut list,
+            r.base_x,
+            r.base_y,
+            if sel { 0.03 } else { 0.018 },
+            c,
+        );
     }
 
     let mut robot_eyes = Vec::new();
@@ -170,7 +191,9 @@ pub fn build(
         let n = o.result.configs.len();
         // The shown configuration solid, the others as ghosts.
         let shown = layout.shown_config.min(n.saturating_sub(1));
-        let order: Vec<usize> = std::iter::once(shown).chain((0..n).filter(|&i| i != shown)).collect();
+        let order: Vec<usize> = std::iter::once(shown)
+            .chain((0..n).filter(|&i| i != shown))
+            .collect();
         for (rank, &ci) in order.iter().enumerate() {
             let c = &o.result.configs[ci];
             let q = robot_q(model, c, layout.shown_goal);
@@ -385,7 +408,11 @@ mod tests {
         let v = build(&layout, None, &[], &DrawOptions::default()).expect("draws");
         v.list.validate().expect("valid draw list");
         // Wall (1 part) + bed (8 parts) + person + 4 search-box bars.
-        assert!(v.list.items.len() > 1 + 8 + 4 + 10, "{}", v.list.items.len());
+        assert!(
+            v.list.items.len() > 1 + 8 + 4 + 10,
+            "{}",
+            v.list.items.len()
+        );
         assert!(v.list.arrows.is_empty());
         assert!(v.bounds.max.x >= 3.0 && v.bounds.min.y <= -1.7 && v.bounds.max.z < 1.5);
     }
@@ -409,9 +436,7 @@ mod tests {
             dir: -DVec3::Z,
         };
         assert_eq!(pick(&v, &nothing), None);
-        assert!(
-            (down.hit_plane_z(0.0).unwrap() - DVec2::new(1.8, 0.3)).length() < 1e-12
-        );
+        assert!((down.hit_plane_z(0.0).unwrap() - DVec2::new(1.8, 0.3)).length() < 1e-12);
     }
 
     #[test]

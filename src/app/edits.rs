@@ -129,7 +129,11 @@ pub fn new_object(scene: &Scene, what: NewObject) -> SceneObject {
             );
             let lo = p + fp.0;
             let hi = p + fp.1;
-            if lo.x < room.floor_x[0] || lo.y < room.floor_y[0] || hi.x > room.floor_x[1] || hi.y > room.floor_y[1] {
+            if lo.x < room.floor_x[0]
+                || lo.y < room.floor_y[0]
+                || hi.x > room.floor_x[1]
+                || hi.y > room.floor_y[1]
+            {
                 continue;
             }
             let overlap: f64 = occupied
@@ -340,8 +344,14 @@ mod tests {
         for what in NewObject::ALL {
             let o = new_object(&s, what);
             let (lo, hi) = world_footprint_aabb(&o.kind, &o.pose);
-            assert!(lo.x >= s.room.floor_x[0] - 1e-9 && hi.x <= s.room.floor_x[1] + 1e-9, "{what:?}");
-            assert!(lo.y >= s.room.floor_y[0] - 1e-9 && hi.y <= s.room.floor_y[1] + 1e-9, "{what:?}");
+            assert!(
+                lo.x >= s.room.floor_x[0] - 1e-9 && hi.x <= s.room.floor_x[1] + 1e-9,
+                "{what:?}"
+            );
+            assert!(
+                lo.y >= s.room.floor_y[0] - 1e-9 && hi.y <= s.room.floor_y[1] + 1e-9,
+                "{what:?}"
+            );
             s.objects.push(o);
             s.validate().expect("valid");
         }

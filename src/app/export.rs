@@ -88,6 +88,9 @@ mod tests {
         let back = image::load_from_memory(&bytes).unwrap().to_rgba8();
         assert_eq!(back, img);
         assert_eq!(with_extension("a".into(), "png"), PathBuf::from("a.png"));
-        assert_eq!(with_extension("a.PNG".into(), "png"), PathBuf::from("a.PNG"));
+        assert_eq!(
+            with_extension("a.PNG".into(), "png"),
+            PathBuf::from("a.PNG")
+        );
     }
 }

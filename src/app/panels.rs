@@ -79,7 +79,12 @@ fn tree_row(
 pub fn scene_tree(ui: &mut egui::Ui, state: &mut AppState) {
     let scene = state.scene().clone();
     ui.add_space(4.0);
-    ui.label(RichText::new("SCENE").small().strong().color(Color32::from_gray(110)));
+    ui.label(
+        RichText::new("SCENE")
+            .small()
+            .strong()
+            .color(Color32::from_gray(110)),
+    );
     ui.label(RichText::new(&scene.name).heading().size(17.0));
     if !scene.description.is_empty() {
         ui.label(RichText::new(&scene.description).small().weak());
@@ -207,7 +212,12 @@ fn slider_field(
 
 fn section(ui: &mut egui::Ui, title: &str) {
     ui.add_space(8.0);
-    ui.label(RichText::new(title).small().strong().color(Color32::from_gray(110)));
+    ui.label(
+        RichText::new(title)
+            .small()
+            .strong()
+            .color(Color32::from_gray(110)),
+    );
     ui.add_space(2.0);
 }
 
@@ -220,9 +230,18 @@ fn grid(ui: &mut egui::Ui, id: &str, add: impl FnOnce(&mut egui::Ui)) {
 }
 
 /// The inspector for the current selection.
-pub fn inspector(ui: &mut egui::Ui, state: &mut AppState, rename: &mut Option<(usize, String, String)>) {
+pub fn inspector(
+    ui: &mut egui::Ui,
+    state: &mut AppState,
+    rename: &mut Option<(usize, String, String)>,
+) {
     ui.add_space(4.0);
-    ui.label(RichText::new("INSPECTOR").small().strong().color(Color32::from_gray(110)));
+    ui.label(
+        RichText::new("INSPECTOR")
+            .small()
+            .strong()
+            .color(Color32::from_gray(110)),
+    );
     match state.selection() {
         None => {
             ui.add_space(8.0);
@@ -295,12 +314,28 @@ fn object_inspector(
     section(ui, "PLACEMENT");
     let key = |f: &str| format!("{}.{f}", o.name);
     grid(ui, "placement", |ui| {
-        num_field(ui, state, "x (m)", o.pose.x, -50.0..=50.0, 0.01, 3, &key("x"), |d, v| {
-            d.scene.objects[i].pose.x = v
-        });
-        num_field(ui, state, "y (m)", o.pose.y, -50.0..=50.0, 0.01, 3, &key("y"), |d, v| {
-            d.scene.objects[i].pose.y = v
-        });
+        num_field(
+            ui,
+            state,
+            "x (m)",
+            o.pose.x,
+            -50.0..=50.0,
+            0.01,
+            3,
+            &key("x"),
+            |d, v| d.scene.objects[i].pose.x = v,
+        );
+        num_field(
+            ui,
+            state,
+            "y (m)",
+            o.pose.y,
+            -50.0..=50.0,
+            0.01,
+            3,
+            &key("y"),
+            |d, v| d.scene.objects[i].pose.y = v,
+        );
         num_field(
             ui,
             state,
@@ -320,10 +355,18 @@ fn object_inspector(
                 d.scene.objects[i].pose.yaw_deg = (y + 180.0).rem_euclid(360.0) - 180.0;
             });
         };
-        if ui.button("⟲ 90°").on_hover_text("Rotate 90° counter-clockwise").clicked() {
+        if ui
+            .button("⟲ 90°")
+            .on_hover_text("Rotate 90° counter-clockwise")
+            .clicked()
+        {
             turn(state, 90.0);
         }
-        if ui.button("⟳ 90°").on_hover_text("Rotate 90° clockwise").clicked() {
+        if ui
+            .button("⟳ 90°")
+            .on_hover_text("Rotate 90° clockwise")
+            .clicked()
+        {
             turn(state, -90.0);
         }
         if ui.button("⟲ 15°").clicked() {
@@ -351,12 +394,28 @@ fn object_inspector(
                     f(length, height, thickness);
                 }
             };
-            num_field(ui, state, "length (m)", length, 0.05..=30.0, 0.01, 3, &key("len"), |d, v| {
-                set(d, &|l, _, _| *l = v)
-            });
-            num_field(ui, state, "height (m)", height, 0.05..=5.0, 0.01, 3, &key("h"), |d, v| {
-                set(d, &|_, h, _| *h = v)
-            });
+            num_field(
+                ui,
+                state,
+                "length (m)",
+                length,
+                0.05..=30.0,
+                0.01,
+                3,
+                &key("len"),
+                |d, v| set(d, &|l, _, _| *l = v),
+            );
+            num_field(
+                ui,
+                state,
+                "height (m)",
+                height,
+                0.05..=5.0,
+                0.01,
+                3,
+                &key("h"),
+                |d, v| set(d, &|_, h, _| *h = v),
+            );
             num_field(
                 ui,
                 state,
@@ -476,7 +535,12 @@ fn object_inspector(
     });
 }
 
-fn control_editor(ui: &mut egui::Ui, state: &mut AppState, i: usize, o: &crate::world::SceneObject) {
+fn control_editor(
+    ui: &mut egui::Ui,
+    state: &mut AppState,
+    i: usize,
+    o: &crate::world::SceneObject,
+) {
     let is_bed = matches!(o.kind, ObjectKind::Bed { .. });
     #[derive(PartialEq, Clone, Copy)]
     enum C {
@@ -529,7 +593,15 @@ fn control_editor(ui: &mut egui::Ui, state: &mut AppState, i: usize, o: &crate::
             headrest_deg,
         } => {
             grid(ui, "dofs", |ui| {
-                dof_bounds_row(ui, state, i, "Height range", *height, [0.0, BED_HEIGHT_MAX], true);
+                dof_bounds_row(
+                    ui,
+                    state,
+                    i,
+                    "Height range",
+                    *height,
+                    [0.0, BED_HEIGHT_MAX],
+                    true,
+                );
                 dof_bounds_row(
                     ui,
                     state,
@@ -548,10 +620,18 @@ fn control_editor(ui: &mut egui::Ui, state: &mut AppState, i: usize, o: &crate::
                 ui.horizontal(|ui| {
                     let mut q = *p;
                     let mut changed = false;
-                    changed |= ui.add(egui::DragValue::new(&mut q.x).speed(0.01).fixed_decimals(2)).changed();
-                    changed |= ui.add(egui::DragValue::new(&mut q.y).speed(0.01).fixed_decimals(2)).changed();
                     changed |= ui
-                        .add(egui::DragValue::new(&mut q.yaw_deg).speed(1.0).fixed_decimals(0))
+                        .add(egui::DragValue::new(&mut q.x).speed(0.01).fixed_decimals(2))
+                        .changed();
+                    changed |= ui
+                        .add(egui::DragValue::new(&mut q.y).speed(0.01).fixed_decimals(2))
+                        .changed();
+                    changed |= ui
+                        .add(
+                            egui::DragValue::new(&mut q.yaw_deg)
+                                .speed(1.0)
+                                .fixed_decimals(0),
+                        )
                         .changed();
                     if changed {
                         state.edit(
@@ -661,7 +741,12 @@ fn person_inspector(ui: &mut egui::Ui, state: &mut AppState) {
     let supports: Vec<String> = scene
         .objects
         .iter()
-        .filter(|o| matches!(o.kind, ObjectKind::Bed { .. } | ObjectKind::Wheelchair { .. }))
+        .filter(|o| {
+            matches!(
+                o.kind,
+                ObjectKind::Bed { .. } | ObjectKind::Wheelchair { .. }
+            )
+        })
         .map(|o| o.name.clone())
         .collect();
     ui.horizontal(|ui| {
@@ -738,19 +823,38 @@ fn person_inspector(ui: &mut egui::Ui, state: &mut AppState) {
             ("Offset along min (m)", 0usize, "ox0"),
             ("Offset along max (m)", 1, "ox1"),
         ] {
-            num_field(ui, state, label, scene.person.offset_x[idx], -1.0..=1.0, 0.005, 3, key, move |d, v| {
-                d.scene.person.offset_x[idx] = v
-            });
+            num_field(
+                ui,
+                state,
+                label,
+                scene.person.offset_x[idx],
+                -1.0..=1.0,
+                0.005,
+                3,
+                key,
+                move |d, v| d.scene.person.offset_x[idx] = v,
+            );
         }
         for (label, idx, key) in [
             ("Offset across min (m)", 0usize, "oy0"),
             ("Offset across max (m)", 1, "oy1"),
         ] {
-            num_field(ui, state, label, scene.person.offset_y[idx], -1.0..=1.0, 0.005, 3, key, move |d, v| {
-                d.scene.person.offset_y[idx] = v
-            });
+            num_field(
+                ui,
+                state,
+                label,
+                scene.person.offset_y[idx],
+                -1.0..=1.0,
+                0.005,
+                3,
+                key,
+                move |d, v| d.scene.person.offset_y[idx] = v,
+            );
         }
-        for (label, idx, key) in [("Neck yaw min (°)", 0usize, "ny0"), ("Neck yaw max (°)", 1, "ny1")] {
+        for (label, idx, key) in [
+            ("Neck yaw min (°)", 0usize, "ny0"),
+            ("Neck yaw max (°)", 1, "ny1"),
+        ] {
             num_field(
                 ui,
                 state,
@@ -770,7 +874,11 @@ fn person_inspector(ui: &mut egui::Ui, state: &mut AppState) {
         .map(|r| format!("{:.0}°", r.to_degrees()))
         .collect();
     ui.label(
-        RichText::new(format!("Neck yaw samples scored by TOC: {}", samples.join(", "))).small(),
+        RichText::new(format!(
+            "Neck yaw samples scored by TOC: {}",
+            samples.join(", ")
+        ))
+        .small(),
     );
 }
 
@@ -790,20 +898,32 @@ fn room_inspector(ui: &mut egui::Ui, state: &mut AppState) {
             } else {
                 scene.room.floor_y[idx]
             };
-            num_field(ui, state, label, v, -50.0..=50.0, 0.05, 2, &format!("room.{label}"), move |d, v| {
-                if axis == 0 {
-                    d.scene.room.floor_x[idx] = v;
-                } else {
-                    d.scene.room.floor_y[idx] = v;
-                }
-            });
+            num_field(
+                ui,
+                state,
+                label,
+                v,
+                -50.0..=50.0,
+                0.05,
+                2,
+                &format!("room.{label}"),
+                move |d, v| {
+                    if axis == 0 {
+                        d.scene.room.floor_x[idx] = v;
+                    } else {
+                        d.scene.room.floor_y[idx] = v;
+                    }
+                },
+            );
         }
     });
     section(ui, "DESCRIPTION");
     let mut name = scene.name.clone();
     let r = ui.add(egui::TextEdit::singleline(&mut name).hint_text("scene name"));
     if r.changed() {
-        state.edit("Rename the scene", Some("scene.name"), |d| d.scene.name = name);
+        state.edit("Rename the scene", Some("scene.name"), |d| {
+            d.scene.name = name
+        });
     }
     let mut desc = scene.description.clone();
     let r = ui.add(
@@ -844,13 +964,21 @@ fn robot_inspector(ui: &mut egui::Ui, state: &mut AppState) {
                 _ => scene.robot.torso[idx],
             };
             let range = if which == 2 { 0.0..=0.33 } else { -50.0..=50.0 };
-            num_field(ui, state, label, v, range, 0.01, 2, &format!("robot.{label}"), move |d, v| {
-                match which {
+            num_field(
+                ui,
+                state,
+                label,
+                v,
+                range,
+                0.01,
+                2,
+                &format!("robot.{label}"),
+                move |d, v| match which {
                     0 => d.scene.robot.base_x[idx] = v,
                     1 => d.scene.robot.base_y[idx] = v,
                     _ => d.scene.robot.torso[idx] = v,
-                }
-            });
+                },
+            );
         }
     });
     ui.label(

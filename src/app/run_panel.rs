@@ -10,7 +10,10 @@ use super::state::{AppState, Budget, Layout};
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum RunAction {
     /// Look from configuration `config` of layout `layout`.
-    ViewFrom { layout: usize, config: usize },
+    ViewFrom {
+        layout: usize,
+        config: usize,
+    },
     ExportJson,
     LoadJson,
 }
@@ -20,7 +23,12 @@ const GOOD: Color32 = Color32::from_rgb(22, 140, 64);
 const BAD: Color32 = Color32::from_rgb(200, 50, 40);
 
 fn section(ui: &mut egui::Ui, title: &str) {
-    ui.label(RichText::new(title).small().strong().color(Color32::from_gray(110)));
+    ui.label(
+        RichText::new(title)
+            .small()
+            .strong()
+            .color(Color32::from_gray(110)),
+    );
 }
 
 /// Run controls (left part of the bottom panel).
@@ -77,7 +85,11 @@ pub fn run_controls(ui: &mut egui::Ui, state: &mut AppState, show_heatmap: &mut 
                         state.params.population,
                         state.params.max_iter,
                         state.params.max_restarts,
-                        if state.params.max_restarts == 1 { "" } else { "s" }
+                        if state.params.max_restarts == 1 {
+                            ""
+                        } else {
+                            "s"
+                        }
                     ))
                     .small()
                     .weak(),
@@ -106,13 +118,19 @@ pub fn run_controls(ui: &mut egui::Ui, state: &mut AppState, show_heatmap: &mut 
         }
         if state.layouts.len() > 1
             && ui
-                .add_enabled(!running, egui::Button::new("▶ Run A and B").min_size(egui::vec2(0.0, 28.0)))
+                .add_enabled(
+                    !running,
+                    egui::Button::new("▶ Run A and B").min_size(egui::vec2(0.0, 28.0)),
+                )
                 .clicked()
         {
             state.start_run_all();
         }
         if ui
-            .add_enabled(running, egui::Button::new("⏹ Cancel").min_size(egui::vec2(0.0, 28.0)))
+            .add_enabled(
+                running,
+                egui::Button::new("⏹ Cancel").min_size(egui::vec2(0.0, 28.0)),
+            )
             .clicked()
         {
             state.cancel_run();
@@ -163,7 +181,12 @@ pub fn run_controls(ui: &mut egui::Ui, state: &mut AppState, show_heatmap: &mut 
         let l = ui.label("cell");
         let mut cm = state.heatmap_resolution * 100.0;
         if ui
-            .add(egui::DragValue::new(&mut cm).range(2.0..=50.0).speed(1.0).suffix(" cm"))
+            .add(
+                egui::DragValue::new(&mut cm)
+                    .range(2.0..=50.0)
+                    .speed(1.0)
+                    .suffix(" cm"),
+            )
             .labelled_by(l.id)
             .changed()
         {
@@ -185,7 +208,11 @@ pub fn run_controls(ui: &mut egui::Ui, state: &mut AppState, show_heatmap: &mut 
                 .animate(true),
         );
     } else if state.layout().heatmap_is_stale() {
-        ui.label(RichText::new("⚠ heatmap is from before the last edit").small().color(BAD));
+        ui.label(
+            RichText::new("⚠ heatmap is from before the last edit")
+                .small()
+                .color(BAD),
+        );
     }
 }
 
@@ -196,7 +223,8 @@ fn dot(ui: &mut egui::Ui, filled: bool, color: Color32) -> egui::Response {
     if filled {
         ui.painter().circle_filled(c, 4.5, color);
     } else {
-        ui.painter().circle_stroke(c, 4.0, egui::Stroke::new(1.3, color));
+        ui.painter()
+            .circle_stroke(c, 4.0, egui::Stroke::new(1.3, color));
     }
     r
 }
@@ -221,7 +249,11 @@ fn mean_jlwki(c: &super::engine::ConfigResult) -> f64 {
 
 /// Number of goals of a result (the length of the per-goal vectors).
 fn goal_count(r: &OptimizeResult) -> usize {
-    r.configs.iter().map(|c| c.arm.len().max(c.jlwki.len())).max().unwrap_or(0)
+    r.configs
+        .iter()
+        .map(|c| c.arm.len().max(c.jlwki.len()))
+        .max()
+        .unwrap_or(0)
 }
 
 /// The results of the active layout (right part of the bottom panel).
@@ -245,7 +277,10 @@ pub fn results(ui: &mut egui::Ui, state: &mut AppState) -> Option<RunAction> {
         }
         ui.with_layout(egui::Layout::right_to_left(egui::Align::Center), |ui| {
             if ui
-                .add_enabled(layout.outcome.is_some(), egui::Button::new("Export JSON…").small())
+                .add_enabled(
+                    layout.outcome.is_some(),
+                    egui::Button::new("Export JSON…").small(),
+                )
                 .clicked()
             {
                 action = Some(RunAction::ExportJson);
@@ -281,22 +316,46 @@ pub fn results(ui: &mut egui::Ui, state: &mut AppState) -> Option<RunAction> {
                     ui.label(RichText::new(value).strong().color(color));
                 });
         };
-        chip(ui, "Objective", format!("{:.3}", r.objective), Color32::from_gray(30));
+        chip(
+            ui,
+            "Objective",
+            format!("{:.3}", r.objective),
+            Color32::from_gray(30),
+        );
         chip(
             ui,
             "P_R",
             format!("{:.2}", r.reachability),
-            if r.reachability >= 1.0 - 1e-9 { GOOD } else { BAD },
+            if r.reachability >= 1.0 - 1e-9 {
+                GOOD
+            } else {
+                BAD
+            },
         );
-        chip(ui, "P_M", format!("{:.3}", r.manipulability), Color32::from_gray(30));
+        chip(
+            ui,
+            "P_M",
+            format!("{:.3}", r.manipulability),
+            Color32::from_gray(30),
+        );
         chip(
             ui,
             "Goals",
             format!("{reached_any}/{n_goals}"),
             if reached_any == n_goals { GOOD } else { BAD },
         );
-        chip(ui, "Evaluations", format!("{}", r.evaluations), Color32::from_gray(30));
-        chip(ui, "Time", format!("{:.1} s", r.seconds), Color32::from_gray(30));
+        chip(
+            ui,
+            "Evaluations",
+            format!("{}", r.evaluations),
+            Color32::from_gray(30),
+        );
+        chip(
+            ui,
+            "Time",
+            format!("{:.1} s", r.seconds),
+            Color32::from_gray(30),
+        );
     });
     ui.add_space(4.0);
 
@@ -325,12 +384,20 @@ pub fn results(ui: &mut egui::Ui, state: &mut AppState) -> Option<RunAction> {
                 }
                 ui.end_row();
                 for (i, c) in r.configs.iter().enumerate() {
-                    dot(ui, i == shown, if i == shown { ACCENT } else { Color32::from_gray(150) })
-                        .on_hover_text(if i == shown {
-                            "drawn solid in the view"
+                    dot(
+                        ui,
+                        i == shown,
+                        if i == shown {
+                            ACCENT
                         } else {
-                            "drawn as a ghost in the view"
-                        });
+                            Color32::from_gray(150)
+                        },
+                    )
+                    .on_hover_text(if i == shown {
+                        "drawn solid in the view"
+                    } else {
+                        "drawn as a ghost in the view"
+                    });
                     if ui
                         .selectable_label(shown == i, format!("Configuration {}", i + 1))
                         .clicked()
@@ -360,15 +427,14 @@ pub fn results(ui: &mut egui::Ui, state: &mut AppState) -> Option<RunAction> {
                         for k in 0..n_goals {
                             let hit = c.goals_reached.contains(&k);
                             dot(ui, hit, if hit { GOOD } else { Color32::from_gray(170) })
-                            .on_hover_text(format!(
-                                "goal {}: {}",
-                                k + 1,
-                                if hit { "reached" } else { "not reached" }
-                            ));
+                                .on_hover_text(format!(
+                                    "goal {}: {}",
+                                    k + 1,
+                                    if hit { "reached" } else { "not reached" }
+                                ));
                         }
                         ui.label(
-                            RichText::new(format!("{}/{}", c.goals_reached.len(), n_goals))
-                                .small(),
+                            RichText::new(format!("{}/{}", c.goals_reached.len(), n_goals)).small(),
                         );
                     });
                     if ui
@@ -432,16 +498,16 @@ pub fn compare_table(ui: &mut egui::Ui, state: &AppState) {
         .show(ui, |ui| {
             ui.label("");
             for l in &state.layouts {
-                ui.label(
-                    RichText::new(format!("{} · {}", l.label, l.file_name())).strong(),
-                );
+                ui.label(RichText::new(format!("{} · {}", l.label, l.file_name())).strong());
             }
             ui.end_row();
             type Row = (&'static str, fn(&OptimizeResult) -> String);
             let rows: [Row; 6] = [
                 ("Objective", |r| format!("{:.3}", r.objective)),
                 ("P_R (reachability)", |r| format!("{:.2}", r.reachability)),
-                ("P_M (manipulability)", |r| format!("{:.3}", r.manipulability)),
+                ("P_M (manipulability)", |r| {
+                    format!("{:.3}", r.manipulability)
+                }),
                 ("Configurations", |r| format!("{}", r.configs.len())),
                 ("Goals reached", |r| {
                     let n = goal_count(r);

@@ -739,8 +739,7 @@ impl AppState {
 
     /// Reads a result JSON file (what `optimize` prints and "Export result" writes).
     pub fn load_result_json(&mut self, path: &Path) -> Result<(), String> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| format!("{}: {e}", path.display()))?;
+        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
         let result: OptimizeResult = serde_json::from_str(&text).map_err(|e| {
             format!(
                 "{}:{}:{}: not a TOC result: {e}",
@@ -749,8 +748,15 @@ impl AppState {
                 e.column()
             )
         })?;
-        if result.configs.iter().any(|c| !c.base.iter().all(|v| v.is_finite())) {
-            return Err(format!("{}: a configuration has a non-finite base pose", path.display()));
+        if result
+            .configs
+            .iter()
+            .any(|c| !c.base.iter().all(|v| v.is_finite()))
+        {
+            return Err(format!(
+                "{}: a configuration has a non-finite base pose",
+                path.display()
+            ));
         }
         self.show_result(result);
         self.info(format!("Loaded the result {}", path.display()));
@@ -769,7 +775,11 @@ impl AppState {
         }
         let scene = &layout.doc.scene;
         let specs = scene.controllable_dofs();
-        let (torso, dofs) = match layout.outcome.as_ref().filter(|_| !layout.result_is_stale()) {
+        let (torso, dofs) = match layout
+            .outcome
+            .as_ref()
+            .filter(|_| !layout.result_is_stale())
+        {
             Some(o) if !o.result.configs.is_empty() => {
                 let c = &o.result.configs[layout.shown_config.min(o.result.configs.len() - 1)];
                 (

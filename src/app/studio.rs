@@ -312,8 +312,13 @@ impl StudioApp {
                 Some((view, list, revision))
             }
             Err(e) => {
-                self.state.error(format!("Cannot draw layout {}: {e}", self.state.layouts[i].label));
-                self.views[i].as_ref().map(|c| (c.view.clone(), c.list.clone(), c.revision))
+                self.state.error(format!(
+                    "Cannot draw layout {}: {e}",
+                    self.state.layouts[i].label
+                ));
+                self.views[i]
+                    .as_ref()
+                    .map(|c| (c.view.clone(), c.list.clone(), c.revision))
             }
         }
     }
@@ -505,9 +510,9 @@ impl StudioApp {
             Some(c) => c.camera(),
             None => {
                 vp.apply_preset(CameraPreset::Iso, &view, aspect);
-                vp.camera.map(|c| c.camera()).unwrap_or_else(|| {
-                    CameraPreset::Iso.camera(&view.bounds, aspect, None)
-                })
+                vp.camera
+                    .map(|c| c.camera())
+                    .unwrap_or_else(|| CameraPreset::Iso.camera(&view.bounds, aspect, None))
             }
         };
         if self.offscreen.is_none() {
@@ -528,7 +533,8 @@ impl StudioApp {
 
     fn export_json(&mut self) {
         let Some(o) = &self.state.layout().outcome else {
-            self.state.info("Run TOC first: there is no result to export".into());
+            self.state
+                .info("Run TOC first: there is no result to export".into());
             return;
         };
         let json = engine::result_json(&o.result);
@@ -536,7 +542,10 @@ impl StudioApp {
         let Some(path) = self.dialogs.save_json(&suggested) else {
             return;
         };
-        match json.map_err(anyhow::Error::msg).and_then(|j| export::write_atomic(&path, j.as_bytes())) {
+        match json
+            .map_err(anyhow::Error::msg)
+            .and_then(|j| export::write_atomic(&path, j.as_bytes()))
+        {
             Ok(()) => self.state.info(format!("Exported {}", path.display())),
             Err(e) => self.state.error(format!("Export failed: {e:#}")),
         }
@@ -603,7 +612,10 @@ impl StudioApp {
                         .map(|l| format!("Undo {l}"))
                         .unwrap_or_else(|| "Undo".into());
                     if ui
-                        .add_enabled(self.state.layout().history.can_undo(), egui::Button::new(undo))
+                        .add_enabled(
+                            self.state.layout().history.can_undo(),
+                            egui::Button::new(undo),
+                        )
                         .clicked()
                     {
                         self.state.undo();
@@ -616,7 +628,10 @@ impl StudioApp {
                         .map(|l| format!("Redo {l}"))
                         .unwrap_or_else(|| "Redo".into());
                     if ui
-                        .add_enabled(self.state.layout().history.can_redo(), egui::Button::new(redo))
+                        .add_enabled(
+                            self.state.layout().history.can_redo(),
+                            egui::Button::new(redo),
+                        )
                         .clicked()
                     {
                         self.state.redo();
@@ -650,7 +665,10 @@ impl StudioApp {
                         self.ui_state.viewports[1] = self.ui_state.viewports[0].clone();
                     }
                     if ui
-                        .add_enabled(self.state.layouts.len() > 1, egui::Button::new("Close layout B"))
+                        .add_enabled(
+                            self.state.layouts.len() > 1,
+                            egui::Button::new("Close layout B"),
+                        )
                         .clicked()
                     {
                         self.state.close_b();
@@ -673,20 +691,36 @@ impl StudioApp {
     fn toolbar(&mut self, ui: &mut egui::Ui) {
         egui::Panel::top("toolbar")
             .frame(
-                egui::Frame::side_top_panel(ui.style())
-                    .inner_margin(egui::Margin::symmetric(8, 5)),
+                egui::Frame::side_top_panel(ui.style()).inner_margin(egui::Margin::symmetric(8, 5)),
             )
             .show(ui, |ui| {
                 ui.horizontal(|ui| {
-                    ui.label(RichText::new("TOC Studio").strong().size(15.0).color(run_panel::ACCENT));
+                    ui.label(
+                        RichText::new("TOC Studio")
+                            .strong()
+                            .size(15.0)
+                            .color(run_panel::ACCENT),
+                    );
                     ui.separator();
-                    if ui.button("🗋 New").on_hover_text("New scene (Ctrl+N)").clicked() {
+                    if ui
+                        .button("🗋 New")
+                        .on_hover_text("New scene (Ctrl+N)")
+                        .clicked()
+                    {
                         self.guarded(Guarded::New);
                     }
-                    if ui.button("🗁 Open").on_hover_text("Open a scene (Ctrl+O)").clicked() {
+                    if ui
+                        .button("🗁 Open")
+                        .on_hover_text("Open a scene (Ctrl+O)")
+                        .clicked()
+                    {
                         self.guarded(Guarded::Open);
                     }
-                    if ui.button("💾 Save").on_hover_text("Save (Ctrl+S)").clicked() {
+                    if ui
+                        .button("💾 Save")
+                        .on_hover_text("Save (Ctrl+S)")
+                        .clicked()
+                    {
                         self.save();
                     }
                     ui.separator();
@@ -744,7 +778,9 @@ impl StudioApp {
                     if self.state.layouts.len() < 2 {
                         if ui
                             .button("⊞ Compare A/B")
-                            .on_hover_text("Copy this layout as B to compare two layouts side by side")
+                            .on_hover_text(
+                                "Copy this layout as B to compare two layouts side by side",
+                            )
                             .clicked()
                         {
                             self.state.duplicate_as_b();
@@ -795,12 +831,17 @@ impl StudioApp {
                     ui.with_layout(egui::Layout::right_to_left(egui::Align::Center), |ui| {
                         if self.ui_state.show_timing {
                             ui.label(
-                                RichText::new(format!("{:.1} ms", self.last_ui_ms)).small().weak(),
+                                RichText::new(format!("{:.1} ms", self.last_ui_ms))
+                                    .small()
+                                    .weak(),
                             )
                             .on_hover_text("time to build the last frame's UI");
                         }
-                        let gpu = match (&self.gpu, self.gpu.as_ref().and_then(|g| g.last_error())) {
-                            (_, Some(e)) => RichText::new(format!("3-D error: {e}")).small().color(Color32::RED),
+                        let gpu = match (&self.gpu, self.gpu.as_ref().and_then(|g| g.last_error()))
+                        {
+                            (_, Some(e)) => RichText::new(format!("3-D error: {e}"))
+                                .small()
+                                .color(Color32::RED),
                             (Some(g), None) => RichText::new(g.adapter_name.clone()).small().weak(),
                             (None, None) => RichText::new("no GPU").small().weak(),
                         };
@@ -838,13 +879,15 @@ impl StudioApp {
                     });
                     ui.separator();
                     ui.vertical(|ui| {
-                        egui::ScrollArea::vertical().id_salt("results_scroll").show(ui, |ui| {
-                            action = run_panel::results(ui, &mut self.state);
-                            if self.state.layouts.len() > 1 {
-                                ui.add_space(8.0);
-                                run_panel::compare_table(ui, &self.state);
-                            }
-                        });
+                        egui::ScrollArea::vertical()
+                            .id_salt("results_scroll")
+                            .show(ui, |ui| {
+                                action = run_panel::results(ui, &mut self.state);
+                                if self.state.layouts.len() > 1 {
+                                    ui.add_space(8.0);
+                                    run_panel::compare_table(ui, &self.state);
+                                }
+                            });
                     });
                 });
             });
@@ -880,14 +923,38 @@ impl StudioApp {
                 continue;
             };
             self.ui_state.viewport_rects[i] = Some(rect);
-            let mut child = ui.new_child(egui::UiBuilder::new().max_rect(rect).id_salt(("viewport", i)));
+            let mut child = ui.new_child(
+                egui::UiBuilder::new()
+                    .max_rect(rect)
+                    .id_salt(("viewport", i)),
+            );
             let editable = i == self.state.active;
             let mut vp = std::mem::take(&mut self.ui_state.viewports[i]);
             let resp = if editable {
-                viewport::show(&mut child, i as u64, &mut self.state, &mut vp, &view, &list, rev, self.gpu.as_ref(), true)
+                viewport::show(
+                    &mut child,
+                    i as u64,
+                    &mut self.state,
+                    &mut vp,
+                    &view,
+                    &list,
+                    rev,
+                    self.gpu.as_ref(),
+                    true,
+                )
             } else {
                 // A click makes the other layout active; its view still orbits and zooms.
-                let r = viewport::show(&mut child, i as u64, &mut self.state, &mut vp, &view, &list, rev, self.gpu.as_ref(), false);
+                let r = viewport::show(
+                    &mut child,
+                    i as u64,
+                    &mut self.state,
+                    &mut vp,
+                    &view,
+                    &list,
+                    rev,
+                    self.gpu.as_ref(),
+                    false,
+                );
                 if r.clicked() {
                     self.state.set_active(i);
                 }
@@ -899,7 +966,14 @@ impl StudioApp {
         }
     }
 
-    fn viewport_overlay(&mut self, ui: &mut egui::Ui, rect: egui::Rect, i: usize, view: &SceneView, labelled: bool) {
+    fn viewport_overlay(
+        &mut self,
+        ui: &mut egui::Ui,
+        rect: egui::Rect,
+        i: usize,
+        view: &SceneView,
+        labelled: bool,
+    ) {
         let painter = ui.painter_at(rect);
         let layout = &self.state.layouts[i];
         // Layout badge.
@@ -907,24 +981,41 @@ impl StudioApp {
             let active = i == self.state.active;
             let text = format!("Layout {} · {}", layout.label, layout.file_name());
             let pos = rect.left_top() + egui::vec2(10.0, 10.0);
-            let galley = painter.layout_no_wrap(text, egui::FontId::proportional(13.0), Color32::WHITE);
+            let galley =
+                painter.layout_no_wrap(text, egui::FontId::proportional(13.0), Color32::WHITE);
             let bg = egui::Rect::from_min_size(pos, galley.size() + egui::vec2(14.0, 8.0));
-            painter.rect_filled(bg, 4.0, if active { run_panel::ACCENT } else { Color32::from_gray(110) });
+            painter.rect_filled(
+                bg,
+                4.0,
+                if active {
+                    run_panel::ACCENT
+                } else {
+                    Color32::from_gray(110)
+                },
+            );
             painter.galley(pos + egui::vec2(7.0, 4.0), galley, Color32::WHITE);
             if active {
-                painter.rect_stroke(rect.shrink(1.0), 0.0, egui::Stroke::new(2.0, run_panel::ACCENT), egui::StrokeKind::Inside);
+                painter.rect_stroke(
+                    rect.shrink(1.0),
+                    0.0,
+                    egui::Stroke::new(2.0, run_panel::ACCENT),
+                    egui::StrokeKind::Inside,
+                );
             }
         }
         // Camera hint.
         let vp = &self.ui_state.viewports[i];
         let cam_text = match (vp.from_config, vp.preset) {
             (Some(c), _) => format!("view from configuration {}", c + 1),
-            (None, Some(p)) => format!("{} view", match p {
-                CameraPreset::Top => "top",
-                CameraPreset::Iso => "3-D",
-                CameraPreset::Side => "side",
-                CameraPreset::PersonView => "person",
-            }),
+            (None, Some(p)) => format!(
+                "{} view",
+                match p {
+                    CameraPreset::Top => "top",
+                    CameraPreset::Iso => "3-D",
+                    CameraPreset::Side => "side",
+                    CameraPreset::PersonView => "person",
+                }
+            ),
             _ => "free camera".into(),
         };
         painter.text(
@@ -948,7 +1039,10 @@ impl StudioApp {
                 egui::FontId::proportional(13.0),
                 Color32::WHITE,
             );
-            let bg = egui::Rect::from_center_size(pos + egui::vec2(0.0, galley.size().y / 2.0 + 4.0), galley.size() + egui::vec2(16.0, 8.0));
+            let bg = egui::Rect::from_center_size(
+                pos + egui::vec2(0.0, galley.size().y / 2.0 + 4.0),
+                galley.size() + egui::vec2(16.0, 8.0),
+            );
             painter.rect_filled(bg, 4.0, Color32::from_rgb(200, 120, 20));
             painter.galley(bg.min + egui::vec2(8.0, 4.0), galley, Color32::WHITE);
         }
@@ -964,16 +1058,42 @@ impl StudioApp {
                 let x0 = bar.left() + bar.width() * s as f32 / steps as f32;
                 let x1 = bar.left() + bar.width() * (s + 1) as f32 / steps as f32 + 0.5;
                 painter.rect_filled(
-                    egui::Rect::from_min_max(egui::pos2(x0, bar.top()), egui::pos2(x1, bar.bottom())),
+                    egui::Rect::from_min_max(
+                        egui::pos2(x0, bar.top()),
+                        egui::pos2(x1, bar.bottom()),
+                    ),
                     0.0,
                     Color32::from_rgb(c[0], c[1], c[2]),
                 );
             }
-            painter.rect_stroke(bar, 0.0, egui::Stroke::new(1.0, Color32::from_gray(80)), egui::StrokeKind::Outside);
+            painter.rect_stroke(
+                bar,
+                0.0,
+                egui::Stroke::new(1.0, Color32::from_gray(80)),
+                egui::StrokeKind::Outside,
+            );
             let font = egui::FontId::proportional(11.0);
-            painter.text(bar.left_top() + egui::vec2(0.0, -3.0), egui::Align2::LEFT_BOTTOM, &h.label, font.clone(), Color32::from_gray(40));
-            painter.text(bar.left_bottom() + egui::vec2(0.0, 3.0), egui::Align2::LEFT_TOP, format!("{:.2}", h.vmin), font.clone(), Color32::from_gray(40));
-            painter.text(bar.right_bottom() + egui::vec2(0.0, 3.0), egui::Align2::RIGHT_TOP, format!("{:.2}", h.vmax), font, Color32::from_gray(40));
+            painter.text(
+                bar.left_top() + egui::vec2(0.0, -3.0),
+                egui::Align2::LEFT_BOTTOM,
+                &h.label,
+                font.clone(),
+                Color32::from_gray(40),
+            );
+            painter.text(
+                bar.left_bottom() + egui::vec2(0.0, 3.0),
+                egui::Align2::LEFT_TOP,
+                format!("{:.2}", h.vmin),
+                font.clone(),
+                Color32::from_gray(40),
+            );
+            painter.text(
+                bar.right_bottom() + egui::vec2(0.0, 3.0),
+                egui::Align2::RIGHT_TOP,
+                format!("{:.2}", h.vmax),
+                font,
+                Color32::from_gray(40),
+            );
         }
     }
 
@@ -988,14 +1108,20 @@ impl StudioApp {
                 .state
                 .layouts
                 .iter()
-                .filter(|l| l.is_dirty() && (matches!(action, Guarded::Quit) || l.label == self.state.layout().label))
+                .filter(|l| {
+                    l.is_dirty()
+                        && (matches!(action, Guarded::Quit) || l.label == self.state.layout().label)
+                })
                 .map(|l| format!("{} ({})", l.file_name(), l.label))
                 .collect();
             let mut choice = None;
             egui::Modal::new(egui::Id::unique("unsaved")).show(ctx, |ui| {
                 ui.set_width(380.0);
                 ui.heading("Unsaved changes");
-                ui.label(format!("{} has changes that are not saved. Save them before {what}?", names.join(" and ")));
+                ui.label(format!(
+                    "{} has changes that are not saved. Save them before {what}?",
+                    names.join(" and ")
+                ));
                 ui.add_space(10.0);
                 ui.horizontal(|ui| {
                     if ui.button(RichText::new("Save").strong()).clicked() {
@@ -1042,24 +1168,30 @@ impl StudioApp {
                 .resizable(false)
                 .collapsible(false)
                 .show(ctx, |ui| {
-                    egui::Grid::new("help").num_columns(2).spacing([16.0, 4.0]).show(ui, |ui| {
-                        for (k, v) in [
-                            ("Left-drag an object", "move it on the floor (grid + wall snapping)"),
-                            ("Alt + drag", "move without snapping"),
-                            ("Left-drag empty space", "orbit"),
-                            ("Right / middle drag, Shift+drag", "pan"),
-                            ("Mouse wheel", "zoom"),
-                            ("Click", "select"),
-                            ("Ctrl+Z / Ctrl+Shift+Z", "undo / redo"),
-                            ("Del", "delete the selected object"),
-                            ("Ctrl+S, Ctrl+O, Ctrl+N", "save, open, new"),
-                            ("F5", "run TOC"),
-                        ] {
-                            ui.label(RichText::new(k).strong());
-                            ui.label(v);
-                            ui.end_row();
-                        }
-                    });
+                    egui::Grid::new("help")
+                        .num_columns(2)
+                        .spacing([16.0, 4.0])
+                        .show(ui, |ui| {
+                            for (k, v) in [
+                                (
+                                    "Left-drag an object",
+                                    "move it on the floor (grid + wall snapping)",
+                                ),
+                                ("Alt + drag", "move without snapping"),
+                                ("Left-drag empty space", "orbit"),
+                                ("Right / middle drag, Shift+drag", "pan"),
+                                ("Mouse wheel", "zoom"),
+                                ("Click", "select"),
+                                ("Ctrl+Z / Ctrl+Shift+Z", "undo / redo"),
+                                ("Del", "delete the selected object"),
+                                ("Ctrl+S, Ctrl+O, Ctrl+N", "save, open, new"),
+                                ("F5", "run TOC"),
+                            ] {
+                                ui.label(RichText::new(k).strong());
+                                ui.label(v);
+                                ui.end_row();
+                            }
+                        });
                 });
         }
     }
@@ -1084,7 +1216,13 @@ impl eframe::App for StudioApp {
 fn sanitize(name: &str) -> String {
     let s: String = name
         .chars()
-        .map(|c| if c.is_alphanumeric() || c == '-' || c == '_' { c } else { '_' })
+        .map(|c| {
+            if c.is_alphanumeric() || c == '-' || c == '_' {
+                c
+            } else {
+                '_'
+            }
+        })
         .collect();
     if s.is_empty() { "scene".into() } else { s }
 }
@@ -1099,7 +1237,8 @@ fn apply_style(ctx: &egui::Context) {
     visuals.selection.bg_fill = Color32::from_rgb(210, 226, 252);
     visuals.selection.stroke = egui::Stroke::new(1.0, run_panel::ACCENT);
     visuals.hyperlink_color = run_panel::ACCENT;
-    visuals.widgets.noninteractive.bg_stroke = egui::Stroke::new(1.0, Color32::from_rgb(222, 226, 232));
+    visuals.widgets.noninteractive.bg_stroke =
+        egui::Stroke::new(1.0, Color32::from_rgb(222, 226, 232));
     visuals.widgets.inactive.corner_radius = egui::CornerRadius::same(4);
     visuals.widgets.hovered.corner_radius = egui::CornerRadius::same(4);
     visuals.widgets.active.corner_radius = egui::CornerRadius::same(4);

@@ -101,9 +101,9 @@ impl ViewportState {
         if self.camera.is_none() {
             self.apply_preset(self.preset.unwrap_or(CameraPreset::Iso), view, aspect);
         }
-        self.camera.map(|c| c.camera()).unwrap_or_else(|| {
-            CameraPreset::Iso.camera(&view.bounds, aspect, None)
-        })
+        self.camera
+            .map(|c| c.camera())
+            .unwrap_or_else(|| CameraPreset::Iso.camera(&view.bounds, aspect, None))
     }
 
     fn orbit(&mut self, d_yaw: f64, d_pitch: f64) {
@@ -250,11 +250,15 @@ pub fn show(
                     };
                     let target = snap_position(state.scene(), index, floor + offset, snap);
                     let name = state.scene().objects[index].name.clone();
-                    state.edit(&format!("Move {name}"), Some(&format!("move:{name}")), |d| {
-                        let o = &mut d.scene.objects[index];
-                        o.pose.x = target.x;
-                        o.pose.y = target.y;
-                    });
+                    state.edit(
+                        &format!("Move {name}"),
+                        Some(&format!("move:{name}")),
+                        |d| {
+                            let o = &mut d.scene.objects[index];
+                            o.pose.x = target.x;
+                            o.pose.y = target.y;
+                        },
+                    );
                 }
             }
             Some(Drag::Orbit) => {
