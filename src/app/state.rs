@@ -161,6 +161,8 @@ pub struct HeatmapOutcome {
 
 /// One layout being edited (the app keeps up to two, A and B, to compare).
 pub struct Layout {
+    /// Unique for the process's lifetime (caches key on it).
+    pub id: u64,
     pub label: String,
     pub doc: Document,
     pub path: Option<PathBuf>,
@@ -185,7 +187,9 @@ pub struct Layout {
 impl Layout {
     pub fn new(label: &str, scene: Scene, path: Option<PathBuf>) -> Layout {
         let saved = path.as_ref().map(|_| scene.clone());
+        static NEXT_ID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
         Layout {
+            id: NEXT_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
             label: label.to_string(),
             doc: Document::new(scene),
             path,
@@ -345,6 +349,22 @@ impl AppState {
         self.layouts[0].label = "A".into();
         self.active = 1;
         self.info("Layout B is a copy of A: edit it, then compare".to_string());
+    }
+
+    /// Opens a scene file as layout B (replacing any B) and switches to it.
+    pub fn open_as_b(&mut self, path: &Path) -> Result<(), SceneError> {
+        let scene = Scene::load(path).inspect_err(|e| self.error(format!("Open failed: {e}")))?;
+        let b = Layout::new("B", scene, Some(path.to_path_buf()));
+        if self.layouts.len() > 1 {
+            self.layouts[1] = b;
+        } else {
+            self.layouts.push(b);
+        }
+        self.active = 1;
+        self.run_queue.retain(|&i| i == 0);
+        self.push_recent(path);
+        self.info(format!("Opened {} as layout B", path.display()));
+        Ok(())
     }
 
     /// Removes layout B (its run is cancelled).

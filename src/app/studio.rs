@@ -145,6 +145,7 @@ struct CachedView {
 
 #[derive(Debug, Clone, PartialEq)]
 struct ViewKey {
+    layout: u64,
     revision: u64,
     output_revision: u64,
     options: DrawOptions,
@@ -285,6 +286,7 @@ impl StudioApp {
             None
         };
         let key = ViewKey {
+            layout: self.state.layouts[i].id,
             revision: self.state.layouts[i].revision,
             output_revision: self.state.layouts[i].output_revision,
             options: options.clone(),
