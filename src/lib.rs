@@ -11,6 +11,7 @@
 //! - [`cli`]: the headless commands; `app` (feature `gui`): the desktop editor.
 
 pub mod geometry;
+pub mod util;
 pub mod robot;
 pub mod world;
 pub mod task;

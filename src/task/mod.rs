@@ -1,1 +1,302 @@
-//! (in progress)
+//! Task models: a care task is a list of 6-DoF tool goal poses, each relative to a named body
+//! frame of the person, so the goals move with the person, the bed and the neck.
+//!
+//! Tasks are data (`assets/tasks/*.ron`). The nine tasks of the paper are embedded in the binary;
+//! any other task file is loaded by path, so a new task needs no code.
+
+use std::path::{Path, PathBuf};
+
+use glam::{DQuat, DVec3};
+use serde::{Deserialize, Serialize};
+
+use crate::geometry::Pose;
+use crate::world::BodyFrame;
+
+/// The shipped tasks, in the order the paper lists them.
+const BUILTIN: [(&str, &str); 9] = [
+    ("shaving", include_str!("../../assets/tasks/shaving.ron")),
+    ("feeding", include_str!("../../assets/tasks/feeding.ron")),
+    ("wiping-mouth", include_str!("../../assets/tasks/wiping-mouth.ron")),
+    ("cleaning-arms", include_str!("../../assets/tasks/cleaning-arms.ron")),
+    ("cleaning-legs", include_str!("../../assets/tasks/cleaning-legs.ron")),
+    (
+        "scratch-left-upper-arm",
+        include_str!("../../assets/tasks/scratch-left-upper-arm.ron"),
+    ),
+    (
+        "scratch-right-upper-arm",
+        include_str!("../../assets/tasks/scratch-right-upper-arm.ron"),
+    ),
+    (
+        "scratch-left-knee",
+        include_str!("../../assets/tasks/scratch-left-knee.ron"),
+    ),
+    (
+        "scratch-right-knee",
+        include_str!("../../assets/tasks/scratch-right-knee.ron"),
+    ),
+];
+
+#[derive(Debug, thiserror::Error)]
+pub enum TaskError {
+    #[error("{source_name}:{line}:{column}: {message}")]
+    Parse {
+        source_name: String,
+        line: usize,
+        column: usize,
+        message: String,
+    },
+    #[error("{source_name}: {message}")]
+    Invalid {
+        source_name: String,
+        message: String,
+    },
+    #[error("{path}: {source}")]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("unknown task '{0}'; known tasks: {known} (or give the path of a task .ron file)", known = builtin_names().join(", "))]
+    Unknown(String),
+}
+
+/// A user preference that narrows the configuration space for this task.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum Preference {
+    /// Keep a controllable DoF (e.g. `bed.headrest`, in the scene's units) within [min, max].
+    DofRange { dof: String, min: f64, max: f64 },
+    /// The robot base must stay out of this floor rectangle (world x, y in metres).
+    KeepOut { x: [f64; 2], y: [f64; 2] },
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct GoalFile {
+    frame: String,
+    position: (f64, f64, f64),
+    /// x, y, z, w; normalised on load.
+    quaternion: (f64, f64, f64, f64),
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct TaskFile {
+    name: String,
+    #[serde(default)]
+    title: String,
+    #[serde(default)]
+    description: String,
+    goals: Vec<GoalFile>,
+    #[serde(default)]
+    preferences: Vec<Preference>,
+}
+
+/// One tool goal: the pose of the robot's tool frame (x = approach) relative to a body frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Goal {
+    pub frame: BodyFrame,
+    pub pose: Pose,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Task {
+    pub name: String,
+    pub title: String,
+    pub description: String,
+    pub goals: Vec<Goal>,
+    pub preferences: Vec<Preference>,
+}
+
+/// Names of the shipped tasks (the paper's nine).
+pub fn builtin_names() -> Vec<&'static str> {
+    BUILTIN.iter().map(|(n, _)| *n).collect()
+}
+
+impl Task {
+    /// Parses a task file's text; `source_name` names it in errors.
+    pub fn from_ron_str(text: &str, source_name: &str) -> Result<Task, TaskError> {
+        let file: TaskFile = ron::Options::default()
+            .from_str(text)
+            .map_err(|e| TaskError::Parse {
+                source_name: source_name.to_string(),
+                line: e.span.start.line,
+                column: e.span.start.col,
+                message: e.code.to_string(),
+            })?;
+        let invalid = |message: String| TaskError::Invalid {
+            source_name: source_name.to_string(),
+            message,
+        };
+        if file.name.trim().is_empty() {
+            return Err(invalid("name is empty".into()));
+        }
+        if file.goals.is_empty() {
+            return Err(invalid("goals: a task needs at least one goal".into()));
+        }
+        let mut goals = Vec::with_capacity(file.goals.len());
+        for (i, g) in file.goals.iter().enumerate() {
+            let frame: BodyFrame = g.frame.parse().map_err(|_| {
+                invalid(format!(
+                    "goals[{i}].frame: unknown body frame '{}'; known frames: {}",
+                    g.frame,
+                    BodyFrame::ALL
+                        .iter()
+                        .map(|f| f.to_string())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ))
+            })?;
+            let (x, y, z) = g.position;
+            let (qx, qy, qz, qw) = g.quaternion;
+            let pose = Pose::from_array([x, y, z, qx, qy, qz, qw]).ok_or_else(|| {
+                invalid(format!(
+                    "goals[{i}]: position must be finite and the quaternion finite and non-zero"
+                ))
+            })?;
+            goals.push(Goal { frame, pose });
+        }
+        for (i, p) in file.preferences.iter().enumerate() {
+            let ok = match p {
+                Preference::DofRange { min, max, .. } => {
+                    min.is_finite() && max.is_finite() && min <= max
+                }
+                Preference::KeepOut { x, y } => {
+                    x.iter().chain(y).all(|v| v.is_finite()) && x[0] <= x[1] && y[0] <= y[1]
+                }
+            };
+            if !ok {
+                return Err(invalid(format!(
+                    "preferences[{i}]: bounds must be finite with min <= max"
+                )));
+            }
+        }
+        Ok(Task {
+            title: if file.title.is_empty() {
+                file.name.clone()
+            } else {
+                file.title
+            },
+            name: file.name,
+            description: file.description,
+            goals,
+            preferences: file.preferences,
+        })
+    }
+
+    pub fn load(path: &Path) -> Result<Task, TaskError> {
+        let text = std::fs::read_to_string(path).map_err(|source| TaskError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Task::from_ron_str(&text, &path.display().to_string())
+    }
+
+    /// A shipped task by name.
+    pub fn builtin(name: &str) -> Result<Task, TaskError> {
+        let (n, text) = BUILTIN
+            .iter()
+            .find(|(n, _)| *n == name)
+            .ok_or_else(|| TaskError::Unknown(name.to_string()))?;
+        Task::from_ron_str(text, &format!("assets/tasks/{n}.ron"))
+    }
+
+    /// All shipped tasks.
+    pub fn all_builtin() -> Result<Vec<Task>, TaskError> {
+        BUILTIN.iter().map(|(n, _)| Task::builtin(n)).collect()
+    }
+
+    /// A shipped task name, or the path of a task file (anything ending in `.ron`).
+    pub fn resolve(name_or_path: &str) -> Result<Task, TaskError> {
+        if name_or_path.ends_with(".ron") || Path::new(name_or_path).is_file() {
+            Task::load(Path::new(name_or_path))
+        } else {
+            Task::builtin(name_or_path)
+        }
+    }
+
+    /// The distinct body frames the goals refer to, in first-use order.
+    pub fn frames(&self) -> Vec<BodyFrame> {
+        let mut out: Vec<BodyFrame> = Vec::new();
+        for g in &self.goals {
+            if !out.contains(&g.frame) {
+                out.push(g.frame);
+            }
+        }
+        out
+    }
+
+    /// Approach direction (tool x axis) of goal `k` in its body frame.
+    pub fn approach(&self, k: usize) -> DVec3 {
+        self.goals[k].pose.rotation * DVec3::X
+    }
+}
+
+/// Rotation taking the tool's approach axis (x) to `dir`, used by tests and task authoring.
+pub fn rotation_x_to(dir: DVec3) -> DQuat {
+    DQuat::from_rotation_arc(DVec3::X, dir.normalize())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn all_builtin_tasks_load_with_paper_goal_counts() {
+        let counts = [8, 3, 3, 6, 8, 2, 2, 4, 4];
+        let tasks = Task::all_builtin().unwrap();
+        assert_eq!(tasks.len(), 9);
+        for (t, n) in tasks.iter().zip(counts) {
+            assert_eq!(t.goals.len(), n, "{}", t.name);
+            assert_eq!(Task::builtin(&t.name).unwrap().name, t.name);
+            for g in &t.goals {
+                assert!((g.pose.rotation.length() - 1.0).abs() < 1e-12);
+            }
+        }
+    }
+
+    #[test]
+    fn limb_goals_point_down_onto_the_limb() {
+        // L = Rz(-90°)·Rx(90°): the tool's x axis is the limb frame's -y.
+        let t = Task::builtin("cleaning-arms").unwrap();
+        for k in 0..t.goals.len() {
+            assert!((t.approach(k) + DVec3::Y).length() < 1e-9);
+        }
+        // Face tasks point the tool back at the face (-x of the head frame).
+        let t = Task::builtin("feeding").unwrap();
+        assert!((t.approach(0) + DVec3::X).length() < 1e-9);
+    }
+
+    #[test]
+    fn shaving_tools_point_toward_the_face() {
+        let t = Task::builtin("shaving").unwrap();
+        for k in 0..t.goals.len() {
+            let p = t.goals[k].pose.translation;
+            // The tool points roughly from its position back toward the head centre.
+            assert!(t.approach(k).dot(-p.normalize()) > 0.5, "goal {k}");
+        }
+    }
+
+    #[test]
+    fn bad_task_files_name_the_problem() {
+        let e = Task::from_ron_str("(name: \"x\", goals: [", "t.ron").unwrap_err();
+        assert!(matches!(e, TaskError::Parse { line: 1, .. }), "{e}");
+        let e = Task::from_ron_str(
+            "(name: \"x\", goals: [(frame: \"elbowz\", position: (0,0,0), quaternion: (0,0,0,1))])",
+            "t.ron",
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("goals[0].frame") && e.contains("elbowz"), "{e}");
+        let e = Task::from_ron_str(
+            "(name: \"x\", goals: [(frame: \"head\", position: (0,0,0), quaternion: (0,0,0,0))])",
+            "t.ron",
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("goals[0]"), "{e}");
+        let e = Task::from_ron_str("(name: \"x\", goals: [])", "t.ron")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("at least one goal"), "{e}");
+        let e = Task::resolve("shavin").unwrap_err().to_string();
+        assert!(e.contains("unknown task 'shavin'") && e.contains("shaving"), "{e}");
+    }
+}

@@ -1,0 +1,80 @@
+//! Background TOC runs for interactive front ends: a named thread runs the search, reports
+//! progress over a bounded channel and stops when cancelled. No GUI types here.
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
+use std::thread::JoinHandle;
+
+use super::scoring::Problem;
+use super::search::{OptimizeResult, Progress, SearchParams, optimize};
+
+/// What a running job reports.
+#[derive(Debug, Clone)]
+pub enum JobEvent {
+    Progress(Progress),
+    /// The final result, or the error message. Always the last event.
+    Finished(Result<Box<OptimizeResult>, String>),
+}
+
+/// A running search. Dropping it cancels the search.
+pub struct JobHandle {
+    pub events: Receiver<JobEvent>,
+    cancel: Arc<AtomicBool>,
+    thread: Option<JoinHandle<()>>,
+}
+
+impl JobHandle {
+    /// Asks the search to stop after the current generation.
+    pub fn cancel(&self) {
+        self.cancel.store(true, Ordering::Relaxed);
+    }
+
+    pub fn is_cancelled(&self) -> bool {
+        self.cancel.load(Ordering::Relaxed)
+    }
+}
+
+impl Drop for JobHandle {
+    fn drop(&mut self) {
+        self.cancel();
+        // The thread exits at the next generation; do not wait for it here.
+        self.thread.take();
+    }
+}
+
+fn send_progress(tx: &SyncSender<JobEvent>, e: JobEvent) {
+    // Progress may be dropped when the receiver lags; the final event never is.
+    match tx.try_send(e) {
+        Ok(()) | Err(TrySendError::Full(_)) | Err(TrySendError::Disconnected(_)) => {}
+    }
+}
+
+/// Starts the search for `problem` on a background thread. `wake` is called after each event
+/// (a GUI passes its repaint request).
+pub fn spawn(
+    problem: Arc<Problem>,
+    params: SearchParams,
+    wake: Box<dyn Fn() + Send + Sync>,
+) -> std::io::Result<JobHandle> {
+    let (tx, rx) = sync_channel(64);
+    let cancel = Arc::new(AtomicBool::new(false));
+    let flag = cancel.clone();
+    let thread = std::thread::Builder::new()
+        .name("toc-search".into())
+        .spawn(move || {
+            let result = optimize(&problem, &params, &flag, &mut |p| {
+                send_progress(&tx, JobEvent::Progress(p.clone()));
+                wake();
+            });
+            let _ = tx.send(JobEvent::Finished(
+                result.map(Box::new).map_err(|e| e.to_string()),
+            ));
+            wake();
+        })?;
+    Ok(JobHandle {
+        events: rx,
+        cancel,
+        thread: Some(thread),
+    })
+}

@@ -1,0 +1,238 @@
+//! Offline / online TOC (paper, "Framework" and "Approximate Function"): optimise for samples
+//! of the uncontrollable parameters h (the person's offset on the bed or chair), save the
+//! (h, r) table as a versioned model, and answer online queries by 1-nearest-neighbour.
+
+use std::path::Path;
+use std::sync::atomic::AtomicBool;
+
+use glam::DVec2;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use super::scoring::{Problem, TocError};
+use super::search::{ConfigResult, SearchParams, optimize};
+
+/// Version of the model file format; bumped on any incompatible change.
+pub const MODEL_VERSION: u32 = 1;
+
+/// Where a model came from, so a stale model is recognised.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Provenance {
+    pub program: String,
+    pub program_version: String,
+    pub scene: String,
+    /// FNV-1a 64 of the scene's canonical serialisation, in hex.
+    pub scene_hash: String,
+    pub task: String,
+    pub seed: u64,
+    pub search: SearchParams,
+}
+
+/// One trained sample: the offset h and the configurations optimised for it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ModelEntry {
+    pub offset: [f64; 2],
+    pub configs: Vec<ConfigResult>,
+    pub objective: f64,
+    pub reachability: f64,
+    pub manipulability: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TocModel {
+    pub version: u32,
+    pub provenance: Provenance,
+    pub entries: Vec<ModelEntry>,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum ModelError {
+    #[error("{path}: {source}")]
+    Io {
+        path: String,
+        source: std::io::Error,
+    },
+    #[error("{path}: line {line}, column {column}: {message}")]
+    Parse {
+        path: String,
+        line: usize,
+        column: usize,
+        message: String,
+    },
+    #[error("{path}: model version {found} is not supported (this program reads version {MODEL_VERSION}); train it again")]
+    Version { path: String, found: u32 },
+    #[error("{path}: the model has no entries")]
+    Empty { path: String },
+}
+
+/// FNV-1a 64-bit: a stable content hash without a dependency.
+pub fn fnv1a64(bytes: &[u8]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in bytes {
+        h ^= *b as u64;
+        h = h.wrapping_mul(0x0100_0000_01b3);
+    }
+    h
+}
+
+/// Hash of a scene's canonical serialisation.
+pub fn scene_hash(problem: &Problem) -> String {
+    let text = ron::to_string(&problem.scene).unwrap_or_default();
+    format!("{:016x}", fnv1a64(text.as_bytes()))
+}
+
+/// Optimises every offset (in parallel) and builds the model. `progress(done, total)` is
+/// called as samples finish.
+pub fn train(
+    problem: &Problem,
+    offsets: &[DVec2],
+    search: &SearchParams,
+    cancel: &AtomicBool,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<TocModel, TocError> {
+    if offsets.is_empty() {
+        return Err(TocError::Invalid("training needs at least one offset".into()));
+    }
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let entries: Result<Vec<ModelEntry>, TocError> = offsets
+        .par_iter()
+        .map(|&h| {
+            let p = problem.with_person(h, problem.params.margin)?;
+            let r = optimize(&p, search, cancel, &mut |_| {})?;
+            let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+            progress(n, offsets.len());
+            Ok(ModelEntry {
+                offset: [h.x, h.y],
+                configs: r.configs,
+                objective: r.objective,
+                reachability: r.reachability,
+                manipulability: r.manipulability,
+            })
+        })
+        .collect();
+    Ok(TocModel {
+        version: MODEL_VERSION,
+        provenance: Provenance {
+            program: env!("CARGO_PKG_NAME").into(),
+            program_version: env!("CARGO_PKG_VERSION").into(),
+            scene: problem.scene.name.clone(),
+            scene_hash: scene_hash(problem),
+            task: problem.task.name.clone(),
+            seed: search.seed,
+            search: search.clone(),
+        },
+        entries: entries?,
+    })
+}
+
+impl TocModel {
+    /// The entry whose offset is nearest to the observed ĥ (1-NN, Euclidean).
+    pub fn query(&self, observed: DVec2) -> Option<&ModelEntry> {
+        self.entries.iter().min_by(|a, b| {
+            let da = DVec2::from_array(a.offset).distance_squared(observed);
+            let db = DVec2::from_array(b.offset).distance_squared(observed);
+            da.total_cmp(&db)
+        })
+    }
+
+    /// Writes the model as JSON via a temporary file and a rename.
+    pub fn save(&self, path: &Path) -> Result<(), ModelError> {
+        let text = serde_json::to_string_pretty(self).map_err(|e| ModelError::Io {
+            path: path.display().to_string(),
+            source: std::io::Error::other(e),
+        })?;
+        crate::util::write_atomic(path, text.as_bytes()).map_err(|source| ModelError::Io {
+            path: path.display().to_string(),
+            source,
+        })
+    }
+
+    pub fn load(path: &Path) -> Result<TocModel, ModelError> {
+        let p = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|source| ModelError::Io {
+            path: p.clone(),
+            source,
+        })?;
+        // Check the version before the shape, so an old file gets the helpful message.
+        let value: serde_json::Value = serde_json::from_str(&text).map_err(|e| ModelError::Parse {
+            path: p.clone(),
+            line: e.line(),
+            column: e.column(),
+            message: e.to_string(),
+        })?;
+        let found = value.get("version").and_then(|v| v.as_u64()).unwrap_or(0) as u32;
+        if found != MODEL_VERSION {
+            return Err(ModelError::Version { path: p, found });
+        }
+        let model: TocModel = serde_json::from_str(&text).map_err(|e| ModelError::Parse {
+            path: p.clone(),
+            line: e.line(),
+            column: e.column(),
+            message: e.to_string(),
+        })?;
+        if model.entries.is_empty() {
+            return Err(ModelError::Empty { path: p });
+        }
+        Ok(model)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn entry(x: f64, y: f64, obj: f64) -> ModelEntry {
+        ModelEntry {
+            offset: [x, y],
+            configs: vec![],
+            objective: obj,
+            reachability: 1.0,
+            manipulability: 0.0,
+        }
+    }
+
+    fn model() -> TocModel {
+        TocModel {
+            version: MODEL_VERSION,
+            provenance: Provenance {
+                program: "toc-studio".into(),
+                program_version: "0".into(),
+                scene: "s".into(),
+                scene_hash: "0".into(),
+                task: "t".into(),
+                seed: 1,
+                search: SearchParams::default(),
+            },
+            entries: vec![entry(0.0, 0.0, 1.0), entry(0.1, 0.0, 2.0), entry(0.0, 0.1, 3.0)],
+        }
+    }
+
+    #[test]
+    fn query_returns_nearest_offset() {
+        let m = model();
+        assert_eq!(m.query(DVec2::new(0.07, 0.01)).unwrap().objective, 2.0);
+        assert_eq!(m.query(DVec2::new(0.01, 0.08)).unwrap().objective, 3.0);
+        assert_eq!(m.query(DVec2::new(-1.0, -1.0)).unwrap().objective, 1.0);
+    }
+
+    #[test]
+    fn save_load_round_trip_and_version_check() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("m.json");
+        let m = model();
+        m.save(&path).unwrap();
+        assert_eq!(TocModel::load(&path).unwrap(), m);
+        let text = std::fs::read_to_string(&path).unwrap().replace("\"version\": 1", "\"version\": 7");
+        std::fs::write(&path, text).unwrap();
+        let e = TocModel::load(&path).unwrap_err().to_string();
+        assert!(e.contains("version 7"), "{e}");
+        std::fs::write(&path, "{ \"version\": 1, ").unwrap();
+        assert!(matches!(TocModel::load(&path), Err(ModelError::Parse { .. })));
+    }
+
+    #[test]
+    fn fnv_known_values() {
+        assert_eq!(fnv1a64(b""), 0xcbf29ce484222325);
+        assert_eq!(fnv1a64(b"a"), 0xaf63dc4c8601ec8c);
+    }
+}

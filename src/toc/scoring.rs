@@ -1,0 +1,513 @@
+//! Scoring a set of robot configurations for a task (paper, "Configuration Scoring"):
+//! TC-reachability P_R, TC-manipulability P_M and the objective α·P_R + β(n)·P_M, with a
+//! negative heuristic that pulls the search toward the goals when nothing is reachable.
+//!
+//! Hot path per configuration and goal: solve the full IK set, compute JLWKI for every
+//! solution, collision-check in descending JLWKI order and stop at the first free one.
+
+use std::cell::RefCell;
+use std::sync::Arc;
+
+use glam::{DVec2, DVec3};
+use serde::{Deserialize, Serialize};
+
+use super::formulas::FormulaParams;
+use crate::geometry::Pose;
+use crate::robot::{ArmSide, Pr2ArmIk, RobotModel, DEFAULT_IK_STEP};
+use crate::task::{Preference, Task};
+use crate::world::{CollisionWorld, DofSpec, EnvState, RobotCollision, Scene};
+
+/// Errors while setting up a scoring problem.
+#[derive(Debug, thiserror::Error)]
+pub enum TocError {
+    #[error("robot: {0}")]
+    Robot(#[from] crate::robot::RobotError),
+    #[error("world: {0}")]
+    World(String),
+    #[error("task '{task}': {message}")]
+    Task { task: String, message: String },
+    #[error("{0}")]
+    Invalid(String),
+}
+
+/// Everything about scoring that is not the scene or the task.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ScoringParams {
+    pub formulas: FormulaParams,
+    /// Safety margin (m) added to the environment and the person (paper: ~3 cm).
+    pub margin: f64,
+    /// Sampling step (rad) of the IK's free joint.
+    pub ik_step: f64,
+}
+
+impl Default for ScoringParams {
+    fn default() -> Self {
+        Self {
+            formulas: FormulaParams::default(),
+            margin: 0.03,
+            ik_step: DEFAULT_IK_STEP,
+        }
+    }
+}
+
+/// The robot-side machinery shared by every problem: model, IK solver, collision bodies.
+pub struct Engine {
+    pub robot: Arc<RobotModel>,
+    pub ik: Pr2ArmIk,
+    pub body: RobotCollision,
+    /// base_footprint → base_link.
+    base_link_offset: Pose,
+    /// Planar distance limit used by the heuristic: shoulder-pan axis to the farthest tool.
+    reach: f64,
+    limits: [(f64, f64); 7],
+    continuous: [bool; 7],
+}
+
+impl Engine {
+    /// The shipped PR2, or another URDF with a PR2-like left arm.
+    pub fn new(robot: RobotModel) -> Result<Engine, TocError> {
+        let ik = Pr2ArmIk::new(&robot, ArmSide::Left)?;
+        let body = RobotCollision::new(&robot, &[]).map_err(|e| TocError::World(e.to_string()))?;
+        let base_link_offset = robot
+            .joint_index("base_footprint_joint")
+            .map(|j| robot.joints[j].origin)
+            .unwrap_or(Pose::IDENTITY);
+        Ok(Engine {
+            limits: ik.limits(),
+            continuous: ik.is_continuous(),
+            ik,
+            body,
+            base_link_offset,
+            reach: 1.0,
+            robot: Arc::new(robot),
+        })
+    }
+
+    pub fn pr2() -> Result<Engine, TocError> {
+        Engine::new(RobotModel::pr2()?)
+    }
+
+    /// The pose of base_link in the world for a base at (x, y, yaw).
+    pub fn base_link_pose(&self, x: f64, y: f64, yaw: f64) -> Pose {
+        Pose::planar(x, y, 0.0, yaw).mul_pose(&self.base_link_offset)
+    }
+
+    /// Joint-limit weights T for an arm configuration (continuous joints: 1).
+    pub fn weights(&self, f: &FormulaParams, q: &[f64; 7]) -> [f64; 7] {
+        let mut t = [1.0; 7];
+        for i in 0..7 {
+            if !self.continuous[i] {
+                let (lo, hi) = self.limits[i];
+                t[i] = f.joint_limit_weight(q[i], lo, hi);
+            }
+        }
+        t
+    }
+
+    /// JLWKI of an arm configuration.
+    pub fn jlwki(&self, f: &FormulaParams, q: &[f64; 7], torso: f64) -> f64 {
+        let j = self.ik.jacobian(q, torso);
+        f.jlwki(&j, &self.weights(f, q))
+    }
+}
+
+/// One robot configuration: base pose, torso height and the controllable objects' DoF values
+/// (in the order of [`Problem::dofs`], in the scene's units).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Config {
+    pub x: f64,
+    pub y: f64,
+    pub yaw: f64,
+    pub torso: f64,
+    pub dofs: Vec<f64>,
+}
+
+/// The score of one configuration, goal by goal (already maximised over the free parameters).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ConfigScore {
+    /// W(r, x_k): a collision-free IK solution exists.
+    pub reached: Vec<bool>,
+    /// F(r, x_k): the best JLWKI among collision-free solutions (0 when unreached).
+    pub jlwki: Vec<f64>,
+    /// The arm solution achieving F, and the index of the free-parameter sample it used.
+    pub solutions: Vec<Option<([f64; 7], usize)>>,
+    /// The base, torso, head or parked arm collides (or the base is in a keep-out zone).
+    pub body_collides: bool,
+    /// Negative pull toward the goals, used only when the whole set reaches nothing.
+    pub heuristic: f64,
+}
+
+/// The score of a set of configurations.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SetScore {
+    pub objective: f64,
+    pub reachability: f64,
+    pub manipulability: f64,
+    /// Indices of the configurations in the best-scoring subset (the others add nothing).
+    pub used: Vec<usize>,
+}
+
+/// A world prepared for one free-parameter sample: collision geometry and the goals in the world.
+struct PreparedWorld {
+    collision: CollisionWorld,
+    goals: Vec<Pose>,
+}
+
+/// Reused buffers, one per thread: the hot path does not allocate after warm-up.
+#[derive(Default)]
+struct Scratch {
+    solutions: Vec<[f64; 7]>,
+    order: Vec<(f64, usize)>,
+}
+
+thread_local! {
+    static SCRATCH: RefCell<Scratch> = RefCell::new(Scratch::default());
+}
+
+/// One scoring problem: scene, task, the uncontrollable parameters h, and the parameters.
+pub struct Problem {
+    pub engine: Arc<Engine>,
+    pub scene: Scene,
+    pub task: Task,
+    /// h: the person's offset on the bed or chair (m).
+    pub person_offset: DVec2,
+    /// b: the free-parameter samples (neck yaw, rad).
+    pub neck_yaws: Vec<f64>,
+    /// Controllable DoF, bounds narrowed by the task's preferences.
+    pub dofs: Vec<DofSpec>,
+    pub params: ScoringParams,
+    keep_out: Vec<([f64; 2], [f64; 2])>,
+    /// When nothing is controllable, the worlds never change: one per neck yaw, built once.
+    fixed_worlds: Option<Vec<PreparedWorld>>,
+}
+
+/// Lower and upper bounds of one configuration's coordinates `[x, y, yaw, torso, dofs...]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ConfigBounds {
+    pub lower: Vec<f64>,
+    pub upper: Vec<f64>,
+}
+
+impl Problem {
+    pub fn new(
+        engine: Arc<Engine>,
+        scene: Scene,
+        task: Task,
+        person_offset: DVec2,
+        params: ScoringParams,
+    ) -> Result<Problem, TocError> {
+        if !(params.margin.is_finite() && params.margin >= 0.0) {
+            return Err(TocError::Invalid(format!(
+                "margin = {} must be a finite number >= 0",
+                params.margin
+            )));
+        }
+        if !(params.ik_step.is_finite() && params.ik_step > 0.0) {
+            return Err(TocError::Invalid(format!(
+                "ik step = {} must be a finite number > 0",
+                params.ik_step
+            )));
+        }
+        let mut dofs = scene.controllable_dofs();
+        let mut keep_out = Vec::new();
+        for p in &task.preferences {
+            match p {
+                Preference::DofRange { dof, min, max } => {
+                    // A preference for an object the scene does not have (a wheelchair scene
+                    // and a bed preference) does not apply.
+                    if let Some(d) = dofs.iter_mut().find(|d| &d.name == dof) {
+                        let (lo, hi) = (d.min.max(*min), d.max.min(*max));
+                        if lo > hi {
+                            return Err(TocError::Task {
+                                task: task.name.clone(),
+                                message: format!(
+                                    "preference {dof} in [{min}, {max}] does not overlap the scene's range [{}, {}]",
+                                    d.min, d.max
+                                ),
+                            });
+                        }
+                        d.min = lo;
+                        d.max = hi;
+                        d.default = d.default.clamp(lo, hi);
+                    }
+                }
+                Preference::KeepOut { x, y } => keep_out.push((*x, *y)),
+            }
+        }
+        let mut neck_yaws = scene.free_neck_yaw.clone();
+        if neck_yaws.is_empty() {
+            neck_yaws.push(0.0);
+        }
+        let mut problem = Problem {
+            engine,
+            scene,
+            task,
+            person_offset,
+            neck_yaws,
+            dofs,
+            params,
+            keep_out,
+            fixed_worlds: None,
+        };
+        // Check the scene instantiates and every goal frame exists, and cache fixed worlds.
+        let defaults: Vec<f64> = problem.dofs.iter().map(|d| d.default).collect();
+        let mut worlds = Vec::with_capacity(problem.neck_yaws.len());
+        for &b in &problem.neck_yaws {
+            worlds.push(problem.prepare_world(&defaults, b)?);
+        }
+        if problem.dofs.is_empty() {
+            problem.fixed_worlds = Some(worlds);
+        }
+        Ok(problem)
+    }
+
+    /// The same problem with another person offset and margin (e.g. a Monte-Carlo test world).
+    pub fn with_person(&self, person_offset: DVec2, margin: f64) -> Result<Problem, TocError> {
+        let mut params = self.params;
+        params.margin = margin;
+        let mut p = Problem::new(
+            self.engine.clone(),
+            self.scene.clone(),
+            self.task.clone(),
+            person_offset,
+            params,
+        )?;
+        p.dofs = self.dofs.clone();
+        Ok(p)
+    }
+
+    fn prepare_world(&self, dofs: &[f64], neck_yaw: f64) -> Result<PreparedWorld, TocError> {
+        let state = EnvState {
+            dofs: dofs.to_vec(),
+            person_offset: self.person_offset,
+            neck_yaw,
+        };
+        let inst = self
+            .scene
+            .instantiate(&state)
+            .map_err(|e| TocError::World(e.to_string()))?;
+        let goals = self
+            .task
+            .goals
+            .iter()
+            .map(|g| inst.person.frame(g.frame).mul_pose(&g.pose))
+            .collect();
+        Ok(PreparedWorld {
+            collision: CollisionWorld::new(&inst, self.params.margin),
+            goals,
+        })
+    }
+
+    /// Goal poses in the world for given DoF values and neck yaw.
+    pub fn goal_poses(&self, dofs: &[f64], neck_yaw: f64) -> Result<Vec<Pose>, TocError> {
+        Ok(self.prepare_world(dofs, neck_yaw)?.goals)
+    }
+
+    pub fn goal_count(&self) -> usize {
+        self.task.goals.len()
+    }
+
+    /// Bounds of one configuration's coordinates `[x, y, yaw, torso, dofs...]`.
+    pub fn config_bounds(&self) -> ConfigBounds {
+        let r = &self.scene.robot;
+        let turn = std::f64::consts::TAU + 1e-4;
+        let mut lower = vec![r.base_x[0], r.base_y[0], -turn, r.torso[0]];
+        let mut upper = vec![r.base_x[1], r.base_y[1], turn, r.torso[1]];
+        for d in &self.dofs {
+            lower.push(d.min);
+            upper.push(d.max);
+        }
+        ConfigBounds { lower, upper }
+    }
+
+    /// Coordinates per configuration.
+    pub fn config_dim(&self) -> usize {
+        4 + self.dofs.len()
+    }
+
+    /// Splits a search vector into configurations.
+    pub fn decode(&self, v: &[f64]) -> Vec<Config> {
+        v.chunks(self.config_dim())
+            .map(|c| Config {
+                x: c[0],
+                y: c[1],
+                yaw: c[2],
+                torso: c[3],
+                dofs: c[4..].to_vec(),
+            })
+            .collect()
+    }
+
+    pub fn encode(&self, configs: &[Config]) -> Vec<f64> {
+        let mut v = Vec::with_capacity(configs.len() * self.config_dim());
+        for c in configs {
+            v.extend_from_slice(&[c.x, c.y, c.yaw, c.torso]);
+            v.extend_from_slice(&c.dofs);
+        }
+        v
+    }
+
+    fn in_keep_out(&self, x: f64, y: f64) -> bool {
+        self.keep_out
+            .iter()
+            .any(|(kx, ky)| x >= kx[0] && x <= kx[1] && y >= ky[0] && y <= ky[1])
+    }
+
+    /// Scores one configuration: W and F for every goal, maximised over the free parameters.
+    pub fn score_config(&self, c: &Config) -> ConfigScore {
+        let n = self.goal_count();
+        let mut score = ConfigScore {
+            reached: vec![false; n],
+            jlwki: vec![0.0; n],
+            solutions: vec![None; n],
+            body_collides: false,
+            heuristic: 0.0,
+        };
+        let engine = &*self.engine;
+        let base = Pose::planar(c.x, c.y, 0.0, c.yaw);
+        let base_link = engine.base_link_pose(c.x, c.y, c.yaw);
+        let to_base = base_link.inverse();
+        let f = &self.params.formulas;
+        let built;
+        let worlds: &[PreparedWorld] = match &self.fixed_worlds {
+            Some(w) => w,
+            None => {
+                built = self
+                    .neck_yaws
+                    .iter()
+                    .filter_map(|&b| self.prepare_world(&c.dofs, b).ok())
+                    .collect::<Vec<_>>();
+                &built
+            }
+        };
+        let keep_out = self.in_keep_out(c.x, c.y);
+        let mut any_body_free = false;
+        SCRATCH.with(|s| {
+            let s = &mut *s.borrow_mut();
+            for (bi, w) in worlds.iter().enumerate() {
+                if keep_out || engine.body.body_collides(&w.collision, &base, c.torso) {
+                    continue;
+                }
+                any_body_free = true;
+                for (k, goal) in w.goals.iter().enumerate() {
+                    let target = to_base.mul_pose(goal);
+                    engine
+                        .ik
+                        .solve(&target, c.torso, self.params.ik_step, &mut s.solutions);
+                    if s.solutions.is_empty() {
+                        continue;
+                    }
+                    s.order.clear();
+                    for (i, q) in s.solutions.iter().enumerate() {
+                        s.order.push((engine.jlwki(f, q, c.torso), i));
+                    }
+                    s.order
+                        .sort_unstable_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+                    for &(value, i) in &s.order {
+                        // Only a better solution than one found for another b can change F.
+                        if score.reached[k] && value <= score.jlwki[k] {
+                            break;
+                        }
+                        let q = s.solutions[i];
+                        if !engine.body.arm_collides(&w.collision, &base, c.torso, &q) {
+                            score.reached[k] = true;
+                            score.jlwki[k] = value;
+                            score.solutions[k] = Some((q, bi));
+                            break;
+                        }
+                    }
+                }
+            }
+        });
+        score.body_collides = !any_body_free;
+        score.heuristic = self.heuristic(c, worlds.first().map(|w| &w.goals[..]), score.body_collides);
+        score
+    }
+
+    /// Negative pull toward the goals (objective < 0 whenever nothing is reachable):
+    /// colliding bases are pushed out of the obstacles, free bases toward arm's reach.
+    fn heuristic(&self, c: &Config, goals: Option<&[Pose]>, body_collides: bool) -> f64 {
+        let Some(goals) = goals.filter(|g| !g.is_empty()) else {
+            return -1.0;
+        };
+        let base_link = self.engine.base_link_pose(c.x, c.y, c.yaw);
+        // The shoulder-pan axis sits at (−0.05, 0.188, 0.74 + torso) in base_link.
+        let shoulder = base_link.transform_point(DVec3::new(-0.05, 0.188, 0.74 + c.torso));
+        let planar_min = goals
+            .iter()
+            .map(|g| (g.translation - base_link.translation).truncate().length())
+            .fold(f64::INFINITY, f64::min);
+        if body_collides {
+            -0.2 - 0.1 * (2.0 - planar_min).max(0.0)
+        } else {
+            let excess: f64 = goals
+                .iter()
+                .map(|g| ((g.translation - shoulder).length() - self.engine.reach).max(0.0))
+                .sum::<f64>()
+                / goals.len() as f64;
+            -0.01 - 0.1 * excess
+        }
+    }
+
+    /// Scores a set of configurations: the best of its non-empty subsets, so a configuration
+    /// that adds nothing is dropped rather than paying β's penalty.
+    pub fn score_set(&self, scores: &[ConfigScore]) -> SetScore {
+        let n = self.goal_count() as f64;
+        let f = &self.params.formulas;
+        let m = scores.len().min(16);
+        let mut best: Option<SetScore> = None;
+        for mask in 1u32..(1u32 << m) {
+            let mut pr = 0.0;
+            let mut pm = 0.0;
+            for k in 0..self.goal_count() {
+                let mut w = false;
+                let mut fk: f64 = 0.0;
+                for (i, s) in scores.iter().enumerate().take(m) {
+                    if mask & (1 << i) != 0 {
+                        w |= s.reached[k];
+                        fk = fk.max(s.jlwki[k]);
+                    }
+                }
+                pr += if w { 1.0 } else { 0.0 };
+                pm += fk;
+            }
+            pr /= n;
+            pm /= n;
+            let size = mask.count_ones() as usize;
+            let objective = f.alpha * pr + f.beta(size) * pm;
+            let better = match &best {
+                None => true,
+                Some(b) => objective > b.objective + 1e-15 || (objective >= b.objective - 1e-15 && size < b.used.len()),
+            };
+            if better {
+                best = Some(SetScore {
+                    objective,
+                    reachability: pr,
+                    manipulability: pm,
+                    used: (0..m).filter(|i| mask & (1 << i) != 0).collect(),
+                });
+            }
+        }
+        let mut best = best.unwrap_or(SetScore {
+            objective: -1.0,
+            reachability: 0.0,
+            manipulability: 0.0,
+            used: vec![],
+        });
+        if best.reachability == 0.0 && best.manipulability == 0.0 {
+            best.objective = if scores.is_empty() {
+                -1.0
+            } else {
+                scores.iter().map(|s| s.heuristic).sum::<f64>() / scores.len() as f64
+            };
+            best.used = (0..scores.len()).collect();
+        }
+        best
+    }
+
+    /// Objective of a search vector holding one or more configurations.
+    pub fn objective(&self, v: &[f64]) -> f64 {
+        let scores: Vec<ConfigScore> = self.decode(v).iter().map(|c| self.score_config(c)).collect();
+        self.score_set(&scores).objective
+    }
+}
