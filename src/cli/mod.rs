@@ -36,6 +36,14 @@ pub enum Command {
     Bench(BenchArgs),
     /// Validate a scene file and print a summary of its objects, DoF and body frames.
     Check(world_cmds::CheckArgs),
+    /// Find the best set of one or two robot configurations for a task in a scene.
+    Optimize(toc_cmds::OptimizeArgs),
+    /// Offline: optimise over a grid of person offsets and save a model for online lookup.
+    Train(toc_cmds::TrainArgs),
+    /// Online: the configurations of the trained offset nearest the observed one (1-NN).
+    Query(toc_cmds::QueryArgs),
+    /// List the shipped tasks with their goal counts and body frames.
+    Tasks(toc_cmds::TasksArgs),
 }
 
 #[derive(clap::Args, Debug)]
@@ -45,12 +53,15 @@ pub struct BenchArgs {
     pub what: BenchKind,
     #[command(flatten)]
     pub robot: robot_cmds::RobotSelect,
+    #[command(flatten)]
+    pub toc: toc_cmds::BenchTocArgs,
 }
 
 #[derive(clap::ValueEnum, Clone, Copy, Debug)]
 pub enum BenchKind {
     Ik,
     Collision,
+    Toc,
 }
 
 /// Entry point: parses arguments, runs the command, returns the process exit code.
@@ -64,7 +75,12 @@ pub fn main() -> i32 {
         Some(Command::Bench(b)) => match b.what {
             BenchKind::Ik => robot_cmds::bench_ik(&b.robot),
             BenchKind::Collision => world_cmds::bench_collision(),
+            BenchKind::Toc => toc_cmds::bench_toc(&b.toc),
         },
+        Some(Command::Optimize(a)) => toc_cmds::optimize_cmd(&a),
+        Some(Command::Train(a)) => toc_cmds::train_cmd(&a),
+        Some(Command::Query(a)) => toc_cmds::query_cmd(&a),
+        Some(Command::Tasks(a)) => toc_cmds::tasks_cmd(&a),
     };
     match result {
         Ok(()) => 0,

@@ -1,1 +1,332 @@
-//! (in progress)
+//! `optimize`, `train`, `query`, `tasks`, `bench toc`.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use glam::DVec2;
+use indicatif::{ProgressBar, ProgressStyle};
+
+use crate::robot::RobotModel;
+use crate::task::Task;
+use crate::toc::offline::TocModel;
+use crate::toc::{Engine, Problem, ScoringParams, SearchParams, offline, optimize};
+use crate::world::Scene;
+
+/// Scoring options shared by every command that scores configurations.
+#[derive(clap::Args, Debug, Clone)]
+pub struct ScoringOpts {
+    /// Safety margin (m) added to the environment and the person while optimising.
+    #[arg(long, default_value_t = 0.03)]
+    pub margin: f64,
+    /// IK free-joint sampling step (rad).
+    #[arg(long, default_value_t = crate::robot::DEFAULT_IK_STEP)]
+    pub ik_step: f64,
+    /// The person's offset on the bed or chair (uncontrollable parameter h), "dx,dy" in m.
+    #[arg(long, default_value = "0,0", value_parser = parse_pair)]
+    pub offset: DVec2,
+}
+
+/// Search options shared by `optimize`, `train` and the evaluation.
+#[derive(clap::Args, Debug, Clone)]
+pub struct SearchOpts {
+    /// Largest number of configurations in the set (1 or 2 in the paper).
+    #[arg(long, default_value_t = 2)]
+    pub max_configs: usize,
+    /// Seed of every random choice; the same seed gives the same result.
+    #[arg(long, default_value_t = 1234)]
+    pub seed: u64,
+    /// CMA-ES population size.
+    #[arg(long, default_value_t = 40)]
+    pub population: usize,
+    /// CMA-ES generation limit per run.
+    #[arg(long, default_value_t = 1000)]
+    pub max_iter: usize,
+    /// Restarts with doubled population after a run that did not converge.
+    #[arg(long, default_value_t = 2)]
+    pub max_restarts: usize,
+}
+
+impl SearchOpts {
+    pub fn params(&self) -> SearchParams {
+        SearchParams {
+            max_configs: self.max_configs,
+            seed: self.seed,
+            population: self.population,
+            max_iter: self.max_iter,
+            max_restarts: self.max_restarts,
+            ..SearchParams::default()
+        }
+    }
+}
+
+/// "a,b" → (a, b), with a clear message.
+pub fn parse_pair(s: &str) -> Result<DVec2, String> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    if parts.len() != 2 {
+        return Err(format!("expected two numbers 'dx,dy', got '{s}'"));
+    }
+    let a: f64 = parts[0].parse().map_err(|_| format!("'{}' is not a number", parts[0]))?;
+    let b: f64 = parts[1].parse().map_err(|_| format!("'{}' is not a number", parts[1]))?;
+    if !a.is_finite() || !b.is_finite() {
+        return Err(format!("'{s}' must be finite"));
+    }
+    Ok(DVec2::new(a, b))
+}
+
+/// "a,b,c" → [a, b, c].
+pub fn parse_list(s: &str) -> Result<Vec<f64>, String> {
+    s.split(',')
+        .map(|p| {
+            let v: f64 = p.trim().parse().map_err(|_| format!("'{p}' is not a number"))?;
+            if v.is_finite() { Ok(v) } else { Err(format!("'{p}' must be finite")) }
+        })
+        .collect()
+}
+
+/// The robot a scene asks for: its URDF (relative to the scene file) or the shipped PR2.
+pub fn load_engine(scene: &Scene, scene_path: &Path) -> Result<Engine> {
+    match &scene.robot.urdf {
+        None => Ok(Engine::pr2()?),
+        Some(p) => {
+            let path = scene_path.parent().unwrap_or(Path::new(".")).join(p);
+            let model = RobotModel::from_urdf_file(&path)?;
+            Ok(Engine::new(model)?)
+        }
+    }
+}
+
+/// Loads a scene and a task into a scoring problem.
+pub fn load_problem(scene_path: &Path, task: &str, opts: &ScoringOpts) -> Result<Problem> {
+    let scene = Scene::load(scene_path)?;
+    let task = Task::resolve(task)?;
+    let engine = Arc::new(load_engine(&scene, scene_path)?);
+    let params = ScoringParams {
+        margin: opts.margin,
+        ik_step: opts.ik_step,
+        ..ScoringParams::default()
+    };
+    Problem::new(engine, scene, task, opts.offset, params)
+        .with_context(|| format!("setting up task on {}", scene_path.display()))
+}
+
+/// A progress bar on stderr (hidden when stderr is not a terminal).
+pub fn progress_bar(len: u64, what: &str) -> ProgressBar {
+    let pb = ProgressBar::new(len);
+    let style = ProgressStyle::with_template("{prefix} [{bar:30}] {pos}/{len} {msg} ({elapsed})")
+        .unwrap_or_else(|_| ProgressStyle::default_bar());
+    pb.set_style(style.progress_chars("=> "));
+    pb.set_prefix(what.to_string());
+    pb
+}
+
+/// Prints JSON to stdout and, when asked, writes it to a file atomically.
+pub fn emit_json<T: serde::Serialize>(value: &T, out: Option<&Path>) -> Result<()> {
+    let text = serde_json::to_string_pretty(value)?;
+    if let Some(path) = out {
+        crate::util::write_atomic(path, text.as_bytes())
+            .with_context(|| format!("writing {}", path.display()))?;
+    }
+    println!("{text}");
+    Ok(())
+}
+
+#[derive(clap::Args, Debug)]
+pub struct OptimizeArgs {
+    /// Scene file (RON).
+    pub scene: PathBuf,
+    /// Task name (see `toc-studio tasks`) or the path of a task file.
+    #[arg(long)]
+    pub task: String,
+    #[command(flatten)]
+    pub search: SearchOpts,
+    #[command(flatten)]
+    pub scoring: ScoringOpts,
+    /// Also write the result JSON to this file.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+pub fn optimize_cmd(a: &OptimizeArgs) -> Result<()> {
+    let problem = load_problem(&a.scene, &a.task, &a.scoring)?;
+    let params = a.search.params();
+    let pb = progress_bar(3.max(params.max_configs as u64 + 1), "optimize");
+    let cancel = AtomicBool::new(false);
+    let result = optimize(&problem, &params, &cancel, &mut |p| {
+        pb.set_position(p.stage_index as u64);
+        pb.set_length(p.stages as u64);
+        pb.set_message(format!(
+            "{}: gen {} evals {} best {:.4}",
+            p.stage, p.generation, p.evaluations, p.best_objective
+        ));
+    })?;
+    pb.finish_and_clear();
+    emit_json(&result, a.out.as_deref())
+}
+
+#[derive(clap::Args, Debug)]
+pub struct TrainArgs {
+    /// Scene file (RON).
+    pub scene: PathBuf,
+    /// Task name or task file.
+    #[arg(long)]
+    pub task: String,
+    /// Person offsets along x (m) to train on.
+    #[arg(long, default_value = "-0.05,0,0.05", value_parser = parse_list)]
+    pub grid_x: Vec<f64>,
+    /// Person offsets along y (m) to train on.
+    #[arg(long, default_value = "-0.1,0,0.1", value_parser = parse_list)]
+    pub grid_y: Vec<f64>,
+    #[command(flatten)]
+    pub search: SearchOpts,
+    #[command(flatten)]
+    pub scoring: ScoringOpts,
+    /// Model file to write (JSON).
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+pub fn train_cmd(a: &TrainArgs) -> Result<()> {
+    let problem = load_problem(&a.scene, &a.task, &a.scoring)?;
+    let offsets: Vec<DVec2> = a
+        .grid_x
+        .iter()
+        .flat_map(|&x| a.grid_y.iter().map(move |&y| DVec2::new(x, y)))
+        .collect();
+    let pb = progress_bar(offsets.len() as u64, "train");
+    let cancel = AtomicBool::new(false);
+    let model = offline::train(&problem, &offsets, &a.search.params(), &cancel, &|done, _| {
+        pb.set_position(done as u64)
+    })?;
+    pb.finish_and_clear();
+    model.save(&a.out)?;
+    eprintln!("wrote {} ({} samples)", a.out.display(), model.entries.len());
+    Ok(())
+}
+
+#[derive(clap::Args, Debug)]
+pub struct QueryArgs {
+    /// Model file written by `train`.
+    pub model: PathBuf,
+    /// The observed person offset ĥ, "dx,dy" (m).
+    #[arg(long, value_parser = parse_pair)]
+    pub offset: DVec2,
+}
+
+pub fn query_cmd(a: &QueryArgs) -> Result<()> {
+    let model = TocModel::load(&a.model)?;
+    let t = Instant::now();
+    let Some(entry) = model.query(a.offset) else {
+        bail!("{}: the model has no entries", a.model.display());
+    };
+    let micros = t.elapsed().as_secs_f64() * 1e6;
+    let out = serde_json::json!({
+        "observed": [a.offset.x, a.offset.y],
+        "nearest": entry.offset,
+        "distance": (DVec2::from_array(entry.offset) - a.offset).length(),
+        "configs": entry.configs,
+        "objective": entry.objective,
+        "reachability": entry.reachability,
+        "manipulability": entry.manipulability,
+        "lookup_microseconds": micros,
+        "task": model.provenance.task,
+        "scene": model.provenance.scene,
+    });
+    emit_json(&out, None)
+}
+
+#[derive(clap::Args, Debug)]
+pub struct TasksArgs {
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub fn tasks_cmd(a: &TasksArgs) -> Result<()> {
+    let tasks = Task::all_builtin()?;
+    if a.json {
+        let v: Vec<_> = tasks
+            .iter()
+            .map(|t| {
+                serde_json::json!({
+                    "name": t.name, "title": t.title, "goals": t.goals.len(),
+                    "frames": t.frames().iter().map(|f| f.to_string()).collect::<Vec<_>>(),
+                    "description": t.description,
+                })
+            })
+            .collect();
+        return emit_json(&v, None);
+    }
+    println!("{:<26} {:>5}  frames", "task", "goals");
+    for t in &tasks {
+        let frames: Vec<String> = t.frames().iter().map(|f| f.to_string()).collect();
+        println!("{:<26} {:>5}  {}", t.name, t.goals.len(), frames.join(", "));
+    }
+    Ok(())
+}
+
+#[derive(clap::Args, Debug, Clone)]
+pub struct BenchTocArgs {
+    /// Scene files to time `optimize` on.
+    #[arg(long, value_delimiter = ',', default_value = "scenes/bed_wall.ron,scenes/wheelchair.ron")]
+    pub scenes: Vec<PathBuf>,
+    /// Tasks ("all" for the nine shipped ones).
+    #[arg(long, default_value = "all")]
+    pub tasks: String,
+}
+
+pub fn bench_toc(a: &BenchTocArgs) -> Result<()> {
+    let names: Vec<String> = if a.tasks == "all" {
+        crate::task::builtin_names().iter().map(|s| s.to_string()).collect()
+    } else {
+        a.tasks.split(',').map(|s| s.trim().to_string()).collect()
+    };
+    let threads = rayon::current_num_threads();
+    println!("threads: {threads}");
+    for scene in &a.scenes {
+        let problem = load_problem(scene, &names[0], &default_scoring())?;
+        // Objective evaluations per second at the starts (single configuration).
+        let starts = crate::toc::search::initial_configs(&problem)?;
+        let v = problem.encode(&starts[0..1]);
+        let n = 400;
+        let t = Instant::now();
+        use rayon::prelude::*;
+        let s: f64 = (0..n).into_par_iter().map(|i| problem.objective(&jitter(&v, i))).sum();
+        let rate = n as f64 / t.elapsed().as_secs_f64();
+        println!("{}: {:.0} objective evaluations/s ({} threads; checksum {s:.3})", scene.display(), rate, threads);
+        for name in &names {
+            let p = load_problem(scene, name, &default_scoring())?;
+            let t = Instant::now();
+            let r = optimize(&p, &SearchParams::default(), &AtomicBool::new(false), &mut |_| {})?;
+            println!(
+                "  optimize {:<24} {:>6.2} s  {:>7} evals  {} config(s)  P_R {:.3}  P_M {:.3}  objective {:.4}",
+                name,
+                t.elapsed().as_secs_f64(),
+                r.evaluations,
+                r.configs.len(),
+                r.reachability,
+                r.manipulability,
+                r.objective
+            );
+        }
+    }
+    Ok(())
+}
+
+fn default_scoring() -> ScoringOpts {
+    ScoringOpts {
+        margin: 0.03,
+        ik_step: crate::robot::DEFAULT_IK_STEP,
+        offset: DVec2::ZERO,
+    }
+}
+
+/// A deterministic small perturbation of a search vector, for benchmarking.
+fn jitter(v: &[f64], i: usize) -> Vec<f64> {
+    v.iter()
+        .enumerate()
+        .map(|(j, x)| x + 0.05 * (((i * 7 + j * 13) % 11) as f64 / 11.0 - 0.5))
+        .collect()
+}
