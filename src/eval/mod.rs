@@ -1,1 +1,7 @@
-//! (in progress)
+//! Evaluation: the paper's baselines, Monte-Carlo robustness, heatmaps over base poses,
+//! robustness maps, statistics and plots.
+
+pub mod baselines;
+pub mod capmap;
+pub mod heatmap;
+pub mod monte_carlo;

@@ -57,6 +57,8 @@ pub struct Engine {
     pub body: RobotCollision,
     /// base_footprint → base_link.
     base_link_offset: Pose,
+    /// base_link → torso_lift_link at torso height 0.
+    torso_offset: Pose,
     /// Planar distance limit used by the heuristic: shoulder-pan axis to the farthest tool.
     reach: f64,
     limits: [(f64, f64); 7],
@@ -68,16 +70,21 @@ impl Engine {
     pub fn new(robot: RobotModel) -> Result<Engine, TocError> {
         let ik = Pr2ArmIk::new(&robot, ArmSide::Left)?;
         let body = RobotCollision::new(&robot, &[]).map_err(|e| TocError::World(e.to_string()))?;
-        let base_link_offset = robot
-            .joint_index("base_footprint_joint")
-            .map(|j| robot.joints[j].origin)
-            .unwrap_or(Pose::IDENTITY);
+        let origin = |name: &str| {
+            robot
+                .joint_index(name)
+                .map(|j| robot.joints[j].origin)
+                .unwrap_or(Pose::IDENTITY)
+        };
+        let base_link_offset = origin("base_footprint_joint");
+        let torso_offset = origin("torso_lift_joint");
         Ok(Engine {
             limits: ik.limits(),
             continuous: ik.is_continuous(),
             ik,
             body,
             base_link_offset,
+            torso_offset,
             reach: 1.0,
             robot: Arc::new(robot),
         })
@@ -90,6 +97,14 @@ impl Engine {
     /// The pose of base_link in the world for a base at (x, y, yaw).
     pub fn base_link_pose(&self, x: f64, y: f64, yaw: f64) -> Pose {
         Pose::planar(x, y, 0.0, yaw).mul_pose(&self.base_link_offset)
+    }
+
+    /// The pose of torso_lift_link (the arm's mounting frame) in the world.
+    pub fn torso_pose(&self, x: f64, y: f64, yaw: f64, torso: f64) -> Pose {
+        let lift = Pose::from_translation(DVec3::new(0.0, 0.0, torso));
+        self.base_link_pose(x, y, yaw)
+            .mul_pose(&self.torso_offset)
+            .mul_pose(&lift)
     }
 
     /// Joint-limit weights T for an arm configuration (continuous joints: 1).
@@ -261,13 +276,31 @@ impl Problem {
         Ok(problem)
     }
 
-    /// The same problem with another person offset and margin (e.g. a Monte-Carlo test world).
+    /// The same problem with another person offset and margin (e.g. a training sample).
     pub fn with_person(&self, person_offset: DVec2, margin: f64) -> Result<Problem, TocError> {
+        self.variant(person_offset, margin, 0.0)
+    }
+
+    /// The same problem with another person offset, margin, and every free neck-yaw sample
+    /// turned by `neck_yaw_error` (rad): the Monte-Carlo test worlds.
+    pub fn variant(
+        &self,
+        person_offset: DVec2,
+        margin: f64,
+        neck_yaw_error: f64,
+    ) -> Result<Problem, TocError> {
         let mut params = self.params;
         params.margin = margin;
+        let mut scene = self.scene.clone();
+        for b in scene.free_neck_yaw.iter_mut() {
+            *b += neck_yaw_error;
+        }
+        if scene.free_neck_yaw.is_empty() && neck_yaw_error != 0.0 {
+            scene.free_neck_yaw.push(neck_yaw_error);
+        }
         let mut p = Problem::new(
             self.engine.clone(),
-            self.scene.clone(),
+            scene,
             self.task.clone(),
             person_offset,
             params,
@@ -420,8 +453,18 @@ impl Problem {
             }
         });
         score.body_collides = !any_body_free;
-        score.heuristic = self.heuristic(c, worlds.first().map(|w| &w.goals[..]), score.body_collides);
+        score.heuristic =
+            self.heuristic(c, worlds.first().map(|w| &w.goals[..]), score.body_collides);
         score
+    }
+
+    /// The pull-toward-the-goals heuristic of a configuration, for objectives that do not call
+    /// [`Problem::score_config`] (the capability-map baseline).
+    pub fn heuristic_for(&self, c: &Config, body_collides: bool) -> f64 {
+        match self.goal_poses(&c.dofs, self.neck_yaws[0]) {
+            Ok(goals) => self.heuristic(c, Some(&goals), body_collides),
+            Err(_) => -1.0,
+        }
     }
 
     /// Negative pull toward the goals (objective < 0 whenever nothing is reachable):

@@ -151,7 +151,13 @@ fn initial_stds(problem: &Problem) -> Vec<f64> {
 }
 
 /// Turns a search vector into a reported set.
-pub fn describe(problem: &Problem, v: &[f64], evaluations: u64, terminations: Vec<String>) -> SetResult {
+pub fn describe(
+    problem: &Problem,
+    v: &[f64],
+    objective: f64,
+    evaluations: u64,
+    terminations: Vec<String>,
+) -> SetResult {
     let configs = problem.decode(v);
     let scores: Vec<_> = configs.iter().map(|c| problem.score_config(c)).collect();
     let set: SetScore = problem.score_set(&scores);
@@ -163,7 +169,7 @@ pub fn describe(problem: &Problem, v: &[f64], evaluations: u64, terminations: Ve
     SetResult {
         cardinality: configs.len(),
         configs: results,
-        objective: set.objective,
+        objective,
         reachability: set.reachability,
         manipulability: set.manipulability,
         evaluations,
@@ -193,6 +199,19 @@ fn config_result(problem: &Problem, c: &Config, s: &super::scoring::ConfigScore)
 pub fn optimize(
     problem: &Problem,
     params: &SearchParams,
+    cancel: &AtomicBool,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<OptimizeResult, TocError> {
+    optimize_with(problem, params, &|v| problem.objective(v), cancel, progress)
+}
+
+/// [`optimize`] with another objective (maximised) over the same search space, starts, bounds
+/// and settings: the baselines use it. Results are still reported with TOC's P_R and P_M;
+/// `objective` is the given objective's value.
+pub fn optimize_with(
+    problem: &Problem,
+    params: &SearchParams,
+    objective_fn: &(dyn Fn(&[f64]) -> f64 + Sync),
     cancel: &AtomicBool,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<OptimizeResult, TocError> {
@@ -243,7 +262,7 @@ pub fn optimize(
         let before = evaluations.load(Ordering::Relaxed);
         let objective = |v: &[f64]| {
             evaluations.fetch_add(1, Ordering::Relaxed);
-            -problem.objective(v)
+            -objective_fn(v)
         };
         let mut observer = |p: &cmaes::Progress| {
             best_overall = best_overall.max(-p.best_f);
@@ -272,15 +291,15 @@ pub fn optimize(
             }
             if si == 1 {
                 if let Some((_, x, e, t)) = best_single.take() {
-                    by_cardinality.push(describe(problem, &x, e, t));
+                    by_cardinality.push(describe(problem, &x, objective_fn(&x), e, t));
                 }
             }
         } else {
-            by_cardinality.push(describe(problem, &r.x, evals, terms));
+            by_cardinality.push(describe(problem, &r.x, -r.f, evals, terms));
         }
     }
     if let Some((_, x, e, t)) = best_single.take() {
-        by_cardinality.push(describe(problem, &x, e, t));
+        by_cardinality.push(describe(problem, &x, objective_fn(&x), e, t));
     }
     let best = by_cardinality
         .iter()
