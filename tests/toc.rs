@@ -1,0 +1,150 @@
+//! The paper's qualitative results on the shipped scenes, as integration tests.
+
+use std::path::Path;
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
+
+use glam::DVec2;
+use toc_studio::task::Task;
+use toc_studio::toc::{Engine, OptimizeResult, Problem, ScoringParams, SearchParams, optimize};
+use toc_studio::world::Scene;
+
+fn engine() -> Arc<Engine> {
+    static ENGINE: std::sync::OnceLock<Arc<Engine>> = std::sync::OnceLock::new();
+    ENGINE
+        .get_or_init(|| Arc::new(Engine::pr2().expect("the shipped PR2 loads")))
+        .clone()
+}
+
+fn problem(scene: &str, task: &str) -> Problem {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let scene = Scene::load(&root.join("scenes").join(scene)).expect("scene loads");
+    let task = Task::builtin(task).expect("task exists");
+    Problem::new(engine(), scene, task, DVec2::ZERO, ScoringParams::default()).expect("problem")
+}
+
+fn run(scene: &str, task: &str) -> OptimizeResult {
+    let p = problem(scene, task);
+    let params = SearchParams {
+        max_iter: 300,
+        ..SearchParams::default()
+    };
+    optimize(&p, &params, &AtomicBool::new(false), &mut |_| {}).expect("optimize")
+}
+
+fn single(r: &OptimizeResult) -> &toc_studio::toc::search::SetResult {
+    r.by_cardinality.iter().find(|s| s.cardinality == 1).expect("cardinality 1 searched")
+}
+
+#[test]
+fn shaving_with_the_wall_needs_two_configurations() {
+    let r = run("bed_wall.ron", "shaving");
+    assert!(single(&r).reachability < 1.0, "one configuration reached every goal: {:?}", single(&r));
+    assert_eq!(r.configs.len(), 2, "{r:?}");
+    assert_eq!(r.reachability, 1.0, "{r:?}");
+}
+
+#[test]
+fn shaving_without_the_wall_needs_one_configuration() {
+    let r = run("bed_no_wall.ron", "shaving");
+    assert_eq!(r.configs.len(), 1, "{r:?}");
+    assert_eq!(r.reachability, 1.0, "{r:?}");
+}
+
+#[test]
+fn cleaning_arms_needs_two_configurations_in_bed_and_in_the_wheelchair() {
+    for scene in ["bed_wall.ron", "wheelchair.ron"] {
+        let r = run(scene, "cleaning-arms");
+        assert!(single(&r).reachability < 1.0, "{scene}: {:?}", single(&r));
+        assert_eq!(r.configs.len(), 2, "{scene}: {r:?}");
+        assert!(r.reachability > single(&r).reachability, "{scene}: {r:?}");
+    }
+}
+
+#[test]
+fn shaving_in_the_wheelchair_needs_one_configuration_using_the_neck() {
+    let p = problem("wheelchair.ron", "shaving");
+    assert!(p.neck_yaws.len() > 1, "the wheelchair scene frees the neck yaw");
+    let r = run("wheelchair.ron", "shaving");
+    assert_eq!(r.configs.len(), 1, "{r:?}");
+    assert_eq!(r.reachability, 1.0, "{r:?}");
+    // Without the neck rotation the same configuration reaches fewer goals.
+    let mut fixed = problem("wheelchair.ron", "shaving");
+    fixed.neck_yaws = vec![0.0];
+    let c = p.decode(&p.encode(&[to_config(&r.configs[0])]));
+    let s = fixed.score_config(&c[0]);
+    assert!(s.reached.iter().any(|r| !r), "the neck rotation was not needed");
+}
+
+fn to_config(c: &toc_studio::toc::search::ConfigResult) -> toc_studio::toc::Config {
+    toc_studio::toc::Config {
+        x: c.base[0],
+        y: c.base[1],
+        yaw: c.base[2],
+        torso: c.torso,
+        dofs: c.dofs.values().copied().collect(),
+    }
+}
+
+#[test]
+fn face_tasks_need_one_configuration() {
+    for (scene, task) in [
+        ("bed_wall.ron", "wiping-mouth"),
+        ("bed_wall.ron", "feeding"),
+        ("wheelchair.ron", "wiping-mouth"),
+        ("wheelchair.ron", "feeding"),
+    ] {
+        let r = run(scene, task);
+        assert_eq!(r.configs.len(), 1, "{scene} {task}: {r:?}");
+        assert_eq!(r.reachability, 1.0, "{scene} {task}: {r:?}");
+    }
+}
+
+#[test]
+fn cleaning_legs_in_the_wheelchair_cannot_reach_every_goal() {
+    let r = run("wheelchair.ron", "cleaning-legs");
+    assert!(r.reachability < 1.0, "{r:?}");
+}
+
+#[test]
+fn same_seed_same_result() {
+    let p = problem("bed_wall.ron", "scratch-left-knee");
+    let params = SearchParams {
+        max_configs: 1,
+        population: 12,
+        max_iter: 15,
+        max_restarts: 0,
+        ..SearchParams::default()
+    };
+    let a = optimize(&p, &params, &AtomicBool::new(false), &mut |_| {}).unwrap();
+    let b = optimize(&p, &params, &AtomicBool::new(false), &mut |_| {}).unwrap();
+    assert_eq!(a.configs, b.configs);
+    assert_eq!(a.objective.to_bits(), b.objective.to_bits());
+    let other = SearchParams { seed: 99, ..params };
+    let c = optimize(&p, &other, &AtomicBool::new(false), &mut |_| {}).unwrap();
+    assert_ne!(a.configs, c.configs);
+}
+
+#[test]
+fn reported_scores_match_direct_scoring() {
+    let p = problem("bed_wall.ron", "scratch-right-knee");
+    let params = SearchParams {
+        max_configs: 1,
+        population: 16,
+        max_iter: 40,
+        max_restarts: 0,
+        ..SearchParams::default()
+    };
+    let r = optimize(&p, &params, &AtomicBool::new(false), &mut |_| {}).unwrap();
+    let cs: Vec<_> = r.configs.iter().map(to_config).collect();
+    let scores: Vec<_> = cs.iter().map(|c| p.score_config(c)).collect();
+    let set = p.score_set(&scores);
+    assert!((set.objective - r.objective).abs() < 1e-12);
+    assert!((set.reachability - r.reachability).abs() < 1e-12);
+    // P_R ∈ [0, 1], P_M ∈ [0, 1], objective = P_R + β·P_M when anything is reached.
+    assert!((0.0..=1.0).contains(&r.reachability) && (0.0..=1.0).contains(&r.manipulability));
+    if r.reachability > 0.0 {
+        let beta = p.params.formulas.beta(r.configs.len());
+        assert!((r.objective - (r.reachability + beta * r.manipulability)).abs() < 1e-12);
+    }
+}
