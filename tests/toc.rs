@@ -71,19 +71,8 @@ fn shaving_in_the_wheelchair_needs_one_configuration_using_the_neck() {
     // Without the neck rotation the same configuration reaches fewer goals.
     let mut fixed = problem("wheelchair.ron", "shaving");
     fixed.neck_yaws = vec![0.0];
-    let c = p.decode(&p.encode(&[to_config(&r.configs[0])]));
-    let s = fixed.score_config(&c[0]);
+    let s = fixed.score_config(&r.configs[0].to_config(&p));
     assert!(s.reached.iter().any(|r| !r), "the neck rotation was not needed");
-}
-
-fn to_config(c: &toc_studio::toc::search::ConfigResult) -> toc_studio::toc::Config {
-    toc_studio::toc::Config {
-        x: c.base[0],
-        y: c.base[1],
-        yaw: c.base[2],
-        torso: c.torso,
-        dofs: c.dofs.values().copied().collect(),
-    }
 }
 
 #[test]
@@ -136,7 +125,7 @@ fn reported_scores_match_direct_scoring() {
         ..SearchParams::default()
     };
     let r = optimize(&p, &params, &AtomicBool::new(false), &mut |_| {}).unwrap();
-    let cs: Vec<_> = r.configs.iter().map(to_config).collect();
+    let cs: Vec<_> = r.configs.iter().map(|c| c.to_config(&p)).collect();
     let scores: Vec<_> = cs.iter().map(|c| p.score_config(c)).collect();
     let set = p.score_set(&scores);
     assert!((set.objective - r.objective).abs() < 1e-12);

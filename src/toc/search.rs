@@ -57,6 +57,24 @@ pub struct ConfigResult {
     pub arm: Vec<Option<[f64; 7]>>,
 }
 
+impl ConfigResult {
+    /// Back to a configuration of `problem` (DoF values in the problem's order; a DoF the
+    /// result does not name keeps its default).
+    pub fn to_config(&self, problem: &Problem) -> Config {
+        Config {
+            x: self.base[0],
+            y: self.base[1],
+            yaw: self.base[2],
+            torso: self.torso,
+            dofs: problem
+                .dofs
+                .iter()
+                .map(|d| self.dofs.get(&d.name).copied().unwrap_or(d.default))
+                .collect(),
+        }
+    }
+}
+
 /// The best set found for one cardinality.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SetResult {
