@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
-use super::cmaes::{self, CmaesParams, Termination};
+use super::cmaes::{self, CmaesParams};
 use super::scoring::{Config, Problem, SetScore, TocError};
 
 /// Search settings; defaults are the paper's (population 40, at most 1000 generations,
@@ -262,13 +262,13 @@ pub fn optimize_with(
         let stds: Vec<f64> = stds1.iter().cycle().take(x0.len()).copied().collect();
         let lower: Vec<f64> = bounds1.lower.iter().cycle().take(x0.len()).copied().collect();
         let upper: Vec<f64> = bounds1.upper.iter().cycle().take(x0.len()).copied().collect();
-        let mut cp = CmaesParams::new(x0.len());
-        cp.lambda = params.population;
+        let mut cp = CmaesParams::new(x0.len())
+            .and_then(|p| p.with_population(params.population))
+            .and_then(|p| p.with_bounds(&lower, &upper))
+            .map_err(|e| TocError::Invalid(format!("search settings: {e}")))?;
         cp.max_iter = params.max_iter;
         cp.tolfun = params.tolfun;
         cp.tolx = params.tolx;
-        cp.lower = lower;
-        cp.upper = upper;
         cp.max_restarts = params.max_restarts;
         // Every set that reaches all goals scores ≥ 1; the search may stop there only when no
         // manipulability is left to gain, so no target is set.
@@ -293,9 +293,18 @@ pub fn optimize_with(
                 best_objective: best_overall,
             });
         };
-        let r = cmaes::minimize(&cp, &x0, &stds, derive_seed(params.seed, si as u64), &objective, cancel, &mut observer);
+        let r = cmaes::minimize(
+            &cp,
+            &x0,
+            &stds,
+            derive_seed(params.seed, si as u64),
+            &objective,
+            cancel,
+            &mut observer,
+        )
+        .map_err(|e| TocError::Invalid(format!("search: {e}")))?;
         let evals = evaluations.load(Ordering::Relaxed) - before;
-        let terms: Vec<String> = r.terminations.iter().map(|t: &Termination| format!("{t:?}")).collect();
+        let terms: Vec<String> = vec![format!("{:?} after {} restart(s)", r.termination, r.restarts)];
         if n == 1 {
             let better = best_single.as_ref().is_none_or(|(f, ..)| -r.f > *f);
             let total = best_single.as_ref().map_or(0, |b| b.2) + evals;
