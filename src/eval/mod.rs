@@ -5,3 +5,4 @@ pub mod baselines;
 pub mod capmap;
 pub mod heatmap;
 pub mod monte_carlo;
+pub mod experiment;

@@ -1,0 +1,172 @@
+//! The paper's evaluation for the user's own scenes: every method chooses its configurations,
+//! then Monte-Carlo trials with common random numbers measure how often each set still reaches
+//! every goal, with Wilcoxon rank-sum p-values of each baseline against TOC.
+
+use std::sync::atomic::AtomicBool;
+use std::time::Instant;
+
+use serde::{Deserialize, Serialize};
+
+use super::baselines::{Method, run_method};
+use super::capmap::CapMap;
+use super::monte_carlo::{McParams, McResult, monte_carlo};
+use super::stats::mann_whitney_u;
+use crate::toc::search::{OptimizeResult, Progress, SearchParams};
+use crate::toc::{Config, Problem, TocError};
+
+/// One row of the results table: a scene, a task and a method.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EvalRow {
+    pub scene: String,
+    pub task: String,
+    pub method: Method,
+    /// Number of configurations the method chose.
+    pub configs: usize,
+    /// The method's own objective at its choice.
+    pub objective: f64,
+    /// TOC's P_R and P_M of the choice, on the planning world (with margin).
+    pub reachability: f64,
+    pub manipulability: f64,
+    pub success_rate: f64,
+    pub success_std: f64,
+    pub mean_accuracy: f64,
+    pub trials: usize,
+    /// Wilcoxon rank-sum p-value of this method's trial successes against TOC's (None for TOC).
+    pub p_value: Option<f64>,
+    pub seconds: f64,
+    pub result: OptimizeResult,
+    #[serde(skip)]
+    pub mc: Option<McResult>,
+}
+
+impl EvalRow {
+    /// The row as CSV: `scene,task,method,configs,objective,success_rate,success_std,trials,p_value`.
+    pub fn csv(&self) -> String {
+        format!(
+            "{},{},{},{},{:.6},{:.4},{:.4},{},{}",
+            csv_field(&self.scene),
+            csv_field(&self.task),
+            self.method,
+            self.configs,
+            self.objective,
+            self.success_rate,
+            self.success_std,
+            self.trials,
+            self.p_value.map_or(String::new(), |p| format!("{p:.3e}"))
+        )
+    }
+}
+
+pub const CSV_HEADER: &str = "scene,task,method,configs,objective,success_rate,success_std,trials,p_value";
+
+fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+/// The configurations of a result, in the problem's coordinates.
+pub fn result_configs(problem: &Problem, r: &OptimizeResult) -> Vec<Config> {
+    r.configs.iter().map(|c| c.to_config(problem)).collect()
+}
+
+/// Evaluates every method on one scene and task. TOC runs first, so every baseline gets its
+/// p-value against it (when TOC is among the methods).
+pub fn evaluate_pair(
+    problem: &Problem,
+    methods: &[Method],
+    capmap: Option<&CapMap>,
+    search: &SearchParams,
+    mc: &McParams,
+    cancel: &AtomicBool,
+    progress: &mut dyn FnMut(Method, &Progress),
+) -> Result<Vec<EvalRow>, TocError> {
+    let mut ordered: Vec<Method> = methods.to_vec();
+    ordered.sort();
+    ordered.dedup();
+    let mut rows: Vec<EvalRow> = Vec::new();
+    for &m in &ordered {
+        let t = Instant::now();
+        let r = run_method(problem, m, capmap, search, cancel, &mut |p| progress(m, p))?;
+        let configs = result_configs(problem, &r);
+        let trials = monte_carlo(problem, &configs, mc)?;
+        rows.push(EvalRow {
+            scene: problem.scene.name.clone(),
+            task: problem.task.name.clone(),
+            method: m,
+            configs: configs.len(),
+            objective: r.objective,
+            reachability: r.reachability,
+            manipulability: r.manipulability,
+            success_rate: trials.success_rate,
+            success_std: trials.success_std,
+            mean_accuracy: trials.mean_accuracy,
+            trials: mc.trials,
+            p_value: None,
+            seconds: t.elapsed().as_secs_f64(),
+            result: r,
+            mc: Some(trials),
+        });
+    }
+    let toc = rows
+        .iter()
+        .find(|r| r.method == Method::Toc)
+        .and_then(|r| r.mc.as_ref())
+        .map(|m| successes_01(m));
+    if let Some(toc) = toc {
+        for row in rows.iter_mut().filter(|r| r.method != Method::Toc) {
+            if let Some(mc) = &row.mc {
+                row.p_value = mann_whitney_u(&successes_01(mc), &toc).ok().map(|t| t.p);
+            }
+        }
+    }
+    Ok(rows)
+}
+
+fn successes_01(m: &McResult) -> Vec<f64> {
+    m.successes.iter().map(|&s| if s { 1.0 } else { 0.0 }).collect()
+}
+
+/// Overall mean success rate of each method, and the p-value of all its trials against all of
+/// TOC's (the paper's "overall" comparison).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MethodSummary {
+    pub method: Method,
+    pub mean_success_rate: f64,
+    pub pairs: usize,
+    pub p_value: Option<f64>,
+}
+
+pub fn summarize(rows: &[EvalRow]) -> Vec<MethodSummary> {
+    let mut methods: Vec<Method> = rows.iter().map(|r| r.method).collect();
+    methods.sort();
+    methods.dedup();
+    let all = |m: Method| -> Vec<f64> {
+        rows.iter()
+            .filter(|r| r.method == m)
+            .filter_map(|r| r.mc.as_ref())
+            .flat_map(successes_01)
+            .collect()
+    };
+    let toc = all(Method::Toc);
+    methods
+        .into_iter()
+        .map(|m| {
+            let mine: Vec<&EvalRow> = rows.iter().filter(|r| r.method == m).collect();
+            let mean = mine.iter().map(|r| r.success_rate).sum::<f64>() / mine.len().max(1) as f64;
+            let p = if m == Method::Toc || toc.is_empty() {
+                None
+            } else {
+                mann_whitney_u(&all(m), &toc).ok().map(|t| t.p)
+            };
+            MethodSummary {
+                method: m,
+                mean_success_rate: mean,
+                pairs: mine.len(),
+                p_value: p,
+            }
+        })
+        .collect()
+}
