@@ -1,3 +1,4 @@
 //! (in progress)
 
+pub mod plots;
 pub mod stats;

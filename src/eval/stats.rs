@@ -304,7 +304,7 @@ pub fn normal_sf(z: f64) -> f64 {
 
 /// ln Γ(x) for x > 0: Stirling's series at x ≥ 15, shifted down by the recurrence below that.
 pub fn ln_gamma(x: f64) -> f64 {
-    if !(x > 0.0) {
+    if x.is_nan() || x <= 0.0 {
         return f64::NAN;
     }
     let mut shift = 0.0;
@@ -330,7 +330,8 @@ pub fn ln_gamma(x: f64) -> f64 {
 
 /// Regularised incomplete beta I_x(a, b) for a, b > 0 and x in [0, 1].
 pub fn incomplete_beta(x: f64, a: f64, b: f64) -> f64 {
-    if !(x >= 0.0 && x <= 1.0 && a > 0.0 && b > 0.0) {
+    let valid = (0.0..=1.0).contains(&x) && a > 0.0 && b > 0.0;
+    if !valid {
         return f64::NAN;
     }
     if x == 0.0 || x == 1.0 {
@@ -390,7 +391,7 @@ fn beta_fraction(x: f64, a: f64, b: f64) -> f64 {
 
 /// Survival function of Student's t with `dof` degrees of freedom, P(T > t).
 pub fn student_t_sf(t: f64, dof: f64) -> f64 {
-    if t.is_nan() || !(dof > 0.0) {
+    if t.is_nan() || dof.is_nan() || dof <= 0.0 {
         return f64::NAN;
     }
     let tail = 0.5 * incomplete_beta(dof / (dof + t * t), dof / 2.0, 0.5);
@@ -636,7 +637,7 @@ mod tests {
             (0.5, 0.5723649429247),
             (1.5, -0.12078223763524526),
             (2.5, 0.2846828704729192),
-            (3.0, 0.6931471805599453),
+            (3.0, std::f64::consts::LN_2),
             (7.5, 7.534364236758734),
             (10.0, 12.801827480081469),
             (15.5, 26.536914491115613),

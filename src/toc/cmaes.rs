@@ -348,7 +348,7 @@ impl CmaesParams {
             ("tolfunhist", self.tolfunhist),
             ("tolx", self.tolx),
         ] {
-            if !(value >= 0.0) {
+            if value.is_nan() || value < 0.0 {
                 return Err(CmaesError::InvalidParameter {
                     name,
                     value,
@@ -357,7 +357,7 @@ impl CmaesParams {
             }
         }
         if let Some(m) = self.max_std
-            && !(m > 0.0)
+            && (m.is_nan() || m <= 0.0)
         {
             return Err(CmaesError::InvalidParameter {
                 name: "max_std",
@@ -433,6 +433,7 @@ pub struct Cmaes {
     stag_median: VecDeque<f64>,
     last_range: f64,
     numeric_failure: bool,
+    stagnant: bool,
     asked: bool,
     rng: ChaCha8Rng,
 }
@@ -518,6 +519,7 @@ impl Cmaes {
             stag_median: VecDeque::with_capacity(stag_cap + 1),
             last_range: f64::INFINITY,
             numeric_failure: false,
+            stagnant: false,
             asked: false,
             rng: ChaCha8Rng::seed_from_u64(seed),
             p: params,
@@ -572,11 +574,11 @@ impl Cmaes {
         self.generation += 1;
 
         // Best feasible point (the candidates are clipped, so always feasible).
-        for k in 0..lambda {
-            let f = sanitize(fitness[k]);
+        for (&f, cand) in fitness.iter().zip(&self.candidates) {
+            let f = sanitize(f);
             if f < self.best_f {
                 self.best_f = f;
-                self.best_x.copy_from_slice(&self.candidates[k]);
+                self.best_x.copy_from_slice(cand);
             }
         }
 
@@ -597,14 +599,15 @@ impl Cmaes {
             1e-9 * median_abs.max(1.0)
         };
         let weight = spread / (self.sigma * self.sigma * mean_diag);
-        for k in 0..lambda {
+        for (k, &f) in fitness.iter().enumerate() {
+            let (step, cand) = (&self.steps[k], &self.candidates[k]);
             let mut d2 = 0.0;
             for i in 0..n {
-                let raw = self.mean[i] + self.sigma * self.scale[i] * self.steps[k][i];
-                let off = (raw - self.candidates[k][i]) / self.scale[i];
+                let raw = self.mean[i] + self.sigma * self.scale[i] * step[i];
+                let off = (raw - cand[i]) / self.scale[i];
                 d2 += off * off;
             }
-            let f = sanitize(fitness[k]);
+            let f = sanitize(f);
             self.penalized[k] = if d2 > 0.0 { f + weight * d2 } else { f };
         }
         for (k, o) in self.order.iter_mut().enumerate() {
@@ -699,6 +702,7 @@ impl Cmaes {
                 self.stag_median.pop_front();
             }
         }
+        self.stagnant = self.compute_stagnation();
         Ok(())
     }
 
@@ -755,12 +759,12 @@ impl Cmaes {
         if tolx_hit {
             return Some(Termination::TolX);
         }
-        if self.stagnated() {
+        if self.stagnant {
             return Some(Termination::Stagnation);
         }
         let (dmin, dmax) = min_max(self.d.iter().copied());
         let cond = (dmax / dmin).powi(2);
-        if !(cond <= p.tol_condition) {
+        if cond.is_nan() || cond > p.tol_condition {
             return Some(Termination::ConditionCov);
         }
         if self.generation >= p.max_iter {
@@ -770,15 +774,20 @@ impl Cmaes {
     }
 
     /// Median of the best (and of the median) fitness over the last `l` generations is not
-    /// better than over the `l` generations before them.
-    fn stagnated(&self) -> bool {
+    /// better than over the `l` generations before them. Uses the scratch buffer (no allocation).
+    fn compute_stagnation(&mut self) -> bool {
         let l = self.p.tol_stagnation;
         if l == 0 || self.stag_best.len() < 2 * l {
             return false;
         }
-        let not_better = |h: &VecDeque<f64>| {
-            let old = median_of(h.iter().take(l).copied());
-            let recent = median_of(h.iter().skip(l).copied());
+        let scratch = &mut self.scratch;
+        let mut not_better = |h: &VecDeque<f64>| {
+            scratch.clear();
+            scratch.extend(h.iter().take(l).copied());
+            let old = median_sorted(scratch);
+            scratch.clear();
+            scratch.extend(h.iter().skip(l).copied());
+            let recent = median_sorted(scratch);
             recent >= old
         };
         not_better(&self.stag_best) && not_better(&self.stag_median)
@@ -834,9 +843,8 @@ fn min_max(it: impl Iterator<Item = f64>) -> (f64, f64) {
     })
 }
 
-/// Median of a short sequence (allocates; only used by the stagnation test on ≤ 2·window values).
-fn median_of(it: impl Iterator<Item = f64>) -> f64 {
-    let mut v: Vec<f64> = it.collect();
+/// Median of `v` (sorted in place).
+fn median_sorted(v: &mut [f64]) -> f64 {
     v.sort_by(f64::total_cmp);
     let m = v.len();
     if m == 0 {
