@@ -803,6 +803,7 @@ impl Cmaes {
     pub fn params(&self) -> &CmaesParams {
         &self.p
     }
+    /// The distribution mean; it may sit slightly outside the box when the optimum is on a bound.
     pub fn mean(&self) -> &[f64] {
         &self.mean
     }
@@ -1406,6 +1407,33 @@ mod tests {
         let r = run(&p, &[0.0; 2], &[1.0; 2], 2, &f);
         assert_eq!(r.termination, Termination::Stagnation);
         assert!(r.generations >= 40);
+    }
+
+    #[test]
+    fn tolx_and_condition_criteria_fire() {
+        let mut p = CmaesParams::new(3).unwrap();
+        p.tolfun = 0.0;
+        p.tolfunhist = 0.0;
+        p.tol_stagnation = 0;
+        p.tolx = 1e-6;
+        let r = run(&p, &[1.0; 3], &[1.0; 3], 6, &sphere);
+        assert_eq!(r.termination, Termination::TolX);
+        assert!(r.x.iter().all(|v| v.abs() < 1e-5), "{:?}", r.x);
+        // An ellipsoid with axis ratio 1e3 (condition 1e6) against a limit of 1e4.
+        p.tolx = 0.0;
+        p.tol_condition = 1e4;
+        let ellipsoid = |x: &[f64]| x[0] * x[0] + 1e3 * x[1] * x[1] + 1e6 * x[2] * x[2];
+        let r = run(&p, &[1.0; 3], &[1.0; 3], 6, &ellipsoid);
+        assert_eq!(r.termination, Termination::ConditionCov);
+    }
+
+    #[test]
+    fn authors_setup_with_slow_mean_still_converges() {
+        // Population 40 and a mean learning rate of 0.25, as in the TOC authors' pycma options.
+        let mut p = tight(6).with_population(40).unwrap();
+        p.c_mean = 0.25;
+        let r = run(&p, &[2.0; 6], &[1.0; 6], 1234, &sphere);
+        assert!(r.f < 1e-12, "f = {} ({:?})", r.f, r.termination);
     }
 
     #[test]
