@@ -6,3 +6,5 @@ pub mod capmap;
 pub mod heatmap;
 pub mod monte_carlo;
 pub mod experiment;
+pub mod plots;
+pub mod stats;
