@@ -49,7 +49,11 @@ impl McParams {
     /// wheelchair.
     pub fn for_scene(problem: &Problem) -> McParams {
         McParams {
-            head_yaw_sigma_deg: if problem.scene.has_wheelchair() { 5.0 } else { 0.0 },
+            head_yaw_sigma_deg: if problem.scene.posture_kind() == Some("seated") {
+                5.0
+            } else {
+                0.0
+            },
             ..McParams::default()
         }
     }

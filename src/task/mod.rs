@@ -63,7 +63,8 @@ pub enum TaskError {
 /// A user preference that narrows the configuration space for this task.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum Preference {
-    /// Keep a controllable DoF (e.g. `bed.headrest`, in the scene's units) within [min, max].
+    /// Keep a controllable DoF (e.g. `bed.headrest`) within [min, max]: angles in degrees,
+    /// lengths in metres.
     DofRange { dof: String, min: f64, max: f64 },
     /// The robot base must stay out of this floor rectangle (world x, y in metres).
     KeepOut { x: [f64; 2], y: [f64; 2] },

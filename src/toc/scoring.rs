@@ -229,8 +229,13 @@ impl Problem {
             match p {
                 Preference::DofRange { dof, min, max } => {
                     // A preference for an object the scene does not have (a wheelchair scene
-                    // and a bed preference) does not apply.
+                    // and a bed preference) does not apply. Angles are written in degrees.
                     if let Some(d) = dofs.iter_mut().find(|d| &d.name == dof) {
+                        let (min, max) = &if d.unit == "rad" {
+                            (min.to_radians(), max.to_radians())
+                        } else {
+                            (*min, *max)
+                        };
                         let (lo, hi) = (d.min.max(*min), d.max.min(*max));
                         if lo > hi {
                             return Err(TocError::Task {
