@@ -170,3 +170,66 @@ pub fn summarize(rows: &[EvalRow]) -> Vec<MethodSummary> {
         })
         .collect()
 }
+
+/// TOC score against Monte-Carlo accuracy (paper Fig. 9) for configurations that reach every
+/// goal on the planning world.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ScoreAccuracy {
+    /// (TOC score, mean accuracy, accuracy std) per sampled configuration.
+    pub points: Vec<(f64, f64, f64)>,
+    /// Spearman's ρ of score vs mean accuracy, and its p-value.
+    pub rho_mean: Option<f64>,
+    pub p_mean: Option<f64>,
+    /// Spearman's ρ of score vs accuracy std (the paper: negative).
+    pub rho_std: Option<f64>,
+    pub samples_tried: usize,
+}
+
+/// Samples single configurations near `around` (±0.4 m, ±45°, any torso), keeps those with
+/// P_R = 1, and runs `mc` on each.
+pub fn score_vs_accuracy(
+    problem: &Problem,
+    around: &Config,
+    wanted: usize,
+    max_tries: usize,
+    mc: &McParams,
+    seed: u64,
+) -> Result<ScoreAccuracy, TocError> {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let b = problem.config_bounds();
+    let mut kept: Vec<(Config, f64)> = Vec::new();
+    let mut tries = 0;
+    while kept.len() < wanted && tries < max_tries {
+        tries += 1;
+        let c = Config {
+            x: (around.x + rng.random_range(-0.4..0.4)).clamp(b.lower[0], b.upper[0]),
+            y: (around.y + rng.random_range(-0.4..0.4)).clamp(b.lower[1], b.upper[1]),
+            yaw: around.yaw + rng.random_range(-0.785..0.785),
+            torso: rng.random_range(b.lower[3]..=b.upper[3]),
+            dofs: around.dofs.clone(),
+        };
+        let s = problem.score_config(&c);
+        if s.reached.iter().all(|r| *r) {
+            let set = problem.score_set(std::slice::from_ref(&s));
+            kept.push((c, set.objective));
+        }
+    }
+    let mut points = Vec::with_capacity(kept.len());
+    for (c, score) in &kept {
+        let r = monte_carlo(problem, std::slice::from_ref(c), mc)?;
+        points.push((*score, r.mean_accuracy, r.accuracy_std));
+    }
+    let xs: Vec<f64> = points.iter().map(|p| p.0).collect();
+    let means: Vec<f64> = points.iter().map(|p| p.1).collect();
+    let stds: Vec<f64> = points.iter().map(|p| p.2).collect();
+    let sm = super::stats::spearman(&xs, &means).ok();
+    let ss = super::stats::spearman(&xs, &stds).ok();
+    Ok(ScoreAccuracy {
+        points,
+        rho_mean: sm.map(|s| s.rho),
+        p_mean: sm.map(|s| s.p),
+        rho_std: ss.map(|s| s.rho),
+        samples_tried: tries,
+    })
+}

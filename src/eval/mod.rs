@@ -7,4 +7,5 @@ pub mod heatmap;
 pub mod monte_carlo;
 pub mod experiment;
 pub mod plots;
+pub mod report;
 pub mod stats;
