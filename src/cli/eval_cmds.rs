@@ -1,1 +1,509 @@
-//! (in progress)
+//! `heatmap`, `robustness`, `evaluate`, `compare`.
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+
+use anyhow::{Context, Result, bail};
+
+use super::toc_cmds::{ScoringOpts, SearchOpts, emit_json, load_problem, progress_bar};
+use crate::eval::baselines::Method;
+use crate::eval::capmap::{CapMap, CapMapSpec, default_cache_dir};
+use crate::eval::experiment::{self, CSV_HEADER, EvalRow, result_configs};
+use crate::eval::heatmap::{HeatmapSpec, base_heatmap};
+use crate::eval::monte_carlo::{McParams, robustness_map};
+use crate::eval::{plots, report};
+use crate::toc::search::OptimizeResult;
+use crate::toc::{Problem, optimize};
+
+/// Monte-Carlo error model flags (defaults: the paper's σ values).
+#[derive(clap::Args, Debug, Clone)]
+pub struct McOpts {
+    /// Monte-Carlo trials per method.
+    #[arg(long, default_value_t = 200)]
+    pub trials: usize,
+    /// Seed of the trial errors (shared by every method: common random numbers).
+    #[arg(long, default_value_t = 100)]
+    pub mc_seed: u64,
+    /// Person translation σ along x (m).
+    #[arg(long, default_value_t = 0.025)]
+    pub sigma_person_x: f64,
+    /// Person translation σ along y (m).
+    #[arg(long, default_value_t = 0.05)]
+    pub sigma_person_y: f64,
+    /// Head yaw σ (degrees); default: 5° for a seated person, 0 in bed.
+    #[arg(long)]
+    pub sigma_head_yaw: Option<f64>,
+    /// Robot base σ in x and y (m).
+    #[arg(long, default_value_t = 0.01)]
+    pub sigma_base_xy: f64,
+    /// Robot base yaw σ (degrees).
+    #[arg(long, default_value_t = 5.0)]
+    pub sigma_base_yaw: f64,
+}
+
+impl McOpts {
+    fn params(&self, problem: &Problem) -> McParams {
+        let d = McParams::for_scene(problem);
+        McParams {
+            trials: self.trials,
+            seed: self.mc_seed,
+            person_sigma_x: self.sigma_person_x,
+            person_sigma_y: self.sigma_person_y,
+            head_yaw_sigma_deg: self.sigma_head_yaw.unwrap_or(d.head_yaw_sigma_deg),
+            base_sigma_xy: self.sigma_base_xy,
+            base_sigma_yaw_deg: self.sigma_base_yaw,
+            margin: 0.0,
+        }
+    }
+}
+
+fn load_result(path: &Path) -> Result<OptimizeResult> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    serde_json::from_str(&text).with_context(|| format!("{}: not a result written by `optimize`", path.display()))
+}
+
+fn optimize_quietly(problem: &Problem, search: &SearchOpts, what: &str) -> Result<OptimizeResult> {
+    let pb = progress_bar(3, what);
+    let r = optimize(problem, &search.params(), &AtomicBool::new(false), &mut |p| {
+        pb.set_position(p.stage_index as u64);
+        pb.set_message(format!("{} gen {} best {:.4}", p.stage, p.generation, p.best_objective));
+    })?;
+    pb.finish_and_clear();
+    Ok(r)
+}
+
+#[derive(clap::Args, Debug)]
+pub struct HeatmapArgs {
+    /// Scene file (RON).
+    pub scene: PathBuf,
+    /// Task name or task file.
+    #[arg(long)]
+    pub task: String,
+    /// Cell size (m).
+    #[arg(long, default_value_t = 0.05)]
+    pub resolution: f64,
+    /// Yaw sampling step (degrees).
+    #[arg(long, default_value_t = 45.0)]
+    pub yaw_step: f64,
+    /// Torso height (m); default: the optimised one from --result, else the middle of its range.
+    #[arg(long)]
+    pub torso: Option<f64>,
+    /// Controllable DoF values "name=value,..." (SI units: m, rad); default: from --result or the scene.
+    #[arg(long)]
+    pub dofs: Option<String>,
+    /// A result from `optimize`: its torso and DoF values are used and its configurations marked.
+    #[arg(long)]
+    pub result: Option<PathBuf>,
+    #[command(flatten)]
+    pub scoring: ScoringOpts,
+    /// Where to write the heatmap JSON (also what `render --heatmap` reads).
+    #[arg(long)]
+    pub out_json: Option<PathBuf>,
+    /// Where to write the PNG (reach fraction and TOC score side by side).
+    #[arg(long)]
+    pub out_png: Option<PathBuf>,
+}
+
+fn parse_dofs(problem: &Problem, text: &str) -> Result<Vec<f64>> {
+    let mut values: Vec<f64> = problem.dofs.iter().map(|d| d.default).collect();
+    for item in text.split(',').filter(|s| !s.trim().is_empty()) {
+        let Some((name, v)) = item.split_once('=') else {
+            bail!("--dofs: '{item}' is not name=value");
+        };
+        let Some(i) = problem.dofs.iter().position(|d| d.name == name.trim()) else {
+            bail!(
+                "--dofs: unknown DoF '{}'; this scene has: {}",
+                name.trim(),
+                problem.dofs.iter().map(|d| d.name.as_str()).collect::<Vec<_>>().join(", ")
+            );
+        };
+        let v: f64 = v.trim().parse().map_err(|_| anyhow::anyhow!("--dofs: '{v}' is not a number"))?;
+        let d = &problem.dofs[i];
+        if !(v.is_finite() && v >= d.min && v <= d.max) {
+            bail!("--dofs: {} = {v} is outside {}…{} {}", d.name, d.min, d.max, d.unit);
+        }
+        values[i] = v;
+    }
+    Ok(values)
+}
+
+pub fn heatmap_cmd(a: &HeatmapArgs) -> Result<()> {
+    let problem = load_problem(&a.scene, &a.task, &a.scoring)?;
+    let result = a.result.as_deref().map(load_result).transpose()?;
+    let first = result.as_ref().and_then(|r| r.configs.first()).map(|c| c.to_config(&problem));
+    let b = problem.config_bounds();
+    let torso = a.torso.or(first.as_ref().map(|c| c.torso)).unwrap_or(0.5 * (b.lower[3] + b.upper[3]));
+    let dofs = match (&a.dofs, &first) {
+        (Some(t), _) => parse_dofs(&problem, t)?,
+        (None, Some(c)) => c.dofs.clone(),
+        (None, None) => problem.dofs.iter().map(|d| d.default).collect(),
+    };
+    let spec = HeatmapSpec {
+        resolution: a.resolution,
+        yaw_step_deg: a.yaw_step,
+        torso,
+        dofs: dofs.clone(),
+        x: None,
+        y: None,
+    };
+    let pb = progress_bar(1, "heatmap");
+    let h = base_heatmap(&problem, &spec, &AtomicBool::new(false), &|d, n| {
+        pb.set_length(n as u64);
+        pb.set_position(d as u64);
+    })
+    .map_err(|e| anyhow::anyhow!("heatmap: {e}"))?;
+    pb.finish_and_clear();
+    if let Some(png) = &a.out_png {
+        let world = problem.scene.instantiate(&crate::world::EnvState { dofs, ..problem.scene.default_state() })?;
+        let markers = result.as_ref().map(|r| report::config_markers(&r.configs)).unwrap_or_default();
+        report::heatmap_png(png, &h, &report::floor_outlines(&world), &markers, (1600, 700))?;
+        eprintln!("wrote {}", png.display());
+    }
+    if let Some(out) = &a.out_json {
+        crate::util::write_atomic(out, serde_json::to_string(&h)?.as_bytes())
+            .with_context(|| format!("writing {}", out.display()))?;
+        eprintln!("wrote {}", out.display());
+    }
+    if a.out_json.is_none() && a.out_png.is_none() {
+        emit_json(&h, None)?;
+    }
+    Ok(())
+}
+
+#[derive(clap::Args, Debug)]
+pub struct RobustnessArgs {
+    /// Scene file (RON).
+    pub scene: PathBuf,
+    /// Task name or task file.
+    #[arg(long)]
+    pub task: String,
+    /// A result from `optimize` (default: optimise now).
+    #[arg(long)]
+    pub result: Option<PathBuf>,
+    /// Half width of the person-offset grid along x and y (m).
+    #[arg(long, default_value_t = 0.1)]
+    pub half_x: f64,
+    #[arg(long, default_value_t = 0.15)]
+    pub half_y: f64,
+    /// Grid step (m).
+    #[arg(long, default_value_t = 0.01)]
+    pub step: f64,
+    #[command(flatten)]
+    pub search: SearchOpts,
+    #[command(flatten)]
+    pub scoring: ScoringOpts,
+    #[arg(long)]
+    pub out_png: PathBuf,
+    #[arg(long)]
+    pub out_json: Option<PathBuf>,
+}
+
+pub fn robustness_cmd(a: &RobustnessArgs) -> Result<()> {
+    let problem = load_problem(&a.scene, &a.task, &a.scoring)?;
+    let result = match &a.result {
+        Some(p) => load_result(p)?,
+        None => optimize_quietly(&problem, &a.search, "optimize")?,
+    };
+    let configs = result_configs(&problem, &result);
+    let m = robustness_map(&problem, &configs, a.half_x, a.half_y, a.step, 0.0)?;
+    let title = format!("{} · {}", problem.scene.name, problem.task.name);
+    let width = 560 * (m.per_config.len() + usize::from(m.per_config.len() > 1)) as u32;
+    report::robustness_png(&a.out_png, &title, &m, (width, 560))?;
+    eprintln!("wrote {} (success area {:.0} % of the grid)", a.out_png.display(), 100.0 * m.success_area);
+    if let Some(out) = &a.out_json {
+        crate::util::write_atomic(out, serde_json::to_string(&m)?.as_bytes())?;
+    }
+    Ok(())
+}
+
+#[derive(clap::Args, Debug)]
+pub struct EvaluateArgs {
+    /// Scene files (RON).
+    #[arg(required = true)]
+    pub scenes: Vec<PathBuf>,
+    /// "all" or a comma-separated list of task names.
+    #[arg(long, default_value = "all")]
+    pub tasks: String,
+    /// Methods to compare.
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "toc,ik,capmap,capmap-collision")]
+    pub methods: Vec<Method>,
+    #[command(flatten)]
+    pub search: SearchOpts,
+    #[command(flatten)]
+    pub scoring: ScoringOpts,
+    #[command(flatten)]
+    pub mc: McOpts,
+    /// Capability-map grid spacing (m).
+    #[arg(long, default_value_t = 0.05)]
+    pub capmap_resolution: f64,
+    /// Where capability maps are cached.
+    #[arg(long)]
+    pub cache_dir: Option<PathBuf>,
+    /// Heatmap cell size (m) for the report's figures; 0 skips heatmaps.
+    #[arg(long, default_value_t = 0.05)]
+    pub heatmap_resolution: f64,
+    /// Configurations sampled for the score-vs-accuracy figure; 0 skips it.
+    #[arg(long, default_value_t = 30)]
+    pub score_samples: usize,
+    /// Output folder (results.json, results.csv, report.md and the figures).
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+fn task_list(spec: &str) -> Vec<String> {
+    if spec == "all" {
+        crate::task::builtin_names().iter().map(|s| s.to_string()).collect()
+    } else {
+        spec.split(',').map(|s| s.trim().to_string()).filter(|s| !s.is_empty()).collect()
+    }
+}
+
+/// The pairs the paper leaves out: cleaning the legs in the wheelchair (the overlap table
+/// blocks the thighs) unless asked for by name.
+fn skipped(problem: &Problem, all: bool) -> bool {
+    all && problem.task.name == "cleaning-legs" && problem.scene.posture_kind() == Some("seated")
+}
+
+pub fn evaluate_cmd(a: &EvaluateArgs) -> Result<()> {
+    std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+    let tasks = task_list(&a.tasks);
+    let all = a.tasks == "all";
+    let mut rows: Vec<EvalRow> = Vec::new();
+    let mut figures = report::ReportFigures::default();
+    let mut notes = Vec::new();
+    let cancel = AtomicBool::new(false);
+    let mut capmap: Option<CapMap> = None;
+    let total = (a.scenes.len() * tasks.len()) as u64;
+    let pb = progress_bar(total, "evaluate");
+    let mut fig9_done = a.score_samples == 0;
+    for scene_path in &a.scenes {
+        for task in &tasks {
+            let problem = load_problem(scene_path, task, &a.scoring)?;
+            if skipped(&problem, all) {
+                notes.push(format!(
+                    "{}: {} left out, as in the paper (the overlap table blocks the thighs).",
+                    problem.scene.name, task
+                ));
+                pb.inc(1);
+                continue;
+            }
+            if capmap.is_none() && a.methods.iter().any(Method::needs_capmap) {
+                let spec = CapMapSpec {
+                    resolution: a.capmap_resolution,
+                    ..CapMapSpec::default()
+                };
+                pb.set_message("building the capability map (cached for next time)");
+                let dir = a.cache_dir.clone().unwrap_or_else(default_cache_dir);
+                capmap = Some(CapMap::load_or_build(&problem.engine, spec, &dir, &|_, _| {}).map_err(anyhow::Error::msg)?);
+            }
+            let mc = a.mc.params(&problem);
+            let label = format!("{} · {}", problem.scene.name, task);
+            let new_rows = experiment::evaluate_pair(
+                &problem,
+                &a.methods,
+                capmap.as_ref(),
+                &a.search.params(),
+                &mc,
+                &cancel,
+                &mut |m, p| pb.set_message(format!("{label} · {m}: {} gen {}", p.stage, p.generation)),
+            )?;
+            let stem = format!("{}__{}", slug(&problem.scene.name), slug(task));
+            if let Some(toc) = new_rows.iter().find(|r| r.method == Method::Toc) {
+                let configs = result_configs(&problem, &toc.result);
+                if a.heatmap_resolution > 0.0 {
+                    if let Some(first) = configs.first() {
+                        let spec = HeatmapSpec {
+                            resolution: a.heatmap_resolution,
+                            yaw_step_deg: 45.0,
+                            torso: first.torso,
+                            dofs: first.dofs.clone(),
+                            x: None,
+                            y: None,
+                        };
+                        let h = base_heatmap(&problem, &spec, &cancel, &|_, _| {}).map_err(anyhow::Error::msg)?;
+                        let world = problem.scene.instantiate(&crate::world::EnvState {
+                            dofs: first.dofs.clone(),
+                            ..problem.scene.default_state()
+                        })?;
+                        let file = format!("heatmap__{stem}.png");
+                        report::heatmap_png(&a.out.join(&file), &h, &report::floor_outlines(&world), &report::config_markers(&toc.result.configs), (1600, 700))?;
+                        figures.heatmaps.push((label.clone(), file));
+                    }
+                }
+                if configs.len() > 1 {
+                    let m = robustness_map(&problem, &configs, 0.1, 0.15, 0.01, 0.0)?;
+                    let file = format!("robustness__{stem}.png");
+                    report::robustness_png(&a.out.join(&file), &label, &m, (560 * 3, 560))?;
+                    figures.robustness.push((label.clone(), file));
+                }
+                if !fig9_done && (task == "wiping-mouth" || tasks.len() == 1) {
+                    if let Some(first) = configs.first() {
+                        let mc_small = McParams { trials: mc.trials.min(100), ..mc };
+                        let sa = experiment::score_vs_accuracy(&problem, first, a.score_samples, a.score_samples * 40, &mc_small, a.search.seed)?;
+                        let file = format!("score_vs_accuracy__{stem}.png");
+                        plots::scatter_png(
+                            &a.out.join(&file),
+                            &plots::Scatter {
+                                title: format!(
+                                    "{label}: TOC score vs accuracy (Spearman ρ = {})",
+                                    sa.rho_mean.map_or("n/a".into(), |r| format!("{r:.2}"))
+                                ),
+                                x_label: "TOC score".into(),
+                                y_label: "mean accuracy over trials".into(),
+                                points: sa.points.iter().map(|p| (p.0, p.1)).collect(),
+                                y_err: Some(sa.points.iter().map(|p| p.2).collect()),
+                            },
+                            (900, 600),
+                        )?;
+                        crate::util::write_atomic(&a.out.join(format!("score_vs_accuracy__{stem}.json")), serde_json::to_string_pretty(&sa)?.as_bytes())?;
+                        figures.score_vs_accuracy = Some((format!("{label} ({} configurations)", sa.points.len()), file));
+                        fig9_done = true;
+                    }
+                }
+            }
+            rows.extend(new_rows);
+            pb.inc(1);
+        }
+    }
+    pb.finish_and_clear();
+    let mut scenes: Vec<String> = Vec::new();
+    for r in &rows {
+        if !scenes.contains(&r.scene) {
+            scenes.push(r.scene.clone());
+        }
+    }
+    for s in &scenes {
+        let file = format!("success__{}.png", slug(s));
+        report::success_chart(&a.out.join(&file), s, &rows, (1400, 600))?;
+        figures.charts.push((s.clone(), file));
+    }
+    let summary = experiment::summarize(&rows);
+    let json = serde_json::json!({ "summary": summary, "rows": rows, "notes": notes });
+    crate::util::write_atomic(&a.out.join("results.json"), serde_json::to_string_pretty(&json)?.as_bytes())?;
+    let mut csv = String::from(CSV_HEADER);
+    csv.push('\n');
+    for r in &rows {
+        csv.push_str(&r.csv());
+        csv.push('\n');
+    }
+    crate::util::write_atomic(&a.out.join("results.csv"), csv.as_bytes())?;
+    crate::util::write_atomic(&a.out.join("report.md"), report::markdown(&rows, &summary, &figures, &notes).as_bytes())?;
+    for m in &summary {
+        eprintln!(
+            "{:<18} mean success {:>5.1} % over {} pairs{}",
+            m.method.to_string(),
+            100.0 * m.mean_success_rate,
+            m.pairs,
+            m.p_value.map_or(String::new(), |p| format!(", p vs TOC {p:.2e}"))
+        );
+    }
+    eprintln!("wrote {}/report.md, results.json, results.csv", a.out.display());
+    Ok(())
+}
+
+fn slug(s: &str) -> String {
+    s.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' { c } else { '_' }).collect()
+}
+
+#[derive(clap::Args, Debug)]
+pub struct CompareArgs {
+    /// The first layout (scene file).
+    pub scene_a: PathBuf,
+    /// The second layout (scene file).
+    pub scene_b: PathBuf,
+    /// Task name or task file.
+    #[arg(long)]
+    pub task: String,
+    #[command(flatten)]
+    pub search: SearchOpts,
+    #[command(flatten)]
+    pub scoring: ScoringOpts,
+    #[command(flatten)]
+    pub mc: McOpts,
+    /// Heatmap cell size (m).
+    #[arg(long, default_value_t = 0.05)]
+    pub resolution: f64,
+    /// Paired heatmap PNG (layout A left, B right).
+    #[arg(long)]
+    pub out_png: Option<PathBuf>,
+    /// Comparison JSON.
+    #[arg(long)]
+    pub out_json: Option<PathBuf>,
+}
+
+pub fn compare_cmd(a: &CompareArgs) -> Result<()> {
+    let cancel = AtomicBool::new(false);
+    let mut entries = Vec::new();
+    let mut plots_data = Vec::new();
+    for path in [&a.scene_a, &a.scene_b] {
+        let problem = load_problem(path, &a.task, &a.scoring)?;
+        let r = optimize_quietly(&problem, &a.search, &format!("optimize {}", path.display()))?;
+        let configs = result_configs(&problem, &r);
+        let mc = crate::eval::monte_carlo::monte_carlo(&problem, &configs, &a.mc.params(&problem))?;
+        let first = configs.first().cloned();
+        if let (Some(first), true) = (first, a.out_png.is_some()) {
+            let spec = HeatmapSpec {
+                resolution: a.resolution,
+                yaw_step_deg: 45.0,
+                torso: first.torso,
+                dofs: first.dofs.clone(),
+                x: None,
+                y: None,
+            };
+            let h = base_heatmap(&problem, &spec, &cancel, &|_, _| {}).map_err(anyhow::Error::msg)?;
+            let world = problem.scene.instantiate(&crate::world::EnvState { dofs: first.dofs.clone(), ..problem.scene.default_state() })?;
+            plots_data.push((h, report::floor_outlines(&world), report::config_markers(&r.configs)));
+        }
+        entries.push(serde_json::json!({
+            "scene": path.display().to_string(),
+            "name": problem.scene.name,
+            "configs_needed": r.configs.len(),
+            "objective": r.objective,
+            "reachability": r.reachability,
+            "manipulability": r.manipulability,
+            "mc_success_rate": mc.success_rate,
+            "mc_success_std": mc.success_std,
+            "trials": mc.successes.len(),
+            "result": r,
+        }));
+    }
+    println!("{:<34} {:>8} {:>10} {:>7} {:>7} {:>10}", "layout", "configs", "objective", "P_R", "P_M", "MC success");
+    for e in &entries {
+        println!(
+            "{:<34} {:>8} {:>10.4} {:>7.3} {:>7.3} {:>9.1}%",
+            e["scene"].as_str().unwrap_or(""),
+            e["configs_needed"],
+            e["objective"].as_f64().unwrap_or(f64::NAN),
+            e["reachability"].as_f64().unwrap_or(f64::NAN),
+            e["manipulability"].as_f64().unwrap_or(f64::NAN),
+            100.0 * e["mc_success_rate"].as_f64().unwrap_or(f64::NAN)
+        );
+    }
+    if let Some(png) = &a.out_png {
+        if plots_data.len() == 2 {
+            let vmax = plots_data.iter().map(|p| p.0.vmax).fold(0.0, f64::max);
+            let panels: Vec<plots::HeatmapPlot> = plots_data
+                .iter()
+                .map(|(h, outlines, markers)| plots::HeatmapPlot {
+                    title: format!("{} · {}: TOC score", h.scene, h.task),
+                    x_range: h.x,
+                    y_range: h.y,
+                    nx: h.nx,
+                    ny: h.ny,
+                    values: &h.values,
+                    vmin: 0.0,
+                    vmax,
+                    colorbar_label: "TOC score".into(),
+                    outlines: outlines.clone(),
+                    markers: markers.clone(),
+                })
+                .collect();
+            plots::grid_panels_png(png, &panels, (1600, 700))?;
+            eprintln!("wrote {}", png.display());
+        }
+    }
+    if let Some(out) = &a.out_json {
+        crate::util::write_atomic(out, serde_json::to_string_pretty(&entries)?.as_bytes())?;
+    }
+    Ok(())
+}

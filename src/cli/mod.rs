@@ -44,6 +44,14 @@ pub enum Command {
     Query(toc_cmds::QueryArgs),
     /// List the shipped tasks with their goal counts and body frames.
     Tasks(toc_cmds::TasksArgs),
+    /// Score a grid of base poses (best over yaw): reach fraction and TOC score, JSON and PNG.
+    Heatmap(eval_cmds::HeatmapArgs),
+    /// Percentage of goals reached as the person moves on a 1 cm grid, per configuration.
+    Robustness(eval_cmds::RobustnessArgs),
+    /// The paper's evaluation on your scenes: TOC vs baselines under Monte-Carlo error.
+    Evaluate(eval_cmds::EvaluateArgs),
+    /// Two layouts side by side for one task: configurations, scores, success, heatmaps.
+    Compare(eval_cmds::CompareArgs),
 }
 
 #[derive(clap::Args, Debug)]
@@ -81,6 +89,10 @@ pub fn main() -> i32 {
         Some(Command::Train(a)) => toc_cmds::train_cmd(&a),
         Some(Command::Query(a)) => toc_cmds::query_cmd(&a),
         Some(Command::Tasks(a)) => toc_cmds::tasks_cmd(&a),
+        Some(Command::Heatmap(a)) => eval_cmds::heatmap_cmd(&a),
+        Some(Command::Robustness(a)) => eval_cmds::robustness_cmd(&a),
+        Some(Command::Evaluate(a)) => eval_cmds::evaluate_cmd(&a),
+        Some(Command::Compare(a)) => eval_cmds::compare_cmd(&a),
     };
     match result {
         Ok(()) => 0,
