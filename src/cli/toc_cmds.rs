@@ -21,6 +21,9 @@ pub struct ScoringOpts {
     /// Safety margin (m) added to the environment and the person while optimising.
     #[arg(long, default_value_t = 0.03)]
     pub margin: f64,
+    /// Safety margin (m) of the person's head (the authors keep the head at its true size).
+    #[arg(long, default_value_t = 0.0)]
+    pub head_margin: f64,
     /// IK free-joint sampling step (rad).
     #[arg(long, default_value_t = crate::robot::DEFAULT_IK_STEP)]
     pub ik_step: f64,
@@ -105,6 +108,7 @@ pub fn load_problem(scene_path: &Path, task: &str, opts: &ScoringOpts) -> Result
     let engine = Arc::new(load_engine(&scene, scene_path)?);
     let params = ScoringParams {
         margin: opts.margin,
+        head_margin: opts.head_margin,
         ik_step: opts.ik_step,
         ..ScoringParams::default()
     };
@@ -318,6 +322,7 @@ pub fn bench_toc(a: &BenchTocArgs) -> Result<()> {
 fn default_scoring() -> ScoringOpts {
     ScoringOpts {
         margin: 0.03,
+        head_margin: 0.0,
         ik_step: crate::robot::DEFAULT_IK_STEP,
         offset: DVec2::ZERO,
     }

@@ -15,7 +15,7 @@ use super::formulas::FormulaParams;
 use crate::geometry::Pose;
 use crate::robot::{ArmSide, Pr2ArmIk, RobotModel, DEFAULT_IK_STEP};
 use crate::task::{Preference, Task};
-use crate::world::{CollisionWorld, DofSpec, EnvState, RobotCollision, Scene};
+use crate::world::{BodyFrame, CollisionWorld, DofSpec, EnvState, RobotCollision, Scene};
 
 /// Errors while setting up a scoring problem.
 #[derive(Debug, thiserror::Error)]
@@ -34,8 +34,12 @@ pub enum TocError {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ScoringParams {
     pub formulas: FormulaParams,
-    /// Safety margin (m) added to the environment and the person (paper: ~3 cm).
+    /// Safety margin (m) added to the environment and to the person's body (paper: ~3 cm).
     pub margin: f64,
+    /// Margin (m) of the head, neck and trunk. The authors expanded only the limbs and kept the
+    /// head at its true size: tools for shaving or wiping work within centimetres of the face,
+    /// the jaw and the top of the chest.
+    pub head_margin: f64,
     /// Sampling step (rad) of the IK's free joint.
     pub ik_step: f64,
 }
@@ -45,6 +49,7 @@ impl Default for ScoringParams {
         Self {
             formulas: FormulaParams::default(),
             margin: 0.03,
+            head_margin: 0.0,
             ik_step: DEFAULT_IK_STEP,
         }
     }
@@ -211,11 +216,12 @@ impl Problem {
         person_offset: DVec2,
         params: ScoringParams,
     ) -> Result<Problem, TocError> {
-        if !(params.margin.is_finite() && params.margin >= 0.0) {
-            return Err(TocError::Invalid(format!(
-                "margin = {} must be a finite number >= 0",
-                params.margin
-            )));
+        for (name, v) in [("margin", params.margin), ("head margin", params.head_margin)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(TocError::Invalid(format!(
+                    "{name} = {v} must be a finite number >= 0"
+                )));
+            }
         }
         if !(params.ik_step.is_finite() && params.ik_step > 0.0) {
             return Err(TocError::Invalid(format!(
@@ -296,6 +302,7 @@ impl Problem {
     ) -> Result<Problem, TocError> {
         let mut params = self.params;
         params.margin = margin;
+        params.head_margin = params.head_margin.min(margin);
         let mut scene = self.scene.clone();
         for b in scene.free_neck_yaw.iter_mut() {
             *b += neck_yaw_error;
@@ -330,8 +337,13 @@ impl Problem {
             .iter()
             .map(|g| inst.person.frame(g.frame).mul_pose(&g.pose))
             .collect();
+        let (m, head) = (self.params.margin, self.params.head_margin);
+        let person_margin = |f: BodyFrame| match f {
+            BodyFrame::Head | BodyFrame::Neck | BodyFrame::Torso => head,
+            _ => m,
+        };
         Ok(PreparedWorld {
-            collision: CollisionWorld::new(&inst, self.params.margin),
+            collision: CollisionWorld::with_part_margins(&inst, m, &person_margin),
             goals,
         })
     }

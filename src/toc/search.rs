@@ -135,8 +135,11 @@ pub fn derive_seed(seed: u64, index: u64) -> u64 {
     z ^ (z >> 31)
 }
 
-/// The two starts: one on each side of the person, left arm toward the person.
-pub fn initial_configs(problem: &Problem) -> Result<[Config; 2], TocError> {
+/// The starts: one on each side of the person, left arm toward the person (the paper's two),
+/// then one at each end (behind the head, past the feet) where the base region reaches there
+/// and the base does not collide, so layouts with space at an end are explored too.
+pub fn initial_configs(problem: &Problem) -> Result<Vec<Config>, TocError> {
+    use std::f64::consts::{FRAC_PI_2, PI};
     let b = problem.config_bounds();
     let defaults: Vec<f64> = problem.dofs.iter().map(|d| d.default).collect();
     let goals = problem.goal_poses(&defaults, problem.neck_yaws[0])?;
@@ -144,17 +147,25 @@ pub fn initial_configs(problem: &Problem) -> Result<[Config; 2], TocError> {
     let cx = goals.iter().map(|g| g.translation.x).sum::<f64>() / n;
     let cy = goals.iter().map(|g| g.translation.y).sum::<f64>() / n;
     let side = 0.25 * (b.upper[1] - b.lower[1]);
-    let x = cx.clamp(b.lower[0], b.upper[0]);
     let torso = 0.5 * (b.lower[3] + b.upper[3]);
-    let mk = |y: f64, yaw: f64| Config {
-        x,
+    let mk = |x: f64, y: f64, yaw: f64| Config {
+        x: x.clamp(b.lower[0], b.upper[0]),
         y: y.clamp(b.lower[1], b.upper[1]),
         yaw,
         torso,
         dofs: defaults.clone(),
     };
     // At −y the robot faces +x and its left arm (+y side) faces the person; at +y, yaw = π.
-    Ok([mk(cy - side, 0.0), mk(cy + side, std::f64::consts::PI)])
+    let mut starts = vec![mk(cx, cy - side, 0.0), mk(cx, cy + side, PI)];
+    // At the −x end, facing −y puts the left arm toward +x; at the +x end, facing +y.
+    for (x, yaw) in [(cx - side, -FRAC_PI_2), (cx + side, FRAC_PI_2)] {
+        let c = mk(x, cy, yaw);
+        let inside = (c.x - x).abs() < 0.2;
+        if inside && !problem.score_config(&c).body_collides {
+            starts.push(c);
+        }
+    }
+    Ok(starts)
 }
 
 fn initial_stds(problem: &Problem) -> Vec<f64> {
@@ -246,8 +257,10 @@ pub fn optimize_with(
     let evaluations = AtomicU64::new(0);
     let mut best_overall = f64::NEG_INFINITY;
     let mut by_cardinality = Vec::new();
-    // Stages: two single-configuration runs, then one joint run per larger cardinality.
-    let mut stages: Vec<(usize, Vec<Config>)> = vec![(1, vec![inits[0].clone()]), (1, vec![inits[1].clone()])];
+    // Stages: one single-configuration run per start, then one joint run per larger
+    // cardinality from the two sides.
+    let mut stages: Vec<(usize, Vec<Config>)> = inits.iter().map(|c| (1, vec![c.clone()])).collect();
+    let singles = stages.len();
     for n in 2..=params.max_configs {
         let set: Vec<Config> = (0..n).map(|i| inits[i % 2].clone()).collect();
         stages.push((n, set));
@@ -273,7 +286,7 @@ pub fn optimize_with(
         // Every set that reaches all goals scores ≥ 1; the search may stop there only when no
         // manipulability is left to gain, so no target is set.
         let stage = if n == 1 {
-            format!("1 configuration, start {}/2", si + 1)
+            format!("1 configuration, start {}/{singles}", si + 1)
         } else {
             format!("{n} configurations, joint")
         };
@@ -316,7 +329,7 @@ pub fn optimize_with(
                 b.2 = total;
                 b.3 = all_terms;
             }
-            if si == 1 {
+            if si + 1 == singles {
                 if let Some((_, x, e, t)) = best_single.take() {
                     by_cardinality.push(describe(problem, &x, objective_fn(&x), e, t));
                 }

@@ -294,6 +294,16 @@ impl CollisionWorld {
         environment_margin: f64,
         person_margin: f64,
     ) -> CollisionWorld {
+        CollisionWorld::with_part_margins(world, environment_margin, &|_| person_margin)
+    }
+
+    /// A margin per body segment: tasks that touch the face need the head at its true size
+    /// while the rest of the body keeps its safety margin.
+    pub fn with_part_margins(
+        world: &WorldInstance,
+        environment_margin: f64,
+        person_margin: &dyn Fn(BodyFrame) -> f64,
+    ) -> CollisionWorld {
         let mut items = Vec::new();
         let mut owners = Vec::new();
         for (i, o) in world.obstacles.iter().enumerate() {
@@ -303,7 +313,7 @@ impl CollisionWorld {
             }
         }
         for (f, p) in &world.person.parts {
-            items.push(Collider::new(&p.shape.inflated(person_margin)).placed(&p.pose));
+            items.push(Collider::new(&p.shape.inflated(person_margin(*f))).placed(&p.pose));
             owners.push(ItemOwner::Person(*f));
         }
         let aabbs: Vec<Aabb> = items.iter().map(|it| Aabb::new(it.min, it.max)).collect();
