@@ -46,14 +46,15 @@ impl std::fmt::Display for Method {
 
 /// Mean capability score of the goals from one configuration, maximised over the free
 /// parameter samples; with `collision`, goals without a collision-free IK solution score 0.
+/// Both variants share TOC's heuristics, so a base that collides scores below zero.
 pub fn capmap_score(problem: &Problem, map: &CapMap, c: &Config, collision: bool) -> f64 {
     let engine = &problem.engine;
     let to_torso = engine.torso_pose(c.x, c.y, c.yaw, c.torso).inverse();
     let reached = collision.then(|| problem.score_config(c));
-    if let Some(s) = &reached {
-        if s.body_collides {
-            return s.heuristic;
-        }
+    match &reached {
+        Some(s) if s.body_collides => return s.heuristic,
+        None if problem.body_collides(c) => return problem.heuristic_for(c, true),
+        _ => {}
     }
     let mut best = vec![0.0f64; problem.goal_count()];
     for &b in &problem.neck_yaws {

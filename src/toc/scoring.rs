@@ -475,6 +475,22 @@ impl Problem {
         score
     }
 
+    /// Does the robot's body (base, torso, head, parked arm) collide at this configuration, or
+    /// stand in a keep-out zone? (At the first free-parameter sample.)
+    pub fn body_collides(&self, c: &Config) -> bool {
+        if self.in_keep_out(c.x, c.y) {
+            return true;
+        }
+        let base = Pose::planar(c.x, c.y, 0.0, c.yaw);
+        let check = |w: &PreparedWorld| self.engine.body.body_collides(&w.collision, &base, c.torso);
+        match &self.fixed_worlds {
+            Some(w) => w.first().is_none_or(check),
+            None => self
+                .prepare_world(&c.dofs, self.neck_yaws[0])
+                .map_or(true, |w| check(&w)),
+        }
+    }
+
     /// The pull-toward-the-goals heuristic of a configuration, for objectives that do not call
     /// [`Problem::score_config`] (the capability-map baseline).
     pub fn heuristic_for(&self, c: &Config, body_collides: bool) -> f64 {
