@@ -1,14 +1,33 @@
-//! TOC Studio: task-centric optimization of robot configurations.
+//! TOC Studio: task-centric optimization of robot configurations (TOC) for assistive robots.
 //!
-//! Layers (each imports only those above it):
-//! - [`geometry`]: poses and primitive shapes shared by everyone.
-//! - [`robot`]: URDF model, forward kinematics, Jacobians, analytic and numerical IK.
-//! - [`world`]: scene files, bed, wheelchair, person, collision checking.
+//! # Layers and data flow
+//!
+//! ```text
+//!  scenes/*.ron ──► world::Scene ──instantiate(EnvState)──► world::WorldInstance
+//!                                                          (obstacles, person + body frames)
+//!  assets/tasks/*.ron ──► task::Task (goals relative to body frames)
+//!  assets/robots/pr2/pr2.urdf ──► robot::RobotModel ──► robot::Pr2ArmIk, world::RobotCollision
+//!                                  │
+//!  toc::Problem (scene + task + h) ─┴─► toc::scoring: per configuration, IK set → JLWKI →
+//!      collision check in JLWKI order → W, F per goal → P_R, P_M, objective
+//!  toc::search (CMA-ES over 1 or 2 configurations) ──► toc::OptimizeResult (JSON)
+//!  toc::offline (grid over h, 1-NN)          eval (baselines, Monte-Carlo, heatmaps, plots)
+//!  render (wgpu draw list → PNG)             app (egui editor; runs toc::job in the background)
+//! ```
+//!
+//! Each layer imports only those above it:
+//! - [`geometry`]: poses and primitive shapes shared by everyone; [`util`]: atomic writes.
+//! - [`robot`]: URDF model, forward kinematics, Jacobians, analytic (PR2) and numerical IK.
+//! - [`world`]: scene files, the bed, the wheelchair, the person, collision checking (parry).
 //! - [`task`]: task goal poses relative to the person's body frames.
-//! - [`toc`]: scoring (TC-reachability, TC-manipulability), CMA-ES search, offline/online.
+//! - [`toc`]: the paper's formulas, scoring, the CMA-ES search, offline/online, background jobs.
 //! - [`eval`]: baselines, Monte-Carlo robustness, heatmaps, statistics, plots, reports.
-//! - [`render`]: wgpu drawing of a plain draw list, on screen or offscreen to PNG.
-//! - [`cli`]: the headless commands; `app` (feature `gui`): the desktop editor.
+//! - [`render`]: wgpu drawing of a plain draw list, on screen or offscreen to PNG; it never sees
+//!   `toc`, `eval` or the GUI.
+//! - [`cli`]: the headless commands; `app` (feature `gui`): the desktop editor, the only place
+//!   egui lives.
+//!
+//! The core (robot, world, task, toc, eval) runs without a display or GPU.
 
 pub mod geometry;
 pub mod util;

@@ -1,6 +1,26 @@
 //! The robot's links against the world and against itself.
+//!
+//! [`RobotCollision`] splits a PR2-like robot into the left arm (seven joints, moved by the
+//! search) and the body (base, torso, head, the parked right arm, fingers: rigid once the
+//! parked joint values are fixed). At construction it folds every constant transform into the
+//! shapes, so one arm check is seven joint motions, a world query per link shape and a short
+//! list of self-collision pairs, with no allocation: the per-thread scratch buffers are reused.
+//!
+//! Self-collision pairs skip links at most two movable joints apart (neighbours overlap by
+//! design in the shipped model) and, like an SRDF's "always" entries, pairs found overlapping in
+//! every one of a seeded sample of arm configurations.
 
-/// The right arm's parked (tucked) pose: joint name and value (rad).
+use std::cell::RefCell;
+
+use glam::{DQuat, DVec3};
+use rand::{Rng, SeedableRng};
+
+use super::collision::{Collider, CollisionWorld, Placed};
+use super::WorldError;
+use crate::geometry::{Pose, Shape};
+use crate::robot::{JointKind, RobotModel, PR2_ARM_JOINTS};
+
+/// The right arm's parked (tucked) pose: joint name and value (rad), clamped into the limits.
 pub const DEFAULT_PARKED_RIGHT_ARM: [(&str, f64); 7] = [
     ("r_shoulder_pan_joint", -0.0236),
     ("r_shoulder_lift_joint", 1.1072),
@@ -10,3 +30,507 @@ pub const DEFAULT_PARKED_RIGHT_ARM: [(&str, f64); 7] = [
     ("r_wrist_flex_joint", -1.8417),
     ("r_wrist_roll_joint", 0.2144),
 ];
+
+/// Seed and size of the sample that finds always-overlapping self-collision pairs.
+const ALWAYS_SEED: u64 = 0x7_0C5;
+const ALWAYS_SAMPLES: usize = 300;
+
+/// One of the seven arm joints: its constant transform from the previous arm segment (or the
+/// torso link) and its motion.
+#[derive(Debug, Clone, Copy)]
+struct ArmJoint {
+    pre: Pose,
+    axis: DVec3,
+    prismatic: bool,
+}
+
+impl ArmJoint {
+    #[inline]
+    fn motion(&self, q: f64) -> Pose {
+        if self.prismatic {
+            Pose::from_translation(self.axis * q)
+        } else {
+            Pose::from_rotation(DQuat::from_axis_angle(self.axis, q))
+        }
+    }
+}
+
+/// A collision shape on the arm, fixed to the frame after arm joint `segment`.
+#[derive(Debug, Clone)]
+struct ArmShape {
+    segment: usize,
+    rel: Pose,
+    collider: Collider,
+    link: usize,
+    /// Self-collision partners: `pairs[pair_start..pair_end]`.
+    pair_start: usize,
+    pair_end: usize,
+}
+
+/// A collision shape of the body: fixed to the torso link (`on_torso`) or to the root.
+#[derive(Debug, Clone)]
+struct BodyShape {
+    rel: Pose,
+    collider: Collider,
+    link: usize,
+    on_torso: bool,
+}
+
+/// The other member of a self-collision pair.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Partner {
+    Body(usize),
+    /// An earlier arm shape.
+    Arm(usize),
+}
+
+#[derive(Default)]
+struct Scratch {
+    arm: Vec<Placed>,
+    base: Vec<Option<Placed>>,
+}
+
+thread_local! {
+    static SCRATCH: RefCell<Scratch> = RefCell::new(Scratch::default());
+}
+
+/// Collision checks of a PR2-like robot placed on the floor.
+#[derive(Debug, Clone)]
+pub struct RobotCollision {
+    link_names: Vec<String>,
+    /// Root → torso joint frame (origin included), for torso value 0.
+    torso_joint: Pose,
+    torso_axis: DVec3,
+    torso_limits: (f64, f64),
+    arm: [ArmJoint; 7],
+    arm_shapes: Vec<ArmShape>,
+    body: Vec<BodyShape>,
+    /// Body shapes on the torso, placed in the torso frame (constant).
+    body_torso_local: Vec<Option<Placed>>,
+    /// A box from the floor up to the base's top, under the base's outline.
+    footprint: Option<(Collider, Pose)>,
+    pairs: Vec<Partner>,
+    /// Candidate pairs dropped because they overlapped in every sampled configuration.
+    always_overlapping: Vec<(String, String)>,
+}
+
+impl RobotCollision {
+    /// Prepares the checks for a model with a PR2 left arm (`l_shoulder_pan_joint` …
+    /// `l_wrist_roll_joint`) on a prismatic torso. `parked` overrides joint values of the
+    /// body (defaults: the right arm tucked as [`DEFAULT_PARKED_RIGHT_ARM`], other joints 0);
+    /// an unknown joint name or a value outside the joint's limits is an error.
+    pub fn new(model: &RobotModel, parked: &[(&str, f64)]) -> Result<RobotCollision, WorldError> {
+        let err = |m: String| WorldError::Robot(format!("robot '{}': {m}", model.name));
+        let mut q0 = model.default_q();
+        for (name, v) in DEFAULT_PARKED_RIGHT_ARM {
+            if let Some(j) = model.joint_index(name)
+                && let Some(k) = model.joints[j].q_index
+            {
+                let (lo, hi) = model.joints[j].range();
+                q0[k] = v.clamp(lo, hi);
+            }
+        }
+        let arm_names: Vec<String> = PR2_ARM_JOINTS.iter().map(|n| format!("l_{n}")).collect();
+        for (name, v) in parked {
+            let j = model
+                .joint_index(name)
+                .ok_or_else(|| err(format!("parked joint '{name}' does not exist")))?;
+            let joint = &model.joints[j];
+            let Some(k) = joint.q_index else {
+                return Err(err(format!("parked joint '{name}' is fixed")));
+            };
+            if arm_names.iter().any(|a| a == name) {
+                return Err(err(format!(
+                    "parked joint '{name}' belongs to the searched left arm"
+                )));
+            }
+            let (lo, hi) = joint.range();
+            let ok = v.is_finite()
+                && (joint.kind == JointKind::Continuous || (*v >= lo - 1e-9 && *v <= hi + 1e-9));
+            if !ok {
+                return Err(err(format!(
+                    "parked joint '{name}' = {v} is outside its limits {lo}…{hi}"
+                )));
+            }
+            q0[k] = *v;
+        }
+
+        // The seven arm joints, in chain order.
+        let mut arm_joint_ids = [0usize; 7];
+        for (k, name) in arm_names.iter().enumerate() {
+            let j = model
+                .joint_index(name)
+                .ok_or_else(|| err(format!("no joint '{name}' (a PR2 left arm is required)")))?;
+            if !model.joints[j].kind.is_movable() {
+                return Err(err(format!("joint '{name}' is fixed")));
+            }
+            arm_joint_ids[k] = j;
+        }
+        let is_descendant = |mut link: usize, ancestor: usize| loop {
+            if link == ancestor {
+                break true;
+            }
+            match model.links[link].parent_joint {
+                Some(j) => link = model.joints[j].parent,
+                None => break false,
+            }
+        };
+        for k in 1..7 {
+            let parent = model.joints[arm_joint_ids[k]].parent;
+            let prev_child = model.joints[arm_joint_ids[k - 1]].child;
+            if !is_descendant(parent, prev_child) {
+                return Err(err(format!(
+                    "joint '{}' does not follow '{}' on one chain",
+                    arm_names[k],
+                    arm_names[k - 1]
+                )));
+            }
+        }
+        let torso_link = model.joints[arm_joint_ids[0]].parent;
+        let torso_joint_id = model.links[torso_link]
+            .parent_joint
+            .filter(|&j| model.joints[j].kind == JointKind::Prismatic)
+            .ok_or_else(|| {
+                err(format!(
+                    "the arm's parent link '{}' must sit on a prismatic torso joint",
+                    model.links[torso_link].name
+                ))
+            })?;
+        let torso = &model.joints[torso_joint_id];
+        if let Some(k) = torso.q_index {
+            q0[k] = 0.0;
+        }
+        let mut poses = Vec::new();
+        model.link_poses(&q0, &mut poses);
+        // With the torso value at 0, the torso link pose is root → torso joint frame.
+        let torso_joint = poses[torso.parent].mul_pose(&torso.origin);
+        let torso_pose = poses[torso_link];
+
+        let mut arm = [ArmJoint {
+            pre: Pose::IDENTITY,
+            axis: DVec3::Z,
+            prismatic: false,
+        }; 7];
+        for k in 0..7 {
+            let joint = &model.joints[arm_joint_ids[k]];
+            let prev = if k == 0 {
+                torso_pose
+            } else {
+                poses[model.joints[arm_joint_ids[k - 1]].child]
+            };
+            arm[k] = ArmJoint {
+                pre: prev
+                    .inverse()
+                    .mul_pose(&poses[joint.parent])
+                    .mul_pose(&joint.origin),
+                axis: joint.axis,
+                prismatic: joint.kind == JointKind::Prismatic,
+            };
+        }
+
+        let arm_root = model.joints[arm_joint_ids[0]].child;
+        let mut arm_shapes = Vec::new();
+        let mut body = Vec::new();
+        for (l, link) in model.links.iter().enumerate() {
+            for shape in &link.collisions {
+                if !shape.shape.is_valid() {
+                    return Err(err(format!("link '{}' has an invalid collision shape", link.name)));
+                }
+                let in_link = poses[l].mul_pose(&shape.pose);
+                if is_descendant(l, arm_root) {
+                    let segment = (0..7)
+                        .rev()
+                        .find(|&k| is_descendant(l, model.joints[arm_joint_ids[k]].child))
+                        .unwrap_or(0);
+                    let seg_pose = poses[model.joints[arm_joint_ids[segment]].child];
+                    arm_shapes.push(ArmShape {
+                        segment,
+                        rel: seg_pose.inverse().mul_pose(&in_link),
+                        collider: Collider::new(&shape.shape),
+                        link: l,
+                        pair_start: 0,
+                        pair_end: 0,
+                    });
+                } else {
+                    let on_torso = is_descendant(l, torso_link);
+                    body.push(BodyShape {
+                        rel: if on_torso {
+                            torso_pose.inverse().mul_pose(&in_link)
+                        } else {
+                            in_link
+                        },
+                        collider: Collider::new(&shape.shape),
+                        link: l,
+                        on_torso,
+                    });
+                }
+            }
+        }
+        if arm_shapes.is_empty() {
+            return Err(err("the left arm has no collision shapes".to_string()));
+        }
+        let body_torso_local = body
+            .iter()
+            .map(|b| b.on_torso.then(|| b.collider.placed(&b.rel)))
+            .collect();
+
+        // Footprint: the outline of the root-fixed shapes, from the floor to the top of the
+        // lowest of them (the PR2's base box).
+        let mut footprint = None;
+        let base_placed: Vec<Placed> = body
+            .iter()
+            .filter(|b| !b.on_torso)
+            .map(|b| b.collider.placed(&b.rel))
+            .collect();
+        if let Some(lowest) = base_placed
+            .iter()
+            .min_by(|a, b| a.min.z.total_cmp(&b.min.z))
+        {
+            let top = lowest.max.z;
+            let mut lo = DVec3::splat(f64::INFINITY);
+            let mut hi = DVec3::splat(f64::NEG_INFINITY);
+            for p in &base_placed {
+                lo = lo.min(p.min);
+                hi = hi.max(p.max);
+            }
+            if top > 0.0 {
+                let half = DVec3::new((hi.x - lo.x) / 2.0, (hi.y - lo.y) / 2.0, top / 2.0);
+                let center = DVec3::new((hi.x + lo.x) / 2.0, (hi.y + lo.y) / 2.0, top / 2.0);
+                footprint = Some((
+                    Collider::new(&Shape::Cuboid { half_extents: half }),
+                    Pose::from_translation(center),
+                ));
+            }
+        }
+
+        let mut rc = RobotCollision {
+            link_names: model.links.iter().map(|l| l.name.clone()).collect(),
+            torso_joint,
+            torso_axis: torso.axis,
+            torso_limits: torso.range(),
+            arm,
+            arm_shapes,
+            body,
+            body_torso_local,
+            footprint,
+            pairs: Vec::new(),
+            always_overlapping: Vec::new(),
+        };
+
+        // Candidate self-collision pairs: more than two movable joints apart.
+        let mut candidates: Vec<Vec<Partner>> = vec![Vec::new(); rc.arm_shapes.len()];
+        for (i, a) in rc.arm_shapes.iter().enumerate() {
+            for (j, b) in rc.body.iter().enumerate() {
+                if model.movable_joints_between(a.link, b.link) > 2 {
+                    candidates[i].push(Partner::Body(j));
+                }
+            }
+            for (j, b) in rc.arm_shapes[..i].iter().enumerate() {
+                if model.movable_joints_between(a.link, b.link) > 2 {
+                    candidates[i].push(Partner::Arm(j));
+                }
+            }
+        }
+        // Drop pairs that overlap in every sampled configuration.
+        let limits: Vec<(f64, f64)> = arm_joint_ids.iter().map(|&j| model.joints[j].range()).collect();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(ALWAYS_SEED);
+        let mut counts: Vec<Vec<usize>> = candidates.iter().map(|c| vec![0; c.len()]).collect();
+        let (tlo, thi) = rc.torso_limits;
+        for _ in 0..ALWAYS_SAMPLES {
+            let mut q = [0.0; 7];
+            for (k, v) in q.iter_mut().enumerate() {
+                *v = rng.random_range(limits[k].0..=limits[k].1);
+            }
+            let t = if thi > tlo { rng.random_range(tlo..=thi) } else { tlo };
+            let (arm_local, base_local) = rc.local_placements(t, &q);
+            for (i, cands) in candidates.iter().enumerate() {
+                for (c, p) in cands.iter().enumerate() {
+                    let other = match *p {
+                        Partner::Arm(j) => Some(arm_local[j]),
+                        Partner::Body(j) => rc.body_torso_local[j].or(base_local[j]),
+                    };
+                    if other.is_some_and(|o| arm_local[i].overlaps(&o)) {
+                        counts[i][c] += 1;
+                    }
+                }
+            }
+        }
+        let mut pairs = Vec::new();
+        let mut always = Vec::new();
+        for (i, cands) in candidates.iter().enumerate() {
+            let start = pairs.len();
+            for (c, p) in cands.iter().enumerate() {
+                if counts[i][c] == ALWAYS_SAMPLES {
+                    let other = match *p {
+                        Partner::Arm(j) => rc.arm_shapes[j].link,
+                        Partner::Body(j) => rc.body[j].link,
+                    };
+                    always.push((
+                        rc.link_names[rc.arm_shapes[i].link].clone(),
+                        rc.link_names[other].clone(),
+                    ));
+                } else {
+                    pairs.push(*p);
+                }
+            }
+            rc.arm_shapes[i].pair_start = start;
+            rc.arm_shapes[i].pair_end = pairs.len();
+        }
+        rc.pairs = pairs;
+        rc.always_overlapping = always;
+        Ok(rc)
+    }
+
+    /// Limits of the torso joint.
+    pub fn torso_limits(&self) -> (f64, f64) {
+        self.torso_limits
+    }
+
+    /// Number of self-collision pairs checked per arm check.
+    pub fn self_pair_count(&self) -> usize {
+        self.pairs.len()
+    }
+
+    /// Link pairs left out of self-collision because they overlapped in every sample.
+    pub fn always_overlapping_pairs(&self) -> &[(String, String)] {
+        &self.always_overlapping
+    }
+
+    /// Torso link in the root (base_footprint) frame.
+    #[inline]
+    fn torso_pose(&self, torso: f64) -> Pose {
+        self.torso_joint
+            .mul_pose(&Pose::from_translation(self.torso_axis * torso))
+    }
+
+    /// Segment frames of the arm in the torso link frame.
+    #[inline]
+    fn segments(&self, q: &[f64; 7]) -> [Pose; 7] {
+        let mut seg = [Pose::IDENTITY; 7];
+        let mut t = Pose::IDENTITY;
+        for k in 0..7 {
+            t = t.mul_pose(&self.arm[k].pre).mul_pose(&self.arm[k].motion(q[k]));
+            seg[k] = t;
+        }
+        seg
+    }
+
+    /// Arm shapes and root-fixed body shapes placed in the torso frame (setup only).
+    fn local_placements(&self, torso: f64, q: &[f64; 7]) -> (Vec<Placed>, Vec<Option<Placed>>) {
+        let seg = self.segments(q);
+        let inv = self.torso_pose(torso).inverse();
+        let arm = self
+            .arm_shapes
+            .iter()
+            .map(|s| s.collider.placed(&seg[s.segment].mul_pose(&s.rel)))
+            .collect();
+        let base = self
+            .body
+            .iter()
+            .map(|b| (!b.on_torso).then(|| b.collider.placed(&inv.mul_pose(&b.rel))))
+            .collect();
+        (arm, base)
+    }
+
+    /// Do the base, torso, head or parked right arm touch the world? `base` is the
+    /// base_footprint pose in the world (on the floor); `torso` the torso lift (m).
+    pub fn body_collides(&self, world: &CollisionWorld, base: &Pose, torso: f64) -> bool {
+        self.body_hit(world, base, torso).is_some()
+    }
+
+    /// The first body link (name) that touches the world, if any.
+    pub fn body_hit(&self, world: &CollisionWorld, base: &Pose, torso: f64) -> Option<&str> {
+        if let Some((c, rel)) = &self.footprint
+            && world.intersects(c, &base.mul_pose(rel))
+        {
+            return Some("base_footprint");
+        }
+        let torso_world = base.mul_pose(&self.torso_pose(torso));
+        self.body
+            .iter()
+            .find(|b| {
+                let frame = if b.on_torso { &torso_world } else { base };
+                world.intersects(&b.collider, &frame.mul_pose(&b.rel))
+            })
+            .map(|b| self.link_names[b.link].as_str())
+    }
+
+    /// Does the left arm at `q_arm` touch the world or the robot's own body (or itself)?
+    pub fn arm_collides(
+        &self,
+        world: &CollisionWorld,
+        base: &Pose,
+        torso: f64,
+        q_arm: &[f64; 7],
+    ) -> bool {
+        self.arm_check(world, base, torso, q_arm, |_, _| ())
+    }
+
+    /// Like [`RobotCollision::arm_collides`], naming the arm link and what it touches
+    /// ("world" or the robot link), for messages and tests.
+    pub fn arm_hit(
+        &self,
+        world: &CollisionWorld,
+        base: &Pose,
+        torso: f64,
+        q_arm: &[f64; 7],
+    ) -> Option<(String, String)> {
+        let mut hit = None;
+        self.arm_check(world, base, torso, q_arm, |i, other| {
+            let arm_link = self.link_names[self.arm_shapes[i].link].clone();
+            let what = match other {
+                None => "world".to_string(),
+                Some(Partner::Body(j)) => self.link_names[self.body[j].link].clone(),
+                Some(Partner::Arm(j)) => self.link_names[self.arm_shapes[j].link].clone(),
+            };
+            hit = Some((arm_link, what));
+        });
+        hit
+    }
+
+    #[inline]
+    fn arm_check(
+        &self,
+        world: &CollisionWorld,
+        base: &Pose,
+        torso: f64,
+        q: &[f64; 7],
+        mut report: impl FnMut(usize, Option<Partner>),
+    ) -> bool {
+        let torso_pose = self.torso_pose(torso);
+        let torso_world = base.mul_pose(&torso_pose);
+        let seg = self.segments(q);
+        SCRATCH.with(|s| {
+            let s = &mut *s.borrow_mut();
+            s.arm.clear();
+            s.base.clear();
+            let inv = torso_pose.inverse();
+            for b in &self.body {
+                s.base
+                    .push((!b.on_torso).then(|| b.collider.placed(&inv.mul_pose(&b.rel))));
+            }
+            for (i, shape) in self.arm_shapes.iter().enumerate() {
+                let local = seg[shape.segment].mul_pose(&shape.rel);
+                if world.intersects(&shape.collider, &torso_world.mul_pose(&local)) {
+                    report(i, None);
+                    return true;
+                }
+                let placed = shape.collider.placed(&local);
+                for p in &self.pairs[shape.pair_start..shape.pair_end] {
+                    let other = match *p {
+                        Partner::Arm(j) => Some(&s.arm[j]),
+                        Partner::Body(j) => self.body_torso_local[j]
+                            .as_ref()
+                            .or(s.base[j].as_ref()),
+                    };
+                    if other.is_some_and(|o| placed.overlaps(o)) {
+                        report(i, Some(*p));
+                        return true;
+                    }
+                }
+                s.arm.push(placed);
+            }
+            false
+        })
+    }
+}
