@@ -22,6 +22,18 @@ use plotters_backend::{
 use std::path::Path;
 use std::sync::OnceLock;
 
+/// Axis label in metres with as many decimals as the axis span needs (a 0.3 m wide robustness
+/// map gets centimetres, a room gets decimetres).
+fn metres_label(v: f64, range: [f64; 2]) -> String {
+    let span = (range[1] - range[0]).abs();
+    let v = if v.abs() < 1e-12 { 0.0 } else { v };
+    if span < 1.0 {
+        format!("{v:.2}")
+    } else {
+        format!("{v:.1}")
+    }
+}
+
 /// Why a plot could not be made.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PlotError {
@@ -653,8 +665,8 @@ fn draw_heatmap<DB: DrawingBackend>(
         .axis_desc_style(text(15.0 * s))
         .x_labels(8)
         .y_labels(8)
-        .x_label_formatter(&|v| format!("{v:.1}"))
-        .y_label_formatter(&|v| format!("{v:.1}"))
+        .x_label_formatter(&|v| metres_label(*v, p.x_range))
+        .y_label_formatter(&|v| metres_label(*v, p.y_range))
         .draw()
         .map_err(de)?;
 
