@@ -24,8 +24,8 @@ pub struct ScoringOpts {
     /// Safety margin (m) of the person's head (the authors keep the head at its true size).
     #[arg(long, default_value_t = 0.0)]
     pub head_margin: f64,
-    /// IK free-joint sampling step (rad).
-    #[arg(long, default_value_t = crate::robot::DEFAULT_IK_STEP)]
+    /// IK free-joint sampling step (rad) while scoring.
+    #[arg(long, default_value_t = crate::toc::scoring::SCORING_IK_STEP)]
     pub ik_step: f64,
     /// The person's offset on the bed or chair (uncontrollable parameter h), "dx,dy" in m.
     #[arg(long, default_value = "0,0", value_parser = parse_pair)]
@@ -323,7 +323,7 @@ fn default_scoring() -> ScoringOpts {
     ScoringOpts {
         margin: 0.03,
         head_margin: 0.0,
-        ik_step: crate::robot::DEFAULT_IK_STEP,
+        ik_step: crate::toc::scoring::SCORING_IK_STEP,
         offset: DVec2::ZERO,
     }
 }

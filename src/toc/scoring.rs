@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 
 use super::formulas::FormulaParams;
 use crate::geometry::Pose;
-use crate::robot::{ArmSide, Pr2ArmIk, RobotModel, DEFAULT_IK_STEP};
+use crate::robot::{ArmSide, Pr2ArmIk, RobotModel};
 use crate::task::{Preference, Task};
 use crate::world::{BodyFrame, CollisionWorld, DofSpec, EnvState, RobotCollision, Scene};
 
@@ -30,6 +30,9 @@ pub enum TocError {
     Invalid(String),
 }
 
+/// The IK free-joint step used for scoring (rad).
+pub const SCORING_IK_STEP: f64 = 0.1;
+
 /// Everything about scoring that is not the scene or the task.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ScoringParams {
@@ -40,7 +43,9 @@ pub struct ScoringParams {
     /// head at its true size: tools for shaving or wiping work within centimetres of the face,
     /// the jaw and the top of the chest.
     pub head_margin: f64,
-    /// Sampling step (rad) of the IK's free joint.
+    /// Sampling step (rad) of the IK's free joint while scoring. 0.1 rad is the authors'
+    /// (OpenRAVE ikfast's default free increment); the solver finds every feasible interval
+    /// exactly and samples its ends, so no solution family is missed.
     pub ik_step: f64,
 }
 
@@ -50,7 +55,7 @@ impl Default for ScoringParams {
             formulas: FormulaParams::default(),
             margin: 0.03,
             head_margin: 0.0,
-            ik_step: DEFAULT_IK_STEP,
+            ik_step: SCORING_IK_STEP,
         }
     }
 }
