@@ -3,22 +3,24 @@
 //! [`RobotCollision`] splits a PR2-like robot into the left arm (seven joints, moved by the
 //! search) and the body (base, torso, head, the parked right arm, fingers: rigid once the
 //! parked joint values are fixed). At construction it folds every constant transform into the
-//! shapes, so one arm check is seven joint motions, a world query per link shape and a short
-//! list of self-collision pairs, with no allocation: the per-thread scratch buffers are reused.
+//! shapes and places the body's shapes once (in the torso or the base frame), so one arm check
+//! is seven joint motions, a world query per arm shape and a short list of self-collision
+//! pairs, all on the stack: no allocation.
 //!
-//! Self-collision pairs skip links at most two movable joints apart (neighbours overlap by
-//! design in the shipped model) and, like an SRDF's "always" entries, pairs found overlapping in
-//! every one of a seeded sample of arm configurations.
-
-use std::cell::RefCell;
+//! Self-collision is the left arm against the body. Pairs skip links at most two movable joints
+//! apart (neighbours overlap by design in the shipped model) and, like an SRDF's "always"
+//! entries, pairs found overlapping in every one of a seeded sample of arm configurations. The
+//! arm is not checked against itself: the shipped primitives are conservative around the elbow
+//! and wrist and would reject poses the real arm reaches. For the same reason a short list of
+//! link pairs can be allowed to touch ([`DEFAULT_ALLOWED_PAIRS`]).
 
 use glam::{DQuat, DVec3};
 use rand::{Rng, SeedableRng};
 
-use super::collision::{Collider, CollisionWorld, Placed};
 use super::WorldError;
+use super::collision::{Collider, CollisionWorld, Placed};
 use crate::geometry::{Pose, Shape};
-use crate::robot::{JointKind, RobotModel, PR2_ARM_JOINTS};
+use crate::robot::{JointKind, PR2_ARM_JOINTS, RobotModel};
 
 /// The right arm's parked (tucked) pose: joint name and value (rad), clamped into the limits.
 pub const DEFAULT_PARKED_RIGHT_ARM: [(&str, f64); 7] = [
@@ -30,6 +32,12 @@ pub const DEFAULT_PARKED_RIGHT_ARM: [(&str, f64); 7] = [
     ("r_wrist_flex_joint", -1.8417),
     ("r_wrist_roll_joint", 0.2144),
 ];
+
+/// Link pairs never checked against each other by [`RobotCollision::new`]: the shoulder-lift
+/// cylinder (r 0.125 about the lift axis) grazes the top of the base's rear-housing box at the
+/// lowest torso heights for most pan angles (82 % of random arm poses at torso 0), while on the
+/// real robot these links never touch (the PR2 SRDF lists them as "Never" colliding).
+pub const DEFAULT_ALLOWED_PAIRS: [(&str, &str); 1] = [("l_shoulder_lift_link", "base_link")];
 
 /// Seed and size of the sample that finds always-overlapping self-collision pairs.
 const ALWAYS_SEED: u64 = 0x7_0C5;
@@ -62,9 +70,25 @@ struct ArmShape {
     rel: Pose,
     collider: Collider,
     link: usize,
-    /// Self-collision partners: `pairs[pair_start..pair_end]`.
-    pair_start: usize,
-    pair_end: usize,
+    /// Self-collision partners (indices into `body`) on the torso and on the base, with the
+    /// union of their boxes (torso frame, root frame) for a one-test rejection.
+    torso_pairs: Vec<usize>,
+    torso_box: (DVec3, DVec3),
+    base_pairs: Vec<usize>,
+    base_box: (DVec3, DVec3),
+}
+
+/// An empty box (min > max), grown by [`grow`].
+const EMPTY_BOX: (DVec3, DVec3) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
+
+fn grow(b: &mut (DVec3, DVec3), p: &Placed) {
+    b.0 = b.0.min(p.min);
+    b.1 = b.1.max(p.max);
+}
+
+#[inline]
+fn box_overlaps(b: &(DVec3, DVec3), p: &Placed) -> bool {
+    p.min.cmple(b.1).all() && b.0.cmple(p.max).all()
 }
 
 /// A collision shape of the body: fixed to the torso link (`on_torso`) or to the root.
@@ -74,24 +98,6 @@ struct BodyShape {
     collider: Collider,
     link: usize,
     on_torso: bool,
-}
-
-/// The other member of a self-collision pair.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Partner {
-    Body(usize),
-    /// An earlier arm shape.
-    Arm(usize),
-}
-
-#[derive(Default)]
-struct Scratch {
-    arm: Vec<Placed>,
-    base: Vec<Option<Placed>>,
-}
-
-thread_local! {
-    static SCRATCH: RefCell<Scratch> = RefCell::new(Scratch::default());
 }
 
 /// Collision checks of a PR2-like robot placed on the floor.
@@ -105,11 +111,11 @@ pub struct RobotCollision {
     arm: [ArmJoint; 7],
     arm_shapes: Vec<ArmShape>,
     body: Vec<BodyShape>,
-    /// Body shapes on the torso, placed in the torso frame (constant).
-    body_torso_local: Vec<Option<Placed>>,
+    /// Body shapes placed in their own frame (torso link or root): constant.
+    body_placed: Vec<Placed>,
     /// A box from the floor up to the base's top, under the base's outline.
     footprint: Option<(Collider, Pose)>,
-    pairs: Vec<Partner>,
+    pair_count: usize,
     /// Candidate pairs dropped because they overlapped in every sampled configuration.
     always_overlapping: Vec<(String, String)>,
 }
@@ -118,8 +124,20 @@ impl RobotCollision {
     /// Prepares the checks for a model with a PR2 left arm (`l_shoulder_pan_joint` …
     /// `l_wrist_roll_joint`) on a prismatic torso. `parked` overrides joint values of the
     /// body (defaults: the right arm tucked as [`DEFAULT_PARKED_RIGHT_ARM`], other joints 0);
-    /// an unknown joint name or a value outside the joint's limits is an error.
+    /// an unknown joint name or a value outside the joint's limits is an error. The pairs in
+    /// [`DEFAULT_ALLOWED_PAIRS`] are not checked.
     pub fn new(model: &RobotModel, parked: &[(&str, f64)]) -> Result<RobotCollision, WorldError> {
+        Self::with_allowed_pairs(model, parked, &DEFAULT_ALLOWED_PAIRS)
+    }
+
+    /// Like [`RobotCollision::new`] with an explicit list of (arm link, body link) pairs that
+    /// are allowed to touch (names absent from the model are ignored; `&[]` checks every pair
+    /// the geometry gives).
+    pub fn with_allowed_pairs(
+        model: &RobotModel,
+        parked: &[(&str, f64)],
+        allowed: &[(&str, &str)],
+    ) -> Result<RobotCollision, WorldError> {
         let err = |m: String| WorldError::Robot(format!("robot '{}': {m}", model.name));
         let mut q0 = model.default_q();
         for (name, v) in DEFAULT_PARKED_RIGHT_ARM {
@@ -234,7 +252,10 @@ impl RobotCollision {
         for (l, link) in model.links.iter().enumerate() {
             for shape in &link.collisions {
                 if !shape.shape.is_valid() {
-                    return Err(err(format!("link '{}' has an invalid collision shape", link.name)));
+                    return Err(err(format!(
+                        "link '{}' has an invalid collision shape",
+                        link.name
+                    )));
                 }
                 let in_link = poses[l].mul_pose(&shape.pose);
                 if is_descendant(l, arm_root) {
@@ -248,8 +269,10 @@ impl RobotCollision {
                         rel: seg_pose.inverse().mul_pose(&in_link),
                         collider: Collider::new(&shape.shape),
                         link: l,
-                        pair_start: 0,
-                        pair_end: 0,
+                        torso_pairs: Vec::new(),
+                        torso_box: EMPTY_BOX,
+                        base_pairs: Vec::new(),
+                        base_box: EMPTY_BOX,
                     });
                 } else {
                     let on_torso = is_descendant(l, torso_link);
@@ -269,10 +292,7 @@ impl RobotCollision {
         if arm_shapes.is_empty() {
             return Err(err("the left arm has no collision shapes".to_string()));
         }
-        let body_torso_local = body
-            .iter()
-            .map(|b| b.on_torso.then(|| b.collider.placed(&b.rel)))
-            .collect();
+        let body_placed: Vec<Placed> = body.iter().map(|b| b.collider.placed(&b.rel)).collect();
 
         // Footprint: the outline of the root-fixed shapes, from the floor to the top of the
         // lowest of them (the PR2's base box).
@@ -311,28 +331,34 @@ impl RobotCollision {
             arm,
             arm_shapes,
             body,
-            body_torso_local,
+            body_placed,
             footprint,
-            pairs: Vec::new(),
+            pair_count: 0,
             always_overlapping: Vec::new(),
         };
 
         // Candidate self-collision pairs: more than two movable joints apart.
-        let mut candidates: Vec<Vec<Partner>> = vec![Vec::new(); rc.arm_shapes.len()];
-        for (i, a) in rc.arm_shapes.iter().enumerate() {
-            for (j, b) in rc.body.iter().enumerate() {
-                if model.movable_joints_between(a.link, b.link) > 2 {
-                    candidates[i].push(Partner::Body(j));
-                }
-            }
-            for (j, b) in rc.arm_shapes[..i].iter().enumerate() {
-                if model.movable_joints_between(a.link, b.link) > 2 {
-                    candidates[i].push(Partner::Arm(j));
-                }
-            }
-        }
+        let candidates: Vec<Vec<usize>> = rc
+            .arm_shapes
+            .iter()
+            .map(|a| {
+                let an = model.links[a.link].name.as_str();
+                (0..rc.body.len())
+                    .filter(|&j| {
+                        let bn = model.links[rc.body[j].link].name.as_str();
+                        let allowed = allowed
+                            .iter()
+                            .any(|&(x, y)| (x == an && y == bn) || (x == bn && y == an));
+                        !allowed && model.movable_joints_between(a.link, rc.body[j].link) > 2
+                    })
+                    .collect()
+            })
+            .collect();
         // Drop pairs that overlap in every sampled configuration.
-        let limits: Vec<(f64, f64)> = arm_joint_ids.iter().map(|&j| model.joints[j].range()).collect();
+        let limits: Vec<(f64, f64)> = arm_joint_ids
+            .iter()
+            .map(|&j| model.joints[j].range())
+            .collect();
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(ALWAYS_SEED);
         let mut counts: Vec<Vec<usize>> = candidates.iter().map(|c| vec![0; c.len()]).collect();
         let (tlo, thi) = rc.torso_limits;
@@ -341,42 +367,51 @@ impl RobotCollision {
             for (k, v) in q.iter_mut().enumerate() {
                 *v = rng.random_range(limits[k].0..=limits[k].1);
             }
-            let t = if thi > tlo { rng.random_range(tlo..=thi) } else { tlo };
-            let (arm_local, base_local) = rc.local_placements(t, &q);
+            let t = if thi > tlo {
+                rng.random_range(tlo..=thi)
+            } else {
+                tlo
+            };
+            let seg = rc.segments(&q);
+            let torso_pose = rc.torso_pose(t);
             for (i, cands) in candidates.iter().enumerate() {
-                for (c, p) in cands.iter().enumerate() {
-                    let other = match *p {
-                        Partner::Arm(j) => Some(arm_local[j]),
-                        Partner::Body(j) => rc.body_torso_local[j].or(base_local[j]),
+                let s = &rc.arm_shapes[i];
+                let local = seg[s.segment].mul_pose(&s.rel);
+                let in_torso = s.collider.placed(&local);
+                let in_root = s.collider.placed(&torso_pose.mul_pose(&local));
+                for (c, &j) in cands.iter().enumerate() {
+                    let p = if rc.body[j].on_torso {
+                        &in_torso
+                    } else {
+                        &in_root
                     };
-                    if other.is_some_and(|o| arm_local[i].overlaps(&o)) {
+                    if p.overlaps(&rc.body_placed[j]) {
                         counts[i][c] += 1;
                     }
                 }
             }
         }
-        let mut pairs = Vec::new();
         let mut always = Vec::new();
+        let mut pair_count = 0;
         for (i, cands) in candidates.iter().enumerate() {
-            let start = pairs.len();
-            for (c, p) in cands.iter().enumerate() {
+            for (c, &j) in cands.iter().enumerate() {
                 if counts[i][c] == ALWAYS_SAMPLES {
-                    let other = match *p {
-                        Partner::Arm(j) => rc.arm_shapes[j].link,
-                        Partner::Body(j) => rc.body[j].link,
-                    };
                     always.push((
                         rc.link_names[rc.arm_shapes[i].link].clone(),
-                        rc.link_names[other].clone(),
+                        rc.link_names[rc.body[j].link].clone(),
                     ));
+                } else if rc.body[j].on_torso {
+                    rc.arm_shapes[i].torso_pairs.push(j);
+                    grow(&mut rc.arm_shapes[i].torso_box, &rc.body_placed[j]);
+                    pair_count += 1;
                 } else {
-                    pairs.push(*p);
+                    rc.arm_shapes[i].base_pairs.push(j);
+                    grow(&mut rc.arm_shapes[i].base_box, &rc.body_placed[j]);
+                    pair_count += 1;
                 }
             }
-            rc.arm_shapes[i].pair_start = start;
-            rc.arm_shapes[i].pair_end = pairs.len();
         }
-        rc.pairs = pairs;
+        rc.pair_count = pair_count;
         rc.always_overlapping = always;
         Ok(rc)
     }
@@ -388,7 +423,7 @@ impl RobotCollision {
 
     /// Number of self-collision pairs checked per arm check.
     pub fn self_pair_count(&self) -> usize {
-        self.pairs.len()
+        self.pair_count
     }
 
     /// Link pairs left out of self-collision because they overlapped in every sample.
@@ -409,27 +444,12 @@ impl RobotCollision {
         let mut seg = [Pose::IDENTITY; 7];
         let mut t = Pose::IDENTITY;
         for k in 0..7 {
-            t = t.mul_pose(&self.arm[k].pre).mul_pose(&self.arm[k].motion(q[k]));
+            t = t
+                .mul_pose(&self.arm[k].pre)
+                .mul_pose(&self.arm[k].motion(q[k]));
             seg[k] = t;
         }
         seg
-    }
-
-    /// Arm shapes and root-fixed body shapes placed in the torso frame (setup only).
-    fn local_placements(&self, torso: f64, q: &[f64; 7]) -> (Vec<Placed>, Vec<Option<Placed>>) {
-        let seg = self.segments(q);
-        let inv = self.torso_pose(torso).inverse();
-        let arm = self
-            .arm_shapes
-            .iter()
-            .map(|s| s.collider.placed(&seg[s.segment].mul_pose(&s.rel)))
-            .collect();
-        let base = self
-            .body
-            .iter()
-            .map(|b| (!b.on_torso).then(|| b.collider.placed(&inv.mul_pose(&b.rel))))
-            .collect();
-        (arm, base)
     }
 
     /// Do the base, torso, head or parked right arm touch the world? `base` is the
@@ -480,8 +500,7 @@ impl RobotCollision {
             let arm_link = self.link_names[self.arm_shapes[i].link].clone();
             let what = match other {
                 None => "world".to_string(),
-                Some(Partner::Body(j)) => self.link_names[self.body[j].link].clone(),
-                Some(Partner::Arm(j)) => self.link_names[self.arm_shapes[j].link].clone(),
+                Some(j) => self.link_names[self.body[j].link].clone(),
             };
             hit = Some((arm_link, what));
         });
@@ -495,42 +514,42 @@ impl RobotCollision {
         base: &Pose,
         torso: f64,
         q: &[f64; 7],
-        mut report: impl FnMut(usize, Option<Partner>),
+        mut report: impl FnMut(usize, Option<usize>),
     ) -> bool {
         let torso_pose = self.torso_pose(torso);
         let torso_world = base.mul_pose(&torso_pose);
         let seg = self.segments(q);
-        SCRATCH.with(|s| {
-            let s = &mut *s.borrow_mut();
-            s.arm.clear();
-            s.base.clear();
-            let inv = torso_pose.inverse();
-            for b in &self.body {
-                s.base
-                    .push((!b.on_torso).then(|| b.collider.placed(&inv.mul_pose(&b.rel))));
+        for (i, shape) in self.arm_shapes.iter().enumerate() {
+            let local = seg[shape.segment].mul_pose(&shape.rel);
+            if world.intersects(&shape.collider, &torso_world.mul_pose(&local)) {
+                report(i, None);
+                return true;
             }
-            for (i, shape) in self.arm_shapes.iter().enumerate() {
-                let local = seg[shape.segment].mul_pose(&shape.rel);
-                if world.intersects(&shape.collider, &torso_world.mul_pose(&local)) {
-                    report(i, None);
+            if !shape.torso_pairs.is_empty() {
+                let p = shape.collider.placed(&local);
+                if box_overlaps(&shape.torso_box, &p)
+                    && let Some(&j) = shape
+                        .torso_pairs
+                        .iter()
+                        .find(|&&j| p.overlaps(&self.body_placed[j]))
+                {
+                    report(i, Some(j));
                     return true;
                 }
-                let placed = shape.collider.placed(&local);
-                for p in &self.pairs[shape.pair_start..shape.pair_end] {
-                    let other = match *p {
-                        Partner::Arm(j) => Some(&s.arm[j]),
-                        Partner::Body(j) => self.body_torso_local[j]
-                            .as_ref()
-                            .or(s.base[j].as_ref()),
-                    };
-                    if other.is_some_and(|o| placed.overlaps(o)) {
-                        report(i, Some(*p));
-                        return true;
-                    }
-                }
-                s.arm.push(placed);
             }
-            false
-        })
+            if !shape.base_pairs.is_empty() {
+                let p = shape.collider.placed(&torso_pose.mul_pose(&local));
+                if box_overlaps(&shape.base_box, &p)
+                    && let Some(&j) = shape
+                        .base_pairs
+                        .iter()
+                        .find(|&&j| p.overlaps(&self.body_placed[j]))
+                {
+                    report(i, Some(j));
+                    return true;
+                }
+            }
+        }
+        false
     }
 }
