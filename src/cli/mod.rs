@@ -52,6 +52,8 @@ pub enum Command {
     Evaluate(eval_cmds::EvaluateArgs),
     /// Two layouts side by side for one task: configurations, scores, success, heatmaps.
     Compare(eval_cmds::CompareArgs),
+    /// Render a scene (with a result and a heatmap) to a PNG, headless.
+    Render(render_cmds::RenderArgs),
 }
 
 #[derive(clap::Args, Debug)]
@@ -63,6 +65,8 @@ pub struct BenchArgs {
     pub robot: robot_cmds::RobotSelect,
     #[command(flatten)]
     pub toc: toc_cmds::BenchTocArgs,
+    #[command(flatten)]
+    pub render: render_cmds::BenchRenderArgs,
 }
 
 #[derive(clap::ValueEnum, Clone, Copy, Debug)]
@@ -70,6 +74,7 @@ pub enum BenchKind {
     Ik,
     Collision,
     Toc,
+    Render,
 }
 
 /// Entry point: parses arguments, runs the command, returns the process exit code.
@@ -80,10 +85,12 @@ pub fn main() -> i32 {
         Some(Command::Fk(a)) => robot_cmds::fk(&a),
         Some(Command::Ik(a)) => robot_cmds::ik(&a),
         Some(Command::Check(a)) => world_cmds::check(&a),
+        Some(Command::Render(a)) => render_cmds::render_cmd(&a),
         Some(Command::Bench(b)) => match b.what {
             BenchKind::Ik => robot_cmds::bench_ik(&b.robot),
             BenchKind::Collision => world_cmds::bench_collision(&b.robot),
             BenchKind::Toc => toc_cmds::bench_toc(&b.toc),
+            BenchKind::Render => render_cmds::bench_render(&b.render),
         },
         Some(Command::Optimize(a)) => toc_cmds::optimize_cmd(&a),
         Some(Command::Train(a)) => toc_cmds::train_cmd(&a),
