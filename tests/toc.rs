@@ -137,3 +137,54 @@ fn reported_scores_match_direct_scoring() {
         assert!((r.objective - (r.reachability + beta * r.manipulability)).abs() < 1e-12);
     }
 }
+
+#[test]
+fn preferences_narrow_the_search_space() {
+    // Feeding asks for the head-rest between 30° and 75°.
+    let p = problem("bed_wall.ron", "feeding");
+    let i = p.dofs.iter().position(|d| d.name == "bed.headrest").expect("head-rest DoF");
+    assert!((p.dofs[i].min - 30f64.to_radians()).abs() < 1e-12);
+    assert!((p.dofs[i].max - 75f64.to_radians()).abs() < 1e-12);
+    let b = p.config_bounds();
+    assert_eq!(b.lower[4 + i], p.dofs[i].min);
+    // A keep-out zone around a base pose makes it unusable.
+    let mut task = Task::builtin("scratch-left-knee").unwrap();
+    let free = problem("bed_wall.ron", "scratch-left-knee");
+    let c = toc_studio::toc::Config {
+        x: 1.4,
+        y: -0.86,
+        yaw: 0.0,
+        torso: 0.2,
+        dofs: free.dofs.iter().map(|d| d.default).collect(),
+    };
+    assert!(!free.score_config(&c).body_collides);
+    task.preferences.push(toc_studio::task::Preference::KeepOut { x: [1.0, 2.0], y: [-1.2, -0.5] });
+    let kept = Problem::new(engine(), free.scene.clone(), task, DVec2::ZERO, ScoringParams::default()).unwrap();
+    let s = kept.score_config(&c);
+    assert!(s.body_collides && s.reached.iter().all(|r| !r));
+    assert!(kept.score_set(&[s]).objective < 0.0);
+}
+
+#[test]
+fn background_job_reports_progress_and_cancels() {
+    use toc_studio::toc::job::{JobEvent, spawn};
+    let p = Arc::new(problem("bed_wall.ron", "shaving"));
+    let job = spawn(p, SearchParams::default(), Box::new(|| {})).unwrap();
+    let mut progressed = false;
+    let finished = loop {
+        match job.events.recv_timeout(std::time::Duration::from_secs(60)).expect("the job reports") {
+            JobEvent::Progress(_) => {
+                if !progressed {
+                    progressed = true;
+                    job.cancel();
+                }
+            }
+            JobEvent::Finished(r) => break r,
+        }
+    };
+    assert!(progressed);
+    // Cancelled early: a (partial) result or a clear message, never a hang.
+    if let Err(e) = finished {
+        assert!(e.contains("cancelled"), "{e}");
+    }
+}

@@ -86,10 +86,10 @@ pub struct HeatmapArgs {
     #[arg(long, default_value_t = 45.0)]
     pub yaw_step: f64,
     /// Torso height (m); default: the optimised one from --result, else the middle of its range.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub torso: Option<f64>,
     /// Controllable DoF values "name=value,..." (SI units: m, rad); default: from --result or the scene.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub dofs: Option<String>,
     /// A result from `optimize`: its torso and DoF values are used and its configurations marked.
     #[arg(long)]

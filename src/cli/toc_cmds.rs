@@ -19,16 +19,16 @@ use crate::world::Scene;
 #[derive(clap::Args, Debug, Clone)]
 pub struct ScoringOpts {
     /// Safety margin (m) added to the environment and the person while optimising.
-    #[arg(long, default_value_t = 0.03)]
+    #[arg(long, default_value_t = 0.03, allow_negative_numbers = true)]
     pub margin: f64,
     /// Safety margin (m) of the person's head (the authors keep the head at its true size).
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     pub head_margin: f64,
     /// IK free-joint sampling step (rad) while scoring.
     #[arg(long, default_value_t = crate::toc::scoring::SCORING_IK_STEP)]
     pub ik_step: f64,
     /// The person's offset on the bed or chair (uncontrollable parameter h), "dx,dy" in m.
-    #[arg(long, default_value = "0,0", value_parser = parse_pair)]
+    #[arg(long, default_value = "0,0", value_parser = parse_pair, allow_hyphen_values = true)]
     pub offset: DVec2,
 }
 
@@ -178,11 +178,11 @@ pub struct TrainArgs {
     #[arg(long)]
     pub task: String,
     /// Person offsets along x (m) to train on.
-    #[arg(long, default_value = "-0.05,0,0.05", value_parser = parse_list)]
-    pub grid_x: Vec<f64>,
+    #[arg(long, default_value = "-0.05,0,0.05", allow_hyphen_values = true)]
+    pub grid_x: String,
     /// Person offsets along y (m) to train on.
-    #[arg(long, default_value = "-0.1,0,0.1", value_parser = parse_list)]
-    pub grid_y: Vec<f64>,
+    #[arg(long, default_value = "-0.1,0,0.1", allow_hyphen_values = true)]
+    pub grid_y: String,
     #[command(flatten)]
     pub search: SearchOpts,
     #[command(flatten)]
@@ -194,10 +194,11 @@ pub struct TrainArgs {
 
 pub fn train_cmd(a: &TrainArgs) -> Result<()> {
     let problem = load_problem(&a.scene, &a.task, &a.scoring)?;
-    let offsets: Vec<DVec2> = a
-        .grid_x
+    let gx = parse_list(&a.grid_x).map_err(|e| anyhow::anyhow!("--grid-x: {e}"))?;
+    let gy = parse_list(&a.grid_y).map_err(|e| anyhow::anyhow!("--grid-y: {e}"))?;
+    let offsets: Vec<DVec2> = gx
         .iter()
-        .flat_map(|&x| a.grid_y.iter().map(move |&y| DVec2::new(x, y)))
+        .flat_map(|&x| gy.iter().map(move |&y| DVec2::new(x, y)))
         .collect();
     let pb = progress_bar(offsets.len() as u64, "train");
     let cancel = AtomicBool::new(false);
@@ -215,7 +216,7 @@ pub struct QueryArgs {
     /// Model file written by `train`.
     pub model: PathBuf,
     /// The observed person offset ĥ, "dx,dy" (m).
-    #[arg(long, value_parser = parse_pair)]
+    #[arg(long, value_parser = parse_pair, allow_hyphen_values = true)]
     pub offset: DVec2,
 }
 

@@ -1,0 +1,125 @@
+//! The headless commands as a user runs them: JSON on stdout, clear errors and a non-zero exit
+//! code on bad input, offline training and online lookup.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn bin() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_toc-studio"));
+    c.current_dir(env!("CARGO_MANIFEST_DIR"));
+    c
+}
+
+fn run(args: &[&str]) -> Output {
+    bin().args(args).output().expect("the binary runs")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn scene(name: &str) -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes").join(name).display().to_string()
+}
+
+const SMALL: [&str; 8] = ["--population", "8", "--max-iter", "6", "--max-restarts", "0", "--max-configs", "1"];
+
+#[test]
+fn optimize_prints_a_result_and_writes_the_same_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("r.json");
+    let s = scene("bed_wall.ron");
+    let mut args = vec!["optimize", s.as_str(), "--task", "scratch-left-knee", "--out", out.to_str().unwrap()];
+    args.extend(SMALL);
+    let o = run(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let printed: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let written: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    assert_eq!(printed, written);
+    for key in ["configs", "objective", "reachability", "manipulability", "evaluations", "seconds", "by_cardinality"] {
+        assert!(printed.get(key).is_some(), "missing {key}");
+    }
+    let c = &printed["configs"][0];
+    assert_eq!(c["base"].as_array().unwrap().len(), 3);
+    assert!(c["dofs"].get("bed.height").is_some(), "{c}");
+}
+
+#[test]
+fn bad_input_gives_clear_errors_and_exit_codes() {
+    let s = scene("bed_wall.ron");
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (vec!["optimize", &s, "--task", "shavin"], "unknown task 'shavin'"),
+        (vec!["optimize", "no/such/scene.ron", "--task", "shaving"], "no/such/scene.ron"),
+        (vec!["optimize", &s, "--task", "shaving", "--offset", "nan,0"], "must be finite"),
+        (vec!["optimize", &s, "--task", "shaving", "--margin", "-1"], "margin = -1"),
+        (vec!["optimize", &s, "--task", "shaving", "--max-configs", "0"], "max-configs must be at least 1"),
+        (vec!["heatmap", &s, "--task", "shaving", "--resolution", "0"], "resolution"),
+        (vec!["heatmap", &s, "--task", "shaving", "--dofs", "bed.lift=0.1"], "unknown DoF 'bed.lift'"),
+        (vec!["query", "no/such/model.json", "--offset", "0,0"], "no/such/model.json"),
+    ];
+    for (args, needle) in cases {
+        let o = run(&args);
+        assert!(!o.status.success(), "{args:?} succeeded");
+        let e = stderr(&o);
+        assert!(e.contains(needle), "{args:?}: expected '{needle}' in: {e}");
+        assert!(!e.contains("panicked"), "{args:?} panicked: {e}");
+    }
+}
+
+#[test]
+fn train_then_query_returns_the_nearest_sample_fast() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = dir.path().join("m.json");
+    let s = scene("wheelchair.ron");
+    let mut args = vec![
+        "train", s.as_str(), "--task", "scratch-right-knee", "--grid-x", "0", "--grid-y", "-0.1,0.1", "--out",
+        model.to_str().unwrap(),
+    ];
+    args.extend(SMALL);
+    let o = run(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&model).unwrap()).unwrap();
+    assert_eq!(m["version"], 1);
+    assert_eq!(m["entries"].as_array().unwrap().len(), 2);
+    assert_eq!(m["provenance"]["task"], "scratch-right-knee");
+    assert_eq!(m["provenance"]["scene_hash"].as_str().unwrap().len(), 16);
+    let o = run(&["query", model.to_str().unwrap(), "--offset", "0.02,0.07"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let q: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(q["nearest"], serde_json::json!([0.0, 0.1]));
+    assert!(q["lookup_microseconds"].as_f64().unwrap() < 1000.0, "{q}");
+}
+
+#[test]
+fn tasks_lists_the_nine_shipped_tasks() {
+    let o = run(&["tasks", "--json"]);
+    assert!(o.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let names: Vec<&str> = v.as_array().unwrap().iter().map(|t| t["name"].as_str().unwrap()).collect();
+    assert_eq!(
+        names,
+        [
+            "shaving", "feeding", "wiping-mouth", "cleaning-arms", "cleaning-legs", "scratch-left-upper-arm",
+            "scratch-right-upper-arm", "scratch-left-knee", "scratch-right-knee"
+        ]
+    );
+}
+
+#[test]
+fn a_task_file_given_by_path_needs_no_code() {
+    let dir = tempfile::tempdir().unwrap();
+    let task: PathBuf = dir.path().join("brush-hair.ron");
+    std::fs::write(
+        &task,
+        "(name: \"brush-hair\", goals: [(frame: \"head\", position: (0.0, 0.0, 0.16), quaternion: (0.0, 0.7071068, 0.0, 0.7071068))])",
+    )
+    .unwrap();
+    let s = scene("wheelchair.ron");
+    let mut args = vec!["optimize", s.as_str(), "--task", task.to_str().unwrap()];
+    args.extend(SMALL);
+    let o = run(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["task"], "brush-hair");
+    assert_eq!(v["configs"][0]["jlwki"].as_array().unwrap().len(), 1);
+}
