@@ -121,12 +121,22 @@ impl Pose {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub enum Shape {
     /// A box with the given half extents along x, y, z.
-    Cuboid { half_extents: DVec3 },
-    Sphere { radius: f64 },
+    Cuboid {
+        half_extents: DVec3,
+    },
+    Sphere {
+        radius: f64,
+    },
     /// A cylinder along z: `half_height` from the centre to each cap.
-    Cylinder { radius: f64, half_height: f64 },
+    Cylinder {
+        radius: f64,
+        half_height: f64,
+    },
     /// A capsule along z: segment from −half_height to +half_height, swept by `radius`.
-    Capsule { radius: f64, half_height: f64 },
+    Capsule {
+        radius: f64,
+        half_height: f64,
+    },
 }
 
 impl Shape {
@@ -226,7 +236,11 @@ mod tests {
         // Roll then yaw: z → (roll 90° about x) → −y → (yaw 90°) → +x.
         let p = Pose::from_xyz_rpy(
             [0.0; 3],
-            [std::f64::consts::FRAC_PI_2, 0.0, std::f64::consts::FRAC_PI_2],
+            [
+                std::f64::consts::FRAC_PI_2,
+                0.0,
+                std::f64::consts::FRAC_PI_2,
+            ],
         );
         let v = p.transform_vector(DVec3::Z);
         assert!((v - DVec3::X).length() < 1e-12, "{v}");

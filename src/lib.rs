@@ -29,14 +29,14 @@
 //!
 //! The core (robot, world, task, toc, eval) runs without a display or GPU.
 
-pub mod geometry;
-pub mod util;
-pub mod robot;
-pub mod world;
-pub mod task;
-pub mod toc;
-pub mod eval;
-pub mod render;
-pub mod cli;
 #[cfg(feature = "gui")]
 pub mod app;
+pub mod cli;
+pub mod eval;
+pub mod geometry;
+pub mod render;
+pub mod robot;
+pub mod task;
+pub mod toc;
+pub mod util;
+pub mod world;

@@ -19,24 +19,53 @@ fn stderr(o: &Output) -> String {
 }
 
 fn scene(name: &str) -> String {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes").join(name).display().to_string()
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenes")
+        .join(name)
+        .display()
+        .to_string()
 }
 
-const SMALL: [&str; 8] = ["--population", "8", "--max-iter", "6", "--max-restarts", "0", "--max-configs", "1"];
+const SMALL: [&str; 8] = [
+    "--population",
+    "8",
+    "--max-iter",
+    "6",
+    "--max-restarts",
+    "0",
+    "--max-configs",
+    "1",
+];
 
 #[test]
 fn optimize_prints_a_result_and_writes_the_same_file() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("r.json");
     let s = scene("bed_wall.ron");
-    let mut args = vec!["optimize", s.as_str(), "--task", "scratch-left-knee", "--out", out.to_str().unwrap()];
+    let mut args = vec![
+        "optimize",
+        s.as_str(),
+        "--task",
+        "scratch-left-knee",
+        "--out",
+        out.to_str().unwrap(),
+    ];
     args.extend(SMALL);
     let o = run(&args);
     assert!(o.status.success(), "{}", stderr(&o));
     let printed: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    let written: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    let written: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
     assert_eq!(printed, written);
-    for key in ["configs", "objective", "reachability", "manipulability", "evaluations", "seconds", "by_cardinality"] {
+    for key in [
+        "configs",
+        "objective",
+        "reachability",
+        "manipulability",
+        "evaluations",
+        "seconds",
+        "by_cardinality",
+    ] {
         assert!(printed.get(key).is_some(), "missing {key}");
     }
     let c = &printed["configs"][0];
@@ -48,14 +77,38 @@ fn optimize_prints_a_result_and_writes_the_same_file() {
 fn bad_input_gives_clear_errors_and_exit_codes() {
     let s = scene("bed_wall.ron");
     let cases: Vec<(Vec<&str>, &str)> = vec![
-        (vec!["optimize", &s, "--task", "shavin"], "unknown task 'shavin'"),
-        (vec!["optimize", "no/such/scene.ron", "--task", "shaving"], "no/such/scene.ron"),
-        (vec!["optimize", &s, "--task", "shaving", "--offset", "nan,0"], "must be finite"),
-        (vec!["optimize", &s, "--task", "shaving", "--margin", "-1"], "margin = -1"),
-        (vec!["optimize", &s, "--task", "shaving", "--max-configs", "0"], "max-configs must be at least 1"),
-        (vec!["heatmap", &s, "--task", "shaving", "--resolution", "0"], "resolution"),
-        (vec!["heatmap", &s, "--task", "shaving", "--dofs", "bed.lift=0.1"], "unknown DoF 'bed.lift'"),
-        (vec!["query", "no/such/model.json", "--offset", "0,0"], "no/such/model.json"),
+        (
+            vec!["optimize", &s, "--task", "shavin"],
+            "unknown task 'shavin'",
+        ),
+        (
+            vec!["optimize", "no/such/scene.ron", "--task", "shaving"],
+            "no/such/scene.ron",
+        ),
+        (
+            vec!["optimize", &s, "--task", "shaving", "--offset", "nan,0"],
+            "must be finite",
+        ),
+        (
+            vec!["optimize", &s, "--task", "shaving", "--margin", "-1"],
+            "margin = -1",
+        ),
+        (
+            vec!["optimize", &s, "--task", "shaving", "--max-configs", "0"],
+            "max-configs must be at least 1",
+        ),
+        (
+            vec!["heatmap", &s, "--task", "shaving", "--resolution", "0"],
+            "resolution",
+        ),
+        (
+            vec!["heatmap", &s, "--task", "shaving", "--dofs", "bed.lift=0.1"],
+            "unknown DoF 'bed.lift'",
+        ),
+        (
+            vec!["query", "no/such/model.json", "--offset", "0,0"],
+            "no/such/model.json",
+        ),
     ];
     for (args, needle) in cases {
         let o = run(&args);
@@ -72,13 +125,22 @@ fn train_then_query_returns_the_nearest_sample_fast() {
     let model = dir.path().join("m.json");
     let s = scene("wheelchair.ron");
     let mut args = vec![
-        "train", s.as_str(), "--task", "scratch-right-knee", "--grid-x", "0", "--grid-y", "-0.1,0.1", "--out",
+        "train",
+        s.as_str(),
+        "--task",
+        "scratch-right-knee",
+        "--grid-x",
+        "0",
+        "--grid-y",
+        "-0.1,0.1",
+        "--out",
         model.to_str().unwrap(),
     ];
     args.extend(SMALL);
     let o = run(&args);
     assert!(o.status.success(), "{}", stderr(&o));
-    let m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&model).unwrap()).unwrap();
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&model).unwrap()).unwrap();
     assert_eq!(m["version"], 1);
     assert_eq!(m["entries"].as_array().unwrap().len(), 2);
     assert_eq!(m["provenance"]["task"], "scratch-right-knee");
@@ -95,12 +157,24 @@ fn tasks_lists_the_nine_shipped_tasks() {
     let o = run(&["tasks", "--json"]);
     assert!(o.status.success());
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    let names: Vec<&str> = v.as_array().unwrap().iter().map(|t| t["name"].as_str().unwrap()).collect();
+    let names: Vec<&str> = v
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|t| t["name"].as_str().unwrap())
+        .collect();
     assert_eq!(
         names,
         [
-            "shaving", "feeding", "wiping-mouth", "cleaning-arms", "cleaning-legs", "scratch-left-upper-arm",
-            "scratch-right-upper-arm", "scratch-left-knee", "scratch-right-knee"
+            "shaving",
+            "feeding",
+            "wiping-mouth",
+            "cleaning-arms",
+            "cleaning-legs",
+            "scratch-left-upper-arm",
+            "scratch-right-upper-arm",
+            "scratch-left-knee",
+            "scratch-right-knee"
         ]
     );
 }

@@ -17,13 +17,22 @@ use toc_studio::world::Scene;
 
 fn engine() -> Arc<Engine> {
     static ENGINE: std::sync::OnceLock<Arc<Engine>> = std::sync::OnceLock::new();
-    ENGINE.get_or_init(|| Arc::new(Engine::pr2().expect("PR2"))).clone()
+    ENGINE
+        .get_or_init(|| Arc::new(Engine::pr2().expect("PR2")))
+        .clone()
 }
 
 fn problem(scene: &str, task: &str) -> Problem {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let scene = Scene::load(&root.join("scenes").join(scene)).expect("scene");
-    Problem::new(engine(), scene, Task::builtin(task).expect("task"), DVec2::ZERO, ScoringParams::default()).expect("problem")
+    Problem::new(
+        engine(),
+        scene,
+        Task::builtin(task).expect("task"),
+        DVec2::ZERO,
+        ScoringParams::default(),
+    )
+    .expect("problem")
 }
 
 fn beside_bed(p: &Problem) -> Config {
@@ -58,7 +67,13 @@ fn heatmap_cells_equal_direct_scoring() {
             let mut best_reach: f64 = 0.0;
             let mut best_toc: f64 = 0.0;
             for yaw_deg in [0.0f64, 90.0, 180.0, 270.0] {
-                let c = Config { x, y, yaw: yaw_deg.to_radians(), torso: 0.2, dofs: dofs.clone() };
+                let c = Config {
+                    x,
+                    y,
+                    yaw: yaw_deg.to_radians(),
+                    torso: 0.2,
+                    dofs: dofs.clone(),
+                };
                 let s = p.score_config(&c);
                 let reach = s.reached.iter().filter(|r| **r).count() as f64 / 3.0;
                 best_reach = best_reach.max(reach);
@@ -70,7 +85,10 @@ fn heatmap_cells_equal_direct_scoring() {
             reached_somewhere |= best_reach > 0.0;
         }
     }
-    assert!(reached_somewhere, "the region beside the bed reaches some goal");
+    assert!(
+        reached_somewhere,
+        "the region beside the bed reaches some goal"
+    );
     // Cells at ≥ 1 reach every goal; the TOC score exceeds 1 by β·P_M there.
     for k in 0..h.values.len() {
         assert_eq!(h.values[k] >= 1.0, h.reach[k] == 1.0);
@@ -82,7 +100,10 @@ fn monte_carlo_is_reproducible_and_errors_matter() {
     let p = problem("bed_wall.ron", "scratch-left-knee");
     let c = beside_bed(&p);
     let c = Config { x: 1.4, ..c };
-    let mc = McParams { trials: 24, ..McParams::default() };
+    let mc = McParams {
+        trials: 24,
+        ..McParams::default()
+    };
     let a = monte_carlo(&p, std::slice::from_ref(&c), &mc).unwrap();
     let b = monte_carlo(&p, std::slice::from_ref(&c), &mc).unwrap();
     assert_eq!(a, b);
@@ -98,7 +119,10 @@ fn monte_carlo_is_reproducible_and_errors_matter() {
     };
     let n = monte_carlo(&p, std::slice::from_ref(&c), &none).unwrap();
     assert!(n.successes.iter().all(|s| *s == n.successes[0]));
-    let bad = McParams { person_sigma_x: f64::NAN, ..mc };
+    let bad = McParams {
+        person_sigma_x: f64::NAN,
+        ..mc
+    };
     assert!(monte_carlo(&p, std::slice::from_ref(&c), &bad).is_err());
 }
 
@@ -106,12 +130,19 @@ fn monte_carlo_is_reproducible_and_errors_matter() {
 fn robustness_map_combines_configurations() {
     let p = problem("bed_wall.ron", "cleaning-arms");
     let a = beside_bed(&p);
-    let b = Config { y: 0.86, yaw: std::f64::consts::PI, ..a.clone() };
+    let b = Config {
+        y: 0.86,
+        yaw: std::f64::consts::PI,
+        ..a.clone()
+    };
     let m = robustness_map(&p, &[a, b], 0.02, 0.02, 0.02, 0.0).unwrap();
     assert_eq!((m.nx, m.ny), (3, 3));
     for k in 0..9 {
         let best = m.per_config.iter().map(|g| g[k]).fold(0.0, f64::max);
-        assert!(m.combined[k] >= best, "the set reaches at least what each member reaches");
+        assert!(
+            m.combined[k] >= best,
+            "the set reaches at least what each member reaches"
+        );
         assert!(m.combined[k] <= m.per_config[0][k] + m.per_config[1][k] + 1e-9);
     }
 }
@@ -119,28 +150,58 @@ fn robustness_map_combines_configurations() {
 #[test]
 fn capability_map_round_trips_and_scores_reach() {
     let e = engine();
-    let spec = CapMapSpec { resolution: 0.25, directions: 6, rolls: 1, ik_step: 0.2 };
+    let spec = CapMapSpec {
+        resolution: 0.25,
+        directions: 6,
+        rolls: 1,
+        ik_step: 0.2,
+    };
     let m = CapMap::build(&e, spec, &|_, _| {});
     let back = CapMap::from_bytes(&m.to_bytes(), "mem").unwrap();
     assert_eq!(back, m);
     assert!(m.scores.iter().all(|s| (0.0..=1.0).contains(s)));
-    assert!(m.scores.iter().any(|s| *s > 0.0), "some points are reachable");
+    assert!(
+        m.scores.iter().any(|s| *s > 0.0),
+        "some points are reachable"
+    );
     // 3 m away from the shoulder nothing is reachable.
     assert_eq!(m.score_at(DVec3::new(3.0, 0.0, 0.0)), 0.0);
     assert!(CapMap::from_bytes(b"not a map", "x").is_err());
     let mut bytes = m.to_bytes();
     bytes.truncate(bytes.len() - 3);
-    assert!(CapMap::from_bytes(&bytes, "x").unwrap_err().contains("expected"));
+    assert!(
+        CapMap::from_bytes(&bytes, "x")
+            .unwrap_err()
+            .contains("expected")
+    );
 }
 
 #[test]
 fn evaluation_rows_are_reproducible_with_p_values_against_toc() {
     let p = problem("wheelchair.ron", "scratch-right-knee");
-    let search = SearchParams { max_configs: 1, population: 10, max_iter: 12, max_restarts: 0, ..SearchParams::default() };
-    let mc = McParams { trials: 16, ..McParams::for_scene(&p) };
+    let search = SearchParams {
+        max_configs: 1,
+        population: 10,
+        max_iter: 12,
+        max_restarts: 0,
+        ..SearchParams::default()
+    };
+    let mc = McParams {
+        trials: 16,
+        ..McParams::for_scene(&p)
+    };
     assert_eq!(mc.head_yaw_sigma_deg, 5.0, "seated: head yaw error");
     let run = || {
-        evaluate_pair(&p, &[Method::Ik, Method::Toc], None, &search, &mc, &AtomicBool::new(false), &mut |_, _| {}).unwrap()
+        evaluate_pair(
+            &p,
+            &[Method::Ik, Method::Toc],
+            None,
+            &search,
+            &mc,
+            &AtomicBool::new(false),
+            &mut |_, _| {},
+        )
+        .unwrap()
     };
     let a = run();
     let b = run();
@@ -154,5 +215,16 @@ fn evaluation_rows_are_reproducible_with_p_values_against_toc() {
     }
     assert_eq!(CSV_HEADER.split(',').count(), a[1].csv().split(',').count());
     // A capability-map method without a map is an error, not a silent fallback.
-    assert!(evaluate_pair(&p, &[Method::Capmap], None, &search, &mc, &AtomicBool::new(false), &mut |_, _| {}).is_err());
+    assert!(
+        evaluate_pair(
+            &p,
+            &[Method::Capmap],
+            None,
+            &search,
+            &mc,
+            &AtomicBool::new(false),
+            &mut |_, _| {}
+        )
+        .is_err()
+    );
 }

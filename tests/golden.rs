@@ -25,7 +25,11 @@ fn fixture(name: &str) -> PathBuf {
 fn renderer() -> Option<OffscreenRenderer> {
     match OffscreenRenderer::new() {
         Ok(r) if r.is_software() => {
-            eprintln!("adapter: {} ({:?})", r.adapter_name(), r.adapter_info().backend);
+            eprintln!(
+                "adapter: {} ({:?})",
+                r.adapter_name(),
+                r.adapter_info().backend
+            );
             Some(r)
         }
         Ok(r) => {
@@ -158,11 +162,7 @@ fn moving_the_bed_by_20_cm_fails_the_golden() {
 #[test]
 fn scene_renders_are_deterministic() {
     let Some(mut r) = renderer() else { return };
-    let d = scene_drawing(
-        &root().join("scenes/bed_wall.ron"),
-        &SceneInputs::default(),
-    )
-    .unwrap();
+    let d = scene_drawing(&root().join("scenes/bed_wall.ron"), &SceneInputs::default()).unwrap();
     let cam = scene_camera(&d, CameraPreset::Iso, W, H).unwrap();
     let a = r.render(&d.list, &cam, W, H).unwrap();
     let Some(mut r2) = renderer() else { return };

@@ -33,13 +33,20 @@ fn run(scene: &str, task: &str) -> OptimizeResult {
 }
 
 fn single(r: &OptimizeResult) -> &toc_studio::toc::search::SetResult {
-    r.by_cardinality.iter().find(|s| s.cardinality == 1).expect("cardinality 1 searched")
+    r.by_cardinality
+        .iter()
+        .find(|s| s.cardinality == 1)
+        .expect("cardinality 1 searched")
 }
 
 #[test]
 fn shaving_with_the_wall_needs_two_configurations() {
     let r = run("bed_wall.ron", "shaving");
-    assert!(single(&r).reachability < 1.0, "one configuration reached every goal: {:?}", single(&r));
+    assert!(
+        single(&r).reachability < 1.0,
+        "one configuration reached every goal: {:?}",
+        single(&r)
+    );
     assert_eq!(r.configs.len(), 2, "{r:?}");
     assert_eq!(r.reachability, 1.0, "{r:?}");
 }
@@ -64,15 +71,31 @@ fn cleaning_arms_needs_two_configurations_in_bed_and_in_the_wheelchair() {
 #[test]
 fn shaving_in_the_wheelchair_needs_one_configuration_using_the_neck() {
     let p = problem("wheelchair.ron", "shaving");
-    assert!(p.neck_yaws.len() > 1, "the wheelchair scene frees the neck yaw");
+    assert!(
+        p.neck_yaws.len() > 1,
+        "the wheelchair scene frees the neck yaw"
+    );
     let r = run("wheelchair.ron", "shaving");
     assert_eq!(r.configs.len(), 1, "{r:?}");
     assert_eq!(r.reachability, 1.0, "{r:?}");
     // The chosen arm solutions turn the head for some goals (b ≠ 0 is the better pose).
     let s = p.score_config(&r.configs[0].to_config(&p));
-    let straight = p.neck_yaws.iter().position(|b| *b == 0.0).expect("0 is a sample");
-    let turned = s.solutions.iter().flatten().filter(|(_, b)| *b != straight).count();
-    assert!(turned > 0, "no goal uses the neck rotation: {:?}", s.solutions);
+    let straight = p
+        .neck_yaws
+        .iter()
+        .position(|b| *b == 0.0)
+        .expect("0 is a sample");
+    let turned = s
+        .solutions
+        .iter()
+        .flatten()
+        .filter(|(_, b)| *b != straight)
+        .count();
+    assert!(
+        turned > 0,
+        "no goal uses the neck rotation: {:?}",
+        s.solutions
+    );
 }
 
 #[test]
@@ -142,7 +165,11 @@ fn reported_scores_match_direct_scoring() {
 fn preferences_narrow_the_search_space() {
     // Feeding asks for the head-rest between 30° and 75°.
     let p = problem("bed_wall.ron", "feeding");
-    let i = p.dofs.iter().position(|d| d.name == "bed.headrest").expect("head-rest DoF");
+    let i = p
+        .dofs
+        .iter()
+        .position(|d| d.name == "bed.headrest")
+        .expect("head-rest DoF");
     assert!((p.dofs[i].min - 30f64.to_radians()).abs() < 1e-12);
     assert!((p.dofs[i].max - 75f64.to_radians()).abs() < 1e-12);
     let b = p.config_bounds();
@@ -158,8 +185,19 @@ fn preferences_narrow_the_search_space() {
         dofs: free.dofs.iter().map(|d| d.default).collect(),
     };
     assert!(!free.score_config(&c).body_collides);
-    task.preferences.push(toc_studio::task::Preference::KeepOut { x: [1.0, 2.0], y: [-1.2, -0.5] });
-    let kept = Problem::new(engine(), free.scene.clone(), task, DVec2::ZERO, ScoringParams::default()).unwrap();
+    task.preferences
+        .push(toc_studio::task::Preference::KeepOut {
+            x: [1.0, 2.0],
+            y: [-1.2, -0.5],
+        });
+    let kept = Problem::new(
+        engine(),
+        free.scene.clone(),
+        task,
+        DVec2::ZERO,
+        ScoringParams::default(),
+    )
+    .unwrap();
     let s = kept.score_config(&c);
     assert!(s.body_collides && s.reached.iter().all(|r| !r));
     assert!(kept.score_set(&[s]).objective < 0.0);
@@ -172,7 +210,11 @@ fn background_job_reports_progress_and_cancels() {
     let job = spawn(p, SearchParams::default(), Box::new(|| {})).unwrap();
     let mut progressed = false;
     let finished = loop {
-        match job.events.recv_timeout(std::time::Duration::from_secs(60)).expect("the job reports") {
+        match job
+            .events
+            .recv_timeout(std::time::Duration::from_secs(60))
+            .expect("the job reports")
+        {
             JobEvent::Progress(_) => {
                 if !progressed {
                     progressed = true;

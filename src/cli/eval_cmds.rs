@@ -58,16 +58,26 @@ impl McOpts {
 }
 
 fn load_result(path: &Path) -> Result<OptimizeResult> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    serde_json::from_str(&text).with_context(|| format!("{}: not a result written by `optimize`", path.display()))
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    serde_json::from_str(&text)
+        .with_context(|| format!("{}: not a result written by `optimize`", path.display()))
 }
 
 fn optimize_quietly(problem: &Problem, search: &SearchOpts, what: &str) -> Result<OptimizeResult> {
     let pb = progress_bar(3, what);
-    let r = optimize(problem, &search.params(), &AtomicBool::new(false), &mut |p| {
-        pb.set_position(p.stage_index as u64);
-        pb.set_message(format!("{} gen {} best {:.4}", p.stage, p.generation, p.best_objective));
-    })?;
+    let r = optimize(
+        problem,
+        &search.params(),
+        &AtomicBool::new(false),
+        &mut |p| {
+            pb.set_position(p.stage_index as u64);
+            pb.set_message(format!(
+                "{} gen {} best {:.4}",
+                p.stage, p.generation, p.best_objective
+            ));
+        },
+    )?;
     pb.finish_and_clear();
     Ok(r)
 }
@@ -114,13 +124,27 @@ fn parse_dofs(problem: &Problem, text: &str) -> Result<Vec<f64>> {
             bail!(
                 "--dofs: unknown DoF '{}'; this scene has: {}",
                 name.trim(),
-                problem.dofs.iter().map(|d| d.name.as_str()).collect::<Vec<_>>().join(", ")
+                problem
+                    .dofs
+                    .iter()
+                    .map(|d| d.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
             );
         };
-        let v: f64 = v.trim().parse().map_err(|_| anyhow::anyhow!("--dofs: '{v}' is not a number"))?;
+        let v: f64 = v
+            .trim()
+            .parse()
+            .map_err(|_| anyhow::anyhow!("--dofs: '{v}' is not a number"))?;
         let d = &problem.dofs[i];
         if !(v.is_finite() && v >= d.min && v <= d.max) {
-            bail!("--dofs: {} = {v} is outside {}…{} {}", d.name, d.min, d.max, d.unit);
+            bail!(
+                "--dofs: {} = {v} is outside {}…{} {}",
+                d.name,
+                d.min,
+                d.max,
+                d.unit
+            );
         }
         values[i] = v;
     }
@@ -130,9 +154,15 @@ fn parse_dofs(problem: &Problem, text: &str) -> Result<Vec<f64>> {
 pub fn heatmap_cmd(a: &HeatmapArgs) -> Result<()> {
     let problem = load_problem(&a.scene, &a.task, &a.scoring)?;
     let result = a.result.as_deref().map(load_result).transpose()?;
-    let first = result.as_ref().and_then(|r| r.configs.first()).map(|c| c.to_config(&problem));
+    let first = result
+        .as_ref()
+        .and_then(|r| r.configs.first())
+        .map(|c| c.to_config(&problem));
     let b = problem.config_bounds();
-    let torso = a.torso.or(first.as_ref().map(|c| c.torso)).unwrap_or(0.5 * (b.lower[3] + b.upper[3]));
+    let torso = a
+        .torso
+        .or(first.as_ref().map(|c| c.torso))
+        .unwrap_or(0.5 * (b.lower[3] + b.upper[3]));
     let dofs = match (&a.dofs, &first) {
         (Some(t), _) => parse_dofs(&problem, t)?,
         (None, Some(c)) => c.dofs.clone(),
@@ -154,9 +184,21 @@ pub fn heatmap_cmd(a: &HeatmapArgs) -> Result<()> {
     .map_err(|e| anyhow::anyhow!("heatmap: {e}"))?;
     pb.finish_and_clear();
     if let Some(png) = &a.out_png {
-        let world = problem.scene.instantiate(&crate::world::EnvState { dofs, ..problem.scene.default_state() })?;
-        let markers = result.as_ref().map(|r| report::config_markers(&r.configs)).unwrap_or_default();
-        report::heatmap_png(png, &h, &report::floor_outlines(&world), &markers, (1600, 700))?;
+        let world = problem.scene.instantiate(&crate::world::EnvState {
+            dofs,
+            ..problem.scene.default_state()
+        })?;
+        let markers = result
+            .as_ref()
+            .map(|r| report::config_markers(&r.configs))
+            .unwrap_or_default();
+        report::heatmap_png(
+            png,
+            &h,
+            &report::floor_outlines(&world),
+            &markers,
+            (1600, 700),
+        )?;
         eprintln!("wrote {}", png.display());
     }
     if let Some(out) = &a.out_json {
@@ -209,7 +251,11 @@ pub fn robustness_cmd(a: &RobustnessArgs) -> Result<()> {
     let title = format!("{} · {}", problem.scene.name, problem.task.name);
     let width = 560 * (m.per_config.len() + usize::from(m.per_config.len() > 1)) as u32;
     report::robustness_png(&a.out_png, &title, &m, (width, 560))?;
-    eprintln!("wrote {} (success area {:.0} % of the grid)", a.out_png.display(), 100.0 * m.success_area);
+    eprintln!(
+        "wrote {} (success area {:.0} % of the grid)",
+        a.out_png.display(),
+        100.0 * m.success_area
+    );
     if let Some(out) = &a.out_json {
         crate::util::write_atomic(out, serde_json::to_string(&m)?.as_bytes())?;
     }
@@ -225,7 +271,12 @@ pub struct EvaluateArgs {
     #[arg(long, default_value = "all")]
     pub tasks: String,
     /// Methods to compare.
-    #[arg(long, value_enum, value_delimiter = ',', default_value = "toc,ik,capmap,capmap-collision")]
+    #[arg(
+        long,
+        value_enum,
+        value_delimiter = ',',
+        default_value = "toc,ik,capmap,capmap-collision"
+    )]
     pub methods: Vec<Method>,
     #[command(flatten)]
     pub search: SearchOpts,
@@ -252,9 +303,15 @@ pub struct EvaluateArgs {
 
 fn task_list(spec: &str) -> Vec<String> {
     if spec == "all" {
-        crate::task::builtin_names().iter().map(|s| s.to_string()).collect()
+        crate::task::builtin_names()
+            .iter()
+            .map(|s| s.to_string())
+            .collect()
     } else {
-        spec.split(',').map(|s| s.trim().to_string()).filter(|s| !s.is_empty()).collect()
+        spec.split(',')
+            .map(|s| s.trim().to_string())
+            .filter(|s| !s.is_empty())
+            .collect()
     }
 }
 
@@ -294,7 +351,10 @@ pub fn evaluate_cmd(a: &EvaluateArgs) -> Result<()> {
                 };
                 pb.set_message("building the capability map (cached for next time)");
                 let dir = a.cache_dir.clone().unwrap_or_else(default_cache_dir);
-                capmap = Some(CapMap::load_or_build(&problem.engine, spec, &dir, &|_, _| {}).map_err(anyhow::Error::msg)?);
+                capmap = Some(
+                    CapMap::load_or_build(&problem.engine, spec, &dir, &|_, _| {})
+                        .map_err(anyhow::Error::msg)?,
+                );
             }
             let mc = a.mc.params(&problem);
             let label = format!("{} · {}", problem.scene.name, task);
@@ -305,30 +365,39 @@ pub fn evaluate_cmd(a: &EvaluateArgs) -> Result<()> {
                 &a.search.params(),
                 &mc,
                 &cancel,
-                &mut |m, p| pb.set_message(format!("{label} · {m}: {} gen {}", p.stage, p.generation)),
+                &mut |m, p| {
+                    pb.set_message(format!("{label} · {m}: {} gen {}", p.stage, p.generation))
+                },
             )?;
             let stem = format!("{}__{}", slug(&problem.scene.name), slug(task));
             if let Some(toc) = new_rows.iter().find(|r| r.method == Method::Toc) {
                 let configs = result_configs(&problem, &toc.result);
-                if a.heatmap_resolution > 0.0 {
-                    if let Some(first) = configs.first() {
-                        let spec = HeatmapSpec {
-                            resolution: a.heatmap_resolution,
-                            yaw_step_deg: 45.0,
-                            torso: first.torso,
-                            dofs: first.dofs.clone(),
-                            x: None,
-                            y: None,
-                        };
-                        let h = base_heatmap(&problem, &spec, &cancel, &|_, _| {}).map_err(anyhow::Error::msg)?;
-                        let world = problem.scene.instantiate(&crate::world::EnvState {
-                            dofs: first.dofs.clone(),
-                            ..problem.scene.default_state()
-                        })?;
-                        let file = format!("heatmap__{stem}.png");
-                        report::heatmap_png(&a.out.join(&file), &h, &report::floor_outlines(&world), &report::config_markers(&toc.result.configs), (1600, 700))?;
-                        figures.heatmaps.push((label.clone(), file));
-                    }
+                if a.heatmap_resolution > 0.0
+                    && let Some(first) = configs.first()
+                {
+                    let spec = HeatmapSpec {
+                        resolution: a.heatmap_resolution,
+                        yaw_step_deg: 45.0,
+                        torso: first.torso,
+                        dofs: first.dofs.clone(),
+                        x: None,
+                        y: None,
+                    };
+                    let h = base_heatmap(&problem, &spec, &cancel, &|_, _| {})
+                        .map_err(anyhow::Error::msg)?;
+                    let world = problem.scene.instantiate(&crate::world::EnvState {
+                        dofs: first.dofs.clone(),
+                        ..problem.scene.default_state()
+                    })?;
+                    let file = format!("heatmap__{stem}.png");
+                    report::heatmap_png(
+                        &a.out.join(&file),
+                        &h,
+                        &report::floor_outlines(&world),
+                        &report::config_markers(&toc.result.configs),
+                        (1600, 700),
+                    )?;
+                    figures.heatmaps.push((label.clone(), file));
                 }
                 if configs.len() > 1 {
                     let m = robustness_map(&problem, &configs, 0.1, 0.15, 0.01, 0.0)?;
@@ -336,29 +405,46 @@ pub fn evaluate_cmd(a: &EvaluateArgs) -> Result<()> {
                     report::robustness_png(&a.out.join(&file), &label, &m, (560 * 3, 560))?;
                     figures.robustness.push((label.clone(), file));
                 }
-                if !fig9_done && (task == "wiping-mouth" || tasks.len() == 1) {
-                    if let Some(first) = configs.first() {
-                        let mc_small = McParams { trials: mc.trials.min(100), ..mc };
-                        let sa = experiment::score_vs_accuracy(&problem, first, a.score_samples, a.score_samples * 40, &mc_small, a.search.seed)?;
-                        let file = format!("score_vs_accuracy__{stem}.png");
-                        plots::scatter_png(
-                            &a.out.join(&file),
-                            &plots::Scatter {
-                                title: format!(
-                                    "{label}: TOC score vs accuracy (Spearman ρ = {})",
-                                    sa.rho_mean.map_or("n/a".into(), |r| format!("{r:.2}"))
-                                ),
-                                x_label: "TOC score".into(),
-                                y_label: "mean accuracy over trials".into(),
-                                points: sa.points.iter().map(|p| (p.0, p.1)).collect(),
-                                y_err: Some(sa.points.iter().map(|p| p.2).collect()),
-                            },
-                            (900, 600),
-                        )?;
-                        crate::util::write_atomic(&a.out.join(format!("score_vs_accuracy__{stem}.json")), serde_json::to_string_pretty(&sa)?.as_bytes())?;
-                        figures.score_vs_accuracy = Some((format!("{label} ({} configurations)", sa.points.len()), file));
-                        fig9_done = true;
-                    }
+                if !fig9_done
+                    && (task == "wiping-mouth" || tasks.len() == 1)
+                    && let Some(first) = configs.first()
+                {
+                    let mc_small = McParams {
+                        trials: mc.trials.min(100),
+                        ..mc
+                    };
+                    let sa = experiment::score_vs_accuracy(
+                        &problem,
+                        first,
+                        a.score_samples,
+                        a.score_samples * 40,
+                        &mc_small,
+                        a.search.seed,
+                    )?;
+                    let file = format!("score_vs_accuracy__{stem}.png");
+                    plots::scatter_png(
+                        &a.out.join(&file),
+                        &plots::Scatter {
+                            title: format!(
+                                "{label}: TOC score vs accuracy (Spearman ρ = {})",
+                                sa.rho_mean.map_or("n/a".into(), |r| format!("{r:.2}"))
+                            ),
+                            x_label: "TOC score".into(),
+                            y_label: "mean accuracy over trials".into(),
+                            points: sa.points.iter().map(|p| (p.0, p.1)).collect(),
+                            y_err: Some(sa.points.iter().map(|p| p.2).collect()),
+                        },
+                        (900, 600),
+                    )?;
+                    crate::util::write_atomic(
+                        &a.out.join(format!("score_vs_accuracy__{stem}.json")),
+                        serde_json::to_string_pretty(&sa)?.as_bytes(),
+                    )?;
+                    figures.score_vs_accuracy = Some((
+                        format!("{label} ({} configurations)", sa.points.len()),
+                        file,
+                    ));
+                    fig9_done = true;
                 }
             }
             rows.extend(new_rows);
@@ -379,7 +465,10 @@ pub fn evaluate_cmd(a: &EvaluateArgs) -> Result<()> {
     }
     let summary = experiment::summarize(&rows);
     let json = serde_json::json!({ "summary": summary, "rows": rows, "notes": notes });
-    crate::util::write_atomic(&a.out.join("results.json"), serde_json::to_string_pretty(&json)?.as_bytes())?;
+    crate::util::write_atomic(
+        &a.out.join("results.json"),
+        serde_json::to_string_pretty(&json)?.as_bytes(),
+    )?;
     let mut csv = String::from(CSV_HEADER);
     csv.push('\n');
     for r in &rows {
@@ -387,22 +476,37 @@ pub fn evaluate_cmd(a: &EvaluateArgs) -> Result<()> {
         csv.push('\n');
     }
     crate::util::write_atomic(&a.out.join("results.csv"), csv.as_bytes())?;
-    crate::util::write_atomic(&a.out.join("report.md"), report::markdown(&rows, &summary, &figures, &notes).as_bytes())?;
+    crate::util::write_atomic(
+        &a.out.join("report.md"),
+        report::markdown(&rows, &summary, &figures, &notes).as_bytes(),
+    )?;
     for m in &summary {
         eprintln!(
             "{:<18} mean success {:>5.1} % over {} pairs{}",
             m.method.to_string(),
             100.0 * m.mean_success_rate,
             m.pairs,
-            m.p_value.map_or(String::new(), |p| format!(", p vs TOC {p:.2e}"))
+            m.p_value
+                .map_or(String::new(), |p| format!(", p vs TOC {p:.2e}"))
         );
     }
-    eprintln!("wrote {}/report.md, results.json, results.csv", a.out.display());
+    eprintln!(
+        "wrote {}/report.md, results.json, results.csv",
+        a.out.display()
+    );
     Ok(())
 }
 
 fn slug(s: &str) -> String {
-    s.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' { c } else { '_' }).collect()
+    s.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
 }
 
 #[derive(clap::Args, Debug)]
@@ -450,9 +554,17 @@ pub fn compare_cmd(a: &CompareArgs) -> Result<()> {
                 x: None,
                 y: None,
             };
-            let h = base_heatmap(&problem, &spec, &cancel, &|_, _| {}).map_err(anyhow::Error::msg)?;
-            let world = problem.scene.instantiate(&crate::world::EnvState { dofs: first.dofs.clone(), ..problem.scene.default_state() })?;
-            plots_data.push((h, report::floor_outlines(&world), report::config_markers(&r.configs)));
+            let h =
+                base_heatmap(&problem, &spec, &cancel, &|_, _| {}).map_err(anyhow::Error::msg)?;
+            let world = problem.scene.instantiate(&crate::world::EnvState {
+                dofs: first.dofs.clone(),
+                ..problem.scene.default_state()
+            })?;
+            plots_data.push((
+                h,
+                report::floor_outlines(&world),
+                report::config_markers(&r.configs),
+            ));
         }
         entries.push(serde_json::json!({
             "scene": path.display().to_string(),
@@ -467,7 +579,10 @@ pub fn compare_cmd(a: &CompareArgs) -> Result<()> {
             "result": r,
         }));
     }
-    println!("{:<34} {:>8} {:>10} {:>7} {:>7} {:>10}", "layout", "configs", "objective", "P_R", "P_M", "MC success");
+    println!(
+        "{:<34} {:>8} {:>10} {:>7} {:>7} {:>10}",
+        "layout", "configs", "objective", "P_R", "P_M", "MC success"
+    );
     for e in &entries {
         println!(
             "{:<34} {:>8} {:>10.4} {:>7.3} {:>7.3} {:>9.1}%",
@@ -479,28 +594,28 @@ pub fn compare_cmd(a: &CompareArgs) -> Result<()> {
             100.0 * e["mc_success_rate"].as_f64().unwrap_or(f64::NAN)
         );
     }
-    if let Some(png) = &a.out_png {
-        if plots_data.len() == 2 {
-            let vmax = plots_data.iter().map(|p| p.0.vmax).fold(0.0, f64::max);
-            let panels: Vec<plots::HeatmapPlot> = plots_data
-                .iter()
-                .map(|(h, outlines, markers)| plots::HeatmapPlot {
-                    title: format!("{} · {}: TOC score", h.scene, h.task),
-                    x_range: h.x,
-                    y_range: h.y,
-                    nx: h.nx,
-                    ny: h.ny,
-                    values: &h.values,
-                    vmin: 0.0,
-                    vmax,
-                    colorbar_label: "TOC score".into(),
-                    outlines: outlines.clone(),
-                    markers: markers.clone(),
-                })
-                .collect();
-            plots::grid_panels_png(png, &panels, (1600, 700))?;
-            eprintln!("wrote {}", png.display());
-        }
+    if let Some(png) = &a.out_png
+        && plots_data.len() == 2
+    {
+        let vmax = plots_data.iter().map(|p| p.0.vmax).fold(0.0, f64::max);
+        let panels: Vec<plots::HeatmapPlot> = plots_data
+            .iter()
+            .map(|(h, outlines, markers)| plots::HeatmapPlot {
+                title: format!("{} · {}: TOC score", h.scene, h.task),
+                x_range: h.x,
+                y_range: h.y,
+                nx: h.nx,
+                ny: h.ny,
+                values: &h.values,
+                vmin: 0.0,
+                vmax,
+                colorbar_label: "TOC score".into(),
+                outlines: outlines.clone(),
+                markers: markers.clone(),
+            })
+            .collect();
+        plots::grid_panels_png(png, &panels, (1600, 700))?;
+        eprintln!("wrote {}", png.display());
     }
     if let Some(out) = &a.out_json {
         crate::util::write_atomic(out, serde_json::to_string_pretty(&entries)?.as_bytes())?;

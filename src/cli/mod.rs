@@ -5,11 +5,11 @@
 
 use clap::{Parser, Subcommand};
 
-pub mod robot_cmds;
-pub mod world_cmds;
-pub mod toc_cmds;
 pub mod eval_cmds;
 pub mod render_cmds;
+pub mod robot_cmds;
+pub mod toc_cmds;
+pub mod world_cmds;
 
 #[derive(Parser, Debug)]
 #[command(

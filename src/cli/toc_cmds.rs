@@ -71,8 +71,12 @@ pub fn parse_pair(s: &str) -> Result<DVec2, String> {
     if parts.len() != 2 {
         return Err(format!("expected two numbers 'dx,dy', got '{s}'"));
     }
-    let a: f64 = parts[0].parse().map_err(|_| format!("'{}' is not a number", parts[0]))?;
-    let b: f64 = parts[1].parse().map_err(|_| format!("'{}' is not a number", parts[1]))?;
+    let a: f64 = parts[0]
+        .parse()
+        .map_err(|_| format!("'{}' is not a number", parts[0]))?;
+    let b: f64 = parts[1]
+        .parse()
+        .map_err(|_| format!("'{}' is not a number", parts[1]))?;
     if !a.is_finite() || !b.is_finite() {
         return Err(format!("'{s}' must be finite"));
     }
@@ -83,8 +87,15 @@ pub fn parse_pair(s: &str) -> Result<DVec2, String> {
 pub fn parse_list(s: &str) -> Result<Vec<f64>, String> {
     s.split(',')
         .map(|p| {
-            let v: f64 = p.trim().parse().map_err(|_| format!("'{p}' is not a number"))?;
-            if v.is_finite() { Ok(v) } else { Err(format!("'{p}' must be finite")) }
+            let v: f64 = p
+                .trim()
+                .parse()
+                .map_err(|_| format!("'{p}' is not a number"))?;
+            if v.is_finite() {
+                Ok(v)
+            } else {
+                Err(format!("'{p}' must be finite"))
+            }
         })
         .collect()
 }
@@ -202,12 +213,20 @@ pub fn train_cmd(a: &TrainArgs) -> Result<()> {
         .collect();
     let pb = progress_bar(offsets.len() as u64, "train");
     let cancel = AtomicBool::new(false);
-    let model = offline::train(&problem, &offsets, &a.search.params(), &cancel, &|done, _| {
-        pb.set_position(done as u64)
-    })?;
+    let model = offline::train(
+        &problem,
+        &offsets,
+        &a.search.params(),
+        &cancel,
+        &|done, _| pb.set_position(done as u64),
+    )?;
     pb.finish_and_clear();
     model.save(&a.out)?;
-    eprintln!("wrote {} ({} samples)", a.out.display(), model.entries.len());
+    eprintln!(
+        "wrote {} ({} samples)",
+        a.out.display(),
+        model.entries.len()
+    );
     Ok(())
 }
 
@@ -275,7 +294,11 @@ pub fn tasks_cmd(a: &TasksArgs) -> Result<()> {
 #[derive(clap::Args, Debug, Clone)]
 pub struct BenchTocArgs {
     /// Scene files to time `optimize` on.
-    #[arg(long, value_delimiter = ',', default_value = "scenes/bed_wall.ron,scenes/wheelchair.ron")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "scenes/bed_wall.ron,scenes/wheelchair.ron"
+    )]
     pub scenes: Vec<PathBuf>,
     /// Tasks ("all" for the nine shipped ones).
     #[arg(long, default_value = "all")]
@@ -284,7 +307,10 @@ pub struct BenchTocArgs {
 
 pub fn bench_toc(a: &BenchTocArgs) -> Result<()> {
     let names: Vec<String> = if a.tasks == "all" {
-        crate::task::builtin_names().iter().map(|s| s.to_string()).collect()
+        crate::task::builtin_names()
+            .iter()
+            .map(|s| s.to_string())
+            .collect()
     } else {
         a.tasks.split(',').map(|s| s.trim().to_string()).collect()
     };
@@ -298,13 +324,26 @@ pub fn bench_toc(a: &BenchTocArgs) -> Result<()> {
         let n = 400;
         let t = Instant::now();
         use rayon::prelude::*;
-        let s: f64 = (0..n).into_par_iter().map(|i| problem.objective(&jitter(&v, i))).sum();
+        let s: f64 = (0..n)
+            .into_par_iter()
+            .map(|i| problem.objective(&jitter(&v, i)))
+            .sum();
         let rate = n as f64 / t.elapsed().as_secs_f64();
-        println!("{}: {:.0} objective evaluations/s ({} threads; checksum {s:.3})", scene.display(), rate, threads);
+        println!(
+            "{}: {:.0} objective evaluations/s ({} threads; checksum {s:.3})",
+            scene.display(),
+            rate,
+            threads
+        );
         for name in &names {
             let p = load_problem(scene, name, &default_scoring())?;
             let t = Instant::now();
-            let r = optimize(&p, &SearchParams::default(), &AtomicBool::new(false), &mut |_| {})?;
+            let r = optimize(
+                &p,
+                &SearchParams::default(),
+                &AtomicBool::new(false),
+                &mut |_| {},
+            )?;
             println!(
                 "  optimize {:<24} {:>6.2} s  {:>7} evals  {} config(s)  P_R {:.3}  P_M {:.3}  objective {:.4}",
                 name,

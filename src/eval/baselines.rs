@@ -12,7 +12,19 @@ use super::capmap::CapMap;
 use crate::toc::search::{OptimizeResult, Progress, SearchParams, optimize, optimize_with};
 use crate::toc::{Config, Problem, TocError};
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Hash,
+    PartialOrd,
+    Ord,
+    Serialize,
+    Deserialize,
+    clap::ValueEnum,
+)]
 #[serde(rename_all = "kebab-case")]
 pub enum Method {
     Toc,
@@ -22,7 +34,12 @@ pub enum Method {
 }
 
 impl Method {
-    pub const ALL: [Method; 4] = [Method::Toc, Method::Ik, Method::Capmap, Method::CapmapCollision];
+    pub const ALL: [Method; 4] = [
+        Method::Toc,
+        Method::Ik,
+        Method::Capmap,
+        Method::CapmapCollision,
+    ];
 
     pub fn name(&self) -> &'static str {
         match self {
@@ -115,7 +132,8 @@ pub fn run_method(
             progress,
         ),
         Method::Capmap | Method::CapmapCollision => {
-            let map = capmap.ok_or_else(|| TocError::Invalid(format!("{method} needs a capability map")))?;
+            let map = capmap
+                .ok_or_else(|| TocError::Invalid(format!("{method} needs a capability map")))?;
             let collision = method == Method::CapmapCollision;
             optimize_with(
                 problem,

@@ -71,7 +71,11 @@ pub fn orientations(directions: usize, rolls: usize) -> Vec<DQuat> {
 
 impl CapMap {
     /// Builds the map in parallel over the grid's z-slices.
-    pub fn build(engine: &Engine, spec: CapMapSpec, progress: &(dyn Fn(usize, usize) + Sync)) -> CapMap {
+    pub fn build(
+        engine: &Engine,
+        spec: CapMapSpec,
+        progress: &(dyn Fn(usize, usize) + Sync),
+    ) -> CapMap {
         // The box around the shoulder that the arm can reach (≈1 m from the pan axis).
         let lo = DVec3::new(-1.0, -0.85, -1.05);
         let hi = DVec3::new(1.1, 1.25, 1.0);
@@ -99,7 +103,10 @@ impl CapMap {
                         out.push(hit as f32 / rots.len() as f32);
                     }
                 }
-                progress(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1, dims[2]);
+                progress(
+                    done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1,
+                    dims[2],
+                );
                 out
             })
             .collect();
@@ -115,10 +122,12 @@ impl CapMap {
     pub fn score_at(&self, p: DVec3) -> f64 {
         let rel = (p - self.origin) / self.spec.resolution;
         let idx = [rel.x, rel.y, rel.z].map(|v| v.round());
-        for a in 0..3 {
-            if idx[a] < 0.0 || idx[a] >= self.dims[a] as f64 {
-                return 0.0;
-            }
+        if idx
+            .iter()
+            .zip(self.dims)
+            .any(|(v, d)| *v < 0.0 || *v >= d as f64)
+        {
+            return 0.0;
         }
         let [i, j, k] = idx.map(|v| v as usize);
         self.scores[(k * self.dims[1] + j) * self.dims[0] + i] as f64
@@ -139,10 +148,22 @@ impl CapMap {
         let mut b = Vec::with_capacity(64 + 4 * self.scores.len());
         b.extend_from_slice(MAGIC);
         b.extend_from_slice(&CAPMAP_VERSION.to_le_bytes());
-        for v in [self.spec.resolution, self.spec.ik_step, self.origin.x, self.origin.y, self.origin.z] {
+        for v in [
+            self.spec.resolution,
+            self.spec.ik_step,
+            self.origin.x,
+            self.origin.y,
+            self.origin.z,
+        ] {
             b.extend_from_slice(&v.to_le_bytes());
         }
-        for v in [self.spec.directions, self.spec.rolls, self.dims[0], self.dims[1], self.dims[2]] {
+        for v in [
+            self.spec.directions,
+            self.spec.rolls,
+            self.dims[0],
+            self.dims[1],
+            self.dims[2],
+        ] {
             b.extend_from_slice(&(v as u64).to_le_bytes());
         }
         for s in &self.scores {
@@ -154,33 +175,48 @@ impl CapMap {
     pub fn from_bytes(bytes: &[u8], source: &str) -> Result<CapMap, String> {
         let mut r = bytes;
         let mut magic = [0u8; 8];
-        r.read_exact(&mut magic).map_err(|_| format!("{source}: too short"))?;
+        r.read_exact(&mut magic)
+            .map_err(|_| format!("{source}: too short"))?;
         if &magic != MAGIC {
             return Err(format!("{source}: not a capability map file"));
         }
         let mut u4 = [0u8; 4];
-        r.read_exact(&mut u4).map_err(|_| format!("{source}: too short"))?;
+        r.read_exact(&mut u4)
+            .map_err(|_| format!("{source}: too short"))?;
         let version = u32::from_le_bytes(u4);
         if version != CAPMAP_VERSION {
-            return Err(format!("{source}: capability map version {version}, expected {CAPMAP_VERSION}"));
+            return Err(format!(
+                "{source}: capability map version {version}, expected {CAPMAP_VERSION}"
+            ));
         }
         let mut f = [0f64; 5];
         let mut u = [0u64; 5];
         let mut b8 = [0u8; 8];
         for v in f.iter_mut() {
-            r.read_exact(&mut b8).map_err(|_| format!("{source}: truncated header"))?;
+            r.read_exact(&mut b8)
+                .map_err(|_| format!("{source}: truncated header"))?;
             *v = f64::from_le_bytes(b8);
         }
         for v in u.iter_mut() {
-            r.read_exact(&mut b8).map_err(|_| format!("{source}: truncated header"))?;
+            r.read_exact(&mut b8)
+                .map_err(|_| format!("{source}: truncated header"))?;
             *v = u64::from_le_bytes(b8);
         }
         let dims = [u[2] as usize, u[3] as usize, u[4] as usize];
-        let n = dims.iter().try_fold(1usize, |a, d| a.checked_mul(*d)).ok_or_else(|| format!("{source}: bad dimensions"))?;
+        let n = dims
+            .iter()
+            .try_fold(1usize, |a, d| a.checked_mul(*d))
+            .ok_or_else(|| format!("{source}: bad dimensions"))?;
         if r.len() != 4 * n {
-            return Err(format!("{source}: expected {n} scores, found {} bytes", r.len()));
+            return Err(format!(
+                "{source}: expected {n} scores, found {} bytes",
+                r.len()
+            ));
         }
-        let scores = r.chunks_exact(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect();
+        let scores = r
+            .chunks_exact(4)
+            .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+            .collect();
         Ok(CapMap {
             spec: CapMapSpec {
                 resolution: f[0],
@@ -201,18 +237,21 @@ impl CapMap {
         cache_dir: &Path,
         progress: &(dyn Fn(usize, usize) + Sync),
     ) -> Result<CapMap, String> {
-        let key = format!("{:08x}", crate::toc::offline::fnv1a64(engine.robot.name.as_bytes()) as u32);
+        let key = format!(
+            "{:08x}",
+            crate::toc::offline::fnv1a64(engine.robot.name.as_bytes()) as u32
+        );
         let path = CapMap::cache_file(cache_dir, &spec, &key);
-        if let Ok(bytes) = std::fs::read(&path) {
-            if let Ok(map) = CapMap::from_bytes(&bytes, &path.display().to_string()) {
-                if map.spec == spec {
-                    return Ok(map);
-                }
-            }
+        if let Ok(bytes) = std::fs::read(&path)
+            && let Ok(map) = CapMap::from_bytes(&bytes, &path.display().to_string())
+            && map.spec == spec
+        {
+            return Ok(map);
         }
         let map = CapMap::build(engine, spec, progress);
         std::fs::create_dir_all(cache_dir).map_err(|e| format!("{}: {e}", cache_dir.display()))?;
-        crate::util::write_atomic(&path, &map.to_bytes()).map_err(|e| format!("{}: {e}", path.display()))?;
+        crate::util::write_atomic(&path, &map.to_bytes())
+            .map_err(|e| format!("{}: {e}", path.display()))?;
         Ok(map)
     }
 }

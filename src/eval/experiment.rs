@@ -57,7 +57,8 @@ impl EvalRow {
     }
 }
 
-pub const CSV_HEADER: &str = "scene,task,method,configs,objective,success_rate,success_std,trials,p_value";
+pub const CSV_HEADER: &str =
+    "scene,task,method,configs,objective,success_rate,success_std,trials,p_value";
 
 fn csv_field(s: &str) -> String {
     if s.contains([',', '"', '\n']) {
@@ -114,7 +115,7 @@ pub fn evaluate_pair(
         .iter()
         .find(|r| r.method == Method::Toc)
         .and_then(|r| r.mc.as_ref())
-        .map(|m| successes_01(m));
+        .map(successes_01);
     if let Some(toc) = toc {
         for row in rows.iter_mut().filter(|r| r.method != Method::Toc) {
             if let Some(mc) = &row.mc {
@@ -126,7 +127,10 @@ pub fn evaluate_pair(
 }
 
 fn successes_01(m: &McResult) -> Vec<f64> {
-    m.successes.iter().map(|&s| if s { 1.0 } else { 0.0 }).collect()
+    m.successes
+        .iter()
+        .map(|&s| if s { 1.0 } else { 0.0 })
+        .collect()
 }
 
 /// Overall mean success rate of each method, and the p-value of all its trials against all of

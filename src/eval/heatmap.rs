@@ -62,7 +62,14 @@ impl Heatmap {
 }
 
 /// One cell's best scores over the yaw samples: (reach fraction, TOC score, best yaw, blocked).
-pub fn score_cell(problem: &Problem, x: f64, y: f64, yaws: &[f64], torso: f64, dofs: &[f64]) -> (f64, f64, f64, bool) {
+pub fn score_cell(
+    problem: &Problem,
+    x: f64,
+    y: f64,
+    yaws: &[f64],
+    torso: f64,
+    dofs: &[f64],
+) -> (f64, f64, f64, bool) {
     let mut best = (0.0, 0.0, yaws.first().copied().unwrap_or(0.0), true);
     let n = problem.goal_count() as f64;
     for &yaw in yaws {
@@ -99,13 +106,21 @@ pub fn base_heatmap(
         return Err(format!("resolution = {} must be > 0", spec.resolution));
     }
     if !(spec.yaw_step_deg.is_finite() && spec.yaw_step_deg > 0.0 && spec.yaw_step_deg <= 360.0) {
-        return Err(format!("yaw step = {}° must be in (0, 360]", spec.yaw_step_deg));
+        return Err(format!(
+            "yaw step = {}° must be in (0, 360]",
+            spec.yaw_step_deg
+        ));
     }
     if spec.dofs.len() != problem.dofs.len() {
         return Err(format!(
             "expected {} DoF values ({}), got {}",
             problem.dofs.len(),
-            problem.dofs.iter().map(|d| d.name.as_str()).collect::<Vec<_>>().join(", "),
+            problem
+                .dofs
+                .iter()
+                .map(|d| d.name.as_str())
+                .collect::<Vec<_>>()
+                .join(", "),
             spec.dofs.len()
         ));
     }
@@ -118,7 +133,9 @@ pub fn base_heatmap(
     let nx = ((x[1] - x[0]) / spec.resolution).round().max(1.0) as usize;
     let ny = ((y[1] - y[0]) / spec.resolution).round().max(1.0) as usize;
     if nx * ny > 4_000_000 {
-        return Err(format!("{nx}×{ny} cells is too many; use a coarser resolution"));
+        return Err(format!(
+            "{nx}×{ny} cells is too many; use a coarser resolution"
+        ));
     }
     let yaws_deg: Vec<f64> = (0..)
         .map(|k| k as f64 * spec.yaw_step_deg)
@@ -149,7 +166,10 @@ pub fn base_heatmap(
     }
     let cells: Vec<_> = rows.into_iter().flatten().collect();
     let values: Vec<f64> = cells.iter().map(|c| c.1).collect();
-    let vmax = values.iter().cloned().fold(1.0 + problem.params.formulas.beta(1), f64::max);
+    let vmax = values
+        .iter()
+        .cloned()
+        .fold(1.0 + problem.params.formulas.beta(1), f64::max);
     Ok(Heatmap {
         scene: problem.scene.name.clone(),
         task: problem.task.name.clone(),

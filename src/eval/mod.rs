@@ -3,9 +3,9 @@
 
 pub mod baselines;
 pub mod capmap;
+pub mod experiment;
 pub mod heatmap;
 pub mod monte_carlo;
-pub mod experiment;
 pub mod plots;
 pub mod report;
 pub mod stats;

@@ -69,7 +69,9 @@ impl McParams {
         ];
         for (name, v) in sig {
             if !(v.is_finite() && v >= 0.0) {
-                return Err(TocError::Invalid(format!("{name} = {v} must be a finite number >= 0")));
+                return Err(TocError::Invalid(format!(
+                    "{name} = {v} must be a finite number >= 0"
+                )));
             }
         }
         if self.trials == 0 {
@@ -100,7 +102,11 @@ fn normal(sigma: f64) -> Normal<f64> {
 
 /// Runs the trials. Trial `t` draws from its own stream seeded by (seed, t), so every method
 /// evaluated with the same seed meets the same errors (common random numbers).
-pub fn monte_carlo(problem: &Problem, configs: &[Config], p: &McParams) -> Result<McResult, TocError> {
+pub fn monte_carlo(
+    problem: &Problem,
+    configs: &[Config],
+    p: &McParams,
+) -> Result<McResult, TocError> {
     p.validate()?;
     if configs.is_empty() {
         return Err(TocError::Invalid("no configurations to evaluate".into()));
@@ -120,7 +126,8 @@ pub fn monte_carlo(problem: &Problem, configs: &[Config], p: &McParams) -> Resul
                 e[1] = normal(p.base_sigma_xy).sample(&mut rng);
                 e[2] = normal(p.base_sigma_yaw_deg.to_radians()).sample(&mut rng);
             }
-            let world = problem.variant(problem.person_offset + DVec2::new(dx, dy), p.margin, dyaw)?;
+            let world =
+                problem.variant(problem.person_offset + DVec2::new(dx, dy), p.margin, dyaw)?;
             let mut reached = vec![false; problem.goal_count()];
             for (ci, c) in configs.iter().enumerate() {
                 let e = base_err[ci % 4];
@@ -142,7 +149,10 @@ pub fn monte_carlo(problem: &Problem, configs: &[Config], p: &McParams) -> Resul
     let outcomes = outcomes?;
     let successes: Vec<bool> = outcomes.iter().map(|o| o.0).collect();
     let accuracy: Vec<f64> = outcomes.iter().map(|o| o.1).collect();
-    let s01: Vec<f64> = successes.iter().map(|&s| if s { 1.0 } else { 0.0 }).collect();
+    let s01: Vec<f64> = successes
+        .iter()
+        .map(|&s| if s { 1.0 } else { 0.0 })
+        .collect();
     Ok(McResult {
         success_rate: mean(&s01),
         success_std: std_dev(&s01),
@@ -154,7 +164,11 @@ pub fn monte_carlo(problem: &Problem, configs: &[Config], p: &McParams) -> Resul
 }
 
 fn mean(v: &[f64]) -> f64 {
-    if v.is_empty() { 0.0 } else { v.iter().sum::<f64>() / v.len() as f64 }
+    if v.is_empty() {
+        0.0
+    } else {
+        v.iter().sum::<f64>() / v.len() as f64
+    }
 }
 
 /// Population standard deviation (the spread of the trials themselves).
@@ -191,7 +205,9 @@ pub fn robustness_map(
     margin: f64,
 ) -> Result<RobustnessMap, TocError> {
     if !(step.is_finite() && step > 0.0 && half_x >= 0.0 && half_y >= 0.0) {
-        return Err(TocError::Invalid(format!("bad robustness grid: step {step}, half widths {half_x}, {half_y}")));
+        return Err(TocError::Invalid(format!(
+            "bad robustness grid: step {step}, half widths {half_x}, {half_y}"
+        )));
     }
     let nx = (2.0 * half_x / step).round() as usize + 1;
     let ny = (2.0 * half_y / step).round() as usize + 1;
@@ -221,7 +237,8 @@ pub fn robustness_map(
         .map(|ci| cells.iter().map(|c| c.0[ci]).collect())
         .collect();
     let combined: Vec<f64> = cells.iter().map(|c| c.1).collect();
-    let success_area = combined.iter().filter(|v| **v >= 100.0 - 1e-9).count() as f64 / combined.len() as f64;
+    let success_area =
+        combined.iter().filter(|v| **v >= 100.0 - 1e-9).count() as f64 / combined.len() as f64;
     Ok(RobustnessMap {
         dx: [-half_x, half_x],
         dy: [-half_y, half_y],

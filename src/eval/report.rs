@@ -37,7 +37,14 @@ fn footprint_points(p: &PlacedShape, out: &mut Vec<(f64, f64)>) {
                 push(DVec3::new(r * a.cos(), r * a.sin(), 0.0));
             }
         }
-        Shape::Cylinder { radius: r, half_height: h } | Shape::Capsule { radius: r, half_height: h } => {
+        Shape::Cylinder {
+            radius: r,
+            half_height: h,
+        }
+        | Shape::Capsule {
+            radius: r,
+            half_height: h,
+        } => {
             for z in [-h, h] {
                 for k in 0..12 {
                     let a = k as f64 * std::f64::consts::TAU / 12.0;
@@ -55,7 +62,9 @@ pub fn convex_hull(mut pts: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
     if pts.len() < 3 {
         return pts;
     }
-    let cross = |o: (f64, f64), a: (f64, f64), b: (f64, f64)| (a.0 - o.0) * (b.1 - o.1) - (a.1 - o.1) * (b.0 - o.0);
+    let cross = |o: (f64, f64), a: (f64, f64), b: (f64, f64)| {
+        (a.0 - o.0) * (b.1 - o.1) - (a.1 - o.1) * (b.0 - o.0)
+    };
     let mut lower: Vec<(f64, f64)> = Vec::new();
     for &p in &pts {
         while lower.len() >= 2 && cross(lower[lower.len() - 2], lower[lower.len() - 1], p) <= 0.0 {
@@ -128,7 +137,10 @@ pub fn config_markers(configs: &[ConfigResult]) -> Vec<Marker> {
 fn heatmap_panels(h: &Heatmap) -> [(String, Vec<f64>, f64, f64, String); 2] {
     [
         (
-            format!("{} · {}: goals with a collision-free IK solution", h.scene, h.task),
+            format!(
+                "{} · {}: goals with a collision-free IK solution",
+                h.scene, h.task
+            ),
             h.reach.clone(),
             0.0,
             1.0,
@@ -145,7 +157,13 @@ fn heatmap_panels(h: &Heatmap) -> [(String, Vec<f64>, f64, f64, String); 2] {
 }
 
 /// Writes the two-panel heatmap PNG.
-pub fn heatmap_png(path: &Path, h: &Heatmap, outlines: &[Outline], markers: &[Marker], size: (u32, u32)) -> Result<(), PlotError> {
+pub fn heatmap_png(
+    path: &Path,
+    h: &Heatmap,
+    outlines: &[Outline],
+    markers: &[Marker],
+    size: (u32, u32),
+) -> Result<(), PlotError> {
     let panels = heatmap_panels(h);
     let plots: Vec<HeatmapPlot> = panels
         .iter()
@@ -167,7 +185,12 @@ pub fn heatmap_png(path: &Path, h: &Heatmap, outlines: &[Outline], markers: &[Ma
 }
 
 /// Robustness panels (paper Figs. 10–12): each configuration, then the set combined.
-pub fn robustness_png(path: &Path, title: &str, m: &RobustnessMap, size: (u32, u32)) -> Result<(), PlotError> {
+pub fn robustness_png(
+    path: &Path,
+    title: &str,
+    m: &RobustnessMap,
+    size: (u32, u32),
+) -> Result<(), PlotError> {
     let mut grids: Vec<(String, &[f64])> = m
         .per_config
         .iter()
@@ -203,7 +226,12 @@ pub fn robustness_png(path: &Path, title: &str, m: &RobustnessMap, size: (u32, u
 }
 
 /// Success-rate bar chart of one scene: a group per task, a bar per method.
-pub fn success_chart(path: &Path, scene: &str, rows: &[EvalRow], size: (u32, u32)) -> Result<(), PlotError> {
+pub fn success_chart(
+    path: &Path,
+    scene: &str,
+    rows: &[EvalRow],
+    size: (u32, u32),
+) -> Result<(), PlotError> {
     let mut tasks: Vec<String> = Vec::new();
     let mut methods: Vec<Method> = Vec::new();
     for r in rows.iter().filter(|r| r.scene == scene) {
@@ -215,7 +243,10 @@ pub fn success_chart(path: &Path, scene: &str, rows: &[EvalRow], size: (u32, u32
         }
     }
     methods.sort();
-    let find = |t: &str, m: Method| rows.iter().find(|r| r.scene == scene && r.task == t && r.method == m);
+    let find = |t: &str, m: Method| {
+        rows.iter()
+            .find(|r| r.scene == scene && r.task == t && r.method == m)
+    };
     let chart = BarChart {
         title: format!("{scene}: success rate over Monte-Carlo trials"),
         y_label: "success rate".into(),
@@ -223,11 +254,21 @@ pub fn success_chart(path: &Path, scene: &str, rows: &[EvalRow], size: (u32, u32
         series: methods.iter().map(|m| m.to_string()).collect(),
         values: tasks
             .iter()
-            .map(|t| methods.iter().map(|&m| find(t, m).map_or(0.0, |r| r.success_rate)).collect())
+            .map(|t| {
+                methods
+                    .iter()
+                    .map(|&m| find(t, m).map_or(0.0, |r| r.success_rate))
+                    .collect()
+            })
             .collect(),
         errors: tasks
             .iter()
-            .map(|t| methods.iter().map(|&m| find(t, m).map_or(0.0, |r| r.success_std)).collect())
+            .map(|t| {
+                methods
+                    .iter()
+                    .map(|&m| find(t, m).map_or(0.0, |r| r.success_std))
+                    .collect()
+            })
             .collect(),
         significant: tasks
             .iter()
@@ -253,10 +294,18 @@ pub struct ReportFigures {
 }
 
 /// The Markdown report: summary, the per-task table, and the figures.
-pub fn markdown(rows: &[EvalRow], summary: &[MethodSummary], figures: &ReportFigures, notes: &[String]) -> String {
+pub fn markdown(
+    rows: &[EvalRow],
+    summary: &[MethodSummary],
+    figures: &ReportFigures,
+    notes: &[String],
+) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "# TOC evaluation report\n");
-    let _ = writeln!(s, "## Overall\n\n| method | mean success rate | task/scene pairs | p vs TOC (rank-sum, all trials) |\n|---|---|---|---|");
+    let _ = writeln!(
+        s,
+        "## Overall\n\n| method | mean success rate | task/scene pairs | p vs TOC (rank-sum, all trials) |\n|---|---|---|---|"
+    );
     for m in summary {
         let _ = writeln!(
             s,
@@ -267,7 +316,10 @@ pub fn markdown(rows: &[EvalRow], summary: &[MethodSummary], figures: &ReportFig
             m.p_value.map_or("–".into(), |p| format!("{p:.2e}"))
         );
     }
-    let _ = writeln!(s, "\n## By scene and task\n\n| scene | task | method | configs | objective | P_R | P_M | success | ± std | p vs TOC |\n|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(
+        s,
+        "\n## By scene and task\n\n| scene | task | method | configs | objective | P_R | P_M | success | ± std | p vs TOC |\n|---|---|---|---|---|---|---|---|---|---|"
+    );
     for r in rows {
         let sig = r.p_value.is_some_and(|p| p < 0.01);
         let rate = format!("{:.1} %", 100.0 * r.success_rate);
@@ -286,7 +338,10 @@ pub fn markdown(rows: &[EvalRow], summary: &[MethodSummary], figures: &ReportFig
             r.p_value.map_or("–".into(), |p| format!("{p:.2e}"))
         );
     }
-    let _ = writeln!(s, "\nBold: significantly different from TOC (p < 0.01, Wilcoxon rank-sum over the trials).");
+    let _ = writeln!(
+        s,
+        "\nBold: significantly different from TOC (p < 0.01, Wilcoxon rank-sum over the trials)."
+    );
     let section = |s: &mut String, title: &str, figs: &[(String, String)]| {
         if figs.is_empty() {
             return;
@@ -297,10 +352,22 @@ pub fn markdown(rows: &[EvalRow], summary: &[MethodSummary], figures: &ReportFig
         }
     };
     section(&mut s, "Success rates (paper Figs. 7–8)", &figures.charts);
-    section(&mut s, "Heatmaps over base poses (paper Fig. 3)", &figures.heatmaps);
-    section(&mut s, "Robustness to the person's position (paper Figs. 10–12)", &figures.robustness);
+    section(
+        &mut s,
+        "Heatmaps over base poses (paper Fig. 3)",
+        &figures.heatmaps,
+    );
+    section(
+        &mut s,
+        "Robustness to the person's position (paper Figs. 10–12)",
+        &figures.robustness,
+    );
     if let Some(f) = &figures.score_vs_accuracy {
-        section(&mut s, "TOC score vs accuracy (paper Fig. 9)", std::slice::from_ref(f));
+        section(
+            &mut s,
+            "TOC score vs accuracy (paper Fig. 9)",
+            std::slice::from_ref(f),
+        );
     }
     if !notes.is_empty() {
         let _ = writeln!(s, "\n## Notes\n");
@@ -317,7 +384,14 @@ mod tests {
 
     #[test]
     fn hull_of_a_square_with_inner_points() {
-        let h = convex_hull(vec![(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0), (0.5, 0.5), (0.2, 0.7)]);
+        let h = convex_hull(vec![
+            (0.0, 0.0),
+            (1.0, 0.0),
+            (1.0, 1.0),
+            (0.0, 1.0),
+            (0.5, 0.5),
+            (0.2, 0.7),
+        ]);
         assert_eq!(h.len(), 4);
         let area: f64 = (0..h.len())
             .map(|i| {
@@ -326,6 +400,9 @@ mod tests {
             })
             .sum::<f64>()
             / 2.0;
-        assert!((area - 1.0).abs() < 1e-12, "counter-clockwise unit square, got {area}");
+        assert!(
+            (area - 1.0).abs() < 1e-12,
+            "counter-clockwise unit square, got {area}"
+        );
     }
 }

@@ -16,9 +16,18 @@ use crate::world::BodyFrame;
 const BUILTIN: [(&str, &str); 9] = [
     ("shaving", include_str!("../../assets/tasks/shaving.ron")),
     ("feeding", include_str!("../../assets/tasks/feeding.ron")),
-    ("wiping-mouth", include_str!("../../assets/tasks/wiping-mouth.ron")),
-    ("cleaning-arms", include_str!("../../assets/tasks/cleaning-arms.ron")),
-    ("cleaning-legs", include_str!("../../assets/tasks/cleaning-legs.ron")),
+    (
+        "wiping-mouth",
+        include_str!("../../assets/tasks/wiping-mouth.ron"),
+    ),
+    (
+        "cleaning-arms",
+        include_str!("../../assets/tasks/cleaning-arms.ron"),
+    ),
+    (
+        "cleaning-legs",
+        include_str!("../../assets/tasks/cleaning-legs.ron"),
+    ),
     (
         "scratch-left-upper-arm",
         include_str!("../../assets/tasks/scratch-left-upper-arm.ron"),
@@ -114,14 +123,15 @@ pub fn builtin_names() -> Vec<&'static str> {
 impl Task {
     /// Parses a task file's text; `source_name` names it in errors.
     pub fn from_ron_str(text: &str, source_name: &str) -> Result<Task, TaskError> {
-        let file: TaskFile = ron::Options::default()
-            .from_str(text)
-            .map_err(|e| TaskError::Parse {
-                source_name: source_name.to_string(),
-                line: e.span.start.line,
-                column: e.span.start.col,
-                message: e.code.to_string(),
-            })?;
+        let file: TaskFile =
+            ron::Options::default()
+                .from_str(text)
+                .map_err(|e| TaskError::Parse {
+                    source_name: source_name.to_string(),
+                    line: e.span.start.line,
+                    column: e.span.start.col,
+                    message: e.code.to_string(),
+                })?;
         let invalid = |message: String| TaskError::Invalid {
             source_name: source_name.to_string(),
             message,
@@ -298,6 +308,9 @@ mod tests {
             .to_string();
         assert!(e.contains("at least one goal"), "{e}");
         let e = Task::resolve("shavin").unwrap_err().to_string();
-        assert!(e.contains("unknown task 'shavin'") && e.contains("shaving"), "{e}");
+        assert!(
+            e.contains("unknown task 'shavin'") && e.contains("shaving"),
+            "{e}"
+        );
     }
 }

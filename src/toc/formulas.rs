@@ -82,8 +82,8 @@ fn cholesky_det(a: &[[f64; 6]; 6]) -> Option<f64> {
     for i in 0..6 {
         for j in 0..=i {
             let mut s = a[i][j];
-            for k in 0..j {
-                s -= l[i][k] * l[j][k];
+            for (lik, ljk) in l[i].iter().zip(&l[j]).take(j) {
+                s -= lik * ljk;
             }
             if i == j {
                 if s <= 1e-300 {

@@ -59,7 +59,9 @@ pub enum ModelError {
         column: usize,
         message: String,
     },
-    #[error("{path}: model version {found} is not supported (this program reads version {MODEL_VERSION}); train it again")]
+    #[error(
+        "{path}: model version {found} is not supported (this program reads version {MODEL_VERSION}); train it again"
+    )]
     Version { path: String, found: u32 },
     #[error("{path}: the model has no entries")]
     Empty { path: String },
@@ -91,7 +93,9 @@ pub fn train(
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<TocModel, TocError> {
     if offsets.is_empty() {
-        return Err(TocError::Invalid("training needs at least one offset".into()));
+        return Err(TocError::Invalid(
+            "training needs at least one offset".into(),
+        ));
     }
     let done = std::sync::atomic::AtomicUsize::new(0);
     let entries: Result<Vec<ModelEntry>, TocError> = offsets
@@ -154,12 +158,13 @@ impl TocModel {
             source,
         })?;
         // Check the version before the shape, so an old file gets the helpful message.
-        let value: serde_json::Value = serde_json::from_str(&text).map_err(|e| ModelError::Parse {
-            path: p.clone(),
-            line: e.line(),
-            column: e.column(),
-            message: e.to_string(),
-        })?;
+        let value: serde_json::Value =
+            serde_json::from_str(&text).map_err(|e| ModelError::Parse {
+                path: p.clone(),
+                line: e.line(),
+                column: e.column(),
+                message: e.to_string(),
+            })?;
         let found = value.get("version").and_then(|v| v.as_u64()).unwrap_or(0) as u32;
         if found != MODEL_VERSION {
             return Err(ModelError::Version { path: p, found });
@@ -203,7 +208,11 @@ mod tests {
                 seed: 1,
                 search: SearchParams::default(),
             },
-            entries: vec![entry(0.0, 0.0, 1.0), entry(0.1, 0.0, 2.0), entry(0.0, 0.1, 3.0)],
+            entries: vec![
+                entry(0.0, 0.0, 1.0),
+                entry(0.1, 0.0, 2.0),
+                entry(0.0, 0.1, 3.0),
+            ],
         }
     }
 
@@ -222,12 +231,17 @@ mod tests {
         let m = model();
         m.save(&path).unwrap();
         assert_eq!(TocModel::load(&path).unwrap(), m);
-        let text = std::fs::read_to_string(&path).unwrap().replace("\"version\": 1", "\"version\": 7");
+        let text = std::fs::read_to_string(&path)
+            .unwrap()
+            .replace("\"version\": 1", "\"version\": 7");
         std::fs::write(&path, text).unwrap();
         let e = TocModel::load(&path).unwrap_err().to_string();
         assert!(e.contains("version 7"), "{e}");
         std::fs::write(&path, "{ \"version\": 1, ").unwrap();
-        assert!(matches!(TocModel::load(&path), Err(ModelError::Parse { .. })));
+        assert!(matches!(
+            TocModel::load(&path),
+            Err(ModelError::Parse { .. })
+        ));
     }
 
     #[test]

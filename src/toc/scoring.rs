@@ -221,7 +221,10 @@ impl Problem {
         person_offset: DVec2,
         params: ScoringParams,
     ) -> Result<Problem, TocError> {
-        for (name, v) in [("margin", params.margin), ("head margin", params.head_margin)] {
+        for (name, v) in [
+            ("margin", params.margin),
+            ("head margin", params.head_margin),
+        ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(TocError::Invalid(format!(
                     "{name} = {v} must be a finite number >= 0"
@@ -487,7 +490,8 @@ impl Problem {
             return true;
         }
         let base = Pose::planar(c.x, c.y, 0.0, c.yaw);
-        let check = |w: &PreparedWorld| self.engine.body.body_collides(&w.collision, &base, c.torso);
+        let check =
+            |w: &PreparedWorld| self.engine.body.body_collides(&w.collision, &base, c.torso);
         match &self.fixed_worlds {
             Some(w) => w.first().is_none_or(check),
             None => self
@@ -558,7 +562,10 @@ impl Problem {
             let objective = f.alpha * pr + f.beta(size) * pm;
             let better = match &best {
                 None => true,
-                Some(b) => objective > b.objective + 1e-15 || (objective >= b.objective - 1e-15 && size < b.used.len()),
+                Some(b) => {
+                    objective > b.objective + 1e-15
+                        || (objective >= b.objective - 1e-15 && size < b.used.len())
+                }
             };
             if better {
                 best = Some(SetScore {
@@ -588,7 +595,11 @@ impl Problem {
 
     /// Objective of a search vector holding one or more configurations.
     pub fn objective(&self, v: &[f64]) -> f64 {
-        let scores: Vec<ConfigScore> = self.decode(v).iter().map(|c| self.score_config(c)).collect();
+        let scores: Vec<ConfigScore> = self
+            .decode(v)
+            .iter()
+            .map(|c| self.score_config(c))
+            .collect();
         self.score_set(&scores).objective
     }
 }

@@ -259,7 +259,8 @@ pub fn optimize_with(
     let mut by_cardinality = Vec::new();
     // Stages: one single-configuration run per start, then one joint run per larger
     // cardinality from the two sides.
-    let mut stages: Vec<(usize, Vec<Config>)> = inits.iter().map(|c| (1, vec![c.clone()])).collect();
+    let mut stages: Vec<(usize, Vec<Config>)> =
+        inits.iter().map(|c| (1, vec![c.clone()])).collect();
     let singles = stages.len();
     for n in 2..=params.max_configs {
         let set: Vec<Config> = (0..n).map(|i| inits[i % 2].clone()).collect();
@@ -273,8 +274,20 @@ pub fn optimize_with(
         }
         let x0 = problem.encode(&start_set);
         let stds: Vec<f64> = stds1.iter().cycle().take(x0.len()).copied().collect();
-        let lower: Vec<f64> = bounds1.lower.iter().cycle().take(x0.len()).copied().collect();
-        let upper: Vec<f64> = bounds1.upper.iter().cycle().take(x0.len()).copied().collect();
+        let lower: Vec<f64> = bounds1
+            .lower
+            .iter()
+            .cycle()
+            .take(x0.len())
+            .copied()
+            .collect();
+        let upper: Vec<f64> = bounds1
+            .upper
+            .iter()
+            .cycle()
+            .take(x0.len())
+            .copied()
+            .collect();
         let mut cp = CmaesParams::new(x0.len())
             .and_then(|p| p.with_population(params.population))
             .and_then(|p| p.with_bounds(&lower, &upper))
@@ -317,7 +330,10 @@ pub fn optimize_with(
         )
         .map_err(|e| TocError::Invalid(format!("search: {e}")))?;
         let evals = evaluations.load(Ordering::Relaxed) - before;
-        let terms: Vec<String> = vec![format!("{:?} after {} restart(s)", r.termination, r.restarts)];
+        let terms: Vec<String> = vec![format!(
+            "{:?} after {} restart(s)",
+            r.termination, r.restarts
+        )];
         if n == 1 {
             let better = best_single.as_ref().is_none_or(|(f, ..)| -r.f > *f);
             let total = best_single.as_ref().map_or(0, |b| b.2) + evals;
@@ -329,10 +345,10 @@ pub fn optimize_with(
                 b.2 = total;
                 b.3 = all_terms;
             }
-            if si + 1 == singles {
-                if let Some((_, x, e, t)) = best_single.take() {
-                    by_cardinality.push(describe(problem, &x, objective_fn(&x), e, t));
-                }
+            if si + 1 == singles
+                && let Some((_, x, e, t)) = best_single.take()
+            {
+                by_cardinality.push(describe(problem, &x, objective_fn(&x), e, t));
             }
         } else {
             by_cardinality.push(describe(problem, &r.x, -r.f, evals, terms));
