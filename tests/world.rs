@@ -1156,18 +1156,32 @@ fn self_collision_left_arm_against_body_and_parked_arm() {
         .expect("hits the parked arm");
     assert_eq!(hit.0, "l_upper_arm_link");
     assert!(hit.1.starts_with("r_"), "{hit:?}");
-    // Swung far back: the upper arm runs into the torso.
-    let back = [2.2, 1.0, 0.0, -0.5, 0.0, 0.0, 0.0];
-    assert_eq!(
-        rc.arm_hit(&empty, &base, 0.3, &back),
-        Some((
-            "l_upper_arm_link".to_string(),
-            "torso_lift_link".to_string()
-        ))
+    // Elbow folded back over the shoulder: the gripper meets the head.
+    let at_head = [0.0, -0.2, 0.5, -2.2, -0.9, -0.5, -1.1];
+    let hit = rc
+        .arm_hit(&empty, &base, 0.0, &at_head)
+        .expect("hits the head");
+    assert!(
+        hit.0.starts_with("l_gripper") && hit.1.starts_with("head"),
+        "{hit:?}"
     );
+    // Swung back with the elbow folded: the forearm meets the torso.
+    let at_torso = [1.9, 1.2, 3.7, -2.2, -0.9, -1.2, 1.9];
+    let hit = rc
+        .arm_hit(&empty, &base, 0.0, &at_torso)
+        .expect("hits the torso");
+    assert_eq!(hit.1, "torso_lift_link", "{hit:?}");
+    // Reaching down beside the robot at the lowest torso: the forearm meets the base.
+    let at_base = [0.2, 0.9, 2.9, -0.7, 1.5, -0.6, 1.5];
+    let hit = rc
+        .arm_hit(&empty, &base, 0.0, &at_base)
+        .expect("hits the base");
+    assert_eq!(hit.1, "base_link", "{hit:?}");
     // Self-collision does not depend on where the robot stands.
     let elsewhere = Pose::planar(3.0, -2.0, 0.0, 1.0);
-    assert!(rc.arm_collides(&empty, &elsewhere, 0.3, &back));
+    for q in [&down, &at_head, &at_torso, &at_base] {
+        assert!(rc.arm_collides(&empty, &elsewhere, 0.0, q));
+    }
     assert!(rc.self_pair_count() > 50);
     assert!(rc.always_overlapping_pairs().is_empty());
 }

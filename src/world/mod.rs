@@ -21,7 +21,7 @@ pub mod scene;
 pub use collision::{Collider, CollisionWorld};
 pub use furniture::{Category, Obstacle};
 pub use person::{BodyFrame, PersonInstance, Posture};
-pub use robot_collision::{DEFAULT_ALLOWED_PAIRS, DEFAULT_PARKED_RIGHT_ARM, RobotCollision};
+pub use robot_collision::{DEFAULT_PARKED_RIGHT_ARM, RobotCollision};
 pub use scene::{
     BodyModel, Control, DofBounds, DofSpec, EnvState, FloorPose, ObjectKind, PersonSpec,
     RobotPlacement, Room, SCENE_VERSION, Scene, SceneObject, WorldInstance,

@@ -11,8 +11,8 @@
 //! apart (neighbours overlap by design in the shipped model) and, like an SRDF's "always"
 //! entries, pairs found overlapping in every one of a seeded sample of arm configurations. The
 //! arm is not checked against itself: the shipped primitives are conservative around the elbow
-//! and wrist and would reject poses the real arm reaches. For the same reason a short list of
-//! link pairs can be allowed to touch ([`DEFAULT_ALLOWED_PAIRS`]).
+//! and wrist and would reject poses the real arm reaches. For the same reason
+//! [`RobotCollision::with_allowed_pairs`] takes link pairs that may touch.
 
 use glam::{DQuat, DVec3};
 use rand::{Rng, SeedableRng};
@@ -20,24 +20,19 @@ use rand::{Rng, SeedableRng};
 use super::WorldError;
 use super::collision::{Collider, CollisionWorld, Placed};
 use crate::geometry::{Pose, Shape};
-use crate::robot::{JointKind, PR2_ARM_JOINTS, RobotModel};
+use crate::robot::{JointKind, PR2_ARM_JOINTS, PR2_RIGHT_ARM_TUCKED, RobotModel};
 
-/// The right arm's parked (tucked) pose: joint name and value (rad), clamped into the limits.
+/// The right arm's parked (tucked) pose, [`PR2_RIGHT_ARM_TUCKED`] by joint name (rad),
+/// clamped into the limits.
 pub const DEFAULT_PARKED_RIGHT_ARM: [(&str, f64); 7] = [
-    ("r_shoulder_pan_joint", -0.0236),
-    ("r_shoulder_lift_joint", 1.1072),
-    ("r_upper_arm_roll_joint", -1.5567),
-    ("r_elbow_flex_joint", -2.1244),
-    ("r_forearm_roll_joint", -1.4175),
-    ("r_wrist_flex_joint", -1.8417),
-    ("r_wrist_roll_joint", 0.2144),
+    ("r_shoulder_pan_joint", PR2_RIGHT_ARM_TUCKED[0]),
+    ("r_shoulder_lift_joint", PR2_RIGHT_ARM_TUCKED[1]),
+    ("r_upper_arm_roll_joint", PR2_RIGHT_ARM_TUCKED[2]),
+    ("r_elbow_flex_joint", PR2_RIGHT_ARM_TUCKED[3]),
+    ("r_forearm_roll_joint", PR2_RIGHT_ARM_TUCKED[4]),
+    ("r_wrist_flex_joint", PR2_RIGHT_ARM_TUCKED[5]),
+    ("r_wrist_roll_joint", PR2_RIGHT_ARM_TUCKED[6]),
 ];
-
-/// Link pairs never checked against each other by [`RobotCollision::new`]: the shoulder-lift
-/// cylinder (r 0.125 about the lift axis) grazes the top of the base's rear-housing box at the
-/// lowest torso heights for most pan angles (82 % of random arm poses at torso 0), while on the
-/// real robot these links never touch (the PR2 SRDF lists them as "Never" colliding).
-pub const DEFAULT_ALLOWED_PAIRS: [(&str, &str); 1] = [("l_shoulder_lift_link", "base_link")];
 
 /// Seed and size of the sample that finds always-overlapping self-collision pairs.
 const ALWAYS_SEED: u64 = 0x7_0C5;
@@ -124,15 +119,14 @@ impl RobotCollision {
     /// Prepares the checks for a model with a PR2 left arm (`l_shoulder_pan_joint` …
     /// `l_wrist_roll_joint`) on a prismatic torso. `parked` overrides joint values of the
     /// body (defaults: the right arm tucked as [`DEFAULT_PARKED_RIGHT_ARM`], other joints 0);
-    /// an unknown joint name or a value outside the joint's limits is an error. The pairs in
-    /// [`DEFAULT_ALLOWED_PAIRS`] are not checked.
+    /// an unknown joint name or a value outside the joint's limits is an error.
     pub fn new(model: &RobotModel, parked: &[(&str, f64)]) -> Result<RobotCollision, WorldError> {
-        Self::with_allowed_pairs(model, parked, &DEFAULT_ALLOWED_PAIRS)
+        Self::with_allowed_pairs(model, parked, &[])
     }
 
-    /// Like [`RobotCollision::new`] with an explicit list of (arm link, body link) pairs that
-    /// are allowed to touch (names absent from the model are ignored; `&[]` checks every pair
-    /// the geometry gives).
+    /// Like [`RobotCollision::new`] with a list of (arm link, body link) pairs that may touch,
+    /// for models whose primitives overlap where the real links do not (names absent from
+    /// the model are ignored).
     pub fn with_allowed_pairs(
         model: &RobotModel,
         parked: &[(&str, f64)],
