@@ -368,7 +368,7 @@ impl Scene {
     pub fn to_ron_string(&self) -> Result<String, SceneError> {
         let config = ron::ser::PrettyConfig::new()
             .struct_names(false)
-            .depth_limit(4)
+            .depth_limit(3)
             .separate_tuple_members(false)
             .indentor("    ".to_string());
         ron::ser::to_string_pretty(self, config).map_err(|e| SceneError::Invalid {
