@@ -230,3 +230,26 @@ fn background_job_reports_progress_and_cancels() {
         assert!(e.contains("cancelled"), "{e}");
     }
 }
+
+#[test]
+fn same_result_whatever_the_thread_count() {
+    let p = problem("wheelchair.ron", "wiping-mouth");
+    let params = SearchParams {
+        population: 12,
+        max_iter: 20,
+        max_restarts: 0,
+        ..SearchParams::default()
+    };
+    let run_with = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| optimize(&p, &params, &AtomicBool::new(false), &mut |_| {}).unwrap())
+    };
+    let one = run_with(1);
+    let two = run_with(2);
+    assert_eq!(one.configs, two.configs);
+    assert_eq!(one.objective.to_bits(), two.objective.to_bits());
+    assert_eq!(one.evaluations, two.evaluations);
+}
