@@ -30,6 +30,21 @@ pub struct ScoringOpts {
     /// The person's offset on the bed or chair (uncontrollable parameter h), "dx,dy" in m.
     #[arg(long, default_value = "0,0", value_parser = parse_pair, allow_hyphen_values = true)]
     pub offset: DVec2,
+    /// Discrete layout: the pose variant of each uncontrollable object, "i,j,..." (see `check`).
+    #[arg(long, default_value = "")]
+    pub layout: String,
+}
+
+/// "1,0" → [1, 0]; "" → [].
+pub fn parse_layout(s: &str) -> Result<Vec<usize>> {
+    s.split(',')
+        .map(str::trim)
+        .filter(|p| !p.is_empty())
+        .map(|p| {
+            p.parse::<usize>()
+                .map_err(|_| anyhow::anyhow!("--layout: '{p}' is not a variant index"))
+        })
+        .collect()
 }
 
 /// Search options shared by `optimize`, `train` and the evaluation.
@@ -123,8 +138,14 @@ pub fn load_problem(scene_path: &Path, task: &str, opts: &ScoringOpts) -> Result
         ik_step: opts.ik_step,
         ..ScoringParams::default()
     };
-    Problem::new(engine, scene, task, opts.offset, params)
-        .with_context(|| format!("setting up task on {}", scene_path.display()))
+    let problem = Problem::new(engine, scene, task, opts.offset, params)
+        .with_context(|| format!("setting up task on {}", scene_path.display()))?;
+    let layout = parse_layout(&opts.layout)?;
+    if layout.is_empty() {
+        Ok(problem)
+    } else {
+        Ok(problem.with_layout(&layout)?)
+    }
 }
 
 /// A progress bar on stderr (hidden when stderr is not a terminal).
@@ -237,18 +258,26 @@ pub struct QueryArgs {
     /// The observed person offset ĥ, "dx,dy" (m).
     #[arg(long, value_parser = parse_pair, allow_hyphen_values = true)]
     pub offset: DVec2,
+    /// The observed discrete layout, "i,j,..." (default: nominal).
+    #[arg(long, default_value = "")]
+    pub layout: String,
 }
 
 pub fn query_cmd(a: &QueryArgs) -> Result<()> {
     let model = TocModel::load(&a.model)?;
+    let layout = parse_layout(&a.layout)?;
     let t = Instant::now();
-    let Some(entry) = model.query(a.offset) else {
-        bail!("{}: the model has no entries", a.model.display());
+    let Some(entry) = model.query_in(a.offset, &layout) else {
+        bail!(
+            "{}: the model has no entry for layout {layout:?}",
+            a.model.display()
+        );
     };
     let micros = t.elapsed().as_secs_f64() * 1e6;
     let out = serde_json::json!({
         "observed": [a.offset.x, a.offset.y],
         "nearest": entry.offset,
+        "layout": entry.layout,
         "distance": (DVec2::from_array(entry.offset) - a.offset).length(),
         "configs": entry.configs,
         "objective": entry.objective,
@@ -365,6 +394,7 @@ fn default_scoring() -> ScoringOpts {
         head_margin: 0.0,
         ik_step: crate::toc::scoring::SCORING_IK_STEP,
         offset: DVec2::ZERO,
+        layout: String::new(),
     }
 }
 

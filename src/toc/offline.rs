@@ -28,10 +28,14 @@ pub struct Provenance {
     pub search: SearchParams,
 }
 
-/// One trained sample: the offset h and the configurations optimised for it.
+/// One trained sample: the offset h, the discrete layout, and the configurations optimised
+/// for them.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ModelEntry {
     pub offset: [f64; 2],
+    /// Pose variant of each uncontrollable object (see `Scene::uncontrollable_objects`).
+    #[serde(default)]
+    pub layout: Vec<usize>,
     pub configs: Vec<ConfigResult>,
     pub objective: f64,
     pub reachability: f64,
@@ -83,8 +87,8 @@ pub fn scene_hash(problem: &Problem) -> String {
     format!("{:016x}", fnv1a64(text.as_bytes()))
 }
 
-/// Optimises every offset (in parallel) and builds the model. `progress(done, total)` is
-/// called as samples finish.
+/// Optimises every offset in every discrete layout of the scene (in parallel) and builds the
+/// model. `progress(done, total)` is called as samples finish.
 pub fn train(
     problem: &Problem,
     offsets: &[DVec2],
@@ -98,15 +102,23 @@ pub fn train(
         ));
     }
     let done = std::sync::atomic::AtomicUsize::new(0);
-    let entries: Result<Vec<ModelEntry>, TocError> = offsets
+    let samples: Vec<(DVec2, Vec<usize>)> = problem
+        .layouts()
+        .into_iter()
+        .flat_map(|l| offsets.iter().map(move |&h| (h, l.clone())))
+        .collect();
+    let entries: Result<Vec<ModelEntry>, TocError> = samples
         .par_iter()
-        .map(|&h| {
-            let p = problem.with_person(h, problem.params.margin)?;
+        .map(|(h, layout)| {
+            let p = problem
+                .with_person(*h, problem.params.margin)?
+                .with_layout(layout)?;
             let r = optimize(&p, search, cancel, &mut |_| {})?;
             let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
-            progress(n, offsets.len());
+            progress(n, samples.len());
             Ok(ModelEntry {
                 offset: [h.x, h.y],
+                layout: layout.clone(),
                 configs: r.configs,
                 objective: r.objective,
                 reachability: r.reachability,
@@ -130,9 +142,21 @@ pub fn train(
 }
 
 impl TocModel {
-    /// The entry whose offset is nearest to the observed ĥ (1-NN, Euclidean).
+    /// The entry whose offset is nearest to the observed ĥ (1-NN, Euclidean) in the nominal
+    /// layout.
     pub fn query(&self, observed: DVec2) -> Option<&ModelEntry> {
-        self.entries.iter().min_by(|a, b| {
+        self.query_in(observed, &[])
+    }
+
+    /// 1-NN over the offset among the entries of one discrete layout (missing entries = 0).
+    pub fn query_in(&self, observed: DVec2, layout: &[usize]) -> Option<&ModelEntry> {
+        let same = |e: &&ModelEntry| {
+            let n = e.layout.len().max(layout.len());
+            (0..n).all(|i| {
+                e.layout.get(i).copied().unwrap_or(0) == layout.get(i).copied().unwrap_or(0)
+            })
+        };
+        self.entries.iter().filter(same).min_by(|a, b| {
             let da = DVec2::from_array(a.offset).distance_squared(observed);
             let db = DVec2::from_array(b.offset).distance_squared(observed);
             da.total_cmp(&db)
@@ -189,6 +213,7 @@ mod tests {
     fn entry(x: f64, y: f64, obj: f64) -> ModelEntry {
         ModelEntry {
             offset: [x, y],
+            layout: vec![],
             configs: vec![],
             objective: obj,
             reachability: 1.0,
@@ -222,6 +247,21 @@ mod tests {
         assert_eq!(m.query(DVec2::new(0.07, 0.01)).unwrap().objective, 2.0);
         assert_eq!(m.query(DVec2::new(0.01, 0.08)).unwrap().objective, 3.0);
         assert_eq!(m.query(DVec2::new(-1.0, -1.0)).unwrap().objective, 1.0);
+        // Discrete layouts are matched exactly, offsets by nearest neighbour.
+        let mut m = m;
+        m.entries.push(ModelEntry {
+            layout: vec![1],
+            ..entry(0.0, 0.0, 4.0)
+        });
+        assert_eq!(
+            m.query_in(DVec2::new(0.09, 0.0), &[1]).unwrap().objective,
+            4.0
+        );
+        assert_eq!(
+            m.query_in(DVec2::new(0.09, 0.0), &[0]).unwrap().objective,
+            2.0
+        );
+        assert!(m.query_in(DVec2::ZERO, &[2]).is_none());
     }
 
     #[test]

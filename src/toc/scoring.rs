@@ -201,6 +201,9 @@ pub struct Problem {
     /// Controllable DoF, bounds narrowed by the task's preferences.
     pub dofs: Vec<DofSpec>,
     pub params: ScoringParams,
+    /// The discrete layout: for each uncontrollable object (in
+    /// [`Scene::uncontrollable_objects`] order) the index of its pose variant; empty = nominal.
+    pub layout: Vec<usize>,
     keep_out: Vec<([f64; 2], [f64; 2])>,
     /// When nothing is controllable, the worlds never change: one per neck yaw, built once.
     fixed_worlds: Option<Vec<PreparedWorld>>,
@@ -280,19 +283,71 @@ impl Problem {
             neck_yaws,
             dofs,
             params,
+            layout: Vec::new(),
             keep_out,
             fixed_worlds: None,
         };
-        // Check the scene instantiates and every goal frame exists, and cache fixed worlds.
-        let defaults: Vec<f64> = problem.dofs.iter().map(|d| d.default).collect();
-        let mut worlds = Vec::with_capacity(problem.neck_yaws.len());
-        for &b in &problem.neck_yaws {
-            worlds.push(problem.prepare_world(&defaults, b)?);
-        }
-        if problem.dofs.is_empty() {
-            problem.fixed_worlds = Some(worlds);
-        }
+        problem.prepare()?;
         Ok(problem)
+    }
+
+    /// Checks the scene instantiates for every free-parameter sample, and caches the worlds
+    /// when nothing in them is controllable.
+    fn prepare(&mut self) -> Result<(), TocError> {
+        self.fixed_worlds = None;
+        let defaults: Vec<f64> = self.dofs.iter().map(|d| d.default).collect();
+        let mut worlds = Vec::with_capacity(self.neck_yaws.len());
+        for &b in &self.neck_yaws {
+            worlds.push(self.prepare_world(&defaults, b)?);
+        }
+        if self.dofs.is_empty() {
+            self.fixed_worlds = Some(worlds);
+        }
+        Ok(())
+    }
+
+    /// The same problem in another discrete layout (a pose variant per uncontrollable object).
+    pub fn with_layout(&self, layout: &[usize]) -> Result<Problem, TocError> {
+        let objects = self.scene.uncontrollable_objects();
+        if layout.len() > objects.len() {
+            return Err(TocError::Invalid(format!(
+                "layout names {} variants but the scene has {} uncontrollable objects",
+                layout.len(),
+                objects.len()
+            )));
+        }
+        for ((name, n), &v) in objects.iter().zip(layout) {
+            if v >= *n {
+                return Err(TocError::Invalid(format!(
+                    "layout: '{name}' has {n} poses (0…{}), not {v}",
+                    n - 1
+                )));
+            }
+        }
+        let mut p = self.variant(self.person_offset, self.params.margin, 0.0)?;
+        p.params = self.params;
+        p.layout = layout.to_vec();
+        p.prepare()?;
+        Ok(p)
+    }
+
+    /// Every discrete layout of the scene: the cartesian product of the uncontrollable objects'
+    /// pose variants (one empty layout when there are none).
+    pub fn layouts(&self) -> Vec<Vec<usize>> {
+        let mut out = vec![Vec::new()];
+        for (_, n) in self.scene.uncontrollable_objects() {
+            out = out
+                .into_iter()
+                .flat_map(|l| {
+                    (0..n).map(move |v| {
+                        let mut l = l.clone();
+                        l.push(v);
+                        l
+                    })
+                })
+                .collect();
+        }
+        out
     }
 
     /// The same problem with another person offset and margin (e.g. a training sample).
@@ -326,6 +381,10 @@ impl Problem {
             params,
         )?;
         p.dofs = self.dofs.clone();
+        if !self.layout.is_empty() {
+            p.layout = self.layout.clone();
+            p.prepare()?;
+        }
         Ok(p)
     }
 
@@ -337,7 +396,7 @@ impl Problem {
         };
         let inst = self
             .scene
-            .instantiate(&state)
+            .instantiate_variant(&state, &self.layout)
             .map_err(|e| TocError::World(e.to_string()))?;
         let goals = self
             .task
