@@ -253,3 +253,22 @@ fn same_result_whatever_the_thread_count() {
     assert_eq!(one.objective.to_bits(), two.objective.to_bits());
     assert_eq!(one.evaluations, two.evaluations);
 }
+
+#[test]
+fn discrete_layouts_move_the_uncontrollable_nightstand() {
+    let p = problem("bedroom.ron", "scratch-left-knee");
+    assert_eq!(p.layouts(), vec![vec![0], vec![1]]);
+    // A base right where the nightstand stands by the head of the bed (variant 0).
+    let c = toc_studio::toc::Config {
+        x: 0.45,
+        y: -0.45,
+        yaw: 0.0,
+        torso: 0.1,
+        dofs: p.dofs.iter().map(|d| d.default).collect(),
+    };
+    assert!(p.body_collides(&c));
+    let moved = p.with_layout(&[1]).unwrap();
+    assert!(!moved.body_collides(&c), "with the nightstand at the foot the spot is free");
+    assert!(p.with_layout(&[2]).is_err(), "only two poses exist");
+    assert!(p.with_layout(&[0, 0]).is_err(), "only one uncontrollable object exists");
+}
