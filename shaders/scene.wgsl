@@ -108,7 +108,8 @@ struct InstanceIn {
 };
 
 struct MeshOut {
-    @builtin(position) clip: vec4<f32>,
+    // Invariant: the translucent depth pre-pass and colour pass must produce equal depths.
+    @builtin(position) @invariant clip: vec4<f32>,
     @location(0) world: vec3<f32>,
     @location(1) normal: vec3<f32>,
     @location(2) color: vec4<f32>,

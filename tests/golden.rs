@@ -24,14 +24,19 @@ fn fixture(name: &str) -> PathBuf {
 /// no adapter at all or only a hardware one, unless `REQUIRE_GPU=1` makes that a failure.
 fn renderer() -> Option<OffscreenRenderer> {
     match OffscreenRenderer::new() {
-        Ok(r) if r.is_software() => {
-            eprintln!("adapter: {} ({:?})", r.adapter_name(), r.adapter_info().backend);
+        Ok(r) if r.is_canonical() => {
+            eprintln!(
+                "adapter: {} ({:?})",
+                r.adapter_name(),
+                r.adapter_info().backend
+            );
             Some(r)
         }
         Ok(r) => {
             let msg = format!(
-                "goldens are made on Mesa lavapipe; this adapter is {} ({:?})",
+                "goldens are made on Mesa lavapipe (WGPU_BACKEND=vulkan); this adapter is {} ({:?}, {:?})",
                 r.adapter_name(),
+                r.adapter_info().backend,
                 r.adapter_info().device_type
             );
             assert!(!golden::gpu_required(), "REQUIRE_GPU=1 but {msg}");
@@ -158,11 +163,7 @@ fn moving_the_bed_by_20_cm_fails_the_golden() {
 #[test]
 fn scene_renders_are_deterministic() {
     let Some(mut r) = renderer() else { return };
-    let d = scene_drawing(
-        &root().join("scenes/bed_wall.ron"),
-        &SceneInputs::default(),
-    )
-    .unwrap();
+    let d = scene_drawing(&root().join("scenes/bed_wall.ron"), &SceneInputs::default()).unwrap();
     let cam = scene_camera(&d, CameraPreset::Iso, W, H).unwrap();
     let a = r.render(&d.list, &cam, W, H).unwrap();
     let Some(mut r2) = renderer() else { return };

@@ -37,10 +37,11 @@ fn renderer() -> Option<OffscreenRenderer> {
 /// Goldens are only meaningful on the canonical software rasterizer.
 fn golden_renderer() -> Option<OffscreenRenderer> {
     let r = renderer()?;
-    if !r.is_software() {
+    if !r.is_canonical() {
         let msg = format!(
-            "golden images are made on Mesa lavapipe; this adapter is {} ({:?})",
+            "golden images are made on Mesa lavapipe (WGPU_BACKEND=vulkan); this adapter is {} ({:?}, {:?})",
             r.adapter_name(),
+            r.adapter_info().backend,
             r.adapter_info().device_type
         );
         assert!(!golden::gpu_required(), "REQUIRE_GPU=1 but {msg}");

@@ -2,7 +2,9 @@
 
 use crate::geometry::Pose;
 use crate::render::scene::{RobotPose, SceneView, build_draw_list, focus_bounds, pr2_display_q};
-use crate::render::{Bounds, Camera, CameraPreset, DrawList, FloorHeatmap, FloorRect, OffscreenRenderer, overlay};
+use crate::render::{
+    Bounds, Camera, CameraPreset, DrawList, FloorHeatmap, FloorRect, OffscreenRenderer, overlay,
+};
 use crate::robot::RobotModel;
 use crate::world::{BodyFrame, Scene, WorldInstance};
 use anyhow::{Context, Result, anyhow, bail};
@@ -107,7 +109,11 @@ pub fn parse_result(text: &str, source: &str) -> Result<ResultFile> {
     for (k, c) in r.configs.iter().enumerate() {
         let finite = c.base.iter().all(|v| v.is_finite()) && c.torso.is_finite();
         if !finite {
-            bail!("{source}: configs[{k}]: base {:?} / torso {} must be finite", c.base, c.torso);
+            bail!(
+                "{source}: configs[{k}]: base {:?} / torso {} must be finite",
+                c.base,
+                c.torso
+            );
         }
         if let Some((name, v)) = c.dofs.iter().find(|(_, v)| !v.is_finite()) {
             bail!("{source}: configs[{k}].dofs.{name} = {v} is not finite");
@@ -168,8 +174,12 @@ pub fn parse_heatmap(text: &str, source: &str) -> Result<FloorHeatmap> {
         }
     }
     let finite = || values.iter().copied().filter(|v| v.is_finite());
-    let vmin = h.vmin.unwrap_or_else(|| finite().fold(f64::INFINITY, f64::min));
-    let vmax = h.vmax.unwrap_or_else(|| finite().fold(f64::NEG_INFINITY, f64::max));
+    let vmin = h
+        .vmin
+        .unwrap_or_else(|| finite().fold(f64::INFINITY, f64::min));
+    let vmax = h
+        .vmax
+        .unwrap_or_else(|| finite().fold(f64::NEG_INFINITY, f64::max));
     let heat = FloorHeatmap {
         x: h.x,
         y: h.y,
@@ -199,14 +209,21 @@ fn state_for(
         let Some(i) = specs.iter().position(|d| &d.name == name) else {
             bail!(
                 "{source}: configs[{k}].dofs.{name}: the scene has no such DoF (it has: {})",
-                specs.iter().map(|d| d.name.as_str()).collect::<Vec<_>>().join(", ")
+                specs
+                    .iter()
+                    .map(|d| d.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
             );
         };
         let d = &specs[i];
         let tol = 1e-6 * (1.0 + d.max.abs());
         if v < d.min - tol || v > d.max + tol {
             let hint = if d.unit == "rad" && v.to_radians() >= d.min && v.to_radians() <= d.max {
-                format!(" (the value looks like degrees; write {:.4} rad)", v.to_radians())
+                format!(
+                    " (the value looks like degrees; write {:.4} rad)",
+                    v.to_radians()
+                )
             } else {
                 String::new()
             };
@@ -292,10 +309,15 @@ fn find_task_file(spec: &str) -> Option<PathBuf> {
     if direct.is_file() {
         return Some(direct);
     }
-    let rel = Path::new("assets").join("tasks").join(format!("{spec}.ron"));
-    [rel.clone(), Path::new(env!("CARGO_MANIFEST_DIR")).join(&rel)]
-        .into_iter()
-        .find(|p| p.is_file())
+    let rel = Path::new("assets")
+        .join("tasks")
+        .join(format!("{spec}.ron"));
+    [
+        rel.clone(),
+        Path::new(env!("CARGO_MANIFEST_DIR")).join(&rel),
+    ]
+    .into_iter()
+    .find(|p| p.is_file())
 }
 
 /// The task's goal poses in the world (goal pose relative to its body frame).
@@ -310,9 +332,10 @@ fn task_goal_poses(path: &Path, world: &WorldInstance) -> Result<Vec<Pose>> {
         .iter()
         .enumerate()
         .map(|(k, g)| {
-            let frame: BodyFrame = g.frame.parse().map_err(|e| {
-                anyhow!("{}: goals[{k}].frame '{}': {e}", path.display(), g.frame)
-            })?;
+            let frame: BodyFrame = g
+                .frame
+                .parse()
+                .map_err(|e| anyhow!("{}: goals[{k}].frame '{}': {e}", path.display(), g.frame))?;
             let (x, y, z) = g.position;
             let (qx, qy, qz, qw) = g.quaternion;
             let local = Pose::from_array([x, y, z, qx, qy, qz, qw])
@@ -425,16 +448,20 @@ pub fn scene_drawing_of(
                     .into_iter()
                     .enumerate()
                     .map(|(k, p)| {
-                        let reached = result
-                            .as_ref()
-                            .is_some_and(|r| r.configs.iter().any(|c| c.goals_reached.contains(&k)));
+                        let reached = result.as_ref().is_some_and(|r| {
+                            r.configs.iter().any(|c| c.goals_reached.contains(&k))
+                        });
                         (p, reached)
                     })
                     .collect()
             }
-            None if inputs.task.is_some() => bail!("task '{spec}': no such file (nor assets/tasks/{spec}.ron)"),
+            None if inputs.task.is_some() => {
+                bail!("task '{spec}': no such file (nor assets/tasks/{spec}.ron)")
+            }
             None => {
-                eprintln!("note: task '{spec}' file not found; goal arrows omitted (pass --task FILE)");
+                eprintln!(
+                    "note: task '{spec}' file not found; goal arrows omitted (pass --task FILE)"
+                );
                 Vec::new()
             }
         },
@@ -505,7 +532,6 @@ pub fn render_cmd(a: &RenderArgs) -> Result<()> {
     println!("{}", serde_json::to_string_pretty(&out)?);
     Ok(())
 }
-
 
 /// Frame rate of the iso view with and without read-back, and the time of one headless
 /// render including adapter/device start-up.

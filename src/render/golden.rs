@@ -6,7 +6,9 @@
 //! (default 0.1 %) of its pixels differ. On the canonical rasterizer (Mesa lavapipe through
 //! Vulkan, `WGPU_BACKEND=vulkan`) renders are bit-identical run after run, so this only
 //! absorbs the 1-LSB noise other Mesa/LLVM versions produce; an object moving by a few
-//! centimetres changes far more than 0.1 % of a 320×240 image (tests prove it).
+//! centimetres changes far more than 0.1 % of a 320×240 image (tests prove it). Tests compare
+//! only on that rasterizer and skip loudly on any other adapter (llvmpipe through GL differs
+//! in ~0.15 % of pixels of a scene with ghosts), unless `REQUIRE_GPU=1` makes that a failure.
 //!
 //! Files: `screenshots/golden/{name}.png`. `UPDATE_SNAPSHOTS=1` (re)writes it. On a
 //! mismatch `{name}.new.png` (the actual image) and `{name}.diff.png` (differences in

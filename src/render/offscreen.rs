@@ -228,9 +228,15 @@ impl OffscreenRenderer {
         &self.adapter_info
     }
 
-    /// True for a CPU rasterizer (lavapipe/llvmpipe), the one goldens are made with.
+    /// True for a CPU rasterizer (llvmpipe, through Vulkan or GL).
     pub fn is_software(&self) -> bool {
         self.adapter_info.device_type == wgpu::DeviceType::Cpu
+    }
+
+    /// True for the rasterizer golden images are made with: Mesa lavapipe (llvmpipe through
+    /// Vulkan). llvmpipe through GL differs in a few translucent and shadowed pixels.
+    pub fn is_canonical(&self) -> bool {
+        self.is_software() && self.adapter_info.backend == wgpu::Backend::Vulkan
     }
 
     pub fn sample_count(&self) -> u32 {

@@ -153,8 +153,11 @@ pub fn build_draw_list(view: &SceneView<'_>) -> DrawList {
             add_robot(&mut list, model, &c.q, &c.base, style, &mut poses);
         }
     }
-    list.arrows
-        .extend(view.goals.iter().map(|(g, reached)| goal_arrow(g, *reached)));
+    list.arrows.extend(
+        view.goals
+            .iter()
+            .map(|(g, reached)| goal_arrow(g, *reached)),
+    );
     list
 }
 
