@@ -69,7 +69,7 @@ pub fn main() -> i32 {
         Some(Command::Render(a)) => render_cmds::render_cmd(&a),
         Some(Command::Bench(b)) => match b.what {
             BenchKind::Ik => robot_cmds::bench_ik(&b.robot),
-            BenchKind::Collision => world_cmds::bench_collision(),
+            BenchKind::Collision => world_cmds::bench_collision(&b.robot),
             BenchKind::Render => render_cmds::bench_render(&b.render),
         },
     };
