@@ -48,7 +48,8 @@ fn encode_output(c: vec3<f32>) -> vec3<f32> {
     return c;
 }
 
-// Soft shadow: 3×3 taps of a bilinear comparison (≈ 4×4 PCF). 1 = fully lit.
+// Soft shadow: 2×2 taps of a bilinear comparison, one texel apart (a 4×4-texel PCF
+// footprint at a quarter of the cost of 9 taps on a CPU rasterizer). 1 = fully lit.
 fn shadow_factor(world: vec3<f32>, normal: vec3<f32>) -> f32 {
     let texel = g.viewport.z;
     // Normal offset against acne on surfaces at grazing light angles.
@@ -57,13 +58,13 @@ fn shadow_factor(world: vec3<f32>, normal: vec3<f32>) -> f32 {
     let ndc = clip.xyz / clip.w;
     let uv = vec2<f32>(ndc.x * 0.5 + 0.5, 0.5 - ndc.y * 0.5);
     var lit = 0.0;
-    for (var dy = -1; dy <= 1; dy = dy + 1) {
-        for (var dx = -1; dx <= 1; dx = dx + 1) {
-            let o = vec2<f32>(f32(dx), f32(dy)) * texel * 1.5;
+    for (var dy = -1; dy <= 1; dy = dy + 2) {
+        for (var dx = -1; dx <= 1; dx = dx + 2) {
+            let o = vec2<f32>(f32(dx), f32(dy)) * texel;
             lit = lit + textureSampleCompareLevel(shadow_map, shadow_sampler, uv + o, ndc.z - 0.0015);
         }
     }
-    lit = lit / 9.0;
+    lit = lit * 0.25;
     let inside = all(uv >= vec2<f32>(0.0)) && all(uv <= vec2<f32>(1.0)) && ndc.z <= 1.0;
     let s = select(1.0, lit, inside);
     return mix(1.0, s, g.light_dir.w);

@@ -15,7 +15,7 @@ use wgpu::util::DeviceExt;
 /// Depth attachment format every pass drawing with a [`Renderer`] must use.
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 /// Side of the square shadow map (texels).
-const SHADOW_SIZE: u32 = 2048;
+const SHADOW_SIZE: u32 = 1024;
 const SHADER: &str = include_str!("../../shaders/scene.wgsl");
 
 /// Scene colours and light (linear light unless noted). One place to tune the look.
@@ -464,11 +464,9 @@ impl Renderer {
         Ok(())
     }
 
-    /// Draws the prepared frame: background, floor, opaque items, heatmap, translucent items.
+    /// Draws the prepared frame: floor, opaque items, background, heatmap, translucent items.
     pub fn paint(&self, pass: &mut wgpu::RenderPass<'_>) {
         pass.set_bind_group(0, &self.bind_group, &[]);
-        pass.set_pipeline(&self.pipelines.background);
-        pass.draw(0..3, 0..1);
         pass.set_pipeline(&self.pipelines.floor);
         pass.draw(0..6, 0..1);
         pass.set_vertex_buffer(1, self.instance_buffer.slice(..));
@@ -476,6 +474,10 @@ impl Renderer {
         for b in &self.opaque {
             self.draw_batch(pass, b);
         }
+        // The background at the far plane after the opaque geometry: only uncovered pixels
+        // run its shader (a CPU rasterizer pays for every fragment).
+        pass.set_pipeline(&self.pipelines.background);
+        pass.draw(0..3, 0..1);
         if self.heat_enabled {
             pass.set_pipeline(&self.pipelines.heatmap);
             pass.set_bind_group(1, &self.heat_bind_group, &[]);
@@ -819,7 +821,7 @@ fn build_pipelines(
             cache: None,
         })
     };
-    use wgpu::CompareFunction::{Always, Less, LessEqual};
+    use wgpu::CompareFunction::{Less, LessEqual};
     let background = make(
         "background",
         main_pl,
@@ -827,7 +829,7 @@ fn build_pipelines(
         "fs_background",
         &[],
         wgpu::PrimitiveState::default(),
-        depth(false, Always),
+        depth(false, LessEqual),
         &opaque_t,
     );
     let floor = make(
