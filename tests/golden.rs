@@ -193,3 +193,46 @@ fn every_camera_preset_renders_every_scene() {
         }
     }
 }
+
+/// `toc-studio render` end to end, in process: a PNG of the requested size appears.
+#[test]
+fn render_command_writes_the_png() {
+    use toc_studio::cli::render_cmds::{RenderArgs, render_cmd};
+    if renderer().is_none() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("sub").join("bed_wall.png");
+    let (result, heatmap, goals) = result_inputs();
+    render_cmd(&RenderArgs {
+        scene: root().join("scenes/bed_wall.ron"),
+        result: Some(result),
+        heatmap: Some(heatmap),
+        task: Some(goals.display().to_string()),
+        camera: CameraPreset::Top,
+        size: (200, 150),
+        no_robot: false,
+        caption: Some("test".into()),
+        out: out.clone(),
+    })
+    .unwrap();
+    let img = image::open(&out).unwrap();
+    assert_eq!((img.width(), img.height()), (200, 150));
+    // A broken task file is an error naming it.
+    let bad = dir.path().join("bad.ron");
+    std::fs::write(&bad, "(goals: [(frame: \"head\", position: (0, 0").unwrap();
+    let e = render_cmd(&RenderArgs {
+        scene: root().join("scenes/bed_wall.ron"),
+        result: None,
+        heatmap: None,
+        task: Some(bad.display().to_string()),
+        camera: CameraPreset::Iso,
+        size: (64, 48),
+        no_robot: true,
+        caption: None,
+        out: dir.path().join("x.png"),
+    })
+    .unwrap_err();
+    let msg = format!("{e:#}");
+    assert!(msg.contains("bad.ron:1:"), "{msg}");
+}

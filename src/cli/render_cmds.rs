@@ -593,4 +593,105 @@ mod tests {
         assert!(parse_size("0x10").is_err());
         assert!(parse_size("axb").is_err());
     }
+
+    const RESULT: &str = r#"{"task": "shaving", "person_offset": [0.0, 0.01],
+        "configs": [{"base": [1.0, -0.8, 1.57], "torso": 0.2,
+                     "dofs": {"bed.height": 0.1, "bed.headrest": 0.5},
+                     "goals_reached": [0, 2], "arm": [null, [0.1, 0.2, 0.3, -0.4, 0.5, -0.6, 0.7]]}]}"#;
+
+    fn bed_wall() -> Scene {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/bed_wall.ron");
+        Scene::load(&path).unwrap()
+    }
+
+    #[test]
+    fn result_parses_and_sets_the_bed() {
+        let r = parse_result(RESULT, "r.json").unwrap();
+        assert_eq!(r.task.as_deref(), Some("shaving"));
+        assert_eq!(r.configs[0].arm.iter().flatten().count(), 1);
+        let scene = bed_wall();
+        let state = state_for(&scene, &r.configs[0], r.person_offset, "r.json", 0).unwrap();
+        let specs = scene.controllable_dofs();
+        let h = specs.iter().position(|d| d.name == "bed.height").unwrap();
+        assert_eq!(state.dofs[h], 0.1);
+        assert_eq!(state.person_offset, DVec2::new(0.0, 0.01));
+    }
+
+    #[test]
+    fn bad_results_name_the_file_and_field() {
+        let e = parse_result("{\"configs\": []}", "r.json").unwrap_err();
+        assert!(e.to_string().contains("r.json: configs is empty"), "{e}");
+        let e = parse_result("{\"configs\": [{\"base\": [1, 2]}]}", "r.json").unwrap_err();
+        assert!(format!("{e:#}").contains("r.json"), "{e:#}");
+        let scene = bed_wall();
+        let mut r = parse_result(RESULT, "r.json").unwrap();
+        r.configs[0].dofs.insert("bed.tilt".into(), 0.0);
+        let e = state_for(&scene, &r.configs[0], None, "r.json", 0).unwrap_err();
+        let msg = e.to_string();
+        assert!(
+            msg.contains("configs[0].dofs.bed.tilt") && msg.contains("bed.height"),
+            "{msg}"
+        );
+        // Degrees where radians belong: refused, with a hint.
+        let mut r = parse_result(RESULT, "r.json").unwrap();
+        r.configs[0].dofs.insert("bed.headrest".into(), 45.0);
+        let msg = state_for(&scene, &r.configs[0], None, "r.json", 0)
+            .unwrap_err()
+            .to_string();
+        assert!(msg.contains("outside") && msg.contains("degrees"), "{msg}");
+    }
+
+    #[test]
+    fn heatmap_parses_nulls_and_blocked_cells_as_no_data() {
+        let text = r#"{"x": [0, 1], "y": [0, 2], "nx": 2, "ny": 2,
+                       "values": [0.5, null, 1.0, 0.25], "blocked": [false, false, true, false],
+                       "label": "score"}"#;
+        let h = parse_heatmap(text, "h.json").unwrap();
+        assert!(h.values[1].is_nan() && h.values[2].is_nan());
+        assert_eq!((h.vmin, h.vmax), (0.25, 0.5));
+        let bad = r#"{"x": [0, 1], "y": [0, 2], "nx": 3, "ny": 2, "values": [1, 2]}"#;
+        let e = parse_heatmap(bad, "h.json").unwrap_err().to_string();
+        assert!(
+            e.contains("h.json") && e.contains("2 values for a 3×2 grid"),
+            "{e}"
+        );
+        let e = parse_heatmap("[1, 2]", "h.json").unwrap_err();
+        assert!(
+            format!("{e:#}").contains("h.json: not a heatmap file"),
+            "{e:#}"
+        );
+    }
+
+    #[test]
+    fn task_goals_follow_the_head() {
+        let scene = bed_wall();
+        let world = scene.instantiate(&scene.default_state()).unwrap();
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/render/goals.ron");
+        let goals = task_goal_poses(&path, &world).unwrap();
+        assert_eq!(goals.len(), 5);
+        let head = world.person.frame(BodyFrame::Head);
+        let local = head.inverse().mul_pose(&goals[0]);
+        assert!((local.translation - DVec3::new(0.10, 0.0, -0.09)).length() < 1e-9);
+        let dir = tempfile::tempdir().unwrap();
+        let bad = dir.path().join("bad.ron");
+        std::fs::write(
+            &bad,
+            "(goals: [(frame: \"elbow\", position: (0, 0, 0), quaternion: (0, 0, 0, 1))])",
+        )
+        .unwrap();
+        let e = task_goal_poses(&bad, &world).unwrap_err().to_string();
+        assert!(e.contains("goals[0].frame 'elbow'"), "{e}");
+    }
+
+    #[test]
+    fn default_robot_stands_beside_the_person_clear_of_the_bed() {
+        let scene = bed_wall();
+        let world = scene.instantiate(&scene.default_state()).unwrap();
+        let base = default_robot_base(&scene, &world).expect("a free spot");
+        let torso = world.person.frame(BodyFrame::Torso).translation;
+        assert!((base.translation.y - torso.y).abs() > 0.8);
+        // Facing the bed.
+        let fwd = base.transform_vector(DVec3::X);
+        assert!(fwd.dot(DVec3::new(0.0, torso.y - base.translation.y, 0.0)) > 0.0);
+    }
 }
