@@ -16,7 +16,8 @@
 //! ```
 //!
 //! Each layer imports only those above it:
-//! - [`geometry`]: poses and primitive shapes shared by everyone; [`util`]: atomic writes.
+//! - [`geometry`]: poses and primitive shapes shared by everyone; [`colormap`]: viridis;
+//!   [`util`]: atomic writes.
 //! - [`robot`]: URDF model, forward kinematics, Jacobians, analytic (PR2) and numerical IK.
 //! - [`world`]: scene files, the bed, the wheelchair, the person, collision checking (parry).
 //! - [`task`]: task goal poses relative to the person's body frames.
@@ -32,6 +33,7 @@
 #[cfg(feature = "gui")]
 pub mod app;
 pub mod cli;
+pub mod colormap;
 pub mod eval;
 pub mod geometry;
 pub mod render;

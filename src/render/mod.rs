@@ -12,7 +12,6 @@
 //! pre-pass), so a ghost robot reads as one body rather than a stack of overlapping links.
 
 mod camera;
-pub mod colormap;
 pub mod demo;
 pub mod golden;
 mod mesh;

@@ -4,7 +4,7 @@
 //! so images are the same on every machine.
 
 use super::FloorHeatmap;
-use super::colormap::viridis;
+use crate::colormap::viridis;
 use ab_glyph::{Font, FontRef, PxScale, ScaleFont, point};
 use image::{Rgba, RgbaImage};
 

@@ -2,9 +2,9 @@
 //! shadow map), `paint` draws into a caller's render pass. Owns GPU resources only.
 
 use super::camera::{Bounds, Camera};
-use super::colormap::viridis;
 use super::mesh::{self, MeshKind, Vertex};
 use super::{DrawList, FloorHeatmap, RenderError, srgb_to_linear};
+use crate::colormap::viridis;
 use crate::geometry::Shape;
 use bytemuck::{Pod, Zeroable};
 use glam::dcamera::rh::{proj::directx::orthographic, view::look_at_mat4};
