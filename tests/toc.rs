@@ -268,7 +268,13 @@ fn discrete_layouts_move_the_uncontrollable_nightstand() {
     };
     assert!(p.body_collides(&c));
     let moved = p.with_layout(&[1]).unwrap();
-    assert!(!moved.body_collides(&c), "with the nightstand at the foot the spot is free");
+    assert!(
+        !moved.body_collides(&c),
+        "with the nightstand at the foot the spot is free"
+    );
     assert!(p.with_layout(&[2]).is_err(), "only two poses exist");
-    assert!(p.with_layout(&[0, 0]).is_err(), "only one uncontrollable object exists");
+    assert!(
+        p.with_layout(&[0, 0]).is_err(),
+        "only one uncontrollable object exists"
+    );
 }

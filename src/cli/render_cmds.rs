@@ -6,6 +6,7 @@ use crate::render::{
     Bounds, Camera, CameraPreset, DrawList, FloorHeatmap, FloorRect, OffscreenRenderer, overlay,
 };
 use crate::robot::RobotModel;
+use crate::task::Task;
 use crate::world::{BodyFrame, Scene, WorldInstance};
 use anyhow::{Context, Result, anyhow, bail};
 use glam::{DVec2, DVec3};
@@ -289,59 +290,11 @@ fn default_robot_base(scene: &Scene, world: &WorldInstance) -> Option<Pose> {
     None
 }
 
-/// A task file's goals (only the fields drawing needs), for goal arrows.
-#[derive(Debug, Deserialize)]
-struct TaskGoals {
-    goals: Vec<TaskGoal>,
-}
-
-#[derive(Debug, Deserialize)]
-struct TaskGoal {
-    frame: String,
-    position: (f64, f64, f64),
-    quaternion: (f64, f64, f64, f64),
-}
-
-/// Where a task named `spec` lives: `spec` itself if it is a file, else
-/// `assets/tasks/{spec}.ron` in the working directory or the crate.
-fn find_task_file(spec: &str) -> Option<PathBuf> {
-    let direct = PathBuf::from(spec);
-    if direct.is_file() {
-        return Some(direct);
-    }
-    let rel = Path::new("assets")
-        .join("tasks")
-        .join(format!("{spec}.ron"));
-    [
-        rel.clone(),
-        Path::new(env!("CARGO_MANIFEST_DIR")).join(&rel),
-    ]
-    .into_iter()
-    .find(|p| p.is_file())
-}
-
 /// The task's goal poses in the world (goal pose relative to its body frame).
-fn task_goal_poses(path: &Path, world: &WorldInstance) -> Result<Vec<Pose>> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    let t: TaskGoals = ron::Options::default()
-        .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
-        .from_str(&text)
-        .map_err(|e| anyhow!("{}:{}: {}", path.display(), e.span.start, e.code))?;
-    t.goals
+fn task_goal_poses(task: &Task, world: &WorldInstance) -> Vec<Pose> {
+    task.goals
         .iter()
-        .enumerate()
-        .map(|(k, g)| {
-            let frame: BodyFrame = g
-                .frame
-                .parse()
-                .map_err(|e| anyhow!("{}: goals[{k}].frame '{}': {e}", path.display(), g.frame))?;
-            let (x, y, z) = g.position;
-            let (qx, qy, qz, qw) = g.quaternion;
-            let local = Pose::from_array([x, y, z, qx, qy, qz, qw])
-                .ok_or_else(|| anyhow!("{}: goals[{k}]: bad pose", path.display()))?;
-            Ok(world.person.frame(frame).mul_pose(&local))
-        })
+        .map(|g| world.person.frame(g.frame).mul_pose(&g.pose))
         .collect()
 }
 
@@ -441,27 +394,21 @@ pub fn scene_drawing_of(
         .map(str::to_string)
         .or_else(|| result.as_ref().and_then(|r| r.task.clone()));
     let goals: Vec<(Pose, bool)> = match &task_spec {
-        Some(spec) => match find_task_file(spec) {
-            Some(path) => {
-                let poses = task_goal_poses(&path, &world)?;
-                poses
-                    .into_iter()
-                    .enumerate()
-                    .map(|(k, p)| {
-                        let reached = result.as_ref().is_some_and(|r| {
-                            r.configs.iter().any(|c| c.goals_reached.contains(&k))
-                        });
-                        (p, reached)
-                    })
-                    .collect()
-            }
-            None if inputs.task.is_some() => {
-                bail!("task '{spec}': no such file (nor assets/tasks/{spec}.ron)")
-            }
-            None => {
-                eprintln!(
-                    "note: task '{spec}' file not found; goal arrows omitted (pass --task FILE)"
-                );
+        Some(spec) => match Task::resolve(spec) {
+            Ok(task) => task_goal_poses(&task, &world)
+                .into_iter()
+                .enumerate()
+                .map(|(k, p)| {
+                    let reached = result
+                        .as_ref()
+                        .is_some_and(|r| r.configs.iter().any(|c| c.goals_reached.contains(&k)));
+                    (p, reached)
+                })
+                .collect(),
+            // Asked for by the user: an error. Named only by the result: draw without arrows.
+            Err(e) if inputs.task.is_some() => bail!("{e}"),
+            Err(e) => {
+                eprintln!("note: {e}; goal arrows omitted (pass --task FILE)");
                 Vec::new()
             }
         },
@@ -667,7 +614,7 @@ mod tests {
         let scene = bed_wall();
         let world = scene.instantiate(&scene.default_state()).unwrap();
         let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/render/goals.ron");
-        let goals = task_goal_poses(&path, &world).unwrap();
+        let goals = task_goal_poses(&Task::load(&path).unwrap(), &world);
         assert_eq!(goals.len(), 5);
         let head = world.person.frame(BodyFrame::Head);
         let local = head.inverse().mul_pose(&goals[0]);
@@ -676,11 +623,11 @@ mod tests {
         let bad = dir.path().join("bad.ron");
         std::fs::write(
             &bad,
-            "(goals: [(frame: \"elbow\", position: (0, 0, 0), quaternion: (0, 0, 0, 1))])",
+            "(name: \"bad\", goals: [(frame: \"elbow\", position: (0, 0, 0), quaternion: (0, 0, 0, 1))])",
         )
         .unwrap();
-        let e = task_goal_poses(&bad, &world).unwrap_err().to_string();
-        assert!(e.contains("goals[0].frame 'elbow'"), "{e}");
+        let e = Task::load(&bad).unwrap_err().to_string();
+        assert!(e.contains("goals[0].frame") && e.contains("elbow"), "{e}");
     }
 
     #[test]
