@@ -5,11 +5,11 @@
 
 use clap::{Parser, Subcommand};
 
-pub mod robot_cmds;
-pub mod world_cmds;
-pub mod toc_cmds;
 pub mod eval_cmds;
 pub mod render_cmds;
+pub mod robot_cmds;
+pub mod toc_cmds;
+pub mod world_cmds;
 
 #[derive(Parser, Debug)]
 #[command(
@@ -36,6 +36,22 @@ pub enum Command {
     Bench(BenchArgs),
     /// Validate a scene file and print a summary of its objects, DoF and body frames.
     Check(world_cmds::CheckArgs),
+    /// Find the best set of one or two robot configurations for a task in a scene.
+    Optimize(toc_cmds::OptimizeArgs),
+    /// Offline: optimise over a grid of person offsets and save a model for online lookup.
+    Train(toc_cmds::TrainArgs),
+    /// Online: the configurations of the trained offset nearest the observed one (1-NN).
+    Query(toc_cmds::QueryArgs),
+    /// List the shipped tasks with their goal counts and body frames.
+    Tasks(toc_cmds::TasksArgs),
+    /// Score a grid of base poses (best over yaw): reach fraction and TOC score, JSON and PNG.
+    Heatmap(eval_cmds::HeatmapArgs),
+    /// Percentage of goals reached as the person moves on a 1 cm grid, per configuration.
+    Robustness(eval_cmds::RobustnessArgs),
+    /// The paper's evaluation on your scenes: TOC vs baselines under Monte-Carlo error.
+    Evaluate(eval_cmds::EvaluateArgs),
+    /// Two layouts side by side for one task: configurations, scores, success, heatmaps.
+    Compare(eval_cmds::CompareArgs),
     /// Render a scene (with a result and a heatmap) to a PNG, headless.
     Render(render_cmds::RenderArgs),
     /// Open the desktop app (the default with no command) on a scene file.
@@ -56,6 +72,8 @@ pub struct BenchArgs {
     #[command(flatten)]
     pub robot: robot_cmds::RobotSelect,
     #[command(flatten)]
+    pub toc: toc_cmds::BenchTocArgs,
+    #[command(flatten)]
     pub render: render_cmds::BenchRenderArgs,
 }
 
@@ -63,6 +81,7 @@ pub struct BenchArgs {
 pub enum BenchKind {
     Ik,
     Collision,
+    Toc,
     Render,
 }
 
@@ -79,8 +98,17 @@ pub fn main() -> i32 {
         Some(Command::Bench(b)) => match b.what {
             BenchKind::Ik => robot_cmds::bench_ik(&b.robot),
             BenchKind::Collision => world_cmds::bench_collision(&b.robot),
+            BenchKind::Toc => toc_cmds::bench_toc(&b.toc),
             BenchKind::Render => render_cmds::bench_render(&b.render),
         },
+        Some(Command::Optimize(a)) => toc_cmds::optimize_cmd(&a),
+        Some(Command::Train(a)) => toc_cmds::train_cmd(&a),
+        Some(Command::Query(a)) => toc_cmds::query_cmd(&a),
+        Some(Command::Tasks(a)) => toc_cmds::tasks_cmd(&a),
+        Some(Command::Heatmap(a)) => eval_cmds::heatmap_cmd(&a),
+        Some(Command::Robustness(a)) => eval_cmds::robustness_cmd(&a),
+        Some(Command::Evaluate(a)) => eval_cmds::evaluate_cmd(&a),
+        Some(Command::Compare(a)) => eval_cmds::compare_cmd(&a),
     };
     match result {
         Ok(()) => 0,

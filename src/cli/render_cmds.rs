@@ -2,8 +2,11 @@
 
 use crate::geometry::Pose;
 use crate::render::scene::{RobotPose, SceneView, build_draw_list, focus_bounds, pr2_display_q};
-use crate::render::{Bounds, Camera, CameraPreset, DrawList, FloorHeatmap, FloorRect, OffscreenRenderer, overlay};
+use crate::render::{
+    Bounds, Camera, CameraPreset, DrawList, FloorHeatmap, FloorRect, OffscreenRenderer, overlay,
+};
 use crate::robot::RobotModel;
+use crate::task::Task;
 use crate::world::{BodyFrame, Scene, WorldInstance};
 use anyhow::{Context, Result, anyhow, bail};
 use glam::{DVec2, DVec3};
@@ -107,7 +110,11 @@ pub fn parse_result(text: &str, source: &str) -> Result<ResultFile> {
     for (k, c) in r.configs.iter().enumerate() {
         let finite = c.base.iter().all(|v| v.is_finite()) && c.torso.is_finite();
         if !finite {
-            bail!("{source}: configs[{k}]: base {:?} / torso {} must be finite", c.base, c.torso);
+            bail!(
+                "{source}: configs[{k}]: base {:?} / torso {} must be finite",
+                c.base,
+                c.torso
+            );
         }
         if let Some((name, v)) = c.dofs.iter().find(|(_, v)| !v.is_finite()) {
             bail!("{source}: configs[{k}].dofs.{name} = {v} is not finite");
@@ -168,8 +175,12 @@ pub fn parse_heatmap(text: &str, source: &str) -> Result<FloorHeatmap> {
         }
     }
     let finite = || values.iter().copied().filter(|v| v.is_finite());
-    let vmin = h.vmin.unwrap_or_else(|| finite().fold(f64::INFINITY, f64::min));
-    let vmax = h.vmax.unwrap_or_else(|| finite().fold(f64::NEG_INFINITY, f64::max));
+    let vmin = h
+        .vmin
+        .unwrap_or_else(|| finite().fold(f64::INFINITY, f64::min));
+    let vmax = h
+        .vmax
+        .unwrap_or_else(|| finite().fold(f64::NEG_INFINITY, f64::max));
     let heat = FloorHeatmap {
         x: h.x,
         y: h.y,
@@ -199,14 +210,21 @@ fn state_for(
         let Some(i) = specs.iter().position(|d| &d.name == name) else {
             bail!(
                 "{source}: configs[{k}].dofs.{name}: the scene has no such DoF (it has: {})",
-                specs.iter().map(|d| d.name.as_str()).collect::<Vec<_>>().join(", ")
+                specs
+                    .iter()
+                    .map(|d| d.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
             );
         };
         let d = &specs[i];
         let tol = 1e-6 * (1.0 + d.max.abs());
         if v < d.min - tol || v > d.max + tol {
             let hint = if d.unit == "rad" && v.to_radians() >= d.min && v.to_radians() <= d.max {
-                format!(" (the value looks like degrees; write {:.4} rad)", v.to_radians())
+                format!(
+                    " (the value looks like degrees; write {:.4} rad)",
+                    v.to_radians()
+                )
             } else {
                 String::new()
             };
@@ -272,53 +290,11 @@ fn default_robot_base(scene: &Scene, world: &WorldInstance) -> Option<Pose> {
     None
 }
 
-/// A task file's goals (only the fields drawing needs), for goal arrows.
-#[derive(Debug, Deserialize)]
-struct TaskGoals {
-    goals: Vec<TaskGoal>,
-}
-
-#[derive(Debug, Deserialize)]
-struct TaskGoal {
-    frame: String,
-    position: (f64, f64, f64),
-    quaternion: (f64, f64, f64, f64),
-}
-
-/// Where a task named `spec` lives: `spec` itself if it is a file, else
-/// `assets/tasks/{spec}.ron` in the working directory or the crate.
-fn find_task_file(spec: &str) -> Option<PathBuf> {
-    let direct = PathBuf::from(spec);
-    if direct.is_file() {
-        return Some(direct);
-    }
-    let rel = Path::new("assets").join("tasks").join(format!("{spec}.ron"));
-    [rel.clone(), Path::new(env!("CARGO_MANIFEST_DIR")).join(&rel)]
-        .into_iter()
-        .find(|p| p.is_file())
-}
-
 /// The task's goal poses in the world (goal pose relative to its body frame).
-fn task_goal_poses(path: &Path, world: &WorldInstance) -> Result<Vec<Pose>> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    let t: TaskGoals = ron::Options::default()
-        .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
-        .from_str(&text)
-        .map_err(|e| anyhow!("{}:{}: {}", path.display(), e.span.start, e.code))?;
-    t.goals
+fn task_goal_poses(task: &Task, world: &WorldInstance) -> Vec<Pose> {
+    task.goals
         .iter()
-        .enumerate()
-        .map(|(k, g)| {
-            let frame: BodyFrame = g.frame.parse().map_err(|e| {
-                anyhow!("{}: goals[{k}].frame '{}': {e}", path.display(), g.frame)
-            })?;
-            let (x, y, z) = g.position;
-            let (qx, qy, qz, qw) = g.quaternion;
-            let local = Pose::from_array([x, y, z, qx, qy, qz, qw])
-                .ok_or_else(|| anyhow!("{}: goals[{k}]: bad pose", path.display()))?;
-            Ok(world.person.frame(frame).mul_pose(&local))
-        })
+        .map(|g| world.person.frame(g.frame).mul_pose(&g.pose))
         .collect()
 }
 
@@ -418,23 +394,21 @@ pub fn scene_drawing_of(
         .map(str::to_string)
         .or_else(|| result.as_ref().and_then(|r| r.task.clone()));
     let goals: Vec<(Pose, bool)> = match &task_spec {
-        Some(spec) => match find_task_file(spec) {
-            Some(path) => {
-                let poses = task_goal_poses(&path, &world)?;
-                poses
-                    .into_iter()
-                    .enumerate()
-                    .map(|(k, p)| {
-                        let reached = result
-                            .as_ref()
-                            .is_some_and(|r| r.configs.iter().any(|c| c.goals_reached.contains(&k)));
-                        (p, reached)
-                    })
-                    .collect()
-            }
-            None if inputs.task.is_some() => bail!("task '{spec}': no such file (nor assets/tasks/{spec}.ron)"),
-            None => {
-                eprintln!("note: task '{spec}' file not found; goal arrows omitted (pass --task FILE)");
+        Some(spec) => match Task::resolve(spec) {
+            Ok(task) => task_goal_poses(&task, &world)
+                .into_iter()
+                .enumerate()
+                .map(|(k, p)| {
+                    let reached = result
+                        .as_ref()
+                        .is_some_and(|r| r.configs.iter().any(|c| c.goals_reached.contains(&k)));
+                    (p, reached)
+                })
+                .collect(),
+            // Asked for by the user: an error. Named only by the result: draw without arrows.
+            Err(e) if inputs.task.is_some() => bail!("{e}"),
+            Err(e) => {
+                eprintln!("note: {e}; goal arrows omitted (pass --task FILE)");
                 Vec::new()
             }
         },
@@ -506,7 +480,6 @@ pub fn render_cmd(a: &RenderArgs) -> Result<()> {
     Ok(())
 }
 
-
 /// Frame rate of the iso view with and without read-back, and the time of one headless
 /// render including adapter/device start-up.
 pub fn bench_render(a: &BenchRenderArgs) -> Result<()> {
@@ -566,5 +539,106 @@ mod tests {
         assert!(parse_size("1280").unwrap_err().contains("1280x720"));
         assert!(parse_size("0x10").is_err());
         assert!(parse_size("axb").is_err());
+    }
+
+    const RESULT: &str = r#"{"task": "shaving", "person_offset": [0.0, 0.01],
+        "configs": [{"base": [1.0, -0.8, 1.57], "torso": 0.2,
+                     "dofs": {"bed.height": 0.1, "bed.headrest": 0.5},
+                     "goals_reached": [0, 2], "arm": [null, [0.1, 0.2, 0.3, -0.4, 0.5, -0.6, 0.7]]}]}"#;
+
+    fn bed_wall() -> Scene {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/bed_wall.ron");
+        Scene::load(&path).unwrap()
+    }
+
+    #[test]
+    fn result_parses_and_sets_the_bed() {
+        let r = parse_result(RESULT, "r.json").unwrap();
+        assert_eq!(r.task.as_deref(), Some("shaving"));
+        assert_eq!(r.configs[0].arm.iter().flatten().count(), 1);
+        let scene = bed_wall();
+        let state = state_for(&scene, &r.configs[0], r.person_offset, "r.json", 0).unwrap();
+        let specs = scene.controllable_dofs();
+        let h = specs.iter().position(|d| d.name == "bed.height").unwrap();
+        assert_eq!(state.dofs[h], 0.1);
+        assert_eq!(state.person_offset, DVec2::new(0.0, 0.01));
+    }
+
+    #[test]
+    fn bad_results_name_the_file_and_field() {
+        let e = parse_result("{\"configs\": []}", "r.json").unwrap_err();
+        assert!(e.to_string().contains("r.json: configs is empty"), "{e}");
+        let e = parse_result("{\"configs\": [{\"base\": [1, 2]}]}", "r.json").unwrap_err();
+        assert!(format!("{e:#}").contains("r.json"), "{e:#}");
+        let scene = bed_wall();
+        let mut r = parse_result(RESULT, "r.json").unwrap();
+        r.configs[0].dofs.insert("bed.tilt".into(), 0.0);
+        let e = state_for(&scene, &r.configs[0], None, "r.json", 0).unwrap_err();
+        let msg = e.to_string();
+        assert!(
+            msg.contains("configs[0].dofs.bed.tilt") && msg.contains("bed.height"),
+            "{msg}"
+        );
+        // Degrees where radians belong: refused, with a hint.
+        let mut r = parse_result(RESULT, "r.json").unwrap();
+        r.configs[0].dofs.insert("bed.headrest".into(), 45.0);
+        let msg = state_for(&scene, &r.configs[0], None, "r.json", 0)
+            .unwrap_err()
+            .to_string();
+        assert!(msg.contains("outside") && msg.contains("degrees"), "{msg}");
+    }
+
+    #[test]
+    fn heatmap_parses_nulls_and_blocked_cells_as_no_data() {
+        let text = r#"{"x": [0, 1], "y": [0, 2], "nx": 2, "ny": 2,
+                       "values": [0.5, null, 1.0, 0.25], "blocked": [false, false, true, false],
+                       "label": "score"}"#;
+        let h = parse_heatmap(text, "h.json").unwrap();
+        assert!(h.values[1].is_nan() && h.values[2].is_nan());
+        assert_eq!((h.vmin, h.vmax), (0.25, 0.5));
+        let bad = r#"{"x": [0, 1], "y": [0, 2], "nx": 3, "ny": 2, "values": [1, 2]}"#;
+        let e = parse_heatmap(bad, "h.json").unwrap_err().to_string();
+        assert!(
+            e.contains("h.json") && e.contains("2 values for a 3×2 grid"),
+            "{e}"
+        );
+        let e = parse_heatmap("[1, 2]", "h.json").unwrap_err();
+        assert!(
+            format!("{e:#}").contains("h.json: not a heatmap file"),
+            "{e:#}"
+        );
+    }
+
+    #[test]
+    fn task_goals_follow_the_head() {
+        let scene = bed_wall();
+        let world = scene.instantiate(&scene.default_state()).unwrap();
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/render/goals.ron");
+        let goals = task_goal_poses(&Task::load(&path).unwrap(), &world);
+        assert_eq!(goals.len(), 5);
+        let head = world.person.frame(BodyFrame::Head);
+        let local = head.inverse().mul_pose(&goals[0]);
+        assert!((local.translation - DVec3::new(0.10, 0.0, -0.09)).length() < 1e-9);
+        let dir = tempfile::tempdir().unwrap();
+        let bad = dir.path().join("bad.ron");
+        std::fs::write(
+            &bad,
+            "(name: \"bad\", goals: [(frame: \"elbow\", position: (0, 0, 0), quaternion: (0, 0, 0, 1))])",
+        )
+        .unwrap();
+        let e = Task::load(&bad).unwrap_err().to_string();
+        assert!(e.contains("goals[0].frame") && e.contains("elbow"), "{e}");
+    }
+
+    #[test]
+    fn default_robot_stands_beside_the_person_clear_of_the_bed() {
+        let scene = bed_wall();
+        let world = scene.instantiate(&scene.default_state()).unwrap();
+        let base = default_robot_base(&scene, &world).expect("a free spot");
+        let torso = world.person.frame(BodyFrame::Torso).translation;
+        assert!((base.translation.y - torso.y).abs() > 0.8);
+        // Facing the bed.
+        let fwd = base.transform_vector(DVec3::X);
+        assert!(fwd.dot(DVec3::new(0.0, torso.y - base.translation.y, 0.0)) > 0.0);
     }
 }
