@@ -3,6 +3,7 @@
 #![cfg(feature = "gui")]
 
 use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
 
 use egui::accesskit::Role;
 use egui::{Key, Modifiers};
@@ -10,6 +11,7 @@ use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
 use glam::DVec3;
 use toc_studio::app::edits::NewObject;
+use toc_studio::app::engine::SearchParams;
 use toc_studio::app::gpu::GpuContext;
 use toc_studio::app::{NoDialogs, Selection, StudioApp};
 use toc_studio::world::{ObjectKind, Scene};
@@ -166,11 +168,10 @@ fn open_and_save_a_scene_in_a_temp_dir() {
 fn screen_pos(h: &mut Harness<'static, StudioApp>, p: DVec3) -> egui::Pos2 {
     let app = h.state_mut();
     let rect = app.ui_state.viewport_rects[0].expect("viewport drawn");
-    let cam = app.ui_state.viewports[0]
-        .camera
-        .expect("camera set")
-        .camera();
-    let bounds = app.scene_view(0).expect("view").bounds;
+    let view = app.scene_view(0).expect("view");
+    let aspect = (rect.width() / rect.height()) as f64;
+    let cam = app.ui_state.viewports[0].current_camera(&view, aspect);
+    let bounds = view.bounds;
     let px = cam
         .project(p, rect.width() as u32, rect.height() as u32, &bounds)
         .expect("in front of the camera");
@@ -291,6 +292,103 @@ const RESULT_JSON: &str = r#"{
   "objective": 1.4, "reachability": 1.0, "manipulability": 0.4, "evaluations": 1000, "seconds": 2.5,
   "by_cardinality": []
 }"#;
+
+/// Steps the harness until no run is active, at most `max_steps` frames of ~10 ms.
+fn step_until_idle(h: &mut Harness<'static, StudioApp>, max_steps: usize) -> usize {
+    for k in 0..max_steps {
+        h.step();
+        if !h.state().state.any_running() {
+            return k;
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    panic!("the run did not finish within {max_steps} frames");
+}
+
+#[test]
+fn run_toc_with_a_small_budget_and_see_the_result_table() {
+    let mut h = harness(app());
+    h.state_mut().state.params = SearchParams {
+        population: 8,
+        max_iter: 5,
+        max_restarts: 0,
+        max_configs: 1,
+        ..SearchParams::default()
+    };
+    assert!(h.query_by_label("Configuration 1").is_none());
+    h.get_by_label("▶ Run").click();
+    h.step();
+    assert!(
+        h.state().state.any_running(),
+        "{:?}",
+        h.state().state.message
+    );
+    step_until_idle(&mut h, 6000);
+    h.run();
+    let layout = h.state().state.layout();
+    let outcome = layout.outcome.as_ref().expect("a result");
+    assert_eq!(outcome.task, "shaving");
+    let r = &outcome.result;
+    assert!(r.objective.is_finite() && r.evaluations > 0);
+    assert!((1..=1).contains(&r.configs.len()), "{}", r.configs.len());
+    assert!(!layout.result_is_stale());
+    h.get_by_label("Configuration 1");
+    h.get_by_label_contains("Objective");
+    // Editing marks it stale.
+    h.state_mut()
+        .state
+        .edit("Move", None, |d| d.scene.objects[1].pose.y += 0.05);
+    h.run();
+    h.get_by_label_contains("stale");
+}
+
+#[test]
+fn the_ui_keeps_drawing_frames_while_a_run_is_in_progress() {
+    let mut h = harness(app());
+    // A budget far larger than the frames below (no convergence test, 1000 generations):
+    // the run is still going when they are done.
+    h.state_mut().state.params = SearchParams {
+        max_configs: 2,
+        tolfun: 0.0,
+        tolx: 0.0,
+        ..SearchParams::default()
+    };
+    h.get_by_label("▶ Run").click();
+    let mut ms = Vec::new();
+    let mut saw_progress = false;
+    for _ in 0..60 {
+        let t = Instant::now();
+        h.step();
+        ms.push(t.elapsed().as_secs_f64() * 1e3);
+        saw_progress |= h
+            .state()
+            .state
+            .layout()
+            .run
+            .as_ref()
+            .is_some_and(|r| r.progress.is_some());
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    // Never waited for the run: 60 frames went by and it is still running, with progress.
+    assert!(
+        h.state().state.any_running(),
+        "{:?}",
+        h.state().state.message
+    );
+    assert!(saw_progress, "no progress arrived while the run was going");
+    h.get_by_label_contains("evaluations · best");
+    ms.sort_by(|a, b| a.total_cmp(b));
+    eprintln!(
+        "frame (harness.step) while running: median {:.2} ms, p95 {:.2} ms, max {:.2} ms over {} frames",
+        ms[ms.len() / 2],
+        ms[ms.len() * 95 / 100],
+        ms[ms.len() - 1],
+        ms.len()
+    );
+    h.get_by_label("⏹ Cancel").click();
+    h.step();
+    assert!(!h.state().state.any_running());
+}
 
 fn gpu_harness(
     app_fn: impl FnOnce(Option<GpuContext>) -> StudioApp,

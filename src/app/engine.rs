@@ -1,107 +1,76 @@
-//! The app's window onto the TOC engine: task goals, background optimisation runs and
-//! background heatmaps. Everything here runs off the GUI thread and reports over channels
-//! that the UI drains with `try_recv` once per frame.
+//! The app's window onto the TOC engine: task goals, background optimisation runs
+//! (`toc::job::spawn`) and background heatmaps (`eval::heatmap::base_heatmap`).
 //!
-//! This build does not contain the TOC engine yet: the types mirror `toc::search`'s, and
-//! starting a run reports that the engine is missing.
+//! The GUI thread never waits here: building the scoring problem (robot model, collision
+//! worlds) happens on a setup thread too, and every result comes back over a channel that
+//! the UI drains with `try_recv` once per frame.
 
-use std::collections::BTreeMap;
 use std::path::PathBuf;
-use std::sync::mpsc::Receiver;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{Receiver, TryRecvError, TrySendError, sync_channel};
+use std::sync::{Arc, Mutex, OnceLock};
 
 use glam::DVec2;
-use serde::{Deserialize, Serialize};
 
+use crate::eval::heatmap::{HeatmapSpec, base_heatmap};
 use crate::geometry::Pose;
+use crate::robot::RobotModel;
+use crate::task::Task;
+use crate::toc::job::{JobEvent, JobHandle, spawn};
+use crate::toc::{Engine, Problem, ScoringParams};
 use crate::world::{BodyFrame, Scene};
 
-/// Search settings (the same fields as `toc::SearchParams`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct SearchParams {
-    pub max_configs: usize,
-    pub seed: u64,
-    pub population: usize,
-    pub max_iter: usize,
-    pub max_restarts: usize,
-    pub tolfun: f64,
-    pub tolx: f64,
+pub use crate::toc::search::{ConfigResult, OptimizeResult, Progress, SearchParams};
+
+/// The names of the shipped tasks.
+pub fn task_names() -> Vec<String> {
+    crate::task::builtin_names()
+        .into_iter()
+        .map(str::to_string)
+        .collect()
 }
 
-impl Default for SearchParams {
-    fn default() -> Self {
-        Self {
-            max_configs: 2,
-            seed: 1234,
-            population: 40,
-            max_iter: 1000,
-            max_restarts: 2,
-            tolfun: 1e-3,
-            tolx: 5e-4,
+/// A shipped task's goals, relative to body frames.
+pub fn task_goals(task: &str) -> Result<Vec<(BodyFrame, Pose)>, String> {
+    let t = Task::builtin(task).map_err(|e| e.to_string())?;
+    Ok(t.goals.iter().map(|g| (g.frame, g.pose)).collect())
+}
+
+/// The scoring engine for a scene's robot: the shipped PR2 (built once) or its URDF.
+fn engine_for(scene: &Scene, scene_path: Option<&PathBuf>) -> Result<Arc<Engine>, String> {
+    static PR2: OnceLock<Result<Arc<Engine>, String>> = OnceLock::new();
+    match &scene.robot.urdf {
+        None => PR2
+            .get_or_init(|| Engine::pr2().map(Arc::new).map_err(|e| e.to_string()))
+            .clone(),
+        Some(u) => {
+            let path = match scene_path {
+                Some(p) => scene.urdf_path(p).unwrap_or_else(|| PathBuf::from(u)),
+                None => PathBuf::from(u),
+            };
+            let model = RobotModel::from_urdf_file(&path).map_err(|e| e.to_string())?;
+            Engine::new(model).map(Arc::new).map_err(|e| e.to_string())
         }
     }
 }
 
-/// One configuration of a result (the same fields as `toc::search::ConfigResult`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct ConfigResult {
-    pub base: [f64; 3],
-    pub torso: f64,
-    pub dofs: BTreeMap<String, f64>,
-    pub goals_reached: Vec<usize>,
-    pub jlwki: Vec<f64>,
-    pub arm: Vec<Option<[f64; 7]>>,
+fn problem(
+    scene: &Scene,
+    scene_path: Option<&PathBuf>,
+    task: &str,
+    person_offset: DVec2,
+) -> Result<Problem, String> {
+    let engine = engine_for(scene, scene_path)?;
+    let task = Task::builtin(task).map_err(|e| e.to_string())?;
+    Problem::new(
+        engine,
+        scene.clone(),
+        task,
+        person_offset,
+        ScoringParams::default(),
+    )
+    .map_err(|e| e.to_string())
 }
-
-/// A finished search (the fields of `toc::OptimizeResult` the app shows).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct OptimizeResult {
-    pub task: String,
-    pub scene: String,
-    pub seed: u64,
-    pub person_offset: [f64; 2],
-    pub configs: Vec<ConfigResult>,
-    pub objective: f64,
-    pub reachability: f64,
-    pub manipulability: f64,
-    pub evaluations: u64,
-    pub seconds: f64,
-}
-
-/// Progress of a search (the same fields as `toc::Progress`).
-#[derive(Debug, Clone, PartialEq)]
-pub struct Progress {
-    pub stage: String,
-    pub stage_index: usize,
-    pub stages: usize,
-    pub generation: usize,
-    pub evaluations: u64,
-    pub best_objective: f64,
-}
-
-/// The names of the shipped tasks.
-pub fn task_names() -> Vec<String> {
-    [
-        "shaving",
-        "feeding",
-        "wiping-mouth",
-        "cleaning-arms",
-        "cleaning-legs",
-        "scratch-left-upper-arm",
-        "scratch-right-upper-arm",
-        "scratch-left-knee",
-        "scratch-right-knee",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect()
-}
-
-/// A task's goals relative to body frames.
-pub fn task_goals(_task: &str) -> Result<Vec<(BodyFrame, Pose)>, String> {
-    Err(ENGINE_MISSING.into())
-}
-
-const ENGINE_MISSING: &str = "the TOC engine is not part of this build";
 
 /// What to optimise.
 #[derive(Debug, Clone)]
@@ -123,24 +92,103 @@ pub enum RunEvent {
 
 /// A background optimisation. Dropping it cancels the run.
 pub struct RunJob {
-    events: Receiver<RunEvent>,
+    /// The job, once the setup thread has built the problem and started it.
+    setup: Receiver<Result<JobHandle, String>>,
+    job: Option<JobHandle>,
+    cancelled: Arc<AtomicBool>,
+    done: bool,
 }
 
 impl RunJob {
-    /// Starts the run on a background thread; `wake` is called after every event.
-    pub fn spawn(
-        _request: RunRequest,
-        _wake: Box<dyn Fn() + Send + Sync>,
-    ) -> Result<RunJob, String> {
-        Err(ENGINE_MISSING.into())
+    /// Starts the run: a setup thread builds the scoring problem, then `toc::job::spawn`
+    /// runs the search on its own thread. `wake` is called after every event.
+    pub fn spawn(request: RunRequest, wake: Box<dyn Fn() + Send + Sync>) -> Result<RunJob, String> {
+        let (tx, rx) = sync_channel(1);
+        let cancelled = Arc::new(AtomicBool::new(false));
+        let flag = cancelled.clone();
+        let wake: Arc<dyn Fn() + Send + Sync> = Arc::from(wake);
+        std::thread::Builder::new()
+            .name("toc-setup".into())
+            .spawn(move || {
+                let handle = problem(
+                    &request.scene,
+                    request.scene_path.as_ref(),
+                    &request.task,
+                    request.person_offset,
+                )
+                .and_then(|p| {
+                    let w = wake.clone();
+                    spawn(Arc::new(p), request.params, Box::new(move || w()))
+                        .map_err(|e| format!("cannot start the search thread: {e}"))
+                });
+                if let Ok(h) = &handle
+                    && flag.load(Ordering::Relaxed)
+                {
+                    h.cancel();
+                }
+                let _ = tx.send(handle);
+                wake();
+            })
+            .map_err(|e| format!("cannot start a thread: {e}"))?;
+        Ok(RunJob {
+            setup: rx,
+            job: None,
+            cancelled,
+            done: false,
+        })
     }
 
     /// Every event that has arrived, without waiting.
     pub fn poll(&mut self) -> Vec<RunEvent> {
-        self.events.try_iter().collect()
+        if self.done {
+            return Vec::new();
+        }
+        if self.job.is_none() {
+            match self.setup.try_recv() {
+                Ok(Ok(h)) => self.job = Some(h),
+                Ok(Err(e)) => {
+                    self.done = true;
+                    return vec![RunEvent::Finished(Err(e))];
+                }
+                Err(TryRecvError::Empty) => return Vec::new(),
+                Err(TryRecvError::Disconnected) => {
+                    self.done = true;
+                    return vec![RunEvent::Finished(
+                        Err("the run's setup thread died".into()),
+                    )];
+                }
+            }
+        }
+        let Some(job) = &self.job else {
+            return Vec::new();
+        };
+        let mut out = Vec::new();
+        loop {
+            match job.events.try_recv() {
+                Ok(JobEvent::Progress(p)) => out.push(RunEvent::Progress(p)),
+                Ok(JobEvent::Finished(r)) => {
+                    self.done = true;
+                    out.push(RunEvent::Finished(r));
+                    break;
+                }
+                Err(TryRecvError::Empty) => break,
+                Err(TryRecvError::Disconnected) => {
+                    self.done = true;
+                    out.push(RunEvent::Finished(Err("the search thread died".into())));
+                    break;
+                }
+            }
+        }
+        out
     }
 
-    pub fn cancel(&self) {}
+    /// Asks the search to stop after its current generation.
+    pub fn cancel(&self) {
+        self.cancelled.store(true, Ordering::Relaxed);
+        if let Some(j) = &self.job {
+            j.cancel();
+        }
+    }
 }
 
 /// What a heatmap covers.
@@ -157,7 +205,8 @@ pub struct HeatmapRequest {
     pub dofs: Vec<f64>,
 }
 
-/// A finished heatmap: TOC score per floor cell (`values[j * nx + i]`).
+/// A finished heatmap: TOC score per floor cell (`values[j * nx + i]`; NaN where the base
+/// collides at every yaw).
 #[derive(Debug, Clone, PartialEq)]
 pub struct HeatmapData {
     pub x: [f64; 2],
@@ -179,21 +228,90 @@ pub enum HeatmapEvent {
 /// A background heatmap computation. Dropping it cancels it.
 pub struct HeatmapJob {
     events: Receiver<HeatmapEvent>,
+    cancel: Arc<AtomicBool>,
 }
 
 impl HeatmapJob {
     pub fn spawn(
-        _request: HeatmapRequest,
-        _wake: Box<dyn Fn() + Send + Sync>,
+        request: HeatmapRequest,
+        wake: Box<dyn Fn() + Send + Sync>,
     ) -> Result<HeatmapJob, String> {
-        Err(ENGINE_MISSING.into())
+        let (tx, rx) = sync_channel(64);
+        let cancel = Arc::new(AtomicBool::new(false));
+        let flag = cancel.clone();
+        std::thread::Builder::new()
+            .name("toc-heatmap".into())
+            .spawn(move || {
+                let result = problem(
+                    &request.scene,
+                    request.scene_path.as_ref(),
+                    &request.task,
+                    request.person_offset,
+                )
+                .and_then(|p| {
+                    // Problem DoF bounds may be narrowed by the task; keep values inside.
+                    let dofs: Vec<f64> = p
+                        .dofs
+                        .iter()
+                        .zip(&request.dofs)
+                        .map(|(d, v)| v.clamp(d.min, d.max))
+                        .collect();
+                    let spec = HeatmapSpec {
+                        resolution: request.resolution,
+                        yaw_step_deg: 45.0,
+                        torso: request.torso,
+                        dofs,
+                        x: None,
+                        y: None,
+                    };
+                    let progress_tx = Mutex::new(tx.clone());
+                    let wake_ref = &wake;
+                    base_heatmap(&p, &spec, &flag, &move |done, total| {
+                        if let Ok(t) = progress_tx.lock() {
+                            match t.try_send(HeatmapEvent::Progress(done, total)) {
+                                Ok(())
+                                | Err(TrySendError::Full(_))
+                                | Err(TrySendError::Disconnected(_)) => {}
+                            }
+                        }
+                        wake_ref();
+                    })
+                })
+                .map(|h| HeatmapData {
+                    x: h.x,
+                    y: h.y,
+                    nx: h.nx,
+                    ny: h.ny,
+                    values: h
+                        .values
+                        .iter()
+                        .zip(&h.blocked)
+                        .map(|(v, b)| if *b { f64::NAN } else { *v })
+                        .collect(),
+                    vmin: h.vmin,
+                    vmax: h.vmax,
+                    label: h.label,
+                });
+                let _ = tx.send(HeatmapEvent::Finished(result));
+                wake();
+            })
+            .map_err(|e| format!("cannot start a thread: {e}"))?;
+        Ok(HeatmapJob { events: rx, cancel })
     }
 
     pub fn poll(&mut self) -> Vec<HeatmapEvent> {
         self.events.try_iter().collect()
     }
 
-    pub fn cancel(&self) {}
+    pub fn cancel(&self) {
+        self.cancel.store(true, Ordering::Relaxed);
+    }
+}
+
+impl Drop for HeatmapJob {
+    fn drop(&mut self) {
+        self.cancel();
+    }
 }
 
 /// The result as pretty JSON (what "Export result JSON" writes).

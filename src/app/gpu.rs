@@ -157,8 +157,10 @@ impl ViewportResources {
         });
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("viewport blit"),
-            mag_filter: wgpu::FilterMode::Nearest,
-            min_filter: wgpu::FilterMode::Nearest,
+            // Exact at full resolution (texel centres land on pixel centres), smooth when
+            // a reduced-resolution frame is stretched.
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
             ..Default::default()
         });
         ViewportResources {
@@ -198,6 +200,9 @@ pub struct ViewportCallback {
     pub list_revision: u64,
     pub camera: Camera,
     pub rect: egui::Rect,
+    /// Resolution factor (≤ 1): the view renders smaller while the user drags the camera,
+    /// so a software rasterizer keeps up, and sharp again once the drag ends.
+    pub scale: f32,
     pub error: Arc<Mutex<Option<String>>>,
 }
 
@@ -218,7 +223,11 @@ impl CallbackTrait for ViewportCallback {
             screen.pixels_per_point,
             screen.size_in_pixels,
         );
-        let size = (px.width_px.max(1) as u32, px.height_px.max(1) as u32);
+        let scale = self.scale.clamp(0.1, 1.0);
+        let size = (
+            ((px.width_px.max(1) as f32 * scale).round() as u32).max(1),
+            ((px.height_px.max(1) as f32 * scale).round() as u32).max(1),
+        );
         let (color_format, samples) = (res.color_format, res.samples);
         if !res.views.contains_key(&self.id) {
             let renderer = Renderer::new(device, color_format, samples);

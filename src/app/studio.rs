@@ -154,7 +154,9 @@ struct ViewKey {
 
 /// Frame-time statistics, printed to stderr when TOC_STUDIO_FRAME_LOG is set.
 struct FrameLog {
+    frame_ms: Vec<f64>,
     last: Option<Instant>,
+    window_start: Option<Instant>,
     ui_ms: Vec<f64>,
     interval_ms: Vec<f64>,
 }
@@ -203,7 +205,9 @@ impl StudioApp {
             offscreen: None,
             repaint,
             frame_log: std::env::var_os("TOC_STUDIO_FRAME_LOG").map(|_| FrameLog {
+                frame_ms: Vec::new(),
                 last: None,
+                window_start: None,
                 ui_ms: Vec::new(),
                 interval_ms: Vec::new(),
             }),
@@ -370,6 +374,7 @@ impl StudioApp {
     }
 
     fn log_frame(&mut self, t0: Instant) {
+        let running = self.state.any_running();
         let Some(log) = &mut self.frame_log else {
             return;
         };
@@ -378,24 +383,29 @@ impl StudioApp {
             log.interval_ms.push((t0 - last).as_secs_f64() * 1e3);
         }
         log.last = Some(t0);
-        if log.ui_ms.len() >= 60 {
+        let since = *log.window_start.get_or_insert(t0);
+        // One line per second of frames (or per 120 frames).
+        if (t0 - since).as_secs_f64() >= 1.0 || log.ui_ms.len() >= 120 {
             let stats = |v: &mut Vec<f64>| {
                 v.sort_by(|a, b| a.total_cmp(b));
                 let n = v.len().max(1);
                 (
-                    v.iter().sum::<f64>() / n as f64,
+                    v.get(n / 2).copied().unwrap_or(0.0),
                     v.get(n * 95 / 100).copied().unwrap_or(0.0),
                     v.last().copied().unwrap_or(0.0),
                 )
             };
-            let (ua, u95, umax) = stats(&mut log.ui_ms);
-            let (ia, i95, imax) = stats(&mut log.interval_ms);
+            let frames = log.ui_ms.len();
+            let (um, u95, umax) = stats(&mut log.ui_ms);
+            let (im, _, imax) = stats(&mut log.interval_ms);
+            let (fm, f95, fmax) = stats(&mut log.frame_ms);
             eprintln!(
-                "frame-log: ui mean {ua:.2} ms p95 {u95:.2} max {umax:.2} | interval mean {ia:.1} ms p95 {i95:.1} max {imax:.1} | run active: {}",
-                self.state.any_running()
+                "frame-log: {frames} frames | whole frame median {fm:.1} ms p95 {f95:.1} max {fmax:.1} | ui median {um:.2} ms p95 {u95:.2} max {umax:.2} | between frames median {im:.1} ms max {imax:.1} | run active: {running}"
             );
+            log.frame_ms.clear();
             log.ui_ms.clear();
             log.interval_ms.clear();
+            log.window_start = None;
         }
     }
 
@@ -506,17 +516,15 @@ impl StudioApp {
         let Some(path) = self.dialogs.save_png(&suggested) else {
             return;
         };
-        let aspect = 1600.0 / 1000.0;
-        let mut vp = self.ui_state.viewports[i].clone();
-        let camera = match vp.camera {
-            Some(c) => c.camera(),
-            None => {
-                vp.apply_preset(CameraPreset::Iso, &view, aspect);
-                vp.camera
-                    .map(|c| c.camera())
-                    .unwrap_or_else(|| CameraPreset::Iso.camera(&view.bounds, aspect, None))
+        // The view as on screen, at the viewport's aspect ratio, 1600 px on its long side.
+        let (w, h) = match self.ui_state.viewport_rects[i] {
+            Some(r) if r.width() > 10.0 && r.height() > 10.0 => {
+                let k = 1600.0 / r.width().max(r.height());
+                ((r.width() * k) as u32, (r.height() * k) as u32)
             }
+            _ => (1600, 1000),
         };
+        let camera = self.ui_state.viewports[i].current_camera(&view, w as f64 / h as f64);
         if self.offscreen.is_none() {
             match OffscreenRenderer::new() {
                 Ok(r) => self.offscreen = Some(r),
@@ -527,7 +535,7 @@ impl StudioApp {
             }
         }
         let r = self.offscreen.as_mut().expect("created above");
-        match export::export_png(r, &view.list, &camera, 1600, 1000, &path) {
+        match export::export_png(r, &view.list, &camera, w, h, &path) {
             Ok(()) => self.state.info(format!("Exported {}", path.display())),
             Err(e) => self.state.error(format!("Export failed: {e:#}")),
         }
@@ -769,10 +777,8 @@ impl StudioApp {
                     ] {
                         let on = self.ui_state.viewports[i].preset == Some(preset);
                         if ui.selectable_label(on, label).clicked() {
-                            for k in 0..self.state.layouts.len() {
-                                self.ui_state.viewports[k].camera = None;
-                                self.ui_state.viewports[k].preset = Some(preset);
-                                self.ui_state.viewports[k].from_config = None;
+                            for vp in &mut self.ui_state.viewports {
+                                vp.apply_preset(preset);
                             }
                         }
                     }
@@ -1056,7 +1062,7 @@ impl StudioApp {
             let steps = 48;
             for s in 0..steps {
                 let t = s as f64 / (steps - 1) as f64;
-                let c = crate::render::colormap::viridis(t);
+                let c = crate::colormap::viridis(t);
                 let x0 = bar.left() + bar.width() * s as f32 / steps as f32;
                 let x1 = bar.left() + bar.width() * (s + 1) as f32 / steps as f32 + 0.5;
                 painter.rect_filled(
@@ -1200,7 +1206,11 @@ impl StudioApp {
 }
 
 impl eframe::App for StudioApp {
-    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+    fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
+        // eframe's measure of the previous frame: UI, tessellation and GPU submission.
+        if let (Some(log), Some(cpu)) = (&mut self.frame_log, frame.info().cpu_usage) {
+            log.frame_ms.push(cpu as f64 * 1e3);
+        }
         StudioApp::ui(self, ui);
     }
 

@@ -14,6 +14,9 @@ use super::gpu::{GpuContext, ViewportCallback, paint_viewport};
 use super::state::{AppState, Selection};
 use crate::render::{Camera, CameraPreset, DrawList, OrbitCamera};
 
+/// Resolution factor of the 3-D view while the camera is being dragged or zoomed.
+pub const INTERACTIVE_SCALE: f32 = 0.5;
+
 /// How the viewport looks at the scene.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum ViewCamera {
@@ -71,10 +74,10 @@ enum Drag {
 }
 
 impl ViewportState {
-    /// Sets the camera to a preset fitted to the scene.
-    pub fn apply_preset(&mut self, preset: CameraPreset, view: &SceneView, aspect: f64) {
-        let cam = preset.camera(&view.bounds, aspect, Some(&view.head));
-        self.camera = Some(ViewCamera::Fixed(cam));
+    /// Follows a preset fitted to the scene (refitted as the scene changes, e.g. when a
+    /// result adds robots) until the user moves the camera.
+    pub fn apply_preset(&mut self, preset: CameraPreset) {
+        self.camera = None;
         self.preset = Some(preset);
         self.from_config = None;
     }
@@ -97,13 +100,23 @@ impl ViewportState {
         }
     }
 
-    fn camera_or_default(&mut self, view: &SceneView, aspect: f64) -> Camera {
-        if self.camera.is_none() {
-            self.apply_preset(self.preset.unwrap_or(CameraPreset::Iso), view, aspect);
+    /// The camera this viewport shows `view` with, for an image of the given aspect.
+    pub fn current_camera(&self, view: &SceneView, aspect: f64) -> Camera {
+        match self.camera {
+            Some(c) => c.camera(),
+            None => self.preset.unwrap_or(CameraPreset::Iso).camera(
+                &view.bounds,
+                aspect,
+                Some(&view.head),
+            ),
         }
-        self.camera
-            .map(|c| c.camera())
-            .unwrap_or_else(|| CameraPreset::Iso.camera(&view.bounds, aspect, None))
+    }
+
+    /// Takes ownership of the camera before the user moves it.
+    fn materialize(&mut self, view: &SceneView, aspect: f64) {
+        if self.camera.is_none() {
+            self.camera = Some(ViewCamera::Fixed(self.current_camera(view, aspect)));
+        }
     }
 
     fn orbit(&mut self, d_yaw: f64, d_pitch: f64) {
@@ -197,7 +210,7 @@ pub fn show(
     let (rect, response) =
         ui.allocate_exact_size(ui.available_size(), egui::Sense::click_and_drag());
     let aspect = (rect.width() / rect.height().max(1.0)) as f64;
-    let mut cam = vp.camera_or_default(view, aspect);
+    let mut cam = vp.current_camera(view, aspect);
 
     // --- input ---
     let (pointer_pos, press_origin, modifiers, scroll) = ui.input(|i| {
@@ -209,7 +222,9 @@ pub fn show(
         )
     });
     if response.hovered() && scroll != 0.0 {
+        vp.materialize(view, aspect);
         vp.zoom((-scroll as f64 * 0.0025).exp());
+        vp.preset = None;
     }
     if response.drag_started() {
         let primary = response.dragged_by(egui::PointerButton::Primary);
@@ -262,12 +277,15 @@ pub fn show(
                 }
             }
             Some(Drag::Orbit) => {
+                vp.materialize(view, aspect);
                 vp.orbit(-delta.x as f64 * 0.008, delta.y as f64 * 0.008);
             }
             Some(Drag::Pan) => {
+                vp.materialize(view, aspect);
                 let k = vp.distance() * (cam.fov_y_deg.to_radians() * 0.5).tan() * 2.0
                     / rect.height().max(1.0) as f64;
                 vp.pan(-delta.x as f64 * k, delta.y as f64 * k);
+                vp.preset = None;
             }
             None => {}
         }
@@ -284,7 +302,14 @@ pub fn show(
             state.select(hit);
         }
     }
-    cam = vp.camera_or_default(view, aspect);
+    cam = vp.current_camera(view, aspect);
+    let interacting = (response.dragged() && !matches!(vp.drag, Some(Drag::Move { .. })))
+        || (response.hovered() && scroll != 0.0);
+    if interacting {
+        // Come back for a sharp frame once the interaction stops.
+        ui.ctx()
+            .request_repaint_after(std::time::Duration::from_millis(120));
+    }
 
     // --- paint ---
     let painter = ui.painter_at(rect);
@@ -298,6 +323,7 @@ pub fn show(
                     list_revision,
                     camera: cam,
                     rect,
+                    scale: if interacting { INTERACTIVE_SCALE } else { 1.0 },
                     error: g.error.clone(),
                 },
             );
