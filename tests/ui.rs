@@ -13,7 +13,7 @@ use glam::DVec3;
 use toc_studio::app::edits::NewObject;
 use toc_studio::app::engine::SearchParams;
 use toc_studio::app::gpu::GpuContext;
-use toc_studio::app::{NoDialogs, Selection, StudioApp};
+use toc_studio::app::{Dialogs, NoDialogs, Selection, StudioApp};
 use toc_studio::world::{ObjectKind, Scene};
 
 const SIZE: [f32; 2] = [1400.0, 900.0];
@@ -308,13 +308,7 @@ fn step_until_idle(h: &mut Harness<'static, StudioApp>, max_steps: usize) -> usi
 #[test]
 fn run_toc_with_a_small_budget_and_see_the_result_table() {
     let mut h = harness(app());
-    h.state_mut().state.params = SearchParams {
-        population: 8,
-        max_iter: 5,
-        max_restarts: 0,
-        max_configs: 1,
-        ..SearchParams::default()
-    };
+    h.state_mut().state.params = quick_params();
     assert!(h.query_by_label("Configuration 1").is_none());
     h.get_by_label("▶ Run").click();
     h.step();
@@ -388,6 +382,184 @@ fn the_ui_keeps_drawing_frames_while_a_run_is_in_progress() {
     h.get_by_label("⏹ Cancel").click();
     h.step();
     assert!(!h.state().state.any_running());
+}
+
+/// Dialogs that answer with fixed paths (no window opens).
+struct FixedDialogs {
+    dir: PathBuf,
+}
+
+impl Dialogs for FixedDialogs {
+    fn open_scene(&mut self) -> Option<PathBuf> {
+        Some(self.dir.join("scene.ron"))
+    }
+    fn save_scene(&mut self, _: &str) -> Option<PathBuf> {
+        Some(self.dir.join("scene.ron"))
+    }
+    fn save_png(&mut self, _: &str) -> Option<PathBuf> {
+        Some(self.dir.join("view.png"))
+    }
+    fn save_json(&mut self, _: &str) -> Option<PathBuf> {
+        Some(self.dir.join("result.json"))
+    }
+    fn open_json(&mut self) -> Option<PathBuf> {
+        Some(self.dir.join("result.json"))
+    }
+}
+
+fn quick_params() -> SearchParams {
+    SearchParams {
+        population: 8,
+        max_iter: 5,
+        max_restarts: 0,
+        max_configs: 1,
+        ..SearchParams::default()
+    }
+}
+
+#[test]
+fn export_the_view_as_png_and_the_result_as_json() {
+    let dir = tempfile::tempdir().unwrap();
+    let dialogs = FixedDialogs {
+        dir: dir.path().to_path_buf(),
+    };
+    let mut h = harness(StudioApp::new(
+        Some(&default_scene()),
+        None,
+        Box::new(dialogs),
+    ));
+    h.state_mut().state.params = quick_params();
+    h.get_by_label("▶ Run").click();
+    step_until_idle(&mut h, 6000);
+    h.run();
+    // PNG: rendered offscreen at the viewport's aspect, 1600 px on the long side.
+    h.get_by_label("📷 Export PNG").click();
+    h.run();
+    let png = dir.path().join("view.png");
+    let msg = h.state().state.message.clone().unwrap();
+    if let Ok(img) = image::open(&png) {
+        let img = img.to_rgba8();
+        let rect = h.state().ui_state.viewport_rects[0].unwrap();
+        assert_eq!(img.width().max(img.height()), 1600);
+        let aspect = img.width() as f32 / img.height() as f32;
+        assert!((aspect - rect.width() / rect.height()).abs() < 0.01);
+        // Not blank: many distinct colours.
+        let mut colours: Vec<[u8; 4]> = img.pixels().map(|p| p.0).collect();
+        colours.sort();
+        colours.dedup();
+        assert!(colours.len() > 500, "{} colours", colours.len());
+    } else {
+        // Only acceptable when the machine has no graphics adapter at all.
+        assert!(msg.text.contains("no graphics adapter"), "{}", msg.text);
+    }
+    // JSON: the same result, readable back.
+    h.get_by_label("Export JSON…").click();
+    h.run();
+    let text = std::fs::read_to_string(dir.path().join("result.json")).unwrap();
+    let back: toc_studio::app::engine::OptimizeResult = serde_json::from_str(&text).unwrap();
+    let r = h
+        .state()
+        .state
+        .layout()
+        .outcome
+        .as_ref()
+        .unwrap()
+        .result
+        .clone();
+    // (serde_json's default float parsing may differ in the last bit.)
+    assert_eq!(
+        (back.task.as_str(), back.configs.len()),
+        (r.task.as_str(), r.configs.len())
+    );
+    assert!((back.objective - r.objective).abs() < 1e-12);
+    for (a, b) in back.configs.iter().zip(&r.configs) {
+        assert_eq!(a.goals_reached, b.goals_reached);
+        assert!(
+            a.base
+                .iter()
+                .zip(&b.base)
+                .all(|(x, y)| (x - y).abs() < 1e-12)
+        );
+    }
+    let names: Vec<String> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert!(names.iter().all(|n| !n.contains(".tmp")), "{names:?}");
+}
+
+#[test]
+fn compare_two_layouts_wall_and_no_wall() {
+    let mut h = harness(app());
+    h.state_mut().state.params = quick_params();
+    h.get_by_label("⊞ Compare A/B").click();
+    h.run();
+    let st = &h.state().state;
+    assert_eq!(st.layouts.len(), 2);
+    assert_eq!(st.active, 1);
+    assert!(h.state().ui_state.compare);
+    // In B, delete the wall.
+    h.get_by_role_and_label(Role::Button, "wall").click();
+    h.run();
+    h.key_press(Key::Delete);
+    h.run();
+    assert_eq!(h.state().state.layouts[1].doc.scene.objects.len(), 1);
+    assert_eq!(h.state().state.layouts[0].doc.scene.objects.len(), 2);
+    // Both viewports are drawn side by side.
+    let [a, b] = h.state().ui_state.viewport_rects;
+    let (a, b) = (a.unwrap(), b.unwrap());
+    assert!(a.right() <= b.left() && (a.width() - b.width()).abs() < 1.0);
+    h.get_by_label("▶ Run A and B").click();
+    step_until_idle(&mut h, 12000);
+    h.run();
+    for l in &h.state().state.layouts {
+        assert!(l.outcome.is_some(), "layout {} has no result", l.label);
+    }
+    h.get_by_label("A / B COMPARISON");
+    h.get_by_label("A · bed_wall.ron");
+    h.get_by_label("B · untitled");
+    assert!(h.query_by_label("not run").is_none());
+}
+
+#[test]
+fn the_heatmap_is_computed_in_the_background_and_drawn_on_the_floor() {
+    let mut h = harness(app());
+    h.state_mut().state.heatmap_resolution = 0.5;
+    h.get_by_label("Compute").click();
+    h.step();
+    assert!(h.state().state.layout().heatmap_job.is_some());
+    for _ in 0..6000 {
+        h.step();
+        if h.state().state.layout().heatmap_job.is_none() {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    h.run();
+    let hm = &h
+        .state()
+        .state
+        .layout()
+        .heatmap
+        .as_ref()
+        .expect("a heatmap")
+        .data;
+    assert_eq!(hm.score.len(), hm.nx * hm.ny);
+    assert_eq!(hm.reach.len(), hm.nx * hm.ny);
+    assert!(hm.reach.iter().any(|v| v.is_finite() && *v > 0.0));
+    assert!(
+        hm.reach
+            .iter()
+            .all(|v| v.is_nan() || (0.0..=1.0).contains(v))
+    );
+    let view = h.state_mut().scene_view(0).unwrap();
+    assert!(view.list.floor_heatmap.is_some());
+    // Hiding it keeps it but stops drawing it.
+    h.get_by_label("Show").click();
+    h.run();
+    let view = h.state_mut().scene_view(0).unwrap();
+    assert!(view.list.floor_heatmap.is_none());
+    assert!(h.state().state.layout().heatmap.is_some());
 }
 
 fn gpu_harness(

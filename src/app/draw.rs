@@ -26,7 +26,17 @@ pub struct DrawOptions {
     pub search_box: bool,
     pub robots: bool,
     pub heatmap: bool,
+    pub heat_layer: HeatLayer,
     pub highlight: Option<Selection>,
+}
+
+/// Which heatmap layer is drawn.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum HeatLayer {
+    /// The TOC score of a single configuration standing there (best yaw).
+    Score,
+    /// The fraction of the task's goals reachable from there (best yaw).
+    Reach,
 }
 
 impl Default for DrawOptions {
@@ -36,6 +46,7 @@ impl Default for DrawOptions {
             search_box: true,
             robots: true,
             heatmap: true,
+            heat_layer: HeatLayer::Reach,
             highlight: None,
         }
     }
@@ -214,15 +225,25 @@ pub fn build(
         && let Some(h) = &layout.heatmap
     {
         let d = &h.data;
+        // Cells where nothing is reached stay blank, so the floor shows where to stand.
+        let blank_zero = |v: &[f64]| -> Vec<f64> {
+            v.iter()
+                .map(|&x| if x > 0.0 { x } else { f64::NAN })
+                .collect()
+        };
+        let (values, vmax, label) = match opts.heat_layer {
+            HeatLayer::Score => (blank_zero(&d.score), d.score_max, "TOC score"),
+            HeatLayer::Reach => (blank_zero(&d.reach), 1.0, "Goals reached (fraction)"),
+        };
         list.floor_heatmap = Some(FloorHeatmap {
             x: d.x,
             y: d.y,
             nx: d.nx,
             ny: d.ny,
-            values: d.values.clone(),
-            vmin: d.vmin,
-            vmax: d.vmax,
-            label: d.label.clone(),
+            values,
+            vmin: 0.0,
+            vmax,
+            label: label.into(),
         });
     }
 

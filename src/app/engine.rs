@@ -205,18 +205,20 @@ pub struct HeatmapRequest {
     pub dofs: Vec<f64>,
 }
 
-/// A finished heatmap: TOC score per floor cell (`values[j * nx + i]`; NaN where the base
-/// collides at every yaw).
+/// A finished heatmap over floor cells (`[j * nx + i]`, x fastest), best over 8 yaws: the
+/// TOC score and the fraction of goals reached. NaN where the base collides at every yaw.
 #[derive(Debug, Clone, PartialEq)]
 pub struct HeatmapData {
     pub x: [f64; 2],
     pub y: [f64; 2],
     pub nx: usize,
     pub ny: usize,
-    pub values: Vec<f64>,
-    pub vmin: f64,
-    pub vmax: f64,
-    pub label: String,
+    /// TOC score of the single configuration (≥ 1: every goal reached).
+    pub score: Vec<f64>,
+    /// Largest TOC score the map can show (the colour scale's top).
+    pub score_max: f64,
+    /// Fraction of goals with a collision-free IK solution.
+    pub reach: Vec<f64>,
 }
 
 pub enum HeatmapEvent {
@@ -277,20 +279,22 @@ impl HeatmapJob {
                         wake_ref();
                     })
                 })
-                .map(|h| HeatmapData {
-                    x: h.x,
-                    y: h.y,
-                    nx: h.nx,
-                    ny: h.ny,
-                    values: h
-                        .values
-                        .iter()
-                        .zip(&h.blocked)
-                        .map(|(v, b)| if *b { f64::NAN } else { *v })
-                        .collect(),
-                    vmin: h.vmin,
-                    vmax: h.vmax,
-                    label: h.label,
+                .map(|h| {
+                    let mask = |v: &[f64]| -> Vec<f64> {
+                        v.iter()
+                            .zip(&h.blocked)
+                            .map(|(v, b)| if *b { f64::NAN } else { *v })
+                            .collect()
+                    };
+                    HeatmapData {
+                        x: h.x,
+                        y: h.y,
+                        nx: h.nx,
+                        ny: h.ny,
+                        score: mask(&h.values),
+                        score_max: h.vmax,
+                        reach: mask(&h.reach),
+                    }
                 });
                 let _ = tx.send(HeatmapEvent::Finished(result));
                 wake();

@@ -3,6 +3,7 @@
 
 use egui::{Color32, RichText};
 
+use super::draw::HeatLayer;
 use super::engine::{OptimizeResult, task_names};
 use super::state::{AppState, Budget, Layout};
 
@@ -32,7 +33,12 @@ fn section(ui: &mut egui::Ui, title: &str) {
 }
 
 /// Run controls (left part of the bottom panel).
-pub fn run_controls(ui: &mut egui::Ui, state: &mut AppState, show_heatmap: &mut bool) {
+pub fn run_controls(
+    ui: &mut egui::Ui,
+    state: &mut AppState,
+    show_heatmap: &mut bool,
+    layer: &mut HeatLayer,
+) {
     section(ui, "OPTIMISE");
     egui::Grid::new("run_grid")
         .num_columns(2)
@@ -195,6 +201,14 @@ pub fn run_controls(ui: &mut egui::Ui, state: &mut AppState, show_heatmap: &mut 
         if state.layout().heatmap.is_some() && ui.small_button("Clear").clicked() {
             state.clear_heatmap();
         }
+    });
+    ui.horizontal(|ui| {
+        ui.radio_value(layer, HeatLayer::Reach, "goals reached")
+            .on_hover_text(
+                "Fraction of the task's goals the arm reaches from each spot (best yaw)",
+            );
+        ui.radio_value(layer, HeatLayer::Score, "TOC score")
+            .on_hover_text("The objective of one configuration at each spot (≥ 1: all goals)");
     });
     if let Some(h) = &state.layout().heatmap_job {
         let frac = if h.total > 0 {

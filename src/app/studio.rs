@@ -881,9 +881,13 @@ impl StudioApp {
                 ui.horizontal_top(|ui| {
                     ui.vertical(|ui| {
                         ui.set_width(360.0);
-                        let mut show = self.ui_state.options.heatmap;
-                        run_panel::run_controls(ui, &mut self.state, &mut show);
-                        self.ui_state.options.heatmap = show;
+                        let o = &mut self.ui_state.options;
+                        run_panel::run_controls(
+                            ui,
+                            &mut self.state,
+                            &mut o.heatmap,
+                            &mut o.heat_layer,
+                        );
                     });
                     ui.separator();
                     ui.vertical(|ui| {
@@ -1101,6 +1105,13 @@ impl StudioApp {
                 format!("{:.2}", h.vmax),
                 font,
                 Color32::from_gray(40),
+            );
+            painter.text(
+                bar.center_bottom() + egui::vec2(0.0, 3.0),
+                egui::Align2::CENTER_TOP,
+                "blank: nothing reached",
+                egui::FontId::proportional(10.0),
+                Color32::from_gray(90),
             );
         }
     }

@@ -251,6 +251,10 @@ pub fn show(
     if response.dragged() {
         let delta = response.drag_delta();
         match vp.drag {
+            Some(Drag::Move { index, .. }) if index >= state.scene().objects.len() => {
+                // The object went away mid-drag (undo): stop moving it.
+                vp.drag = None;
+            }
             Some(Drag::Move { index, offset }) => {
                 if let Some(p) = pointer_pos
                     && let Some(floor) = ray_through(&cam, rect, p).hit_plane_z(0.0)
