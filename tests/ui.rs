@@ -562,13 +562,25 @@ fn the_heatmap_is_computed_in_the_background_and_drawn_on_the_floor() {
     assert!(h.state().state.layout().heatmap.is_some());
 }
 
+/// A harness rendering with wgpu (lavapipe on CI). `None` when the machine has no adapter,
+/// unless REQUIRE_GPU=1 (CI), which makes that a failure.
 fn gpu_harness(
     app_fn: impl FnOnce(Option<GpuContext>) -> StudioApp,
-) -> Harness<'static, StudioApp> {
-    let rs = egui_kittest::wgpu::create_render_state(
-        egui_kittest::wgpu::default_wgpu_setup(),
-        eframe::egui_wgpu::RendererOptions::PREDICTABLE,
-    );
+) -> Option<Harness<'static, StudioApp>> {
+    let rs = std::panic::catch_unwind(|| {
+        egui_kittest::wgpu::create_render_state(
+            egui_kittest::wgpu::default_wgpu_setup(),
+            eframe::egui_wgpu::RendererOptions::PREDICTABLE,
+        )
+    });
+    let rs = match rs {
+        Ok(rs) => rs,
+        Err(_) if std::env::var("REQUIRE_GPU").as_deref() != Ok("1") => {
+            eprintln!("SKIPPED: no graphics adapter (install mesa-vulkan-drivers for lavapipe)");
+            return None;
+        }
+        Err(e) => std::panic::resume_unwind(e),
+    };
     let gpu = GpuContext::install(&rs);
     let app = app_fn(Some(gpu));
     let mut h = Harness::builder()
@@ -576,12 +588,12 @@ fn gpu_harness(
         .renderer(egui_kittest::wgpu::WgpuTestRenderer::from_render_state(rs))
         .build_ui_state(|ui, app: &mut StudioApp| app.ui(ui), app);
     h.run();
-    h
+    Some(h)
 }
 
 #[test]
 fn snapshot_of_the_main_window() {
-    let mut h = gpu_harness(|gpu| {
+    let Some(mut h) = gpu_harness(|gpu| {
         let mut a = StudioApp::new(
             Some(Path::new("scenes/bed_wall.ron")),
             gpu,
@@ -589,7 +601,9 @@ fn snapshot_of_the_main_window() {
         );
         a.ui_state.show_timing = false;
         a
-    });
+    }) else {
+        return;
+    };
     h.run();
     h.snapshot("main_window");
 }

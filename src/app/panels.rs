@@ -244,7 +244,8 @@ pub fn inspector(
     );
     match state.selection() {
         None => {
-            ui.add_space(8.0);
+            scene_summary(ui, state);
+            ui.add_space(10.0);
             ui.label(RichText::new("Nothing selected").weak());
             ui.add_space(4.0);
             ui.label(
@@ -986,4 +987,60 @@ fn robot_inspector(ui: &mut egui::Ui, state: &mut AppState) {
             .small()
             .weak(),
     );
+}
+
+/// What the optimisation will vary and what it cannot control, at a glance.
+fn scene_summary(ui: &mut egui::Ui, state: &AppState) {
+    let scene = state.scene();
+    section(ui, "WHAT TOC MAY CHANGE");
+    let r = &scene.robot;
+    let mut rows: Vec<(String, String)> = vec![
+        (
+            "robot base".into(),
+            format!(
+                "x {:.1}…{:.1} m, y {:.1}…{:.1} m, any yaw",
+                r.base_x[0], r.base_x[1], r.base_y[0], r.base_y[1]
+            ),
+        ),
+        (
+            "torso lift".into(),
+            format!("{:.2}…{:.2} m", r.torso[0], r.torso[1]),
+        ),
+    ];
+    for d in scene.controllable_dofs() {
+        let range = if d.unit == "rad" {
+            format!("{:.0}…{:.0}°", d.min.to_degrees(), d.max.to_degrees())
+        } else {
+            format!("{:.2}…{:.2} {}", d.min, d.max, d.unit)
+        };
+        rows.push((d.name.clone(), range));
+    }
+    egui::Grid::new("summary_dofs")
+        .num_columns(2)
+        .spacing([10.0, 3.0])
+        .show(ui, |ui| {
+            for (k, v) in rows {
+                ui.label(RichText::new(k).small().strong());
+                ui.label(RichText::new(v).small());
+                ui.end_row();
+            }
+        });
+    section(ui, "WHAT IT CANNOT");
+    let p = &scene.person;
+    let mut notes = vec![format!(
+        "person on \"{}\", offset x {:.2}…{:.2} m, y {:.2}…{:.2} m",
+        p.on, p.offset_x[0], p.offset_x[1], p.offset_y[0], p.offset_y[1]
+    )];
+    for (name, n) in scene.uncontrollable_objects() {
+        notes.push(format!("\"{name}\" may stand at {n} places"));
+    }
+    let fixed = scene
+        .objects
+        .iter()
+        .filter(|o| matches!(o.control, Control::Fixed))
+        .count();
+    notes.push(format!("{fixed} fixed object(s)"));
+    for n in notes {
+        ui.label(RichText::new(format!("• {n}")).small());
+    }
 }
