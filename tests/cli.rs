@@ -197,3 +197,44 @@ fn a_task_file_given_by_path_needs_no_code() {
     assert_eq!(v["task"], "brush-hair");
     assert_eq!(v["configs"][0]["jlwki"].as_array().unwrap().len(), 1);
 }
+
+#[test]
+fn explain_says_why_goals_are_missed() {
+    let s = scene("bed_wall.ron");
+    let o = run(&[
+        "explain",
+        &s,
+        "--task",
+        "shaving",
+        "--config",
+        "0.4,-0.9,0,0.2",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let goals = v[0]["goals"].as_array().unwrap();
+    assert_eq!(goals.len(), 8);
+    assert!(
+        goals
+            .iter()
+            .any(|g| g["collision_free"].as_u64().unwrap() > 0),
+        "{v}"
+    );
+    assert!(
+        goals.iter().any(|g| g["ik_solutions"] == 0),
+        "the far cheek is out of reach: {v}"
+    );
+    // A base inside the bed: the body is named and nothing is reachable.
+    let o = run(&[
+        "explain",
+        &s,
+        "--task",
+        "shaving",
+        "--config",
+        "1.0,0,0,0.2",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("touches the room"));
+    let o = run(&["explain", &s, "--task", "shaving", "--config", "1,2"]);
+    assert!(!o.status.success() && stderr(&o).contains("expected x,y,yaw_deg,torso"));
+}

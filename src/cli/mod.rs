@@ -44,6 +44,8 @@ pub enum Command {
     Query(toc_cmds::QueryArgs),
     /// List the shipped tasks with their goal counts and body frames.
     Tasks(toc_cmds::TasksArgs),
+    /// Why each goal is or is not reached from a configuration: IK solutions, collisions.
+    Explain(toc_cmds::ExplainArgs),
     /// Score a grid of base poses (best over yaw): reach fraction and TOC score, JSON and PNG.
     Heatmap(eval_cmds::HeatmapArgs),
     /// Percentage of goals reached as the person moves on a 1 cm grid, per configuration.
@@ -96,6 +98,7 @@ pub fn main() -> i32 {
         Some(Command::Train(a)) => toc_cmds::train_cmd(&a),
         Some(Command::Query(a)) => toc_cmds::query_cmd(&a),
         Some(Command::Tasks(a)) => toc_cmds::tasks_cmd(&a),
+        Some(Command::Explain(a)) => toc_cmds::explain_cmd(&a),
         Some(Command::Heatmap(a)) => eval_cmds::heatmap_cmd(&a),
         Some(Command::Robustness(a)) => eval_cmds::robustness_cmd(&a),
         Some(Command::Evaluate(a)) => eval_cmds::evaluate_cmd(&a),

@@ -12,7 +12,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use crate::robot::RobotModel;
 use crate::task::Task;
 use crate::toc::offline::TocModel;
-use crate::toc::{Engine, Problem, ScoringParams, SearchParams, offline, optimize};
+use crate::toc::{Config, Engine, Problem, ScoringParams, SearchParams, offline, optimize};
 use crate::world::Scene;
 
 /// Scoring options shared by every command that scores configurations.
@@ -200,6 +200,95 @@ pub fn optimize_cmd(a: &OptimizeArgs) -> Result<()> {
     })?;
     pb.finish_and_clear();
     emit_json(&result, a.out.as_deref())
+}
+
+#[derive(clap::Args, Debug)]
+pub struct ExplainArgs {
+    /// Scene file (RON).
+    pub scene: PathBuf,
+    /// Task name or task file.
+    #[arg(long)]
+    pub task: String,
+    /// A result from `optimize`: explain each of its configurations.
+    #[arg(long, conflicts_with = "config")]
+    pub result: Option<PathBuf>,
+    /// One configuration "x,y,yaw_deg,torso" (DoF at the scene's defaults).
+    #[arg(long, allow_hyphen_values = true)]
+    pub config: Option<String>,
+    #[command(flatten)]
+    pub scoring: ScoringOpts,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Why each goal is or is not reached: IK solutions, collision-free ones, what blocks them.
+pub fn explain_cmd(a: &ExplainArgs) -> Result<()> {
+    let problem = load_problem(&a.scene, &a.task, &a.scoring)?;
+    let configs: Vec<Config> = match (&a.result, &a.config) {
+        (Some(path), _) => {
+            let text = std::fs::read_to_string(path)
+                .with_context(|| format!("reading {}", path.display()))?;
+            let r: crate::toc::OptimizeResult = serde_json::from_str(&text).with_context(|| {
+                format!("{}: not a result written by `optimize`", path.display())
+            })?;
+            r.configs.iter().map(|c| c.to_config(&problem)).collect()
+        }
+        (None, Some(text)) => {
+            let v = parse_list(text).map_err(|e| anyhow::anyhow!("--config: {e}"))?;
+            if v.len() != 4 {
+                bail!(
+                    "--config: expected x,y,yaw_deg,torso, got {} numbers",
+                    v.len()
+                );
+            }
+            vec![Config {
+                x: v[0],
+                y: v[1],
+                yaw: v[2].to_radians(),
+                torso: v[3],
+                dofs: problem.dofs.iter().map(|d| d.default).collect(),
+            }]
+        }
+        (None, None) => bail!("give --result R.json or --config x,y,yaw_deg,torso"),
+    };
+    let diagnoses: Vec<_> = configs.iter().map(|c| problem.diagnose(c)).collect();
+    if a.json {
+        return emit_json(&diagnoses, None);
+    }
+    for (i, (c, d)) in configs.iter().zip(&diagnoses).enumerate() {
+        println!(
+            "config {}: base ({:.3}, {:.3}) yaw {:.1}° torso {:.3}",
+            i + 1,
+            c.x,
+            c.y,
+            c.yaw.to_degrees(),
+            c.torso
+        );
+        if d.keep_out {
+            println!("  the base stands in a keep-out zone");
+        }
+        if let Some(link) = &d.body_hit {
+            println!("  the robot's {link} touches the room: no goal can be reached");
+            continue;
+        }
+        println!(
+            "  {:>4} {:<18} {:>6} {:>6} {:>6}  blocked by",
+            "goal", "frame", "IK", "free", "JLWKI"
+        );
+        for g in &d.goals {
+            let why = match (&g.blocked_by, g.ik_solutions) {
+                (_, 0) => "out of the arm's reach (no IK solution)".to_string(),
+                (Some((arm, other)), _) => format!("{arm} touches {other}"),
+                (None, _) => String::new(),
+            };
+            println!(
+                "  {:>4} {:<18} {:>6} {:>6} {:>6.3}  {}",
+                g.goal, g.frame, g.ik_solutions, g.collision_free, g.best_jlwki, why
+            );
+        }
+    }
+    Ok(())
 }
 
 #[derive(clap::Args, Debug)]

@@ -162,6 +162,31 @@ pub struct ConfigScore {
     pub heuristic: f64,
 }
 
+/// Why one goal is or is not reached from a configuration (best over the free parameters).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GoalDiagnosis {
+    pub goal: usize,
+    pub frame: String,
+    /// IK solutions that exist ignoring collisions.
+    pub ik_solutions: usize,
+    /// Of those, the collision-free ones.
+    pub collision_free: usize,
+    /// Best JLWKI among the collision-free solutions (0 when none).
+    pub best_jlwki: f64,
+    /// For an unreached goal with IK solutions: what the best-JLWKI solution's arm touches
+    /// (arm link, "world" or a robot link).
+    pub blocked_by: Option<(String, String)>,
+}
+
+/// Why a configuration reaches what it reaches.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ConfigDiagnosis {
+    /// The body link that touches the world (then no goal is reachable), if any.
+    pub body_hit: Option<String>,
+    pub keep_out: bool,
+    pub goals: Vec<GoalDiagnosis>,
+}
+
 /// The score of a set of configurations.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SetScore {
@@ -540,6 +565,81 @@ impl Problem {
         score.heuristic =
             self.heuristic(c, worlds.first().map(|w| &w.goals[..]), score.body_collides);
         score
+    }
+
+    /// Explains [`Problem::score_config`] goal by goal: how many IK solutions exist, how many
+    /// are collision-free, and what blocks the best one. Slow (checks every solution); for
+    /// people, not for the search.
+    pub fn diagnose(&self, c: &Config) -> ConfigDiagnosis {
+        let engine = &*self.engine;
+        let base = Pose::planar(c.x, c.y, 0.0, c.yaw);
+        let to_base = engine.base_link_pose(c.x, c.y, c.yaw).inverse();
+        let f = &self.params.formulas;
+        let mut goals: Vec<GoalDiagnosis> = self
+            .task
+            .goals
+            .iter()
+            .enumerate()
+            .map(|(k, g)| GoalDiagnosis {
+                goal: k,
+                frame: g.frame.to_string(),
+                ik_solutions: 0,
+                collision_free: 0,
+                best_jlwki: 0.0,
+                blocked_by: None,
+            })
+            .collect();
+        let mut body_hit = None;
+        let mut sols = Vec::new();
+        for &b in &self.neck_yaws {
+            let Ok(w) = self.prepare_world(&c.dofs, b) else {
+                continue;
+            };
+            if let Some(hit) = engine.body.body_hit(&w.collision, &base, c.torso) {
+                body_hit = Some(hit.to_string());
+                continue;
+            }
+            for (k, goal) in w.goals.iter().enumerate() {
+                engine.ik.solve(
+                    &to_base.mul_pose(goal),
+                    c.torso,
+                    self.params.ik_step,
+                    &mut sols,
+                );
+                let d = &mut goals[k];
+                d.ik_solutions = d.ik_solutions.max(sols.len());
+                let mut free = 0;
+                let mut best_blocked: Option<(f64, (String, String))> = None;
+                for q in &sols {
+                    let value = engine.jlwki(f, q, c.torso);
+                    match engine.body.arm_hit(&w.collision, &base, c.torso, q) {
+                        None => {
+                            free += 1;
+                            d.best_jlwki = d.best_jlwki.max(value);
+                        }
+                        Some(hit) => {
+                            if best_blocked.as_ref().is_none_or(|(v, _)| value > *v) {
+                                best_blocked = Some((value, hit));
+                            }
+                        }
+                    }
+                }
+                d.collision_free = d.collision_free.max(free);
+                if d.collision_free == 0 {
+                    d.blocked_by = best_blocked.map(|(_, h)| h);
+                } else {
+                    d.blocked_by = None;
+                }
+            }
+        }
+        if goals.iter().any(|g| g.ik_solutions > 0) {
+            body_hit = None;
+        }
+        ConfigDiagnosis {
+            body_hit,
+            keep_out: self.in_keep_out(c.x, c.y),
+            goals,
+        }
     }
 
     /// Does the robot's body (base, torso, head, parked arm) collide at this configuration, or
