@@ -9,11 +9,11 @@ use super::toc_cmds::{ScoringOpts, SearchOpts, emit_json, load_problem, progress
 use crate::eval::baselines::Method;
 use crate::eval::capmap::{CapMap, CapMapSpec, default_cache_dir};
 use crate::eval::experiment::{self, CSV_HEADER, EvalRow, result_configs};
-use crate::eval::heatmap::{HeatmapSpec, base_heatmap};
+use crate::eval::heatmap::{Heatmap, HeatmapSpec, base_heatmap};
 use crate::eval::monte_carlo::{McParams, robustness_map};
 use crate::eval::{plots, report};
 use crate::toc::search::OptimizeResult;
-use crate::toc::{Problem, optimize};
+use crate::toc::{Config, Problem, optimize};
 
 /// Monte-Carlo error model flags (defaults: the paper's σ values).
 #[derive(clap::Args, Debug, Clone)]
@@ -80,6 +80,29 @@ fn optimize_quietly(problem: &Problem, search: &SearchOpts, what: &str) -> Resul
     )?;
     pb.finish_and_clear();
     Ok(r)
+}
+
+/// The heatmap of single base poses at a configuration's torso and DoF values, with the floor
+/// outlines of that world.
+fn heatmap_at(
+    problem: &Problem,
+    at: &Config,
+    resolution: f64,
+    yaw_step_deg: f64,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<(Heatmap, Vec<plots::Outline>)> {
+    let spec = HeatmapSpec {
+        resolution,
+        yaw_step_deg,
+        torso: at.torso,
+        dofs: at.dofs.clone(),
+        x: None,
+        y: None,
+    };
+    let h = base_heatmap(problem, &spec, &AtomicBool::new(false), progress)
+        .map_err(|e| anyhow::anyhow!("heatmap: {e}"))?;
+    let world = problem.world_instance(&at.dofs)?;
+    Ok((h, report::floor_outlines(&world)))
 }
 
 #[derive(clap::Args, Debug)]
@@ -168,37 +191,29 @@ pub fn heatmap_cmd(a: &HeatmapArgs) -> Result<()> {
         (None, Some(c)) => c.dofs.clone(),
         (None, None) => problem.dofs.iter().map(|d| d.default).collect(),
     };
-    let spec = HeatmapSpec {
-        resolution: a.resolution,
-        yaw_step_deg: a.yaw_step,
+    let at = Config {
         torso,
-        dofs: dofs.clone(),
-        x: None,
-        y: None,
+        dofs,
+        ..first.clone().unwrap_or(Config {
+            x: 0.0,
+            y: 0.0,
+            yaw: 0.0,
+            torso,
+            dofs: vec![],
+        })
     };
     let pb = progress_bar(1, "heatmap");
-    let h = base_heatmap(&problem, &spec, &AtomicBool::new(false), &|d, n| {
+    let (h, outlines) = heatmap_at(&problem, &at, a.resolution, a.yaw_step, &|d, n| {
         pb.set_length(n as u64);
         pb.set_position(d as u64);
-    })
-    .map_err(|e| anyhow::anyhow!("heatmap: {e}"))?;
+    })?;
     pb.finish_and_clear();
     if let Some(png) = &a.out_png {
-        let world = problem.scene.instantiate(&crate::world::EnvState {
-            dofs,
-            ..problem.scene.default_state()
-        })?;
         let markers = result
             .as_ref()
             .map(|r| report::config_markers(&r.configs))
             .unwrap_or_default();
-        report::heatmap_png(
-            png,
-            &h,
-            &report::floor_outlines(&world),
-            &markers,
-            (1600, 700),
-        )?;
+        report::heatmap_png(png, &h, &outlines, &markers, (1600, 700))?;
         eprintln!("wrote {}", png.display());
     }
     if let Some(out) = &a.out_json {
@@ -375,25 +390,13 @@ pub fn evaluate_cmd(a: &EvaluateArgs) -> Result<()> {
                 if a.heatmap_resolution > 0.0
                     && let Some(first) = configs.first()
                 {
-                    let spec = HeatmapSpec {
-                        resolution: a.heatmap_resolution,
-                        yaw_step_deg: 45.0,
-                        torso: first.torso,
-                        dofs: first.dofs.clone(),
-                        x: None,
-                        y: None,
-                    };
-                    let h = base_heatmap(&problem, &spec, &cancel, &|_, _| {})
-                        .map_err(anyhow::Error::msg)?;
-                    let world = problem.scene.instantiate(&crate::world::EnvState {
-                        dofs: first.dofs.clone(),
-                        ..problem.scene.default_state()
-                    })?;
+                    let (h, outlines) =
+                        heatmap_at(&problem, first, a.heatmap_resolution, 45.0, &|_, _| {})?;
                     let file = format!("heatmap__{stem}.png");
                     report::heatmap_png(
                         &a.out.join(&file),
                         &h,
-                        &report::floor_outlines(&world),
+                        &outlines,
                         &report::config_markers(&toc.result.configs),
                         (1600, 700),
                     )?;
@@ -536,7 +539,6 @@ pub struct CompareArgs {
 }
 
 pub fn compare_cmd(a: &CompareArgs) -> Result<()> {
-    let cancel = AtomicBool::new(false);
     let mut entries = Vec::new();
     let mut plots_data = Vec::new();
     for path in [&a.scene_a, &a.scene_b] {
@@ -546,25 +548,8 @@ pub fn compare_cmd(a: &CompareArgs) -> Result<()> {
         let mc = crate::eval::monte_carlo::monte_carlo(&problem, &configs, &a.mc.params(&problem))?;
         let first = configs.first().cloned();
         if let (Some(first), true) = (first, a.out_png.is_some()) {
-            let spec = HeatmapSpec {
-                resolution: a.resolution,
-                yaw_step_deg: 45.0,
-                torso: first.torso,
-                dofs: first.dofs.clone(),
-                x: None,
-                y: None,
-            };
-            let h =
-                base_heatmap(&problem, &spec, &cancel, &|_, _| {}).map_err(anyhow::Error::msg)?;
-            let world = problem.scene.instantiate(&crate::world::EnvState {
-                dofs: first.dofs.clone(),
-                ..problem.scene.default_state()
-            })?;
-            plots_data.push((
-                h,
-                report::floor_outlines(&world),
-                report::config_markers(&r.configs),
-            ));
+            let (h, outlines) = heatmap_at(&problem, &first, a.resolution, 45.0, &|_, _| {})?;
+            plots_data.push((h, outlines, report::config_markers(&r.configs)));
         }
         entries.push(serde_json::json!({
             "scene": path.display().to_string(),

@@ -440,6 +440,19 @@ impl Problem {
         })
     }
 
+    /// The world of this problem (its person offset and layout) at given DoF values, with the
+    /// neck straight: what pictures of the scene show.
+    pub fn world_instance(&self, dofs: &[f64]) -> Result<crate::world::WorldInstance, TocError> {
+        let state = EnvState {
+            dofs: dofs.to_vec(),
+            person_offset: self.person_offset,
+            neck_yaw: 0.0,
+        };
+        self.scene
+            .instantiate_variant(&state, &self.layout)
+            .map_err(|e| TocError::World(e.to_string()))
+    }
+
     /// Goal poses in the world for given DoF values and neck yaw.
     pub fn goal_poses(&self, dofs: &[f64], neck_yaw: f64) -> Result<Vec<Pose>, TocError> {
         Ok(self.prepare_world(dofs, neck_yaw)?.goals)
