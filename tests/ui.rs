@@ -191,6 +191,39 @@ fn drag_a_nightstand_in_the_top_view_until_it_snaps_to_the_wall() {
     h.run();
     h.state_mut().state.select(None);
     let from = screen_pos(&mut h, DVec3::new(1.2, 1.0, 0.0));
+    // Dragging an object that is not selected orbits the camera and moves nothing.
+    h.hover_at(from);
+    h.step();
+    h.drag_at(from);
+    h.step();
+    for k in 1..=4 {
+        h.hover_at(from + egui::vec2(10.0 * k as f32, 0.0));
+        h.step();
+    }
+    h.drop_at(from + egui::vec2(40.0, 0.0));
+    h.run();
+    assert_eq!(
+        (
+            h.state().state.scene().objects[i].pose.x,
+            h.state().state.scene().objects[i].pose.y
+        ),
+        (1.2, 1.0)
+    );
+    assert_eq!(
+        h.state().ui_state.viewports[0].preset,
+        None,
+        "the camera orbited"
+    );
+    h.get_by_label("Top").click();
+    h.run();
+    // A click selects it; then a drag moves it.
+    h.hover_at(from);
+    h.step();
+    h.drag_at(from);
+    h.step();
+    h.drop_at(from);
+    h.run();
+    assert_eq!(h.state().state.selection(), Some(Selection::Object(i)));
     // Drop 2.7 cm from the wall's face (x = -0.087 + 0.225 + 0.027).
     let to = screen_pos(&mut h, DVec3::new(0.165, 1.012, 0.0));
     h.hover_at(from);
@@ -204,7 +237,7 @@ fn drag_a_nightstand_in_the_top_view_until_it_snaps_to_the_wall() {
     h.drop_at(to);
     h.run();
     let o = &h.state().state.scene().objects[i];
-    // Flush against the wall in x, on the 5 cm grid in y; the drag selected it.
+    // Flush against the wall in x, on the 5 cm grid in y.
     assert!(
         (o.pose.x - (-0.0925 + 0.0055 + 0.225)).abs() < 1e-6,
         "x = {}",

@@ -250,9 +250,9 @@ pub fn inspector(
             ui.add_space(4.0);
             ui.label(
                 RichText::new(
-                    "Click an object in the scene tree or the 3-D view. Drag objects on the \
-                     floor to move them (they snap to a 5 cm grid and against walls; hold Alt \
-                     to place freely).",
+                    "Click an object in the scene tree or the 3-D view, then drag it on the \
+                     floor to move it (it snaps to a 5 cm grid and against walls; hold Alt to \
+                     place it freely).",
                 )
                 .small()
                 .weak(),

@@ -1040,7 +1040,7 @@ impl StudioApp {
         painter.text(
             rect.left_bottom() + egui::vec2(10.0, -8.0),
             egui::Align2::LEFT_BOTTOM,
-            "drag: orbit / move object · right-drag: pan · wheel: zoom",
+            "click: select · drag the selected object: move · drag: orbit · right-drag: pan · wheel: zoom",
             egui::FontId::proportional(11.0),
             Color32::from_gray(105),
         );
@@ -1200,7 +1200,6 @@ impl StudioApp {
                                 ("Left-drag empty space", "orbit"),
                                 ("Right / middle drag, Shift+drag", "pan"),
                                 ("Mouse wheel", "zoom"),
-                                ("Click", "select"),
                                 ("Ctrl+Z / Ctrl+Shift+Z", "undo / redo"),
                                 ("Del", "delete the selected object"),
                                 ("Ctrl+S, Ctrl+O, Ctrl+N", "save, open, new"),

@@ -1,8 +1,9 @@
 //! The 3-D viewport widget: camera presets and orbit / pan / zoom, picking, and dragging
 //! objects across the floor with grid and wall snapping.
 //!
-//! Mouse: left-drag on an object moves it (Alt: no snapping); left-drag elsewhere orbits;
-//! right- or middle-drag (or Shift + left-drag) pans; the wheel zooms; a click selects.
+//! Mouse: a click selects; left-drag on the selected object moves it (Alt: no snapping);
+//! left-drag elsewhere orbits; right- or middle-drag (or Shift + left-drag) pans; the wheel
+//! zooms.
 
 use std::sync::Arc;
 
@@ -230,9 +231,13 @@ pub fn show(
         let primary = response.dragged_by(egui::PointerButton::Primary);
         vp.drag = if primary && !modifiers.shift {
             let hit = press_origin.and_then(|p| pick(view, &ray_through(&cam, rect, p)));
+            // Only the selected object moves: a drag elsewhere (even across another object)
+            // orbits, so looking around never moves furniture by accident.
+            let selected = state.selection();
             match (hit, editable && vp.drag_moves_objects) {
-                (Some(Selection::Object(index)), true) => {
-                    state.select(Some(Selection::Object(index)));
+                (Some(Selection::Object(index)), true)
+                    if selected == Some(Selection::Object(index)) =>
+                {
                     let o = &state.scene().objects[index];
                     let here = press_origin
                         .and_then(|p| ray_through(&cam, rect, p).hit_plane_z(0.0))
