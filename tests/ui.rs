@@ -299,6 +299,21 @@ fn a_loaded_result_fills_the_table_and_goes_stale_after_an_edit() {
     h.get_by_label("Configuration 2").click();
     h.run();
     assert_eq!(h.state().state.layout().shown_config, 1);
+    // "View from" puts the camera at that configuration's head.
+    h.get_all_by_label("👁 View from").nth(1).unwrap().click();
+    h.run();
+    assert_eq!(h.state().ui_state.viewports[0].from_config, Some(1));
+    let view = h.state_mut().scene_view(0).unwrap();
+    let cam = h.state().ui_state.viewports[0].current_camera(&view, 1.5);
+    let (eye, _) = view.robot_eyes[1];
+    assert!((cam.eye - eye).length() < 1e-9);
+    // The head of the robot at (1.2, 0.8), above the floor.
+    assert!(
+        (cam.eye.truncate() - glam::DVec2::new(1.2, 0.8)).length() < 0.4,
+        "{}",
+        cam.eye
+    );
+    assert!(cam.eye.z > 1.0, "{}", cam.eye);
     h.state_mut()
         .state
         .edit("Move", None, |d| d.scene.objects[0].pose.x -= 0.05);

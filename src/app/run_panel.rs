@@ -412,11 +412,17 @@ pub fn results(ui: &mut egui::Ui, state: &mut AppState) -> Option<RunAction> {
                     } else {
                         "drawn as a ghost in the view"
                     });
-                    if ui
+                    let label = ui
                         .selectable_label(shown == i, format!("Configuration {}", i + 1))
-                        .clicked()
-                    {
+                        .on_hover_text("Click: draw it solid · double-click: view from it");
+                    if label.clicked() {
                         select = Some(i);
+                    }
+                    if label.double_clicked() {
+                        action = Some(RunAction::ViewFrom {
+                            layout: active,
+                            config: i,
+                        });
                     }
                     ui.label(format!("{:.3}", c.base[0]));
                     ui.label(format!("{:.3}", c.base[1]));
