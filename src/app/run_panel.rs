@@ -227,6 +227,14 @@ pub fn run_controls(
                 .small()
                 .color(BAD),
         );
+    } else if let Some(h) = &state.layout().heatmap
+        && h.task != state.task
+    {
+        ui.label(
+            RichText::new(format!("⚠ heatmap is for the task {}", h.task))
+                .small()
+                .color(BAD),
+        );
     }
 }
 

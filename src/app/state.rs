@@ -149,6 +149,7 @@ pub struct ActiveHeatmap {
     pub done: usize,
     pub total: usize,
     pub document: Document,
+    pub task: String,
 }
 
 /// A computed heatmap and what it was computed for.
@@ -717,7 +718,7 @@ impl AppState {
                             l.heatmap = Some(HeatmapOutcome {
                                 data,
                                 document: job.document,
-                                task: self.task.clone(),
+                                task: job.task,
                             });
                             l.output_revision += 1;
                         }
@@ -833,6 +834,7 @@ impl AppState {
                     done: 0,
                     total: 0,
                     document: layout.doc.clone(),
+                    task: self.task.clone(),
                 });
                 self.info(format!(
                     "Computing the heatmap ({:.0} cm cells)…",
