@@ -878,3 +878,97 @@ pub fn check_document(doc: &Document) -> Result<(), String> {
     doc.scene.instantiate(&state).map_err(|e| e.to_string())?;
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::app::edits::NewObject;
+
+    fn state() -> AppState {
+        AppState::new(builtin_default_scene(), None, Arc::new(|| {}))
+    }
+
+    #[test]
+    fn invalid_edits_are_refused_and_leave_no_undo_step() {
+        let mut s = state();
+        let before = s.doc().clone();
+        // A negative wall length fails validation.
+        assert!(!s.edit("Shrink", None, |d| {
+            if let crate::world::ObjectKind::Wall { length, .. } = &mut d.scene.objects[0].kind {
+                *length = -1.0;
+            }
+        }));
+        assert_eq!(s.doc(), &before);
+        assert!(!s.layout().history.can_undo());
+        assert_eq!(s.message.as_ref().map(|m| m.level), Some(Level::Error));
+        // The person's support cannot be deleted.
+        s.select(Some(Selection::Object(1)));
+        assert!(!s.delete_selected());
+        assert_eq!(s.scene().objects.len(), 2);
+    }
+
+    #[test]
+    fn dirty_follows_the_saved_scene_through_undo_and_redo() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("s.ron");
+        let mut s = state();
+        assert!(s.layout().is_dirty(), "never saved");
+        s.save_as(&p).unwrap();
+        assert!(!s.layout().is_dirty());
+        assert!(s.add_object(NewObject::Box));
+        assert!(s.layout().is_dirty());
+        assert_eq!(s.selection(), Some(Selection::Object(2)));
+        s.undo();
+        assert!(!s.layout().is_dirty());
+        // The selection pointed at the removed object: it is cleared.
+        assert_eq!(s.selection(), None);
+        s.redo();
+        assert!(s.layout().is_dirty());
+        assert_eq!(s.scene().objects.len(), 3);
+    }
+
+    #[test]
+    fn person_slider_edits_merge_into_one_undo_step() {
+        let mut s = state();
+        for k in 1..=10 {
+            s.edit("Set offset", Some("person.dx"), |d| {
+                d.person_offset.x = 0.01 * k as f64
+            });
+        }
+        s.end_edit_group();
+        assert_eq!(s.layout().history.undo_len(), 1);
+        s.undo();
+        assert_eq!(s.doc().person_offset.x, 0.0);
+    }
+
+    #[test]
+    fn a_result_goes_stale_on_edit_and_fresh_again_on_undo() {
+        let mut s = state();
+        let r: OptimizeResult = serde_json::from_str(
+            r#"{"task":"shaving","scene":"bed_wall","seed":1,"person_offset":[0.0,0.0],
+                "configs":[],"objective":0.0,"reachability":0.0,"manipulability":0.0,
+                "evaluations":0,"seconds":0.0,"by_cardinality":[]}"#,
+        )
+        .unwrap();
+        s.show_result(r);
+        assert!(!s.layout().result_is_stale());
+        s.edit("Move", None, |d| d.scene.objects[1].pose.x = 0.5);
+        assert!(s.layout().result_is_stale());
+        s.undo();
+        assert!(!s.layout().result_is_stale());
+    }
+
+    #[test]
+    fn layout_b_is_an_independent_copy() {
+        let mut s = state();
+        s.duplicate_as_b();
+        assert_eq!((s.layouts.len(), s.active), (2, 1));
+        s.select(Some(Selection::Object(0)));
+        assert!(s.delete_selected());
+        assert_eq!(s.layouts[1].doc.scene.objects.len(), 1);
+        assert_eq!(s.layouts[0].doc.scene.objects.len(), 2);
+        assert_ne!(s.layouts[0].id, s.layouts[1].id);
+        s.close_b();
+        assert_eq!((s.layouts.len(), s.active), (1, 0));
+    }
+}
