@@ -11,31 +11,11 @@ use std::sync::{Arc, Mutex};
 use eframe::egui_wgpu::{self, CallbackResources, CallbackTrait, ScreenDescriptor};
 use eframe::wgpu;
 
-use crate::render::{Camera, DrawList, OFFSCREEN_SAMPLES, RenderTarget, Renderer};
-
-const BLIT_SHADER: &str = r#"
-@group(0) @binding(0) var frame: texture_2d<f32>;
-@group(0) @binding(1) var frame_sampler: sampler;
-
-struct VsOut {
-    @builtin(position) pos: vec4<f32>,
-    @location(0) uv: vec2<f32>,
+use crate::render::{
+    Camera, DrawList, OFFSCREEN_SAMPLES, RenderTarget, Renderer, texture_sampler_layout,
 };
 
-@vertex
-fn vs_main(@builtin(vertex_index) i: u32) -> VsOut {
-    let uv = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u));
-    var out: VsOut;
-    out.pos = vec4<f32>(uv.x * 2.0 - 1.0, 1.0 - uv.y * 2.0, 0.0, 1.0);
-    out.uv = uv;
-    return out;
-}
-
-@fragment
-fn fs_main(v: VsOut) -> @location(0) vec4<f32> {
-    return vec4<f32>(textureSample(frame, frame_sampler, v.uv).rgb, 1.0);
-}
-"#;
+const BLIT_SHADER: &str = include_str!("../../shaders/blit.wgsl");
 
 /// What the UI keeps about the GPU: the adapter, and the slot where a failed 3-D frame
 /// leaves its error for the status bar.
@@ -104,27 +84,7 @@ impl ViewportResources {
             label: Some("viewport blit"),
             source: wgpu::ShaderSource::Wgsl(BLIT_SHADER.into()),
         });
-        let blit_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("viewport blit"),
-            entries: &[
-                wgpu::BindGroupLayoutEntry {
-                    binding: 0,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Texture {
-                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
-                        view_dimension: wgpu::TextureViewDimension::D2,
-                        multisampled: false,
-                    },
-                    count: None,
-                },
-                wgpu::BindGroupLayoutEntry {
-                    binding: 1,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-                    count: None,
-                },
-            ],
-        });
+        let blit_layout = texture_sampler_layout(device, "viewport blit");
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("viewport blit"),
             bind_group_layouts: &[Some(&blit_layout)],

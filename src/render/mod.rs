@@ -22,7 +22,7 @@ pub mod scene;
 
 pub use camera::{Bounds, Camera, CameraPreset, OrbitCamera};
 pub use offscreen::{OFFSCREEN_FORMAT, OFFSCREEN_SAMPLES, OffscreenRenderer, RenderTarget};
-pub use renderer::{DEPTH_FORMAT, Renderer};
+pub use renderer::{DEPTH_FORMAT, Renderer, texture_sampler_layout};
 
 use crate::geometry::{PlacedShape, Shape};
 use glam::DVec3;
