@@ -819,54 +819,62 @@ fn person_inspector(ui: &mut egui::Ui, state: &mut AppState) {
     );
 
     section(ui, "UNCERTAINTY (SCENE FILE)");
+    // Each uncertainty range is a [min, max] pair of the person spec.
+    struct RangeRow {
+        name: &'static str,
+        unit: &'static str,
+        field: fn(&mut crate::world::PersonSpec) -> &mut [f64; 2],
+        limits: RangeInclusive<f64>,
+        speed: f64,
+        decimals: usize,
+        key: &'static str,
+    }
+    let rows = [
+        RangeRow {
+            name: "Offset along",
+            unit: "m",
+            field: |p| &mut p.offset_x,
+            limits: -1.0..=1.0,
+            speed: 0.005,
+            decimals: 3,
+            key: "ox",
+        },
+        RangeRow {
+            name: "Offset across",
+            unit: "m",
+            field: |p| &mut p.offset_y,
+            limits: -1.0..=1.0,
+            speed: 0.005,
+            decimals: 3,
+            key: "oy",
+        },
+        RangeRow {
+            name: "Neck yaw",
+            unit: "°",
+            field: |p| &mut p.neck_yaw_deg,
+            limits: -90.0..=90.0,
+            speed: 1.0,
+            decimals: 1,
+            key: "ny",
+        },
+    ];
     grid(ui, "person_ranges", |ui| {
-        for (label, idx, key) in [
-            ("Offset along min (m)", 0usize, "ox0"),
-            ("Offset along max (m)", 1, "ox1"),
-        ] {
-            num_field(
-                ui,
-                state,
-                label,
-                scene.person.offset_x[idx],
-                -1.0..=1.0,
-                0.005,
-                3,
-                key,
-                move |d, v| d.scene.person.offset_x[idx] = v,
-            );
-        }
-        for (label, idx, key) in [
-            ("Offset across min (m)", 0usize, "oy0"),
-            ("Offset across max (m)", 1, "oy1"),
-        ] {
-            num_field(
-                ui,
-                state,
-                label,
-                scene.person.offset_y[idx],
-                -1.0..=1.0,
-                0.005,
-                3,
-                key,
-                move |d, v| d.scene.person.offset_y[idx] = v,
-            );
-        }
-        for (label, idx, key) in [
-            ("Neck yaw min (°)", 0usize, "ny0"),
-            ("Neck yaw max (°)", 1, "ny1"),
-        ] {
-            num_field(
-                ui,
-                state,
-                label,
-                scene.person.neck_yaw_deg[idx],
-                -90.0..=90.0,
-                1.0,
-                1,
-                key,
-                move |d, v| d.scene.person.neck_yaw_deg[idx] = v,
-            );
+        for row in rows {
+            let current = *(row.field)(&mut scene.person.clone());
+            for (idx, end) in [(0usize, "min"), (1, "max")] {
+                let field = row.field;
+                num_field(
+                    ui,
+                    state,
+                    &format!("{} {end} ({})", row.name, row.unit),
+                    current[idx],
+                    row.limits.clone(),
+                    row.speed,
+                    row.decimals,
+                    &format!("{}{idx}", row.key),
+                    move |d, v| field(&mut d.scene.person)[idx] = v,
+                );
+            }
         }
     });
     let samples: Vec<String> = scene
