@@ -55,42 +55,36 @@ impl Dialogs for NoDialogs {
 /// The desktop's dialogs (xdg portal or zenity on Linux).
 pub struct NativeDialogs;
 
+/// A native dialog with a title and one file-type filter.
+fn dialog(title: &str, kind: &str, ext: &str) -> rfd::FileDialog {
+    rfd::FileDialog::new()
+        .set_title(title)
+        .add_filter(kind, &[ext])
+}
+
+/// A native save dialog; the chosen path gets the extension if it lacks it.
+fn save_dialog(title: &str, kind: &str, ext: &str, suggested: &str) -> Option<PathBuf> {
+    dialog(title, kind, ext)
+        .set_file_name(suggested)
+        .save_file()
+        .map(|p| export::with_extension(p, ext))
+}
+
 impl Dialogs for NativeDialogs {
     fn open_scene(&mut self) -> Option<PathBuf> {
-        rfd::FileDialog::new()
-            .set_title("Open scene")
-            .add_filter("TOC scene", &["ron"])
-            .pick_file()
+        dialog("Open scene", "TOC scene", "ron").pick_file()
     }
     fn save_scene(&mut self, suggested: &str) -> Option<PathBuf> {
-        rfd::FileDialog::new()
-            .set_title("Save scene as")
-            .add_filter("TOC scene", &["ron"])
-            .set_file_name(suggested)
-            .save_file()
-            .map(|p| export::with_extension(p, "ron"))
+        save_dialog("Save scene as", "TOC scene", "ron", suggested)
     }
     fn save_png(&mut self, suggested: &str) -> Option<PathBuf> {
-        rfd::FileDialog::new()
-            .set_title("Export view as PNG")
-            .add_filter("PNG image", &["png"])
-            .set_file_name(suggested)
-            .save_file()
-            .map(|p| export::with_extension(p, "png"))
+        save_dialog("Export view as PNG", "PNG image", "png", suggested)
     }
     fn save_json(&mut self, suggested: &str) -> Option<PathBuf> {
-        rfd::FileDialog::new()
-            .set_title("Export result JSON")
-            .add_filter("JSON", &["json"])
-            .set_file_name(suggested)
-            .save_file()
-            .map(|p| export::with_extension(p, "json"))
+        save_dialog("Export result JSON", "JSON", "json", suggested)
     }
     fn open_json(&mut self) -> Option<PathBuf> {
-        rfd::FileDialog::new()
-            .set_title("Load result JSON")
-            .add_filter("JSON", &["json"])
-            .pick_file()
+        dialog("Load result JSON", "JSON", "json").pick_file()
     }
 }
 
