@@ -188,6 +188,22 @@ impl Shape {
         }
     }
 
+    /// Half extents of the shape's axis-aligned box in its own frame.
+    pub fn half_extents(&self) -> DVec3 {
+        match *self {
+            Shape::Cuboid { half_extents } => half_extents,
+            Shape::Sphere { radius } => DVec3::splat(radius),
+            Shape::Cylinder {
+                radius,
+                half_height,
+            } => DVec3::new(radius, radius, half_height),
+            Shape::Capsule {
+                radius,
+                half_height,
+            } => DVec3::new(radius, radius, half_height + radius),
+        }
+    }
+
     /// True when every dimension is finite and strictly positive (capsule length may be 0).
     pub fn is_valid(&self) -> bool {
         let pos = |v: f64| v.is_finite() && v > 0.0;

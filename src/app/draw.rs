@@ -362,18 +362,7 @@ pub fn ray_hit(ray: &Ray, shape: &PlacedShape) -> Option<f64> {
     let inv: DQuat = shape.pose.rotation.inverse();
     let o = inv * (ray.origin - shape.pose.translation);
     let d = inv * ray.dir;
-    let h = match shape.shape {
-        Shape::Cuboid { half_extents } => half_extents,
-        Shape::Sphere { radius } => DVec3::splat(radius),
-        Shape::Cylinder {
-            radius,
-            half_height,
-        } => DVec3::new(radius, radius, half_height),
-        Shape::Capsule {
-            radius,
-            half_height,
-        } => DVec3::new(radius, radius, half_height + radius),
-    };
+    let h = shape.shape.half_extents();
     let mut t0 = 0.0f64;
     let mut t1 = f64::INFINITY;
     for a in 0..3 {

@@ -33,7 +33,7 @@ impl Bounds {
 
     /// Grows to contain the shape's local box transformed by its pose (conservative).
     pub fn include_shape(&mut self, s: &PlacedShape) {
-        let h = super::local_half_extents(&s.shape);
+        let h = s.shape.half_extents();
         let r = s.pose.rotation_matrix();
         // Extent of a rotated box along each world axis: Σ |R_ij| h_j.
         let ext = DVec3::new(

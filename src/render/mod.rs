@@ -24,7 +24,7 @@ pub use camera::{Bounds, Camera, CameraPreset, OrbitCamera};
 pub use offscreen::{OFFSCREEN_FORMAT, OFFSCREEN_SAMPLES, OffscreenRenderer, RenderTarget};
 pub use renderer::{DEPTH_FORMAT, Renderer, texture_sampler_layout};
 
-use crate::geometry::{PlacedShape, Shape};
+use crate::geometry::PlacedShape;
 use glam::DVec3;
 
 /// Everything one frame shows, in world coordinates (metres, floor at z = 0, z up).
@@ -221,21 +221,5 @@ pub(crate) fn srgb_to_linear(c: f32) -> f32 {
         c / 12.92
     } else {
         ((c + 0.055) / 1.055).powf(2.4)
-    }
-}
-
-/// Half extents of the local axis-aligned box of a shape (for bounds).
-pub(crate) fn local_half_extents(shape: &Shape) -> DVec3 {
-    match *shape {
-        Shape::Cuboid { half_extents } => half_extents,
-        Shape::Sphere { radius } => DVec3::splat(radius),
-        Shape::Cylinder {
-            radius,
-            half_height,
-        } => DVec3::new(radius, radius, half_height),
-        Shape::Capsule {
-            radius,
-            half_height,
-        } => DVec3::new(radius, radius, half_height + radius),
     }
 }
