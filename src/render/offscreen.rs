@@ -266,6 +266,31 @@ impl OffscreenRenderer {
         }
     }
 
+    /// Records the drawing of `list` into the internal target (sized by the caller) in a new
+    /// command encoder, shared by [`OffscreenRenderer::draw`] and the read-back path.
+    fn encode_frame(
+        &mut self,
+        list: &DrawList,
+        camera: &Camera,
+    ) -> Result<wgpu::CommandEncoder, RenderError> {
+        let mut encoder = self
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None });
+        let target = self
+            .target
+            .as_ref()
+            .expect("target created by ensure_target");
+        target.draw(
+            &mut self.renderer,
+            &self.device,
+            &self.queue,
+            &mut encoder,
+            list,
+            camera,
+        )?;
+        Ok(encoder)
+    }
+
     /// Renders into the internal texture and waits for the GPU, without reading back
     /// (for frame-rate measurements).
     pub fn draw(
@@ -278,18 +303,7 @@ impl OffscreenRenderer {
         self.check_size(width, height)?;
         self.ensure_target(width, height);
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let mut encoder = self
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None });
-        let target = self.target.as_ref().expect("target created above");
-        target.draw(
-            &mut self.renderer,
-            &self.device,
-            &self.queue,
-            &mut encoder,
-            list,
-            camera,
-        )?;
+        let encoder = self.encode_frame(list, camera)?;
         self.queue.submit([encoder.finish()]);
         self.wait()?;
         if let Some(e) = pollster::block_on(scope.pop()) {
@@ -338,18 +352,8 @@ impl OffscreenRenderer {
             self.readback = Some((buffer, size));
         }
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let mut encoder = self
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None });
+        let mut encoder = self.encode_frame(list, camera)?;
         let target = self.target.as_ref().expect("target created above");
-        target.draw(
-            &mut self.renderer,
-            &self.device,
-            &self.queue,
-            &mut encoder,
-            list,
-            camera,
-        )?;
         let (buffer, _) = self.readback.as_ref().expect("readback created above");
         encoder.copy_texture_to_buffer(
             wgpu::TexelCopyTextureInfo {
