@@ -1,19 +1,21 @@
 //! `heatmap`, `robustness`, `evaluate`, `compare`.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 
 use anyhow::{Context, Result, bail};
 
-use super::toc_cmds::{ScoringOpts, SearchOpts, emit_json, load_problem, progress_bar};
+use super::toc_cmds::{
+    ScoringOpts, SearchOpts, emit_json, load_problem, load_result, optimize_with_progress,
+    progress_bar,
+};
 use crate::eval::baselines::Method;
 use crate::eval::capmap::{CapMap, CapMapSpec, default_cache_dir};
 use crate::eval::experiment::{self, CSV_HEADER, EvalRow, result_configs};
 use crate::eval::heatmap::{Heatmap, HeatmapSpec, base_heatmap};
 use crate::eval::monte_carlo::{McParams, robustness_map};
 use crate::eval::{plots, report};
-use crate::toc::search::OptimizeResult;
-use crate::toc::{Config, Problem, optimize};
+use crate::toc::{Config, Problem};
 
 /// Monte-Carlo error model flags (defaults: the paper's σ values).
 #[derive(clap::Args, Debug, Clone)]
@@ -55,31 +57,6 @@ impl McOpts {
             margin: 0.0,
         }
     }
-}
-
-fn load_result(path: &Path) -> Result<OptimizeResult> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    serde_json::from_str(&text)
-        .with_context(|| format!("{}: not a result written by `optimize`", path.display()))
-}
-
-fn optimize_quietly(problem: &Problem, search: &SearchOpts, what: &str) -> Result<OptimizeResult> {
-    let pb = progress_bar(3, what);
-    let r = optimize(
-        problem,
-        &search.params(),
-        &AtomicBool::new(false),
-        &mut |p| {
-            pb.set_position(p.stage_index as u64);
-            pb.set_message(format!(
-                "{} gen {} best {:.4}",
-                p.stage, p.generation, p.best_objective
-            ));
-        },
-    )?;
-    pb.finish_and_clear();
-    Ok(r)
 }
 
 /// The heatmap of single base poses at a configuration's torso and DoF values, with the floor
@@ -259,7 +236,7 @@ pub fn robustness_cmd(a: &RobustnessArgs) -> Result<()> {
     let problem = load_problem(&a.scene, &a.task, &a.scoring)?;
     let result = match &a.result {
         Some(p) => load_result(p)?,
-        None => optimize_quietly(&problem, &a.search, "optimize")?,
+        None => optimize_with_progress(&problem, &a.search, "optimize")?,
     };
     let configs = result_configs(&problem, &result);
     let m = robustness_map(&problem, &configs, a.half_x, a.half_y, a.step, 0.0)?;
@@ -543,7 +520,8 @@ pub fn compare_cmd(a: &CompareArgs) -> Result<()> {
     let mut plots_data = Vec::new();
     for path in [&a.scene_a, &a.scene_b] {
         let problem = load_problem(path, &a.task, &a.scoring)?;
-        let r = optimize_quietly(&problem, &a.search, &format!("optimize {}", path.display()))?;
+        let r =
+            optimize_with_progress(&problem, &a.search, &format!("optimize {}", path.display()))?;
         let configs = result_configs(&problem, &r);
         let mc = crate::eval::monte_carlo::monte_carlo(&problem, &configs, &a.mc.params(&problem))?;
         let first = configs.first().cloned();

@@ -185,20 +185,41 @@ pub struct OptimizeArgs {
     pub out: Option<PathBuf>,
 }
 
+/// Reads a result JSON written by `optimize`.
+pub fn load_result(path: &Path) -> Result<crate::toc::OptimizeResult> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    serde_json::from_str(&text)
+        .with_context(|| format!("{}: not a result written by `optimize`", path.display()))
+}
+
+/// Runs the search with a progress bar on stderr (one step per search stage).
+pub fn optimize_with_progress(
+    problem: &Problem,
+    search: &SearchOpts,
+    what: &str,
+) -> Result<crate::toc::OptimizeResult> {
+    let pb = progress_bar(3, what);
+    let result = optimize(
+        problem,
+        &search.params(),
+        &AtomicBool::new(false),
+        &mut |p| {
+            pb.set_length(p.stages as u64);
+            pb.set_position(p.stage_index as u64);
+            pb.set_message(format!(
+                "{}: gen {} evals {} best {:.4}",
+                p.stage, p.generation, p.evaluations, p.best_objective
+            ));
+        },
+    )?;
+    pb.finish_and_clear();
+    Ok(result)
+}
+
 pub fn optimize_cmd(a: &OptimizeArgs) -> Result<()> {
     let problem = load_problem(&a.scene, &a.task, &a.scoring)?;
-    let params = a.search.params();
-    let pb = progress_bar(3.max(params.max_configs as u64 + 1), "optimize");
-    let cancel = AtomicBool::new(false);
-    let result = optimize(&problem, &params, &cancel, &mut |p| {
-        pb.set_position(p.stage_index as u64);
-        pb.set_length(p.stages as u64);
-        pb.set_message(format!(
-            "{}: gen {} evals {} best {:.4}",
-            p.stage, p.generation, p.evaluations, p.best_objective
-        ));
-    })?;
-    pb.finish_and_clear();
+    let result = optimize_with_progress(&problem, &a.search, "optimize")?;
     emit_json(&result, a.out.as_deref())
 }
 
@@ -226,14 +247,11 @@ pub struct ExplainArgs {
 pub fn explain_cmd(a: &ExplainArgs) -> Result<()> {
     let problem = load_problem(&a.scene, &a.task, &a.scoring)?;
     let configs: Vec<Config> = match (&a.result, &a.config) {
-        (Some(path), _) => {
-            let text = std::fs::read_to_string(path)
-                .with_context(|| format!("reading {}", path.display()))?;
-            let r: crate::toc::OptimizeResult = serde_json::from_str(&text).with_context(|| {
-                format!("{}: not a result written by `optimize`", path.display())
-            })?;
-            r.configs.iter().map(|c| c.to_config(&problem)).collect()
-        }
+        (Some(path), _) => load_result(path)?
+            .configs
+            .iter()
+            .map(|c| c.to_config(&problem))
+            .collect(),
         (None, Some(text)) => {
             let v = parse_list(text).map_err(|e| anyhow::anyhow!("--config: {e}"))?;
             if v.len() != 4 {
