@@ -140,16 +140,9 @@ pub fn build(
     for (_, p) in &world.person.parts {
         focus.include_shape(p);
     }
-    focus.include_point(DVec3::new(
-        scene.robot.base_x[0],
-        scene.robot.base_y[0],
-        0.0,
-    ));
-    focus.include_point(DVec3::new(
-        scene.robot.base_x[1],
-        scene.robot.base_y[1],
-        0.0,
-    ));
+    for (x, y) in scene.robot.region_corners() {
+        focus.include_point(DVec3::new(x, y, 0.0));
+    }
 
     // Goals in this world.
     let goal_poses: Vec<Pose> = goals
@@ -186,13 +179,7 @@ pub fn build(
         } else {
             palette::SEARCH_BOX
         };
-        outline(
-            &mut list,
-            r.base_x,
-            r.base_y,
-            if sel { 0.03 } else { 0.018 },
-            c,
-        );
+        outline(&mut list, r, if sel { 0.03 } else { 0.018 }, c);
     }
 
     let mut robot_eyes = Vec::new();
@@ -320,23 +307,27 @@ fn highlight(c: [f32; 4]) -> [f32; 4] {
 }
 
 /// A rectangle outline on the floor of thin flat bars.
-fn outline(list: &mut DrawList, x: [f64; 2], y: [f64; 2], width: f64, color: [f32; 4]) {
+/// The base region's outline on the floor: four bars along the region's (possibly turned) axes.
+fn outline(list: &mut DrawList, r: &crate::world::RobotPlacement, width: f64, color: [f32; 4]) {
     let h = 0.004;
-    let bar = |list: &mut DrawList, c: DVec3, sx: f64, sy: f64| {
+    let rot = Pose::planar(0.0, 0.0, 0.0, r.base_region_yaw_deg.to_radians());
+    let bar = |list: &mut DrawList, u: f64, v: f64, sx: f64, sy: f64| {
+        let (x, y) = r.region_to_world(u, v);
         list.push(
             PlacedShape {
-                pose: Pose::from_translation(c),
+                pose: Pose::new(DVec3::new(x, y, h / 2.0), rot.rotation),
                 shape: Shape::cuboid(sx, sy, h),
             },
             color,
         );
     };
+    let (x, y) = (r.base_x, r.base_y);
     let (cx, cy) = (0.5 * (x[0] + x[1]), 0.5 * (y[0] + y[1]));
     let (w, d) = (x[1] - x[0], y[1] - y[0]);
-    bar(list, DVec3::new(cx, y[0], h / 2.0), w + width, width);
-    bar(list, DVec3::new(cx, y[1], h / 2.0), w + width, width);
-    bar(list, DVec3::new(x[0], cy, h / 2.0), width, d + width);
-    bar(list, DVec3::new(x[1], cy, h / 2.0), width, d + width);
+    bar(list, cx, y[0], w + width, width);
+    bar(list, cx, y[1], w + width, width);
+    bar(list, x[0], cy, width, d + width);
+    bar(list, x[1], cy, width, d + width);
 }
 
 /// A ray (origin, unit direction) in the world.

@@ -197,6 +197,7 @@ pub fn empty_scene() -> Scene {
             base_x: [0.3, 3.0],
             base_y: [-1.7, 1.7],
             torso: [0.0, 0.3],
+            base_region_yaw_deg: 0.0,
         },
         free_neck_yaw: vec![0.0],
     }

@@ -6,18 +6,18 @@ use std::sync::atomic::AtomicBool;
 use anyhow::{Context, Result, bail};
 
 use super::toc_cmds::{
-    ScoringOpts, SearchOpts, emit_json, load_problem, load_result, optimize_with_progress,
-    progress_bar,
+    ErrorOpts, ScoringOpts, SearchOpts, emit_json, load_problem, load_result,
+    optimize_with_progress, progress_bar,
 };
 use crate::eval::baselines::Method;
 use crate::eval::capmap::{CapMap, CapMapSpec, default_cache_dir};
-use crate::eval::experiment::{self, CSV_HEADER, EvalRow, result_configs};
+use crate::eval::experiment::{self, CSV_HEADER, EvalRow, TRIALS_HEADER, result_configs};
 use crate::eval::heatmap::{Heatmap, HeatmapSpec, base_heatmap};
 use crate::eval::monte_carlo::{McParams, robustness_map};
 use crate::eval::{plots, report};
 use crate::toc::{Config, Problem};
 
-/// Monte-Carlo error model flags (defaults: the paper's σ values).
+/// Monte-Carlo trials and their error model.
 #[derive(clap::Args, Debug, Clone)]
 pub struct McOpts {
     /// Monte-Carlo trials per method.
@@ -26,36 +26,23 @@ pub struct McOpts {
     /// Seed of the trial errors (shared by every method: common random numbers).
     #[arg(long, default_value_t = 100)]
     pub mc_seed: u64,
-    /// Person translation σ along x (m).
-    #[arg(long, default_value_t = 0.025)]
-    pub sigma_person_x: f64,
-    /// Person translation σ along y (m).
-    #[arg(long, default_value_t = 0.05)]
-    pub sigma_person_y: f64,
-    /// Head yaw σ (degrees); default: 5° for a seated person, 0 in bed.
-    #[arg(long)]
-    pub sigma_head_yaw: Option<f64>,
-    /// Robot base σ in x and y (m).
-    #[arg(long, default_value_t = 0.01)]
-    pub sigma_base_xy: f64,
-    /// Robot base yaw σ (degrees).
-    #[arg(long, default_value_t = 5.0)]
-    pub sigma_base_yaw: f64,
+    #[command(flatten)]
+    pub errors: ErrorOpts,
 }
 
 impl McOpts {
-    fn params(&self, problem: &Problem) -> McParams {
-        let d = McParams::for_scene(problem);
-        McParams {
-            trials: self.trials,
-            seed: self.mc_seed,
-            person_sigma_x: self.sigma_person_x,
-            person_sigma_y: self.sigma_person_y,
-            head_yaw_sigma_deg: self.sigma_head_yaw.unwrap_or(d.head_yaw_sigma_deg),
-            base_sigma_xy: self.sigma_base_xy,
-            base_sigma_yaw_deg: self.sigma_base_yaw,
-            margin: 0.0,
-        }
+    pub fn params(&self, problem: &Problem) -> McParams {
+        McParams::with_errors(self.trials, self.mc_seed, &self.errors.errors(problem))
+    }
+
+    /// The error model and the trials, for reports.
+    pub fn describe(&self) -> String {
+        format!(
+            "{}; {} trials, seed {}",
+            self.errors.describe(),
+            self.trials,
+            self.mc_seed
+        )
     }
 }
 
@@ -267,7 +254,7 @@ pub struct EvaluateArgs {
         long,
         value_enum,
         value_delimiter = ',',
-        default_value = "toc,ik,capmap,capmap-collision"
+        default_value = "toc,robust-toc,ik,capmap,capmap-collision"
     )]
     pub methods: Vec<Method>,
     #[command(flatten)]
@@ -456,9 +443,18 @@ pub fn evaluate_cmd(a: &EvaluateArgs) -> Result<()> {
         csv.push('\n');
     }
     crate::util::write_atomic(&a.out.join("results.csv"), csv.as_bytes())?;
+    let mut trials = String::from(TRIALS_HEADER);
+    trials.push('\n');
+    for r in &rows {
+        for line in r.trials_csv() {
+            trials.push_str(&line);
+            trials.push('\n');
+        }
+    }
+    crate::util::write_atomic(&a.out.join("trials.csv"), trials.as_bytes())?;
     crate::util::write_atomic(
         &a.out.join("report.md"),
-        report::markdown(&rows, &summary, &figures, &notes).as_bytes(),
+        report::markdown(&rows, &summary, &figures, &notes, &a.mc.describe()).as_bytes(),
     )?;
     for m in &summary {
         eprintln!(

@@ -32,7 +32,7 @@ pub enum Command {
     Fk(robot_cmds::FkArgs),
     /// Inverse kinematics of the left arm: tool pose → every joint solution.
     Ik(robot_cmds::IkArgs),
-    /// Benchmarks: `bench ik`, `bench collision`, `bench toc`, `bench render`.
+    /// Benchmarks: `bench ik`, `bench collision`, `bench toc`, `bench render`, `bench grid`.
     Bench(BenchArgs),
     /// Validate a scene file and print a summary of its objects, DoF and body frames.
     Check(world_cmds::CheckArgs),
@@ -85,6 +85,8 @@ pub enum BenchKind {
     Collision,
     Toc,
     Render,
+    /// Exhaustive grid check of the single-configuration optimum (slow: minutes per scene).
+    Grid,
 }
 
 /// Entry point: parses arguments, runs the command, returns the process exit code.
@@ -101,6 +103,7 @@ pub fn main() -> i32 {
             BenchKind::Ik => robot_cmds::bench_ik(&b.robot),
             BenchKind::Collision => world_cmds::bench_collision(&b.robot),
             BenchKind::Toc => toc_cmds::bench_toc(&b.toc),
+            BenchKind::Grid => toc_cmds::bench_grid(&b.toc),
             BenchKind::Render => render_cmds::bench_render(&b.render),
         },
         Some(Command::Optimize(a)) => toc_cmds::optimize_cmd(&a),

@@ -272,8 +272,7 @@ fn default_robot_base(scene: &Scene, world: &WorldInstance) -> Option<Pose> {
         .flat_map(|a| [(1.0, a), (-1.0, a)]);
     for (s, a) in spots {
         let p = DVec3::new(torso.x, torso.y, 0.0) + side * (s * 0.95) + along * a;
-        let inside = (r.base_x[0]..=r.base_x[1]).contains(&p.x)
-            && (r.base_y[0]..=r.base_y[1]).contains(&p.y);
+        let inside = r.region_contains(p.x, p.y);
         let clear = world.obstacles.iter().flat_map(|o| &o.parts).all(|part| {
             let mut b = Bounds::EMPTY;
             b.include_shape(part);

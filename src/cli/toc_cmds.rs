@@ -12,6 +12,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use crate::robot::RobotModel;
 use crate::task::Task;
 use crate::toc::offline::TocModel;
+use crate::toc::robust::{ErrorModel, ErrorModelName, RobustParams, optimize_robust};
 use crate::toc::{Config, Engine, Problem, ScoringParams, SearchParams, offline, optimize};
 use crate::world::Scene;
 
@@ -24,6 +25,10 @@ pub struct ScoringOpts {
     /// Safety margin (m) of the person's head (the authors keep the head at its true size).
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     pub head_margin: f64,
+    /// Safety margin (m) of the person's neck and trunk. The authors inflated them (1.8 cm,
+    /// 3–5 cm); on this body model any trunk margin blocks the chin, so the default is 0.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub trunk_margin: f64,
     /// IK free-joint sampling step (rad) while scoring.
     #[arg(long, default_value_t = crate::toc::scoring::SCORING_IK_STEP)]
     pub ik_step: f64,
@@ -135,6 +140,7 @@ pub fn load_problem(scene_path: &Path, task: &str, opts: &ScoringOpts) -> Result
     let params = ScoringParams {
         margin: opts.margin,
         head_margin: opts.head_margin,
+        trunk_margin: opts.trunk_margin,
         ik_step: opts.ik_step,
         ..ScoringParams::default()
     };
@@ -169,6 +175,101 @@ pub fn emit_json<T: serde::Serialize>(value: &T, out: Option<&Path>) -> Result<(
     Ok(())
 }
 
+/// The error model the robust objective and the Monte-Carlo evaluation assume: a named
+/// model, each σ flag overriding one value.
+#[derive(clap::Args, Debug, Clone)]
+pub struct ErrorOpts {
+    /// `paper` (the paper's text: person σ 2.5 cm along the support and 5 cm across, head yaw
+    /// 5° when seated, robot base 1 cm / 5° per configuration) or `authors-code` (the authors'
+    /// evaluation code: the same person shift, the whole seated body turned 2.5°, no head yaw,
+    /// no base error).
+    #[arg(long, value_enum, default_value_t = ErrorModelName::Paper)]
+    pub error_model: ErrorModelName,
+    /// Person translation σ along the support's x (m).
+    #[arg(long)]
+    pub sigma_person_x: Option<f64>,
+    /// Person translation σ along the support's y (m).
+    #[arg(long)]
+    pub sigma_person_y: Option<f64>,
+    /// Head yaw σ (degrees).
+    #[arg(long)]
+    pub sigma_head_yaw: Option<f64>,
+    /// Whole-body yaw σ (degrees) of the person on the support.
+    #[arg(long)]
+    pub sigma_body_yaw: Option<f64>,
+    /// Robot base σ in x and y (m), in the robot's own frame.
+    #[arg(long)]
+    pub sigma_base_xy: Option<f64>,
+    /// Robot base yaw σ (degrees).
+    #[arg(long)]
+    pub sigma_base_yaw: Option<f64>,
+}
+
+impl ErrorOpts {
+    fn overrides(&self) -> [(&'static str, Option<f64>); 6] {
+        [
+            ("sigma-person-x", self.sigma_person_x),
+            ("sigma-person-y", self.sigma_person_y),
+            ("sigma-head-yaw", self.sigma_head_yaw),
+            ("sigma-body-yaw", self.sigma_body_yaw),
+            ("sigma-base-xy", self.sigma_base_xy),
+            ("sigma-base-yaw", self.sigma_base_yaw),
+        ]
+    }
+
+    /// The error model for a problem: the named one, then each σ flag given.
+    pub fn errors(&self, problem: &Problem) -> ErrorModel {
+        let mut e = ErrorModel::for_problem(self.error_model, problem);
+        let fields = [
+            &mut e.person_sigma_x,
+            &mut e.person_sigma_y,
+            &mut e.head_yaw_sigma_deg,
+            &mut e.body_yaw_sigma_deg,
+            &mut e.base_sigma_xy,
+            &mut e.base_sigma_yaw_deg,
+        ];
+        for (field, (_, v)) in fields.into_iter().zip(self.overrides()) {
+            if let Some(v) = v {
+                *field = v;
+            }
+        }
+        e
+    }
+
+    /// The model's name and the flags that override it, for reports.
+    pub fn describe(&self) -> String {
+        let over: Vec<String> = self
+            .overrides()
+            .iter()
+            .filter_map(|(n, v)| v.map(|v| format!("--{n} {v}")))
+            .collect();
+        let base = match self.error_model {
+            ErrorModelName::Paper => {
+                "paper (person σ 2.5 cm along the support, 5 cm across; head yaw 5° when seated; robot base 1 cm, 5° per configuration)"
+            }
+            ErrorModelName::AuthorsCode => {
+                "authors-code (person σ 2.5 cm along the support, 5 cm across; the whole seated body turned 2.5°; no head yaw; no base error)"
+            }
+        };
+        if over.is_empty() {
+            base.to_string()
+        } else {
+            format!("{base}, overridden by {}", over.join(" "))
+        }
+    }
+}
+
+/// What `optimize` maximises.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum ObjectiveKind {
+    /// The paper's objective: P_R + 0.1·0.95^(n−1)·P_M on the planning world.
+    #[default]
+    Toc,
+    /// The estimated probability that every goal is reached under the error model (then the
+    /// fraction of goals, then P_M).
+    Robust,
+}
+
 #[derive(clap::Args, Debug)]
 pub struct OptimizeArgs {
     /// Scene file (RON).
@@ -176,10 +277,23 @@ pub struct OptimizeArgs {
     /// Task name (see `toc-studio tasks`) or the path of a task file.
     #[arg(long)]
     pub task: String,
+    /// `toc` (the paper's) or `robust` (success under the error model, see --error-model).
+    #[arg(long, value_enum, default_value_t = ObjectiveKind::Toc)]
+    pub objective: ObjectiveKind,
     #[command(flatten)]
     pub search: SearchOpts,
     #[command(flatten)]
     pub scoring: ScoringOpts,
+    #[command(flatten)]
+    pub errors: ErrorOpts,
+    /// Robust objective: error samples during the search and fresh ones to rank the finalists.
+    #[arg(long, default_value_t = 32)]
+    pub robust_samples: usize,
+    #[arg(long, default_value_t = 400)]
+    pub robust_final_samples: usize,
+    /// Robust objective: safety margin (m) of the sampled worlds.
+    #[arg(long, default_value_t = 0.01)]
+    pub robust_margin: f64,
     /// Also write the result JSON to this file.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -219,8 +333,49 @@ pub fn optimize_with_progress(
 
 pub fn optimize_cmd(a: &OptimizeArgs) -> Result<()> {
     let problem = load_problem(&a.scene, &a.task, &a.scoring)?;
-    let result = optimize_with_progress(&problem, &a.search, "optimize")?;
-    emit_json(&result, a.out.as_deref())
+    match a.objective {
+        ObjectiveKind::Toc => {
+            let result = optimize_with_progress(&problem, &a.search, "optimize")?;
+            emit_json(&result, a.out.as_deref())
+        }
+        ObjectiveKind::Robust => {
+            let rp = RobustParams {
+                search_samples: a.robust_samples,
+                final_samples: a.robust_final_samples,
+                margin: a.robust_margin,
+                seed: a.search.seed,
+                ..RobustParams::new(a.errors.errors(&problem))
+            };
+            let pb = progress_bar(3, "robust");
+            let (result, summary) = optimize_robust(
+                &problem,
+                &a.search.params(),
+                &rp,
+                None,
+                &AtomicBool::new(false),
+                &mut |p| {
+                    pb.set_length(p.stages as u64);
+                    pb.set_position(p.stage_index as u64);
+                    pb.set_message(format!(
+                        "{}: gen {} best {:.4}",
+                        p.stage, p.generation, p.best_objective
+                    ));
+                },
+            )?;
+            pb.finish_and_clear();
+            eprintln!(
+                "robust: every goal reached in {:.1} % of {} sampled errors ({}), TOC's set {:.1} %",
+                100.0 * summary.score.success,
+                summary.score.samples,
+                a.errors.describe(),
+                100.0 * summary.toc.success
+            );
+            let mut json = serde_json::to_value(&result)?;
+            json["objective_kind"] = "robust".into();
+            json["robust"] = serde_json::to_value(&summary)?;
+            emit_json(&json, a.out.as_deref())
+        }
+    }
 }
 
 #[derive(clap::Args, Debug)]
@@ -439,17 +594,92 @@ pub struct BenchTocArgs {
     /// Tasks ("all" for the nine shipped ones).
     #[arg(long, default_value = "all")]
     pub tasks: String,
+    /// `bench grid`: base position step (m) of the exhaustive grid.
+    #[arg(long, default_value_t = 0.05)]
+    pub grid_resolution: f64,
+    /// `bench grid`: yaw step (degrees).
+    #[arg(long, default_value_t = 15.0)]
+    pub grid_yaw_step: f64,
+    /// `bench grid`: torso step (m).
+    #[arg(long, default_value_t = 0.05)]
+    pub grid_torso_step: f64,
 }
 
-pub fn bench_toc(a: &BenchTocArgs) -> Result<()> {
-    let names: Vec<String> = if a.tasks == "all" {
+fn bench_task_names(tasks: &str) -> Vec<String> {
+    if tasks == "all" {
         crate::task::builtin_names()
             .iter()
             .map(|s| s.to_string())
             .collect()
     } else {
-        a.tasks.split(',').map(|s| s.trim().to_string()).collect()
+        tasks.split(',').map(|s| s.trim().to_string()).collect()
+    }
+}
+
+/// `bench grid`: for every scene and task, the search's single-configuration optimum against
+/// the best pose of an exhaustive grid; fails (exit ≠ 0) if the grid beats the search by more
+/// than 0.005.
+pub fn bench_grid(a: &BenchTocArgs) -> Result<()> {
+    let spec = crate::eval::grid::GridSpec {
+        resolution: a.grid_resolution,
+        yaw_step_deg: a.grid_yaw_step,
+        torso_step: a.grid_torso_step,
     };
+    println!(
+        "grid: {} m, {}°, torso {} m, DoF at default and bounds; threads: {}",
+        spec.resolution,
+        spec.yaw_step_deg,
+        spec.torso_step,
+        rayon::current_num_threads()
+    );
+    let mut failures = Vec::new();
+    let total = Instant::now();
+    for scene in &a.scenes {
+        for name in &bench_task_names(&a.tasks) {
+            let p = load_problem(scene, name, &default_scoring())?;
+            let t = Instant::now();
+            let single = SearchParams {
+                max_configs: 1,
+                ..SearchParams::default()
+            };
+            let r = optimize(&p, &single, &AtomicBool::new(false), &mut |_| {})?;
+            let search_s = t.elapsed().as_secs_f64();
+            let t = Instant::now();
+            let g = crate::eval::grid::grid_best_above(
+                &p,
+                &spec,
+                r.objective - 0.02,
+                &AtomicBool::new(false),
+                &|_, _| {},
+            )?;
+            let grid = g.best.as_ref().map(|b| b.0);
+            let ok = grid.is_none_or(|v| r.objective >= v - 0.005);
+            println!(
+                "{:<22} {:<24} search {:.4} ({:.1} s)  grid {}  ({} poses, {} scored, {:.1} s)  {}",
+                scene.display().to_string(),
+                name,
+                r.objective,
+                search_s,
+                grid.map_or(format!("< {:.4}", g.threshold), |v| format!("{v:.4}")),
+                g.poses,
+                g.scored,
+                t.elapsed().as_secs_f64(),
+                if ok { "ok" } else { "GRID BETTER" }
+            );
+            if !ok {
+                failures.push(format!("{} {name}", scene.display()));
+            }
+        }
+    }
+    println!("total {:.0} s", total.elapsed().as_secs_f64());
+    if !failures.is_empty() {
+        bail!("the grid beats the search on: {}", failures.join(", "));
+    }
+    Ok(())
+}
+
+pub fn bench_toc(a: &BenchTocArgs) -> Result<()> {
+    let names = bench_task_names(&a.tasks);
     let threads = rayon::current_num_threads();
     println!("threads: {threads}");
     for scene in &a.scenes {
@@ -499,6 +729,7 @@ fn default_scoring() -> ScoringOpts {
     ScoringOpts {
         margin: 0.03,
         head_margin: 0.0,
+        trunk_margin: 0.0,
         ik_step: crate::toc::scoring::SCORING_IK_STEP,
         offset: DVec2::ZERO,
         layout: String::new(),

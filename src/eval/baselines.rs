@@ -1,5 +1,6 @@
-//! The paper's three baselines, searched with the same CMA-ES settings, seeds, bounds, starts
-//! and zero-score heuristic as TOC, each choosing a single configuration:
+//! The methods compared: TOC, robust TOC, and the paper's three baselines, searched with the
+//! same CMA-ES settings, seeds, bounds, starts and zero-score heuristic as TOC, each choosing a
+//! single configuration:
 //! - `ik`: maximise the fraction of goals with a collision-free IK solution;
 //! - `capmap`: maximise the mean capability-map score of the goals, ignoring the environment;
 //! - `capmap-collision`: the same, with a goal scoring 0 when it has no collision-free solution.
@@ -9,6 +10,7 @@ use std::sync::atomic::AtomicBool;
 use serde::{Deserialize, Serialize};
 
 use super::capmap::CapMap;
+use crate::toc::robust::{ErrorModel, ErrorModelName, RobustParams, optimize_robust};
 use crate::toc::search::{OptimizeResult, Progress, SearchParams, optimize, optimize_with};
 use crate::toc::{Config, Problem, TocError};
 
@@ -28,14 +30,17 @@ use crate::toc::{Config, Problem, TocError};
 #[serde(rename_all = "kebab-case")]
 pub enum Method {
     Toc,
+    /// Robust TOC: the set most likely to reach every goal under the error model.
+    RobustToc,
     Ik,
     Capmap,
     CapmapCollision,
 }
 
 impl Method {
-    pub const ALL: [Method; 4] = [
+    pub const ALL: [Method; 5] = [
         Method::Toc,
+        Method::RobustToc,
         Method::Ik,
         Method::Capmap,
         Method::CapmapCollision,
@@ -44,6 +49,7 @@ impl Method {
     pub fn name(&self) -> &'static str {
         match self {
             Method::Toc => "toc",
+            Method::RobustToc => "robust-toc",
             Method::Ik => "ik",
             Method::Capmap => "capmap",
             Method::CapmapCollision => "capmap-collision",
@@ -108,7 +114,8 @@ pub fn ik_score(problem: &Problem, c: &Config) -> f64 {
     if pr > 0.0 { pr } else { s.heuristic }
 }
 
-/// Runs one method. Baselines search a single configuration (their best of the two starts).
+/// Runs one method. Baselines search a single configuration (their best start); robust TOC
+/// uses the paper's error model for the scene (see [`crate::toc::robust`] for others).
 pub fn run_method(
     problem: &Problem,
     method: Method,
@@ -124,6 +131,11 @@ pub fn run_method(
     let first = |v: &[f64]| problem.decode(v).into_iter().next();
     match method {
         Method::Toc => optimize(problem, params, cancel, progress),
+        Method::RobustToc => {
+            let errors = ErrorModel::for_problem(ErrorModelName::Paper, problem);
+            let rp = RobustParams::new(errors);
+            optimize_robust(problem, params, &rp, None, cancel, progress).map(|r| r.0)
+        }
         Method::Ik => optimize_with(
             problem,
             &single,

@@ -1,6 +1,7 @@
 //! The paper's evaluation for the user's own scenes: every method chooses its configurations,
 //! then Monte-Carlo trials with common random numbers measure how often each set still reaches
-//! every goal, with Wilcoxon rank-sum p-values of each baseline against TOC.
+//! every goal, with the paper's Wilcoxon rank-sum p-values against TOC, McNemar's paired
+//! p-values (every method meets the same trials) and Wilson intervals.
 
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
@@ -10,7 +11,8 @@ use serde::{Deserialize, Serialize};
 use super::baselines::{Method, run_method};
 use super::capmap::CapMap;
 use super::monte_carlo::{McParams, McResult, monte_carlo};
-use super::stats::mann_whitney_u;
+use super::stats::{Z95, mann_whitney_u, mcnemar, wilson_interval};
+use crate::toc::robust::{RobustParams, optimize_robust};
 use crate::toc::search::{OptimizeResult, Progress, SearchParams};
 use crate::toc::{Config, Problem, TocError};
 
@@ -33,6 +35,16 @@ pub struct EvalRow {
     pub trials: usize,
     /// Wilcoxon rank-sum p-value of this method's trial successes against TOC's (None for TOC).
     pub p_value: Option<f64>,
+    /// McNemar's paired p-value against TOC on the same trials (None for TOC).
+    #[serde(default)]
+    pub p_paired: Option<f64>,
+    /// McNemar's paired p-value against robust TOC, and the trials this method passed minus
+    /// those robust TOC passed (None for robust TOC or when it was not evaluated).
+    #[serde(default)]
+    pub vs_robust: Option<(f64, i64)>,
+    /// Wilson 95 % interval of the success rate.
+    #[serde(default)]
+    pub ci: (f64, f64),
     pub seconds: f64,
     pub result: OptimizeResult,
     #[serde(skip)]
@@ -40,10 +52,11 @@ pub struct EvalRow {
 }
 
 impl EvalRow {
-    /// The row as CSV: `scene,task,method,configs,objective,success_rate,success_std,trials,p_value`.
+    /// The row as CSV (see [`CSV_HEADER`]).
     pub fn csv(&self) -> String {
+        let p = |v: Option<f64>| v.map_or(String::new(), |p| format!("{p:.3e}"));
         format!(
-            "{},{},{},{},{:.6},{:.4},{:.4},{},{}",
+            "{},{},{},{},{:.6},{:.4},{:.4},{},{},{},{:.4},{:.4}",
             csv_field(&self.scene),
             csv_field(&self.task),
             self.method,
@@ -52,13 +65,41 @@ impl EvalRow {
             self.success_rate,
             self.success_std,
             self.trials,
-            self.p_value.map_or(String::new(), |p| format!("{p:.3e}"))
+            p(self.p_value),
+            p(self.p_paired),
+            self.ci.0,
+            self.ci.1
         )
+    }
+
+    /// The per-trial outcomes as CSV lines (see [`TRIALS_HEADER`]).
+    pub fn trials_csv(&self) -> Vec<String> {
+        let Some(mc) = &self.mc else {
+            return Vec::new();
+        };
+        mc.successes
+            .iter()
+            .enumerate()
+            .map(|(t, ok)| {
+                format!(
+                    "{},{},{},{t},{},{}",
+                    csv_field(&self.scene),
+                    csv_field(&self.task),
+                    self.method,
+                    u8::from(*ok),
+                    mc.goals_reached.get(t).copied().unwrap_or(0)
+                )
+            })
+            .collect()
     }
 }
 
-pub const CSV_HEADER: &str =
-    "scene,task,method,configs,objective,success_rate,success_std,trials,p_value";
+/// results.csv: the paper's columns, then the paired p-value against TOC and the Wilson 95 %
+/// interval of the success rate.
+pub const CSV_HEADER: &str = "scene,task,method,configs,objective,success_rate,success_std,trials,p_value,p_paired,ci_low,ci_high";
+
+/// trials.csv: one line per method and Monte-Carlo trial.
+pub const TRIALS_HEADER: &str = "scene,task,method,trial,success,goals_reached";
 
 fn csv_field(s: &str) -> String {
     if s.contains([',', '"', '\n']) {
@@ -90,7 +131,18 @@ pub fn evaluate_pair(
     let mut rows: Vec<EvalRow> = Vec::new();
     for &m in &ordered {
         let t = Instant::now();
-        let r = run_method(problem, m, capmap, search, cancel, &mut |p| progress(m, p))?;
+        let r = if m == Method::RobustToc {
+            // Robust TOC meets the evaluation's error model (its own samples, not the
+            // trials) and starts from TOC's result when TOC was evaluated.
+            let toc = rows
+                .iter()
+                .find(|r| r.method == Method::Toc)
+                .map(|r| &r.result);
+            let rp = RobustParams::new(mc.errors());
+            optimize_robust(problem, search, &rp, toc, cancel, &mut |p| progress(m, p))?.0
+        } else {
+            run_method(problem, m, capmap, search, cancel, &mut |p| progress(m, p))?
+        };
         let configs = result_configs(problem, &r);
         let trials = monte_carlo(problem, &configs, mc)?;
         rows.push(EvalRow {
@@ -106,6 +158,13 @@ pub fn evaluate_pair(
             mean_accuracy: trials.mean_accuracy,
             trials: mc.trials,
             p_value: None,
+            p_paired: None,
+            vs_robust: None,
+            ci: wilson_interval(
+                trials.successes.iter().filter(|s| **s).count(),
+                trials.successes.len(),
+                Z95,
+            ),
             seconds: t.elapsed().as_secs_f64(),
             result: r,
             mc: Some(trials),
@@ -116,11 +175,29 @@ pub fn evaluate_pair(
         .find(|r| r.method == Method::Toc)
         .and_then(|r| r.mc.as_ref())
         .map(successes_01);
-    if let Some(toc) = toc {
-        for row in rows.iter_mut().filter(|r| r.method != Method::Toc) {
-            if let Some(mc) = &row.mc {
-                row.p_value = mann_whitney_u(&successes_01(mc), &toc).ok().map(|t| t.p);
-            }
+    let toc_runs: Option<Vec<bool>> = rows
+        .iter()
+        .find(|r| r.method == Method::Toc)
+        .and_then(|r| r.mc.as_ref())
+        .map(|m| m.successes.clone());
+    let robust_runs: Option<Vec<bool>> = rows
+        .iter()
+        .find(|r| r.method == Method::RobustToc)
+        .and_then(|r| r.mc.as_ref())
+        .map(|m| m.successes.clone());
+    for row in rows.iter_mut() {
+        let Some(mc) = &row.mc else { continue };
+        if let (Some(toc), Some(toc_runs)) = (&toc, &toc_runs)
+            && row.method != Method::Toc
+        {
+            row.p_value = mann_whitney_u(&successes_01(mc), toc).ok().map(|t| t.p);
+            row.p_paired = mcnemar(&mc.successes, toc_runs).ok().map(|t| t.p);
+        }
+        if let Some(rr) = &robust_runs
+            && row.method != Method::RobustToc
+            && let Ok(t) = mcnemar(&mc.successes, rr)
+        {
+            row.vs_robust = Some((t.p, t.first_only as i64 - t.second_only as i64));
         }
     }
     Ok(rows)
@@ -206,13 +283,13 @@ pub fn score_vs_accuracy(
     let mut tries = 0;
     while kept.len() < wanted && tries < max_tries {
         tries += 1;
-        let c = Config {
-            x: (around.x + rng.random_range(-0.4..0.4)).clamp(b.lower[0], b.upper[0]),
-            y: (around.y + rng.random_range(-0.4..0.4)).clamp(b.lower[1], b.upper[1]),
+        let c = problem.clamp_config(&Config {
+            x: around.x + rng.random_range(-0.4..0.4),
+            y: around.y + rng.random_range(-0.4..0.4),
             yaw: around.yaw + rng.random_range(-0.785..0.785),
             torso: rng.random_range(b.lower[3]..=b.upper[3]),
             dofs: around.dofs.clone(),
-        };
+        });
         let s = problem.score_config(&c);
         if s.reached.iter().all(|r| *r) {
             let set = problem.score_set(std::slice::from_ref(&s));

@@ -125,8 +125,9 @@ pub fn base_heatmap(
         ));
     }
     let r = &problem.scene.robot;
-    let x = spec.x.unwrap_or(r.base_x);
-    let y = spec.y.unwrap_or(r.base_y);
+    let (rx, ry) = r.region_bounds();
+    let x = spec.x.unwrap_or(rx);
+    let y = spec.y.unwrap_or(ry);
     if !(x[1] > x[0] && y[1] > y[0]) {
         return Err(format!("empty region x {x:?}, y {y:?}"));
     }

@@ -3,25 +3,25 @@
 //! test world without safety margin.
 
 use glam::DVec2;
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
-use rand_distr::{Distribution, Normal};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::toc::search::derive_seed;
+use crate::toc::robust::{ErrorModel, ErrorModelName, ErrorSample, set_outcome};
 use crate::toc::{Config, Problem, TocError};
 
-/// Error model. Defaults are the paper's σ values.
+/// Trials and error model. Defaults are the paper's σ values.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct McParams {
     pub trials: usize,
     pub seed: u64,
-    /// Person translation σ along world x and y (m).
+    /// Person translation σ along the support's x and y (m).
     pub person_sigma_x: f64,
     pub person_sigma_y: f64,
     /// Person head yaw σ (degrees); the paper applies 5° in the wheelchair, none in bed.
     pub head_yaw_sigma_deg: f64,
+    /// Whole-body yaw σ (degrees) of the person on the support (the authors' code: 2.5° seated).
+    #[serde(default)]
+    pub body_yaw_sigma_deg: f64,
     /// Robot base σ in x and y (m) and yaw (degrees), drawn per configuration.
     pub base_sigma_xy: f64,
     pub base_sigma_yaw_deg: f64,
@@ -31,48 +31,55 @@ pub struct McParams {
 
 impl Default for McParams {
     fn default() -> Self {
-        Self {
-            trials: 200,
-            seed: 100,
-            person_sigma_x: 0.025,
-            person_sigma_y: 0.05,
-            head_yaw_sigma_deg: 0.0,
-            base_sigma_xy: 0.01,
-            base_sigma_yaw_deg: 5.0,
-            margin: 0.0,
-        }
+        Self::with_errors(200, 100, &ErrorModel::named(ErrorModelName::Paper, false))
     }
 }
 
 impl McParams {
+    /// Trials under an error model, on the test world without margin.
+    pub fn with_errors(trials: usize, seed: u64, e: &ErrorModel) -> McParams {
+        McParams {
+            trials,
+            seed,
+            person_sigma_x: e.person_sigma_x,
+            person_sigma_y: e.person_sigma_y,
+            head_yaw_sigma_deg: e.head_yaw_sigma_deg,
+            body_yaw_sigma_deg: e.body_yaw_sigma_deg,
+            base_sigma_xy: e.base_sigma_xy,
+            base_sigma_yaw_deg: e.base_sigma_yaw_deg,
+            margin: 0.0,
+        }
+    }
+
     /// The paper's defaults for a scene: head-yaw error only where the person sits in a
     /// wheelchair.
     pub fn for_scene(problem: &Problem) -> McParams {
-        McParams {
-            head_yaw_sigma_deg: if problem.scene.posture_kind() == Some("seated") {
-                5.0
-            } else {
-                0.0
-            },
-            ..McParams::default()
+        Self::with_errors(
+            200,
+            100,
+            &ErrorModel::for_problem(ErrorModelName::Paper, problem),
+        )
+    }
+
+    /// The error model these trials draw from.
+    pub fn errors(&self) -> ErrorModel {
+        ErrorModel {
+            person_sigma_x: self.person_sigma_x,
+            person_sigma_y: self.person_sigma_y,
+            head_yaw_sigma_deg: self.head_yaw_sigma_deg,
+            body_yaw_sigma_deg: self.body_yaw_sigma_deg,
+            base_sigma_xy: self.base_sigma_xy,
+            base_sigma_yaw_deg: self.base_sigma_yaw_deg,
         }
     }
 
     fn validate(&self) -> Result<(), TocError> {
-        let sig = [
-            ("person_sigma_x", self.person_sigma_x),
-            ("person_sigma_y", self.person_sigma_y),
-            ("head_yaw_sigma_deg", self.head_yaw_sigma_deg),
-            ("base_sigma_xy", self.base_sigma_xy),
-            ("base_sigma_yaw_deg", self.base_sigma_yaw_deg),
-            ("margin", self.margin),
-        ];
-        for (name, v) in sig {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(TocError::Invalid(format!(
-                    "{name} = {v} must be a finite number >= 0"
-                )));
-            }
+        self.errors().validate()?;
+        if !(self.margin.is_finite() && self.margin >= 0.0) {
+            return Err(TocError::Invalid(format!(
+                "margin = {} must be a finite number >= 0",
+                self.margin
+            )));
         }
         if self.trials == 0 {
             return Err(TocError::Invalid("trials must be at least 1".into()));
@@ -88,16 +95,14 @@ pub struct McResult {
     pub successes: Vec<bool>,
     /// Fraction of goals reached, per trial.
     pub accuracy: Vec<f64>,
+    /// Number of goals reached, per trial.
+    #[serde(default)]
+    pub goals_reached: Vec<usize>,
     pub success_rate: f64,
     /// Standard deviation of the per-trial success (0/1) values.
     pub success_std: f64,
     pub mean_accuracy: f64,
     pub accuracy_std: f64,
-}
-
-fn normal(sigma: f64) -> Normal<f64> {
-    // σ = 0 is a valid (degenerate) normal; the constructor only rejects negative or NaN σ.
-    Normal::new(0.0, sigma).unwrap_or_else(|_| Normal::new(0.0, 0.0).expect("σ = 0 is valid"))
 }
 
 /// Runs the trials. Trial `t` draws from its own stream seeded by (seed, t), so every method
@@ -111,44 +116,31 @@ pub fn monte_carlo(
     if configs.is_empty() {
         return Err(TocError::Invalid("no configurations to evaluate".into()));
     }
-    let outcomes: Result<Vec<(bool, f64)>, TocError> = (0..p.trials)
+    let errors = p.errors();
+    let n_goals = problem.goal_count();
+    let outcomes: Result<Vec<(bool, usize)>, TocError> = (0..p.trials)
         .into_par_iter()
         .map(|t| {
-            let mut rng = ChaCha8Rng::seed_from_u64(derive_seed(p.seed, t as u64));
-            let dx = normal(p.person_sigma_x).sample(&mut rng);
-            let dy = normal(p.person_sigma_y).sample(&mut rng);
-            let dyaw = normal(p.head_yaw_sigma_deg.to_radians()).sample(&mut rng);
-            // Base errors for up to 4 configurations are always drawn, so the person's error
-            // in trial t does not depend on the set's size.
-            let mut base_err = [[0.0; 3]; 4];
-            for e in base_err.iter_mut() {
-                e[0] = normal(p.base_sigma_xy).sample(&mut rng);
-                e[1] = normal(p.base_sigma_xy).sample(&mut rng);
-                e[2] = normal(p.base_sigma_yaw_deg.to_radians()).sample(&mut rng);
-            }
-            let world =
-                problem.variant(problem.person_offset + DVec2::new(dx, dy), p.margin, dyaw)?;
-            let mut reached = vec![false; problem.goal_count()];
-            for (ci, c) in configs.iter().enumerate() {
-                let e = base_err[ci % 4];
-                let moved = Config {
-                    x: c.x + e[0],
-                    y: c.y + e[1],
-                    yaw: c.yaw + e[2],
-                    ..c.clone()
-                };
-                let s = world.score_config(&moved);
-                for (r, w) in reached.iter_mut().zip(&s.reached) {
-                    *r |= *w;
-                }
-            }
-            let n = reached.iter().filter(|r| **r).count();
-            Ok((n == reached.len(), n as f64 / reached.len() as f64))
+            let sample = ErrorSample::draw(&errors, p.seed, t as u64);
+            let world = sample.world(problem, p.margin)?;
+            let mut reached = vec![false; n_goals];
+            let mut scratch = vec![false; n_goals];
+            Ok(set_outcome(
+                &world,
+                &sample,
+                configs,
+                &mut reached,
+                &mut scratch,
+            ))
         })
         .collect();
     let outcomes = outcomes?;
     let successes: Vec<bool> = outcomes.iter().map(|o| o.0).collect();
-    let accuracy: Vec<f64> = outcomes.iter().map(|o| o.1).collect();
+    let goals_reached: Vec<usize> = outcomes.iter().map(|o| o.1).collect();
+    let accuracy: Vec<f64> = outcomes
+        .iter()
+        .map(|o| o.1 as f64 / n_goals.max(1) as f64)
+        .collect();
     let s01: Vec<f64> = successes
         .iter()
         .map(|&s| if s { 1.0 } else { 0.0 })
@@ -160,6 +152,7 @@ pub fn monte_carlo(
         accuracy_std: std_dev(&accuracy),
         successes,
         accuracy,
+        goals_reached,
     })
 }
 

@@ -275,11 +275,15 @@ pub fn success_chart(
             .map(|t| {
                 methods
                     .iter()
-                    .map(|&m| find(t, m).and_then(|r| r.p_value).is_some_and(|p| p < 0.01))
+                    .map(|&m| {
+                        find(t, m)
+                            .and_then(|r| r.p_paired)
+                            .is_some_and(|p| p < 0.01)
+                    })
                     .collect()
             })
             .collect(),
-        significance_note: Some("* p < 0.01 vs TOC (Wilcoxon rank-sum)".into()),
+        significance_note: Some("* p < 0.01 vs TOC (McNemar, paired trials)".into()),
     };
     plots::bar_chart_png(path, &chart, size)
 }
@@ -299,9 +303,11 @@ pub fn markdown(
     summary: &[MethodSummary],
     figures: &ReportFigures,
     notes: &[String],
+    error_model: &str,
 ) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "# TOC evaluation report\n");
+    let _ = writeln!(s, "Error model: {error_model}.\n");
     let _ = writeln!(
         s,
         "## Overall\n\n| method | mean success rate | task/scene pairs | p vs TOC (rank-sum, all trials) |\n|---|---|---|---|"
@@ -318,14 +324,15 @@ pub fn markdown(
     }
     let _ = writeln!(
         s,
-        "\n## By scene and task\n\n| scene | task | method | configs | objective | P_R | P_M | success | ± std | p vs TOC |\n|---|---|---|---|---|---|---|---|---|---|"
+        "\n## By scene and task\n\n| scene | task | method | configs | objective | P_R | P_M | success | 95 % CI | p vs TOC (rank-sum) | p vs TOC (paired) | vs robust TOC (paired p, ± trials) |\n|---|---|---|---|---|---|---|---|---|---|---|---|"
     );
+    let p = |v: Option<f64>| v.map_or("–".into(), |p| format!("{p:.2e}"));
     for r in rows {
-        let sig = r.p_value.is_some_and(|p| p < 0.01);
+        let sig = r.p_paired.is_some_and(|p| p < 0.01);
         let rate = format!("{:.1} %", 100.0 * r.success_rate);
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {:.4} | {:.3} | {:.3} | {} | {:.3} | {} |",
+            "| {} | {} | {} | {} | {:.4} | {:.3} | {:.3} | {} | {:.1}–{:.1} % | {} | {} | {} |",
             r.scene,
             r.task,
             r.method,
@@ -334,13 +341,18 @@ pub fn markdown(
             r.reachability,
             r.manipulability,
             if sig { format!("**{rate}**") } else { rate },
-            r.success_std,
-            r.p_value.map_or("–".into(), |p| format!("{p:.2e}"))
+            100.0 * r.ci.0,
+            100.0 * r.ci.1,
+            p(r.p_value),
+            p(r.p_paired),
+            r.vs_robust
+                .map_or("–".into(), |(pv, d)| format!("{pv:.2e}, {d:+}"))
         );
     }
     let _ = writeln!(
         s,
-        "\nBold: significantly different from TOC (p < 0.01, Wilcoxon rank-sum over the trials)."
+        "\nBold: significantly different from TOC on the same trials (McNemar, p < 0.01). \
+         The rank-sum p is the paper's unpaired test. Per-trial outcomes: trials.csv."
     );
     let section = |s: &mut String, title: &str, figs: &[(String, String)]| {
         if figs.is_empty() {

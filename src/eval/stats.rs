@@ -6,6 +6,9 @@
 //!   alternative="two-sided")`. This is the test used for the significance marks.
 //! - [`ranksums`]: `scipy.stats.ranksums` (no tie or continuity correction), for comparison with
 //!   tools that report that variant.
+//! - [`mcnemar`]: McNemar's test of paired successes (exact binomial for few discordant
+//!   trials), the right test when every method meets the same trial errors.
+//! - [`wilson_interval`]: the Wilson score interval of a success rate.
 //! - [`spearman`]: Spearman's ρ (Pearson correlation of average ranks) with the two-sided
 //!   p-value from Student's t with n − 2 degrees of freedom, as `scipy.stats.spearmanr`.
 //!
@@ -101,6 +104,88 @@ fn ranks_and_ties(xs: &[f64]) -> (Vec<f64>, f64) {
     }
     (ranks, tie_term)
 }
+
+/// McNemar's test of paired binary outcomes (the same trials met by two methods).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct McNemarTest {
+    /// Trials the first method passed and the second failed, and the reverse.
+    pub first_only: usize,
+    pub second_only: usize,
+    /// Two-sided p-value, in [0, 1]; 1 when no trial is discordant.
+    pub p: f64,
+    /// Whether the exact binomial test was used (fewer than 25 discordant trials).
+    pub exact: bool,
+}
+
+/// McNemar's test, two-sided: exact binomial on the discordant pairs when there are fewer
+/// than 25 of them, otherwise χ² with continuity correction (statsmodels' `mcnemar` with
+/// `exact=True` / `exact=False, correction=True`).
+pub fn mcnemar(a: &[bool], b: &[bool]) -> Result<McNemarTest, StatsError> {
+    if a.len() != b.len() {
+        return Err(StatsError::LengthMismatch {
+            what: "McNemar test",
+            a: a.len(),
+            b: b.len(),
+        });
+    }
+    let first_only = a.iter().zip(b).filter(|(x, y)| **x && !**y).count();
+    let second_only = a.iter().zip(b).filter(|(x, y)| !**x && **y).count();
+    let n = first_only + second_only;
+    if n == 0 {
+        return Ok(McNemarTest {
+            first_only,
+            second_only,
+            p: 1.0,
+            exact: true,
+        });
+    }
+    let exact = n < 25;
+    let p = if exact {
+        // 2 · P(X ≤ min) for X ~ Binomial(n, ½).
+        let k = first_only.min(second_only);
+        let nf = n as f64;
+        let tail: f64 = (0..=k)
+            .map(|i| {
+                let i = i as f64;
+                (ln_gamma(nf + 1.0)
+                    - ln_gamma(i + 1.0)
+                    - ln_gamma(nf - i + 1.0)
+                    - nf * std::f64::consts::LN_2)
+                    .exp()
+            })
+            .sum();
+        (2.0 * tail).min(1.0)
+    } else {
+        let d = (first_only as f64 - second_only as f64).abs() - 1.0;
+        let chi2 = d.max(0.0).powi(2) / n as f64;
+        // χ² with one degree of freedom: P(χ² > x) = erfc(√(x/2)).
+        erfc((chi2 / 2.0).sqrt()).min(1.0)
+    };
+    Ok(McNemarTest {
+        first_only,
+        second_only,
+        p,
+        exact,
+    })
+}
+
+/// Wilson score interval of a proportion (`successes` of `n`), at 95 % by default
+/// (`z` = 1.959964); (0, 1) when n = 0.
+pub fn wilson_interval(successes: usize, n: usize, z: f64) -> (f64, f64) {
+    if n == 0 {
+        return (0.0, 1.0);
+    }
+    let nf = n as f64;
+    let p = successes as f64 / nf;
+    let z2 = z * z;
+    let denom = 1.0 + z2 / nf;
+    let centre = (p + z2 / (2.0 * nf)) / denom;
+    let half = z / denom * (p * (1.0 - p) / nf + z2 / (4.0 * nf * nf)).sqrt();
+    ((centre - half).max(0.0), (centre + half).min(1.0))
+}
+
+/// z for a two-sided 95 % interval.
+pub const Z95: f64 = 1.959_963_984_540_054;
 
 /// Result of a two-sample rank test.
 #[derive(Debug, Clone, Copy, PartialEq)]

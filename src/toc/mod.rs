@@ -1,13 +1,15 @@
 //! The TOC engine: scoring (TC-reachability, JLWKI TC-manipulability), CMA-ES search over one
 //! or two configurations, offline training over the uncontrollable parameters and online
-//! 1-NN lookup, and background jobs for the app.
+//! 1-NN lookup, robust TOC (success under sampled errors), and background jobs for the app.
 
 pub mod cmaes;
 pub mod formulas;
 pub mod job;
 pub mod offline;
+pub mod robust;
 pub mod scoring;
 pub mod search;
+pub mod starts;
 
 pub use formulas::FormulaParams;
 pub use scoring::{Config, ConfigScore, Engine, Problem, ScoringParams, SetScore, TocError};

@@ -39,10 +39,16 @@ pub struct ScoringParams {
     pub formulas: FormulaParams,
     /// Safety margin (m) added to the environment and to the person's body (paper: ~3 cm).
     pub margin: f64,
-    /// Margin (m) of the head, neck and trunk. The authors expanded only the limbs and kept the
-    /// head at its true size: tools for shaving or wiping work within centimetres of the face,
-    /// the jaw and the top of the chest.
+    /// Margin (m) of the head (with the mouth and chin). The authors kept the head at its true
+    /// size: tools for shaving or wiping work within centimetres of the face.
     pub head_margin: f64,
+    /// Margin (m) of the neck and trunk. The authors inflated them too (1.8 cm on the neck,
+    /// 3–5 cm on the trunk, by scaling the meshes' cross-sections 1.3×), but on our body model
+    /// any trunk margin makes the chin and jaw unreachable: with 3 cm on the neck and trunk,
+    /// shaving in bed falls from 8 to 4 goals and feeding from 3 to 2 (measured), so the
+    /// default keeps them at true size; the limbs get `margin` as the authors'.
+    #[serde(default)]
+    pub trunk_margin: f64,
     /// Sampling step (rad) of the IK's free joint while scoring. 0.1 rad is the authors'
     /// (OpenRAVE ikfast's default free increment); the solver finds every feasible interval
     /// exactly and samples its ends, so no solution family is missed.
@@ -55,6 +61,7 @@ impl Default for ScoringParams {
             formulas: FormulaParams::default(),
             margin: 0.03,
             head_margin: 0.0,
+            trunk_margin: 0.0,
             ik_step: SCORING_IK_STEP,
         }
     }
@@ -221,6 +228,8 @@ pub struct Problem {
     pub task: Task,
     /// h: the person's offset on the bed or chair (m).
     pub person_offset: DVec2,
+    /// The whole body's yaw on its support (rad): 0 but in error samples.
+    pub person_yaw: f64,
     /// b: the free-parameter samples (neck yaw, rad).
     pub neck_yaws: Vec<f64>,
     /// Controllable DoF, bounds narrowed by the task's preferences.
@@ -252,6 +261,7 @@ impl Problem {
         for (name, v) in [
             ("margin", params.margin),
             ("head margin", params.head_margin),
+            ("trunk margin", params.trunk_margin),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(TocError::Invalid(format!(
@@ -305,6 +315,7 @@ impl Problem {
             scene,
             task,
             person_offset,
+            person_yaw: 0.0,
             neck_yaws,
             dofs,
             params,
@@ -388,9 +399,22 @@ impl Problem {
         margin: f64,
         neck_yaw_error: f64,
     ) -> Result<Problem, TocError> {
+        self.variant_turned(person_offset, margin, neck_yaw_error, 0.0)
+    }
+
+    /// [`Problem::variant`] with the whole body also turned by `person_yaw` (rad) on its
+    /// support.
+    pub fn variant_turned(
+        &self,
+        person_offset: DVec2,
+        margin: f64,
+        neck_yaw_error: f64,
+        person_yaw: f64,
+    ) -> Result<Problem, TocError> {
         let mut params = self.params;
         params.margin = margin;
         params.head_margin = params.head_margin.min(margin);
+        params.trunk_margin = params.trunk_margin.min(margin);
         let mut scene = self.scene.clone();
         for b in scene.free_neck_yaw.iter_mut() {
             *b += neck_yaw_error;
@@ -406,7 +430,8 @@ impl Problem {
             params,
         )?;
         p.dofs = self.dofs.clone();
-        if !self.layout.is_empty() {
+        p.person_yaw = self.person_yaw + person_yaw;
+        if !self.layout.is_empty() || p.person_yaw != 0.0 {
             p.layout = self.layout.clone();
             p.prepare()?;
         }
@@ -418,6 +443,7 @@ impl Problem {
             dofs: dofs.to_vec(),
             person_offset: self.person_offset,
             neck_yaw,
+            person_yaw: self.person_yaw,
         };
         let inst = self
             .scene
@@ -429,9 +455,14 @@ impl Problem {
             .iter()
             .map(|g| inst.person.frame(g.frame).mul_pose(&g.pose))
             .collect();
-        let (m, head) = (self.params.margin, self.params.head_margin);
+        let (m, head, trunk) = (
+            self.params.margin,
+            self.params.head_margin,
+            self.params.trunk_margin,
+        );
         let person_margin = |f: BodyFrame| match f {
-            BodyFrame::Head | BodyFrame::Neck | BodyFrame::Torso => head,
+            BodyFrame::Head | BodyFrame::Mouth | BodyFrame::Chin => head,
+            BodyFrame::Neck | BodyFrame::Torso => trunk,
             _ => m,
         };
         Ok(PreparedWorld {
@@ -447,6 +478,7 @@ impl Problem {
             dofs: dofs.to_vec(),
             person_offset: self.person_offset,
             neck_yaw: 0.0,
+            person_yaw: self.person_yaw,
         };
         self.scene
             .instantiate_variant(&state, &self.layout)
@@ -462,7 +494,16 @@ impl Problem {
         self.task.goals.len()
     }
 
-    /// Bounds of one configuration's coordinates `[x, y, yaw, torso, dofs...]`.
+    /// The farthest planar distance (m) from the base's centre at which a goal may still be
+    /// reached: the arm's reach from the shoulder-pan axis plus the axis's offset from the
+    /// base centre (PR2: 1.0 + 0.2 m), with room to spare.
+    pub fn base_reach(&self) -> f64 {
+        self.engine.reach + 0.25
+    }
+
+    /// Bounds of one configuration's search coordinates `[u, v, yaw, torso, dofs...]`: the base
+    /// position in the base region's axes (the world's unless the scene turns the region) and
+    /// the yaw relative to them, so that a room drawn at any angle is searched alike.
     pub fn config_bounds(&self) -> ConfigBounds {
         let r = &self.scene.robot;
         let turn = std::f64::consts::TAU + 1e-4;
@@ -480,26 +521,58 @@ impl Problem {
         4 + self.dofs.len()
     }
 
-    /// Splits a search vector into configurations.
+    /// Splits a search vector (see [`Problem::config_bounds`]) into world configurations.
     pub fn decode(&self, v: &[f64]) -> Vec<Config> {
+        let r = &self.scene.robot;
+        let turn = r.base_region_yaw_deg.to_radians();
         v.chunks(self.config_dim())
-            .map(|c| Config {
-                x: c[0],
-                y: c[1],
-                yaw: c[2],
-                torso: c[3],
-                dofs: c[4..].to_vec(),
+            .map(|c| {
+                let (x, y) = r.region_to_world(c[0], c[1]);
+                Config {
+                    x,
+                    y,
+                    yaw: c[2] + turn,
+                    torso: c[3],
+                    dofs: c[4..].to_vec(),
+                }
             })
             .collect()
     }
 
+    /// World configurations as one search vector (the inverse of [`Problem::decode`]).
     pub fn encode(&self, configs: &[Config]) -> Vec<f64> {
+        let r = &self.scene.robot;
+        let turn = r.base_region_yaw_deg.to_radians();
         let mut v = Vec::with_capacity(configs.len() * self.config_dim());
         for c in configs {
-            v.extend_from_slice(&[c.x, c.y, c.yaw, c.torso]);
+            let (u, w) = r.world_to_region(c.x, c.y);
+            // Local yaw in (−π, π], well inside the search's ±2π bounds.
+            let yaw = std::f64::consts::PI
+                - (std::f64::consts::PI - (c.yaw - turn)).rem_euclid(std::f64::consts::TAU);
+            v.extend_from_slice(&[u, w, yaw, c.torso]);
             v.extend_from_slice(&c.dofs);
         }
         v
+    }
+
+    /// The same configuration with its base clamped into the base region and its torso and
+    /// DoF into their bounds.
+    pub fn clamp_config(&self, c: &Config) -> Config {
+        let b = self.config_bounds();
+        let r = &self.scene.robot;
+        let (x, y) = r.clamp_to_region(c.x, c.y);
+        Config {
+            x,
+            y,
+            yaw: c.yaw,
+            torso: c.torso.clamp(b.lower[3], b.upper[3]),
+            dofs: c
+                .dofs
+                .iter()
+                .enumerate()
+                .map(|(i, v)| v.clamp(b.lower[4 + i], b.upper[4 + i]))
+                .collect(),
+        }
     }
 
     fn in_keep_out(&self, x: f64, y: f64) -> bool {
@@ -578,6 +651,68 @@ impl Problem {
         score.heuristic =
             self.heuristic(c, worlds.first().map(|w| &w.goals[..]), score.body_collides);
         score
+    }
+
+    /// W alone, goal by goal: `reached[k]` is set when goal k has a collision-free IK solution
+    /// at some free-parameter sample (no JLWKI, the first free solution will do), or, with
+    /// `ignore_arm_collisions`, any IK solution from a base that does not collide. Cheaper than
+    /// [`Problem::score_config`]: what the robust objective and grid bounds need. Returns
+    /// false when the body collides at every sample (then nothing is reached).
+    pub fn reached_goals(
+        &self,
+        c: &Config,
+        ignore_arm_collisions: bool,
+        reached: &mut [bool],
+    ) -> bool {
+        reached.iter_mut().for_each(|r| *r = false);
+        let engine = &*self.engine;
+        let base = Pose::planar(c.x, c.y, 0.0, c.yaw);
+        let to_base = engine.base_link_pose(c.x, c.y, c.yaw).inverse();
+        if self.in_keep_out(c.x, c.y) {
+            return false;
+        }
+        let built;
+        let worlds: &[PreparedWorld] = match &self.fixed_worlds {
+            Some(w) => w,
+            None => {
+                built = self
+                    .neck_yaws
+                    .iter()
+                    .filter_map(|&b| self.prepare_world(&c.dofs, b).ok())
+                    .collect::<Vec<_>>();
+                &built
+            }
+        };
+        let mut any_body_free = false;
+        SCRATCH.with(|s| {
+            let s = &mut *s.borrow_mut();
+            for w in worlds {
+                if reached.iter().all(|r| *r) {
+                    break;
+                }
+                if engine.body.body_collides(&w.collision, &base, c.torso) {
+                    continue;
+                }
+                any_body_free = true;
+                for (k, goal) in w.goals.iter().enumerate() {
+                    if reached[k] {
+                        continue;
+                    }
+                    let target = to_base.mul_pose(goal);
+                    engine
+                        .ik
+                        .solve(&target, c.torso, self.params.ik_step, &mut s.solutions);
+                    reached[k] = if ignore_arm_collisions {
+                        !s.solutions.is_empty()
+                    } else {
+                        s.solutions
+                            .iter()
+                            .any(|q| !engine.body.arm_collides(&w.collision, &base, c.torso, q))
+                    };
+                }
+            }
+        });
+        any_body_free
     }
 
     /// Explains [`Problem::score_config`] goal by goal: how many IK solutions exist, how many

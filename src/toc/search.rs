@@ -1,5 +1,7 @@
-//! The TOC search (paper, "Optimization"): CMA-ES over one configuration from two starts (one
-//! on each side of the person) and over two configurations jointly, then the best set.
+//! The TOC search (paper, "Optimization"): CMA-ES over one configuration and over two
+//! configurations jointly, then the best set. The starts come from a coarse map of the problem
+//! ([`super::starts`]): the best diverse single poses and the most complementary pairs, so the
+//! answer does not depend on how the room is drawn.
 
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -9,6 +11,7 @@ use serde::{Deserialize, Serialize};
 
 use super::cmaes::{self, CmaesParams};
 use super::scoring::{Config, Problem, SetScore, TocError};
+use super::starts::{self, StartParams};
 
 /// Search settings; defaults are the paper's (population 40, at most 1000 generations,
 /// restarts with doubled population when a run ends without converging).
@@ -135,45 +138,29 @@ pub fn derive_seed(seed: u64, index: u64) -> u64 {
     z ^ (z >> 31)
 }
 
-/// The starts: one on each side of the person, left arm toward the person (the paper's two),
-/// then one at each end (behind the head, past the feet) where the base region reaches there
-/// and the base does not collide, so layouts with space at an end are explored too.
+/// The single-configuration starts of the TOC search (see [`super::starts`]): the best diverse
+/// poses of a coarse map scored by TOC's own objective.
 pub fn initial_configs(problem: &Problem) -> Result<Vec<Config>, TocError> {
-    use std::f64::consts::{FRAC_PI_2, PI};
-    let b = problem.config_bounds();
-    let defaults: Vec<f64> = problem.dofs.iter().map(|d| d.default).collect();
-    let goals = problem.goal_poses(&defaults, problem.neck_yaws[0])?;
-    let n = goals.len().max(1) as f64;
-    let cx = goals.iter().map(|g| g.translation.x).sum::<f64>() / n;
-    let cy = goals.iter().map(|g| g.translation.y).sum::<f64>() / n;
-    let side = 0.25 * (b.upper[1] - b.lower[1]);
-    let torso = 0.5 * (b.lower[3] + b.upper[3]);
-    let mk = |x: f64, y: f64, yaw: f64| Config {
-        x: x.clamp(b.lower[0], b.upper[0]),
-        y: y.clamp(b.lower[1], b.upper[1]),
-        yaw,
-        torso,
-        dofs: defaults.clone(),
+    let toc = |c: &Config| {
+        problem
+            .score_set(std::slice::from_ref(&problem.score_config(c)))
+            .objective
     };
-    // At −y the robot faces +x and its left arm (+y side) faces the person; at +y, yaw = π.
-    let mut starts = vec![mk(cx, cy - side, 0.0), mk(cx, cy + side, PI)];
-    // At the −x end, facing −y puts the left arm toward +x; at the +x end, facing +y.
-    for (x, yaw) in [(cx - side, -FRAC_PI_2), (cx + side, FRAC_PI_2)] {
-        let c = mk(x, cy, yaw);
-        let inside = (c.x - x).abs() < 0.2;
-        if inside && !problem.score_config(&c).body_collides {
-            starts.push(c);
-        }
-    }
-    Ok(starts)
+    Ok(starts::global_starts(problem, &StartParams::default(), 1, &toc)?.singles)
 }
 
+/// Initial CMA-ES step sizes per coordinate: the same in both planar directions (a room drawn
+/// at another angle is searched alike), a fraction of the range for the rest.
 fn initial_stds(problem: &Problem) -> Vec<f64> {
     let b = problem.config_bounds();
     (0..problem.config_dim())
         .map(|i| {
             let range = b.upper[i] - b.lower[i];
-            let std = if i == 1 { range / 16.0 } else { range / 8.0 };
+            let std = match i {
+                0 | 1 => 0.15f64.min(range / 2.0),
+                2 => 0.35,
+                _ => range / 4.0,
+            };
             std.max(1e-6)
         })
         .collect()
@@ -251,27 +238,38 @@ pub fn optimize_with(
         return Err(TocError::Invalid("population must be at least 2".into()));
     }
     let start = Instant::now();
-    let inits = initial_configs(problem)?;
+    let first_config = |c: &Config| objective_fn(&problem.encode(std::slice::from_ref(c)));
+    let found = starts::global_starts(
+        problem,
+        &StartParams::default(),
+        params.max_configs,
+        &first_config,
+    )?;
     let stds1 = initial_stds(problem);
     let bounds1 = problem.config_bounds();
-    let evaluations = AtomicU64::new(0);
+    let evaluations = AtomicU64::new(found.evaluated as u64);
     let mut best_overall = f64::NEG_INFINITY;
     let mut by_cardinality = Vec::new();
-    // Stages: one single-configuration run per start, then one joint run per larger
-    // cardinality from the two sides.
+    // Stages: one single-configuration run per start, then one joint run per start set of
+    // each larger cardinality.
     let mut stages: Vec<(usize, Vec<Config>)> =
-        inits.iter().map(|c| (1, vec![c.clone()])).collect();
-    let singles = stages.len();
-    for n in 2..=params.max_configs {
-        let set: Vec<Config> = (0..n).map(|i| inits[i % 2].clone()).collect();
-        stages.push((n, set));
+        found.singles.iter().map(|c| (1, vec![c.clone()])).collect();
+    for sets in &found.sets {
+        for set in sets {
+            stages.push((set.len(), set.clone()));
+        }
     }
     let total_stages = stages.len();
-    let mut best_single: Option<(f64, Vec<f64>, u64, Vec<String>)> = None;
+    let runs_of = |n: usize| stages.iter().filter(|s| s.0 == n).count();
+    let runs: Vec<usize> = (0..=params.max_configs).map(runs_of).collect();
+    // Best run per cardinality: (objective, search vector, evaluations, terminations).
+    let mut best_of: BTreeMap<usize, (f64, Vec<f64>, u64, Vec<String>)> = BTreeMap::new();
+    let mut run_of = vec![0usize; params.max_configs + 1];
     for (si, (n, start_set)) in stages.into_iter().enumerate() {
         if cancel.load(Ordering::Relaxed) {
             break;
         }
+        run_of[n] += 1;
         let x0 = problem.encode(&start_set);
         let stds: Vec<f64> = stds1.iter().cycle().take(x0.len()).copied().collect();
         let lower: Vec<f64> = bounds1
@@ -298,11 +296,12 @@ pub fn optimize_with(
         cp.max_restarts = params.max_restarts;
         // Every set that reaches all goals scores ≥ 1; the search may stop there only when no
         // manipulability is left to gain, so no target is set.
-        let stage = if n == 1 {
-            format!("1 configuration, start {}/{singles}", si + 1)
-        } else {
-            format!("{n} configurations, joint")
-        };
+        let stage = format!(
+            "{n} configuration{}, start {}/{}",
+            if n == 1 { "" } else { "s" },
+            run_of[n],
+            runs[n]
+        );
         let before = evaluations.load(Ordering::Relaxed);
         let objective = |v: &[f64]| {
             evaluations.fetch_add(1, Ordering::Relaxed);
@@ -330,32 +329,21 @@ pub fn optimize_with(
         )
         .map_err(|e| TocError::Invalid(format!("search: {e}")))?;
         let evals = evaluations.load(Ordering::Relaxed) - before;
-        let terms: Vec<String> = vec![format!(
-            "{:?} after {} restart(s)",
-            r.termination, r.restarts
-        )];
-        if n == 1 {
-            let better = best_single.as_ref().is_none_or(|(f, ..)| -r.f > *f);
-            let total = best_single.as_ref().map_or(0, |b| b.2) + evals;
-            let mut all_terms = best_single.as_ref().map_or(vec![], |b| b.3.clone());
-            all_terms.extend(terms);
-            if better {
-                best_single = Some((-r.f, r.x.clone(), total, all_terms));
-            } else if let Some(b) = best_single.as_mut() {
-                b.2 = total;
-                b.3 = all_terms;
-            }
-            if si + 1 == singles
-                && let Some((_, x, e, t)) = best_single.take()
-            {
-                by_cardinality.push(describe(problem, &x, objective_fn(&x), e, t));
-            }
-        } else {
-            by_cardinality.push(describe(problem, &r.x, -r.f, evals, terms));
+        let term = format!("{:?} after {} restart(s)", r.termination, r.restarts);
+        let entry = best_of
+            .entry(n)
+            .or_insert_with(|| (f64::NEG_INFINITY, Vec::new(), 0, Vec::new()));
+        entry.2 += evals;
+        entry.3.push(term);
+        if -r.f > entry.0 {
+            entry.0 = -r.f;
+            entry.1 = r.x;
         }
     }
-    if let Some((_, x, e, t)) = best_single.take() {
-        by_cardinality.push(describe(problem, &x, objective_fn(&x), e, t));
+    for (_, (_, x, e, t)) in best_of {
+        if !x.is_empty() {
+            by_cardinality.push(describe(problem, &x, objective_fn(&x), e, t));
+        }
     }
     let best = by_cardinality
         .iter()

@@ -332,12 +332,20 @@ fn capsule_y(frame: &Pose, center: DVec3, half_height: f64, radius: f64) -> Plac
 
 /// Builds the person on a support: `support` is the bed frame (raised by the lift) or the
 /// wheelchair frame; `offset` shifts the body in the support's x and y; `neck_yaw` (rad) turns
-/// the head (positive = toward the person's left).
-pub fn build(posture: Posture, support: &Pose, offset: DVec2, neck_yaw: f64) -> PersonInstance {
+/// the head (positive = toward the person's left); `body_yaw` (rad) turns the whole body about
+/// the vertical through the pelvis.
+pub fn build(
+    posture: Posture,
+    support: &Pose,
+    offset: DVec2,
+    neck_yaw: f64,
+    body_yaw: f64,
+) -> PersonInstance {
     let j = joints(posture);
     let hips = support
         .mul_pose(&t(offset.x, offset.y, 0.0))
         .mul_pose(&Pose::from_translation(j.pelvis))
+        .mul_pose(&rz(body_yaw))
         .mul_pose(&ry(j.pelvis_pitch - FRAC_PI_2));
     let lumbar = hips
         .mul_pose(&t(0.0, 0.0, HIP_TO_LUMBAR))

@@ -259,11 +259,79 @@ pub struct RobotPlacement {
     /// None = the shipped PR2; otherwise a URDF path relative to the scene file.
     #[serde(default)]
     pub urdf: Option<String>,
-    /// base_footprint x and y bounds (m, world frame).
+    /// base_footprint x and y bounds (m), in the region's axes (see `base_region_yaw_deg`).
     pub base_x: [f64; 2],
     pub base_y: [f64; 2],
     /// Torso lift bounds (m).
     pub torso: [f64; 2],
+    /// The `base_x` × `base_y` box is drawn in axes turned by this angle (degrees) about the
+    /// world origin; 0, the default, is the world's own axes. It lets a room drawn at any
+    /// angle keep the same search region.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub base_region_yaw_deg: f64,
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
+}
+
+impl RobotPlacement {
+    fn region_rotation(&self) -> (f64, f64) {
+        self.base_region_yaw_deg.to_radians().sin_cos()
+    }
+
+    /// A point of the region's axes (u along `base_x`, v along `base_y`) in the world.
+    pub fn region_to_world(&self, u: f64, v: f64) -> (f64, f64) {
+        let (s, c) = self.region_rotation();
+        (c * u - s * v, s * u + c * v)
+    }
+
+    /// A world point in the region's axes.
+    pub fn world_to_region(&self, x: f64, y: f64) -> (f64, f64) {
+        let (s, c) = self.region_rotation();
+        (c * x + s * y, -s * x + c * y)
+    }
+
+    /// Is the world point (x, y) inside the base region?
+    pub fn region_contains(&self, x: f64, y: f64) -> bool {
+        let (u, v) = self.world_to_region(x, y);
+        let eps = 1e-9;
+        u >= self.base_x[0] - eps
+            && u <= self.base_x[1] + eps
+            && v >= self.base_y[0] - eps
+            && v <= self.base_y[1] + eps
+    }
+
+    /// The world point of the region nearest to (x, y) along the region's axes.
+    pub fn clamp_to_region(&self, x: f64, y: f64) -> (f64, f64) {
+        let (u, v) = self.world_to_region(x, y);
+        self.region_to_world(
+            u.clamp(self.base_x[0], self.base_x[1]),
+            v.clamp(self.base_y[0], self.base_y[1]),
+        )
+    }
+
+    /// The region's corners in the world, counter-clockwise.
+    pub fn region_corners(&self) -> [(f64, f64); 4] {
+        let (x, y) = (self.base_x, self.base_y);
+        [
+            self.region_to_world(x[0], y[0]),
+            self.region_to_world(x[1], y[0]),
+            self.region_to_world(x[1], y[1]),
+            self.region_to_world(x[0], y[1]),
+        ]
+    }
+
+    /// The world-axis bounding box of the region: (x range, y range).
+    pub fn region_bounds(&self) -> ([f64; 2], [f64; 2]) {
+        let mut bx = [f64::INFINITY, f64::NEG_INFINITY];
+        let mut by = bx;
+        for (x, y) in self.region_corners() {
+            bx = [bx[0].min(x), bx[1].max(x)];
+            by = [by[0].min(y), by[1].max(y)];
+        }
+        (bx, by)
+    }
 }
 
 /// One controllable degree of freedom, in SI units (m, rad).
@@ -287,6 +355,10 @@ pub struct EnvState {
     pub person_offset: DVec2,
     /// Neck yaw (rad): about the torso axis on the bed, about the vertical in the wheelchair.
     pub neck_yaw: f64,
+    /// Yaw (rad) of the whole body about the vertical through the pelvis: a person sitting
+    /// turned in the chair (an error the authors' evaluation draws). 0 = square on the support.
+    #[serde(default)]
+    pub person_yaw: f64,
 }
 
 /// A scene made concrete: obstacles and the person, all in the world frame.
@@ -414,6 +486,56 @@ impl Scene {
         result.map_err(io)
     }
 
+    /// The same scene moved as a whole: every object and its alternative poses, the room and
+    /// the robot's base region turned by `yaw_deg` about the world origin, then shifted by
+    /// (dx, dy). Nothing else changes (the person's offsets are in the support's own frame).
+    pub fn transformed(&self, dx: f64, dy: f64, yaw_deg: f64) -> Scene {
+        let (s, c) = yaw_deg.to_radians().sin_cos();
+        let map = |x: f64, y: f64| (c * x - s * y + dx, s * x + c * y + dy);
+        let move_pose = |p: &FloorPose| {
+            let (x, y) = map(p.x, p.y);
+            FloorPose {
+                x,
+                y,
+                yaw_deg: p.yaw_deg + yaw_deg,
+            }
+        };
+        let mut out = self.clone();
+        for o in &mut out.objects {
+            o.pose = move_pose(&o.pose);
+            if let Control::Uncontrollable { poses } = &mut o.control {
+                for p in poses.iter_mut() {
+                    *p = move_pose(p);
+                }
+            }
+        }
+        let (fx, fy) = (self.room.floor_x, self.room.floor_y);
+        let mut bx = [f64::INFINITY, f64::NEG_INFINITY];
+        let mut by = bx;
+        for (x, y) in [
+            (fx[0], fy[0]),
+            (fx[1], fy[0]),
+            (fx[1], fy[1]),
+            (fx[0], fy[1]),
+        ] {
+            let (x, y) = map(x, y);
+            bx = [bx[0].min(x), bx[1].max(x)];
+            by = [by[0].min(y), by[1].max(y)];
+        }
+        out.room = Room {
+            floor_x: bx,
+            floor_y: by,
+        };
+        // The region keeps its box in its own axes, turned with the room; the shift becomes a
+        // shift of the box in the new axes.
+        let r = &mut out.robot;
+        r.base_region_yaw_deg = self.robot.base_region_yaw_deg + yaw_deg;
+        let (du, dv) = r.world_to_region(dx, dy);
+        r.base_x = [r.base_x[0] + du, r.base_x[1] + du];
+        r.base_y = [r.base_y[0] + dv, r.base_y[1] + dv];
+        out
+    }
+
     /// Checks every value; the error names the field (e.g. `objects[1] "bed": headrest_deg`).
     pub fn validate(&self) -> Result<(), SceneError> {
         self.validate_as(&self.display_name())
@@ -531,6 +653,7 @@ impl Scene {
             dofs: self.controllable_dofs().iter().map(|d| d.default).collect(),
             person_offset: DVec2::new(clamp(p.offset_x), clamp(p.offset_y)),
             neck_yaw: clamp(p.neck_yaw_range()),
+            person_yaw: 0.0,
         }
     }
 
@@ -575,6 +698,12 @@ impl Scene {
             return Err(WorldError::State(format!(
                 "person_offset = {} must be finite",
                 state.person_offset
+            )));
+        }
+        if !(state.person_yaw.is_finite() && state.person_yaw.abs() <= NECK_YAW_HARD_LIMIT) {
+            return Err(WorldError::State(format!(
+                "person_yaw = {} rad must be finite and within ±90°",
+                state.person_yaw
             )));
         }
         if !(state.neck_yaw.is_finite() && state.neck_yaw.abs() <= NECK_YAW_HARD_LIMIT) {
@@ -657,7 +786,13 @@ impl Scene {
                 ),
             })
         })?;
-        let person = person::build(posture, &support, state.person_offset, state.neck_yaw);
+        let person = person::build(
+            posture,
+            &support,
+            state.person_offset,
+            state.neck_yaw,
+            state.person_yaw,
+        );
         Ok(WorldInstance { obstacles, person })
     }
 
@@ -811,6 +946,12 @@ impl Scene {
             return Err(err(
                 "robot.urdf is an empty path (use None for the shipped PR2)".to_string(),
             ));
+        }
+        if !r.base_region_yaw_deg.is_finite() {
+            return Err(err(format!(
+                "robot.base_region_yaw_deg = {} must be a finite angle in degrees",
+                r.base_region_yaw_deg
+            )));
         }
         range_ok("robot.base_x", r.base_x, false).map_err(err)?;
         range_ok("robot.base_y", r.base_y, false).map_err(err)?;

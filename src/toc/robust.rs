@@ -1,0 +1,598 @@
+//! Robust TOC: the configuration set that most often reaches *every* goal under the errors of
+//! the real world (the person lying or sitting a little elsewhere, the head turned, the base
+//! stopping off its target), rather than the paper's nominal score.
+//!
+//! The objective is a sample-average estimate over a fixed set of error samples drawn from a
+//! stream of its own (common random numbers: every candidate meets the same errors, so the
+//! objective is deterministic and CMA-ES behaves):
+//!
+//! ```text
+//! F(x) = P̂(every goal reached) + α·(mean fraction of goals reached) + β·P_M(x, nominal)
+//! ```
+//!
+//! The search starts from TOC's result and from the coarse map's best poses and complementary
+//! pairs ([`super::starts`]), refines the best of them by CMA-ES on a few dozen samples, and
+//! ranks the finalists on many fresh samples (which removes the optimisation's bias): success
+//! probability first, then the fraction of goals, then P_M. A second configuration is kept only
+//! if it raises the success probability by at least one percentage point.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+use glam::DVec2;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use super::cmaes::{self, CmaesParams};
+use super::scoring::{Config, Problem, TocError};
+use super::search::{self, OptimizeResult, Progress, SearchParams, derive_seed};
+use super::starts::{self, StartParams};
+
+/// Base errors are drawn for this many configurations, whatever the set's size, so a trial's
+/// person error does not depend on how many configurations are evaluated.
+pub const MAX_BASE_ERRORS: usize = 4;
+
+/// The error model: σ of independent Gaussian errors.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ErrorModel {
+    /// The person's shift on the support, along its x and y (m).
+    pub person_sigma_x: f64,
+    pub person_sigma_y: f64,
+    /// The head's yaw (degrees) on top of every free neck-yaw sample.
+    pub head_yaw_sigma_deg: f64,
+    /// The whole body's yaw on its support (degrees), about the vertical through the pelvis.
+    pub body_yaw_sigma_deg: f64,
+    /// The robot base's error in its own x and y (m) and yaw (degrees), per configuration.
+    pub base_sigma_xy: f64,
+    pub base_sigma_yaw_deg: f64,
+}
+
+/// The named error models.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum ErrorModelName {
+    /// The paper's text: person 2.5 / 5 cm, head yaw 5° when seated, base 1 cm and 5°.
+    #[default]
+    Paper,
+    /// The authors' evaluation code: person 2.5 / 5 cm, the whole seated body turned 2.5°,
+    /// no head yaw, no base error.
+    AuthorsCode,
+}
+
+impl ErrorModelName {
+    pub fn name(&self) -> &'static str {
+        match self {
+            ErrorModelName::Paper => "paper",
+            ErrorModelName::AuthorsCode => "authors-code",
+        }
+    }
+}
+
+impl std::fmt::Display for ErrorModelName {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl ErrorModel {
+    /// No error at all.
+    pub const NONE: ErrorModel = ErrorModel {
+        person_sigma_x: 0.0,
+        person_sigma_y: 0.0,
+        head_yaw_sigma_deg: 0.0,
+        body_yaw_sigma_deg: 0.0,
+        base_sigma_xy: 0.0,
+        base_sigma_yaw_deg: 0.0,
+    };
+
+    /// A named model for a person who is seated (wheelchair) or not (bed).
+    pub fn named(name: ErrorModelName, seated: bool) -> ErrorModel {
+        let person = ErrorModel {
+            person_sigma_x: 0.025,
+            person_sigma_y: 0.05,
+            ..ErrorModel::NONE
+        };
+        match name {
+            ErrorModelName::Paper => ErrorModel {
+                head_yaw_sigma_deg: if seated { 5.0 } else { 0.0 },
+                base_sigma_xy: 0.01,
+                base_sigma_yaw_deg: 5.0,
+                ..person
+            },
+            ErrorModelName::AuthorsCode => ErrorModel {
+                body_yaw_sigma_deg: if seated { 2.5 } else { 0.0 },
+                ..person
+            },
+        }
+    }
+
+    /// The named model for a problem's scene (seated when the person is in a wheelchair).
+    pub fn for_problem(name: ErrorModelName, problem: &Problem) -> ErrorModel {
+        ErrorModel::named(name, problem.scene.posture_kind() == Some("seated"))
+    }
+
+    pub fn validate(&self) -> Result<(), TocError> {
+        let sig = [
+            ("person_sigma_x", self.person_sigma_x),
+            ("person_sigma_y", self.person_sigma_y),
+            ("head_yaw_sigma_deg", self.head_yaw_sigma_deg),
+            ("body_yaw_sigma_deg", self.body_yaw_sigma_deg),
+            ("base_sigma_xy", self.base_sigma_xy),
+            ("base_sigma_yaw_deg", self.base_sigma_yaw_deg),
+        ];
+        for (name, v) in sig {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(TocError::Invalid(format!(
+                    "{name} = {v} must be a finite number >= 0"
+                )));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// One draw of every error.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ErrorSample {
+    /// The person's shift on the support (m).
+    pub person: DVec2,
+    /// Head yaw (rad) added to every free neck-yaw sample.
+    pub head_yaw: f64,
+    /// Whole-body yaw (rad).
+    pub body_yaw: f64,
+    /// Base error of configuration i (its own x, y in m, yaw in rad).
+    pub base: [[f64; 3]; MAX_BASE_ERRORS],
+}
+
+fn normal(sigma: f64) -> Normal<f64> {
+    // σ = 0 is a valid (degenerate) normal; the constructor only rejects negative or NaN σ.
+    Normal::new(0.0, sigma).unwrap_or_else(|_| Normal::new(0.0, 0.0).expect("σ = 0 is valid"))
+}
+
+impl ErrorSample {
+    /// Draw `index` of the stream `seed`: each draw has its own generator, so draws do not
+    /// depend on each other, on the thread count or on how many are used.
+    pub fn draw(model: &ErrorModel, seed: u64, index: u64) -> ErrorSample {
+        let mut rng = ChaCha8Rng::seed_from_u64(derive_seed(seed, index));
+        let dx = normal(model.person_sigma_x).sample(&mut rng);
+        let dy = normal(model.person_sigma_y).sample(&mut rng);
+        let head = normal(model.head_yaw_sigma_deg.to_radians()).sample(&mut rng);
+        let mut base = [[0.0; 3]; MAX_BASE_ERRORS];
+        for e in base.iter_mut() {
+            e[0] = normal(model.base_sigma_xy).sample(&mut rng);
+            e[1] = normal(model.base_sigma_xy).sample(&mut rng);
+            e[2] = normal(model.base_sigma_yaw_deg.to_radians()).sample(&mut rng);
+        }
+        let body = normal(model.body_yaw_sigma_deg.to_radians()).sample(&mut rng);
+        ErrorSample {
+            person: DVec2::new(dx, dy),
+            head_yaw: head,
+            body_yaw: body,
+            base,
+        }
+    }
+
+    /// Configuration `i` of a set as the base really stops: its error in the robot's own
+    /// frame, so the same draw means the same thing however the room is drawn.
+    pub fn moved(&self, c: &Config, i: usize) -> Config {
+        let e = self.base[i % MAX_BASE_ERRORS];
+        let (s, co) = c.yaw.sin_cos();
+        Config {
+            x: c.x + co * e[0] - s * e[1],
+            y: c.y + s * e[0] + co * e[1],
+            yaw: c.yaw + e[2],
+            ..c.clone()
+        }
+    }
+
+    /// The problem as this sample's person places it (test world with `margin`).
+    pub fn world(&self, problem: &Problem, margin: f64) -> Result<Problem, TocError> {
+        problem.variant_turned(
+            problem.person_offset + self.person,
+            margin,
+            self.head_yaw,
+            self.body_yaw,
+        )
+    }
+}
+
+/// Goals reached by a set under one sample: (every goal, number of goals).
+pub fn set_outcome(
+    world: &Problem,
+    sample: &ErrorSample,
+    configs: &[Config],
+    reached: &mut [bool],
+    scratch: &mut [bool],
+) -> (bool, usize) {
+    reached.iter_mut().for_each(|r| *r = false);
+    for (i, c) in configs.iter().enumerate() {
+        world.reached_goals(&sample.moved(c, i), false, scratch);
+        for (r, s) in reached.iter_mut().zip(scratch.iter()) {
+            *r |= *s;
+        }
+        if reached.iter().all(|r| *r) {
+            break;
+        }
+    }
+    let n = reached.iter().filter(|r| **r).count();
+    (n == reached.len(), n)
+}
+
+/// The robust objective's settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RobustParams {
+    pub errors: ErrorModel,
+    /// Seed of the robust objective's own error stream (never the evaluation's).
+    pub seed: u64,
+    /// Error samples during the search, and fresh ones to rank the finalists.
+    pub search_samples: usize,
+    pub final_samples: usize,
+    /// Safety margin (m) of the sampled worlds: the errors are sampled explicitly, so only a
+    /// small residual margin is kept.
+    pub margin: f64,
+    /// Weights of the fraction of goals reached and of P_M in the search objective.
+    pub alpha: f64,
+    pub beta: f64,
+    /// CMA-ES refinement: population and generations per run, runs per cardinality.
+    pub population: usize,
+    pub max_iter: usize,
+    pub runs: usize,
+    /// A larger set must raise the success probability by this much to be chosen.
+    pub min_gain: f64,
+}
+
+/// Offset that keeps the robust objective's stream apart from the evaluation's trial seeds.
+pub const ROBUST_STREAM: u64 = 0x726F_6275_7374_0000;
+
+impl RobustParams {
+    pub fn new(errors: ErrorModel) -> RobustParams {
+        RobustParams {
+            errors,
+            seed: 1,
+            search_samples: 32,
+            final_samples: 400,
+            margin: 0.01,
+            alpha: 0.1,
+            beta: 0.01,
+            population: 16,
+            max_iter: 60,
+            runs: 3,
+            min_gain: 0.01,
+        }
+    }
+
+    fn validate(&self) -> Result<(), TocError> {
+        self.errors.validate()?;
+        if self.search_samples == 0 || self.final_samples == 0 {
+            return Err(TocError::Invalid(
+                "robust objective: sample counts must be at least 1".into(),
+            ));
+        }
+        if !(self.margin.is_finite() && self.margin >= 0.0) {
+            return Err(TocError::Invalid(format!(
+                "robust objective: margin {} must be >= 0",
+                self.margin
+            )));
+        }
+        if self.population < 2 {
+            return Err(TocError::Invalid(
+                "robust objective: population must be at least 2".into(),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// A set's robust score.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct RobustScore {
+    /// Share of the samples in which every goal is reached.
+    pub success: f64,
+    /// Mean share of goals reached.
+    pub fraction: f64,
+    /// The paper's P_M of the set on the planning world.
+    pub manipulability: f64,
+    pub samples: usize,
+}
+
+impl RobustScore {
+    fn objective(&self, p: &RobustParams) -> f64 {
+        self.success + p.alpha * self.fraction + p.beta * self.manipulability
+    }
+
+    /// Success first, then the fraction of goals, then P_M.
+    fn better_than(&self, o: &RobustScore) -> bool {
+        (self.success, self.fraction, self.manipulability)
+            > (o.success, o.fraction, o.manipulability)
+    }
+}
+
+/// A fixed set of sampled worlds that scores configuration sets.
+pub struct RobustScorer<'a> {
+    problem: &'a Problem,
+    worlds: Vec<(Problem, ErrorSample)>,
+}
+
+impl<'a> RobustScorer<'a> {
+    /// Samples `first..first + count` of the stream.
+    pub fn new(
+        problem: &'a Problem,
+        p: &RobustParams,
+        first: u64,
+        count: usize,
+    ) -> Result<RobustScorer<'a>, TocError> {
+        let seed = ROBUST_STREAM ^ p.seed;
+        let worlds: Result<Vec<_>, TocError> = (0..count as u64)
+            .into_par_iter()
+            .map(|k| {
+                let s = ErrorSample::draw(&p.errors, seed, first + k);
+                Ok((s.world(problem, p.margin)?, s))
+            })
+            .collect();
+        Ok(RobustScorer {
+            problem,
+            worlds: worlds?,
+        })
+    }
+
+    fn tally(&self, configs: &[Config], parallel: bool) -> (usize, usize) {
+        let n = self.problem.goal_count();
+        let one = |(w, s): &(Problem, ErrorSample)| {
+            let mut reached = vec![false; n];
+            let mut scratch = vec![false; n];
+            let (all, k) = set_outcome(w, s, configs, &mut reached, &mut scratch);
+            (usize::from(all), k)
+        };
+        let add = |a: (usize, usize), b: (usize, usize)| (a.0 + b.0, a.1 + b.1);
+        if parallel {
+            self.worlds.par_iter().map(one).reduce(|| (0, 0), add)
+        } else {
+            self.worlds.iter().map(one).fold((0, 0), add)
+        }
+    }
+
+    /// Scores a set (sequentially when `parallel` is false: the search evaluates candidates
+    /// in parallel already).
+    pub fn score(&self, configs: &[Config], parallel: bool) -> RobustScore {
+        if configs.is_empty() {
+            return RobustScore {
+                success: 0.0,
+                fraction: 0.0,
+                manipulability: 0.0,
+                samples: self.worlds.len(),
+            };
+        }
+        let (wins, goals) = self.tally(configs, parallel);
+        let k = self.worlds.len().max(1) as f64;
+        let n = self.problem.goal_count().max(1) as f64;
+        let scores: Vec<_> = configs
+            .iter()
+            .map(|c| self.problem.score_config(c))
+            .collect();
+        RobustScore {
+            success: wins as f64 / k,
+            fraction: goals as f64 / (k * n),
+            manipulability: self.problem.score_set(&scores).manipulability,
+            samples: self.worlds.len(),
+        }
+    }
+}
+
+/// What `optimize --objective robust` adds to a result.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RobustSummary {
+    pub errors: ErrorModel,
+    /// The chosen set's score on the final samples.
+    pub score: RobustScore,
+    /// The best set of each cardinality on the final samples.
+    pub by_cardinality: Vec<(usize, RobustScore)>,
+    /// TOC's own set on the same final samples.
+    pub toc: RobustScore,
+    pub candidates: usize,
+}
+
+fn dedup_sets(sets: &mut Vec<Vec<Config>>) {
+    let mut out: Vec<Vec<Config>> = Vec::new();
+    for s in sets.drain(..) {
+        let same = |o: &Vec<Config>| {
+            o.len() == s.len()
+                && o.iter().zip(&s).all(|(a, b)| {
+                    (a.x - b.x).abs() < 1e-6
+                        && (a.y - b.y).abs() < 1e-6
+                        && (a.yaw - b.yaw).abs() < 1e-6
+                })
+        };
+        if !out.iter().any(same) {
+            out.push(s);
+        }
+    }
+    *sets = out;
+}
+
+/// Runs robust TOC. `toc` is TOC's result on the same problem if already computed (it is
+/// computed otherwise). The result's `configs` are the robust choice; `robust` says how it
+/// scored.
+pub fn optimize_robust(
+    problem: &Problem,
+    search_params: &SearchParams,
+    p: &RobustParams,
+    toc: Option<&OptimizeResult>,
+    cancel: &AtomicBool,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<(OptimizeResult, RobustSummary), TocError> {
+    p.validate()?;
+    let start = Instant::now();
+    let computed;
+    // TOC's time counts toward the robust search's when it was run elsewhere.
+    let earlier = toc.map_or(0.0, |t| t.seconds);
+    let toc = match toc {
+        Some(t) => t,
+        None => {
+            computed = search::optimize(problem, search_params, cancel, progress)?;
+            &computed
+        }
+    };
+    let max_n = search_params.max_configs.clamp(1, MAX_BASE_ERRORS);
+    // The pool: TOC's best set of each cardinality, the coarse map's best diverse single
+    // poses and its most complementary sets.
+    let mut pool: Vec<Vec<Config>> = toc
+        .by_cardinality
+        .iter()
+        .filter(|s| s.cardinality <= max_n)
+        .map(|s| s.configs.iter().map(|c| c.to_config(problem)).collect())
+        .collect();
+    let toc_set: Vec<Config> = toc.configs.iter().map(|c| c.to_config(problem)).collect();
+    let sp = StartParams {
+        singles: 12,
+        sets: 6,
+        ..StartParams::default()
+    };
+    let toc_single = |c: &Config| {
+        problem
+            .score_set(std::slice::from_ref(&problem.score_config(c)))
+            .objective
+    };
+    let found = starts::global_starts(problem, &sp, max_n, &toc_single)?;
+    pool.extend(found.singles.iter().map(|c| vec![c.clone()]));
+    for sets in &found.sets {
+        pool.extend(sets.iter().cloned());
+    }
+    pool.retain(|s| !s.is_empty());
+    dedup_sets(&mut pool);
+    let search = RobustScorer::new(problem, p, 0, p.search_samples)?;
+    let scored: Vec<(RobustScore, Vec<Config>)> = pool
+        .par_iter()
+        .map(|s| (search.score(s, false), s.clone()))
+        .collect();
+    let mut finalists: Vec<Vec<Config>> = pool.clone();
+    let total_runs = p.runs * max_n;
+    let mut run = 0;
+    for n in 1..=max_n {
+        let mut of_n: Vec<&(RobustScore, Vec<Config>)> =
+            scored.iter().filter(|(_, s)| s.len() == n).collect();
+        of_n.sort_by(|a, b| b.0.objective(p).total_cmp(&a.0.objective(p)));
+        for (_, set) in of_n.into_iter().take(p.runs) {
+            if cancel.load(Ordering::Relaxed) {
+                break;
+            }
+            let stage = format!("robust, {n} configuration(s), run {}/{total_runs}", run + 1);
+            let mut report = |generation: usize, best: f64| {
+                progress(&Progress {
+                    stage: stage.clone(),
+                    stage_index: run,
+                    stages: total_runs,
+                    generation,
+                    evaluations: 0,
+                    best_objective: best,
+                })
+            };
+            let seed = derive_seed(p.seed, run as u64);
+            let refined = refine(problem, &search, p, set, seed, &mut report, cancel)?;
+            finalists.push(refined);
+            run += 1;
+        }
+    }
+    dedup_sets(&mut finalists);
+    // Rank on fresh samples.
+    let fin = RobustScorer::new(problem, p, p.search_samples as u64, p.final_samples)?;
+    let ranked: Vec<(RobustScore, Vec<Config>)> = finalists
+        .into_iter()
+        .map(|s| (fin.score(&s, true), s))
+        .collect();
+    let mut by_n: Vec<(usize, RobustScore, Vec<Config>)> = Vec::new();
+    for n in 1..=max_n {
+        let best = ranked.iter().filter(|(_, s)| s.len() == n).fold(
+            None::<&(RobustScore, Vec<Config>)>,
+            |acc, x| match acc {
+                Some(a) if !x.0.better_than(&a.0) => Some(a),
+                _ => Some(x),
+            },
+        );
+        if let Some((sc, s)) = best {
+            by_n.push((n, *sc, s.clone()));
+        }
+    }
+    let mut chosen = by_n
+        .first()
+        .cloned()
+        .ok_or_else(|| TocError::Invalid("robust search: no candidate set".into()))?;
+    for c in &by_n[1..] {
+        if c.1.success >= chosen.1.success + p.min_gain {
+            chosen = c.clone();
+        }
+    }
+    let toc_score = fin.score(&toc_set, true);
+    let v = problem.encode(&chosen.2);
+    let described = search::describe(problem, &v, chosen.1.objective(p), 0, vec![]);
+    let mut by_cardinality = Vec::new();
+    for (_, sc, s) in &by_n {
+        let v = problem.encode(s);
+        by_cardinality.push(search::describe(problem, &v, sc.objective(p), 0, vec![]));
+    }
+    let result = OptimizeResult {
+        task: problem.task.name.clone(),
+        scene: problem.scene.name.clone(),
+        seed: search_params.seed,
+        person_offset: [problem.person_offset.x, problem.person_offset.y],
+        configs: described.configs,
+        objective: chosen.1.objective(p),
+        reachability: described.reachability,
+        manipulability: described.manipulability,
+        evaluations: toc.evaluations,
+        seconds: start.elapsed().as_secs_f64() + earlier,
+        by_cardinality,
+    };
+    let summary = RobustSummary {
+        errors: p.errors,
+        score: chosen.1,
+        by_cardinality: by_n.iter().map(|(n, s, _)| (*n, *s)).collect(),
+        toc: toc_score,
+        candidates: ranked.len(),
+    };
+    Ok((result, summary))
+}
+
+/// CMA-ES on the robust objective from one set, with small steps (the start is already good).
+fn refine(
+    problem: &Problem,
+    scorer: &RobustScorer,
+    p: &RobustParams,
+    start: &[Config],
+    seed: u64,
+    progress: &mut dyn FnMut(usize, f64),
+    cancel: &AtomicBool,
+) -> Result<Vec<Config>, TocError> {
+    let b = problem.config_bounds();
+    let d = problem.config_dim();
+    let x0 = problem.encode(start);
+    let stds: Vec<f64> = (0..x0.len())
+        .map(|i| match i % d {
+            0 | 1 => 0.05,
+            2 => 0.1,
+            k => ((b.upper[k] - b.lower[k]) / 8.0).max(1e-6),
+        })
+        .collect();
+    let lower: Vec<f64> = b.lower.iter().cycle().take(x0.len()).copied().collect();
+    let upper: Vec<f64> = b.upper.iter().cycle().take(x0.len()).copied().collect();
+    let mut cp = CmaesParams::new(x0.len())
+        .and_then(|c| c.with_population(p.population))
+        .and_then(|c| c.with_bounds(&lower, &upper))
+        .map_err(|e| TocError::Invalid(format!("robust search settings: {e}")))?;
+    cp.max_iter = p.max_iter;
+    cp.max_restarts = 0;
+    cp.tolfun = 1e-4;
+    cp.tolx = 1e-4;
+    let objective = |v: &[f64]| -scorer.score(&problem.decode(v), false).objective(p);
+    let f0 = objective(&x0);
+    let mut observer = |q: &cmaes::Progress| progress(q.generation, -q.best_f);
+    let r = cmaes::minimize(&cp, &x0, &stds, seed, &objective, cancel, &mut observer)
+        .map_err(|e| TocError::Invalid(format!("robust search: {e}")))?;
+    Ok(if r.f <= f0 {
+        problem.decode(&r.x)
+    } else {
+        start.to_vec()
+    })
+}
