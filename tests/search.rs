@@ -165,3 +165,63 @@ fn bedroom_is_searched_alike_at_any_angle() {
     check_invariance("bedroom.ron", "shaving");
     check_invariance("bedroom.ron", "cleaning-arms");
 }
+
+/// The single-configuration optimum of the search against an exhaustive grid of poses: the
+/// search must be at least the grid's best minus 0.005.
+fn check_against_grid(scene_name: &str, task: &str, spec: &toc_studio::eval::grid::GridSpec) {
+    let p = problem_of(scene(scene_name), task);
+    let single = SearchParams {
+        max_configs: 1,
+        ..SearchParams::default()
+    };
+    let r = optimize(&p, &single, &AtomicBool::new(false), &mut |_| {}).expect("optimize");
+    let g = toc_studio::eval::grid::grid_best_above(
+        &p,
+        spec,
+        r.objective - 0.02,
+        &AtomicBool::new(false),
+        &|_, _| {},
+    )
+    .expect("grid");
+    assert!(
+        g.poses > 1000,
+        "the grid covers the region ({} poses)",
+        g.poses
+    );
+    if let Some((v, c)) = &g.best {
+        assert!(
+            r.objective >= v - 0.005,
+            "{scene_name} {task}: search {:.4} < grid {v:.4} at {c:?}",
+            r.objective
+        );
+    }
+}
+
+#[test]
+fn the_single_optimum_is_the_best_of_a_coarse_grid() {
+    // A coarse grid here; `toc-studio bench grid` (and the ignored test below) runs the
+    // 5 cm / 15° / 5 cm grid on every shipped scene and task.
+    let spec = toc_studio::eval::grid::GridSpec {
+        resolution: 0.1,
+        yaw_step_deg: 30.0,
+        torso_step: 0.1,
+    };
+    check_against_grid("bed_wall.ron", "shaving", &spec);
+    check_against_grid("wheelchair.ron", "feeding", &spec);
+}
+
+#[test]
+#[ignore = "slow (tens of minutes); `toc-studio bench grid` runs the same check"]
+fn the_single_optimum_is_the_best_of_the_full_grid_everywhere() {
+    let spec = toc_studio::eval::grid::GridSpec::default();
+    for s in [
+        "bed_wall.ron",
+        "bed_no_wall.ron",
+        "wheelchair.ron",
+        "bedroom.ron",
+    ] {
+        for t in toc_studio::task::builtin_names() {
+            check_against_grid(s, t, &spec);
+        }
+    }
+}

@@ -487,6 +487,41 @@ pub fn student_t_sf(t: f64, dof: f64) -> f64 {
 mod tests {
     use super::*;
 
+    #[test]
+    fn mcnemar_exact_and_chi_square_match_statsmodels() {
+        // 3 trials only the first passes, 9 only the second: exact, 2·P(X ≤ 3 | n = 12).
+        let mut a = vec![true; 3];
+        a.extend(vec![false; 9]);
+        a.extend(vec![true; 50]);
+        let mut b = vec![false; 3];
+        b.extend(vec![true; 9]);
+        b.extend(vec![true; 50]);
+        let t = mcnemar(&a, &b).unwrap();
+        assert_eq!((t.first_only, t.second_only, t.exact), (3, 9, true));
+        assert!((t.p - 0.14599609375).abs() < 1e-12, "{}", t.p);
+        // 10 against 30 discordant trials: χ² = (|10 − 30| − 1)² / 40, p = 0.0026631.
+        let a: Vec<bool> = (0..40).map(|i| i < 10).collect();
+        let b: Vec<bool> = (0..40).map(|i| i >= 10).collect();
+        let t = mcnemar(&a, &b).unwrap();
+        assert!(!t.exact);
+        assert!((t.p - 0.002663119259138554).abs() < 1e-9, "{}", t.p);
+        // The test is symmetric and identical outcomes give p = 1.
+        assert!((mcnemar(&b, &a).unwrap().p - t.p).abs() < 1e-15);
+        assert_eq!(mcnemar(&a, &a).unwrap().p, 1.0);
+        assert!(mcnemar(&a, &a[1..]).is_err());
+    }
+
+    #[test]
+    fn wilson_interval_matches_published_values() {
+        let (lo, hi) = wilson_interval(180, 200, Z95);
+        assert!((lo - 0.8505941875672826).abs() < 1e-12 && (hi - 0.9343295513309041).abs() < 1e-12);
+        let (lo, hi) = wilson_interval(0, 10, Z95);
+        assert!(lo == 0.0 && (hi - 0.2775327998628892).abs() < 1e-12);
+        let (lo, hi) = wilson_interval(10, 10, Z95);
+        assert!((lo - 0.7224672001371107).abs() < 1e-12 && hi <= 1.0);
+        assert_eq!(wilson_interval(0, 0, Z95), (0.0, 1.0));
+    }
+
     fn close(got: f64, want: f64, rel: f64) {
         let tol = rel * want.abs().max(f64::MIN_POSITIVE);
         assert!(
