@@ -10,8 +10,11 @@
 //!                                  │
 //!  toc::Problem (scene + task + h) ─┴─► toc::scoring: per configuration, IK set → JLWKI →
 //!      collision check in JLWKI order → W, F per goal → P_R, P_M, objective
-//!  toc::search (CMA-ES over 1 or 2 configurations) ──► toc::OptimizeResult (JSON)
-//!  toc::offline (grid over h, 1-NN)          eval (baselines, Monte-Carlo, heatmaps, plots)
+//!  toc::starts (coarse map in the support's frame → diverse singles, complementary pairs)
+//!  toc::search (CMA-ES over 1 or 2 configurations from those starts) ──► toc::OptimizeResult
+//!  toc::robust (error models; success under sampled errors, warm-started from TOC)
+//!  toc::offline (grid over h, 1-NN)          eval (baselines, Monte-Carlo, paired statistics,
+//!                                                  heatmaps, plots, exhaustive grid check)
 //!  render (wgpu draw list → PNG)             app (egui editor; runs toc::job in the background)
 //! ```
 //!
@@ -21,8 +24,10 @@
 //! - [`robot`]: URDF model, forward kinematics, Jacobians, analytic (PR2) and numerical IK.
 //! - [`world`]: scene files, the bed, the wheelchair, the person, collision checking (parry).
 //! - [`task`]: task goal poses relative to the person's body frames.
-//! - [`toc`]: the paper's formulas, scoring, the CMA-ES search, offline/online, background jobs.
-//! - [`eval`]: baselines, Monte-Carlo robustness, heatmaps, statistics, plots, reports.
+//! - [`toc`]: the paper's formulas, scoring, the search's starts and CMA-ES, robust TOC and the
+//!   error models, offline/online, background jobs.
+//! - [`eval`]: baselines, Monte-Carlo robustness, heatmaps, statistics (rank-sum, McNemar,
+//!   Wilson), plots, reports, and the exhaustive grid that checks the search.
 //! - [`render`]: wgpu drawing of a plain draw list, on screen or offscreen to PNG; it never sees
 //!   `toc`, `eval` or the GUI.
 //! - [`cli`]: the headless commands; `app` (feature `gui`): the desktop editor, the only place

@@ -594,6 +594,9 @@ pub struct BenchTocArgs {
     /// Tasks ("all" for the nine shipped ones).
     #[arg(long, default_value = "all")]
     pub tasks: String,
+    /// `bench toc`: also time the robust objective (paper error model) per task.
+    #[arg(long, default_value_t = true, action = clap::ArgAction::Set)]
+    pub robust: bool,
     /// `bench grid`: base position step (m) of the exhaustive grid.
     #[arg(long, default_value_t = 0.05)]
     pub grid_resolution: f64,
@@ -701,6 +704,7 @@ pub fn bench_toc(a: &BenchTocArgs) -> Result<()> {
             rate,
             threads
         );
+        let (mut worst_toc, mut worst_robust) = (0.0f64, 0.0f64);
         for name in &names {
             let p = load_problem(scene, name, &default_scoring())?;
             let t = Instant::now();
@@ -710,17 +714,51 @@ pub fn bench_toc(a: &BenchTocArgs) -> Result<()> {
                 &AtomicBool::new(false),
                 &mut |_| {},
             )?;
+            let toc_s = t.elapsed().as_secs_f64();
+            worst_toc = worst_toc.max(toc_s);
             println!(
                 "  optimize {:<24} {:>6.2} s  {:>7} evals  {} config(s)  P_R {:.3}  P_M {:.3}  objective {:.4}",
                 name,
-                t.elapsed().as_secs_f64(),
+                toc_s,
                 r.evaluations,
                 r.configs.len(),
                 r.reachability,
                 r.manipulability,
                 r.objective
             );
+            if a.robust {
+                // The whole robust run, its own TOC search included.
+                let rp = RobustParams::new(ErrorModel::for_problem(ErrorModelName::Paper, &p));
+                let t = Instant::now();
+                let (rr, summary) = optimize_robust(
+                    &p,
+                    &SearchParams::default(),
+                    &rp,
+                    None,
+                    &AtomicBool::new(false),
+                    &mut |_| {},
+                )?;
+                let robust_s = t.elapsed().as_secs_f64();
+                worst_robust = worst_robust.max(robust_s);
+                println!(
+                    "  robust   {:<24} {:>6.2} s  {} config(s)  success {:.1} % (TOC's set {:.1} %) on {} samples",
+                    name,
+                    robust_s,
+                    rr.configs.len(),
+                    100.0 * summary.score.success,
+                    100.0 * summary.toc.success,
+                    summary.score.samples
+                );
+            }
         }
+        println!(
+            "  slowest: optimize {worst_toc:.2} s (target 10 s){}",
+            if a.robust {
+                format!(", robust {worst_robust:.2} s (target 30 s)")
+            } else {
+                String::new()
+            }
+        );
     }
     Ok(())
 }
