@@ -39,18 +39,6 @@ fn run(scene: Scene, task: &str) -> OptimizeResult {
     .expect("optimize")
 }
 
-/// A turn by a multiple of 90° written as a user would draw it: the base region as a plain
-/// box in world axes, not a turned one.
-fn axis_aligned(mut s: Scene) -> Scene {
-    let turns = s.robot.base_region_yaw_deg / 90.0;
-    assert!((turns - turns.round()).abs() < 1e-9);
-    let (x, y) = s.robot.region_bounds();
-    s.robot.base_x = x;
-    s.robot.base_y = y;
-    s.robot.base_region_yaw_deg = 0.0;
-    s
-}
-
 #[test]
 fn a_turned_scene_keeps_its_region_and_objects_relative_to_each_other() {
     let s = scene("bedroom.ron");
@@ -123,7 +111,8 @@ fn check_invariance(scene_name: &str, task: &str) {
     for (dx, dy, yaw) in cases {
         let mut moved = base.transformed(dx, dy, yaw);
         if yaw % 90.0 == 0.0 {
-            moved = axis_aligned(moved);
+            // As a user would draw it: a plain world-axis box, not a turned one.
+            moved = moved.with_world_axis_region();
         }
         let r = run(moved, task);
         assert!(

@@ -32,7 +32,7 @@ pub enum Command {
     Fk(robot_cmds::FkArgs),
     /// Inverse kinematics of the left arm: tool pose → every joint solution.
     Ik(robot_cmds::IkArgs),
-    /// Benchmarks: `bench ik`, `bench collision`, `bench toc`, `bench render`, `bench grid`.
+    /// Benchmarks: `bench ik`, `bench collision`, `bench toc`, `bench render`, `bench grid`, `bench frames`.
     Bench(BenchArgs),
     /// Validate a scene file and print a summary of its objects, DoF and body frames.
     Check(world_cmds::CheckArgs),
@@ -87,6 +87,8 @@ pub enum BenchKind {
     Render,
     /// Exhaustive grid check of the single-configuration optimum (slow: minutes per scene).
     Grid,
+    /// Every scene and task turned and moved: the same answer (slow: minutes).
+    Frames,
 }
 
 /// Entry point: parses arguments, runs the command, returns the process exit code.
@@ -104,6 +106,7 @@ pub fn main() -> i32 {
             BenchKind::Collision => world_cmds::bench_collision(&b.robot),
             BenchKind::Toc => toc_cmds::bench_toc(&b.toc),
             BenchKind::Grid => toc_cmds::bench_grid(&b.toc),
+            BenchKind::Frames => toc_cmds::bench_frames(&b.toc),
             BenchKind::Render => render_cmds::bench_render(&b.render),
         },
         Some(Command::Optimize(a)) => toc_cmds::optimize_cmd(&a),

@@ -619,6 +619,74 @@ fn bench_task_names(tasks: &str) -> Vec<String> {
     }
 }
 
+/// `bench frames`: every scene and task optimised as drawn, turned by 90°, 180° and 270° (the
+/// base region redrawn as a plain world-axis box) and turned by 37° and moved; fails (exit ≠ 0)
+/// if an objective differs by more than 0.01 or the number of configurations changes.
+pub fn bench_frames(a: &BenchTocArgs) -> Result<()> {
+    let mut failures = Vec::new();
+    let total = Instant::now();
+    let cases = [
+        (0.0, 0.0, 90.0),
+        (0.0, 0.0, 180.0),
+        (0.0, 0.0, 270.0),
+        (1.3, -0.8, 37.0),
+    ];
+    for scene_path in &a.scenes {
+        let scene = Scene::load(scene_path)?;
+        let engine = Arc::new(load_engine(&scene, scene_path)?);
+        for name in &bench_task_names(&a.tasks) {
+            let task = Task::resolve(name)?;
+            let run = |s: Scene| -> Result<crate::toc::OptimizeResult> {
+                let p = Problem::new(
+                    engine.clone(),
+                    s,
+                    task.clone(),
+                    DVec2::ZERO,
+                    ScoringParams::default(),
+                )?;
+                Ok(optimize(
+                    &p,
+                    &SearchParams::default(),
+                    &AtomicBool::new(false),
+                    &mut |_| {},
+                )?)
+            };
+            let r0 = run(scene.clone())?;
+            let mut line = format!(
+                "{:<22} {:<24} {:.4} ({})",
+                scene_path.display().to_string(),
+                name,
+                r0.objective,
+                r0.configs.len()
+            );
+            for (dx, dy, yaw) in cases {
+                let mut moved = scene.transformed(dx, dy, yaw);
+                if yaw % 90.0 == 0.0 {
+                    moved = moved.with_world_axis_region();
+                }
+                let r = run(moved)?;
+                let ok = (r.objective - r0.objective).abs() <= 0.01
+                    && r.configs.len() == r0.configs.len();
+                line += &format!(
+                    "  {yaw}°: {:.4} ({}){}",
+                    r.objective,
+                    r.configs.len(),
+                    if ok { "" } else { " DIFFERS" }
+                );
+                if !ok {
+                    failures.push(format!("{} {name} {yaw}°", scene_path.display()));
+                }
+            }
+            println!("{line}");
+        }
+    }
+    println!("total {:.0} s", total.elapsed().as_secs_f64());
+    if !failures.is_empty() {
+        bail!("the answer depends on the drawing: {}", failures.join(", "));
+    }
+    Ok(())
+}
+
 /// `bench grid`: for every scene and task, the search's single-configuration optimum against
 /// the best pose of an exhaustive grid; fails (exit ≠ 0) if the grid beats the search by more
 /// than 0.005.

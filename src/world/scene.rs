@@ -536,6 +536,17 @@ impl Scene {
         out
     }
 
+    /// The same scene with its base region redrawn as the world-axis box around it (the same
+    /// region when it is turned by a multiple of 90°, a larger one otherwise).
+    pub fn with_world_axis_region(&self) -> Scene {
+        let mut out = self.clone();
+        let (x, y) = self.robot.region_bounds();
+        out.robot.base_x = x;
+        out.robot.base_y = y;
+        out.robot.base_region_yaw_deg = 0.0;
+        out
+    }
+
     /// Checks every value; the error names the field (e.g. `objects[1] "bed": headrest_deg`).
     pub fn validate(&self) -> Result<(), SceneError> {
         self.validate_as(&self.display_name())
