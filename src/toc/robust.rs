@@ -13,7 +13,8 @@
 //! The search starts from TOC's result and from the coarse map's best poses and complementary
 //! pairs ([`super::starts`]), refines the best of them by CMA-ES on a few dozen samples, and
 //! ranks the finalists on many fresh samples (which removes the optimisation's bias): success
-//! probability first, then the fraction of goals, then P_M. A second configuration is kept only
+//! probability first, then success under 1.5× wider errors (the set farther from the edge of
+//! its success region), then the fraction of goals, then P_M. A second configuration is kept only
 //! if it raises the success probability by at least one percentage point.
 
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -106,6 +107,18 @@ impl ErrorModel {
                 body_yaw_sigma_deg: if seated { 2.5 } else { 0.0 },
                 ..person
             },
+        }
+    }
+
+    /// Every σ multiplied by `k`.
+    pub fn scaled(&self, k: f64) -> ErrorModel {
+        ErrorModel {
+            person_sigma_x: k * self.person_sigma_x,
+            person_sigma_y: k * self.person_sigma_y,
+            head_yaw_sigma_deg: k * self.head_yaw_sigma_deg,
+            body_yaw_sigma_deg: k * self.body_yaw_sigma_deg,
+            base_sigma_xy: k * self.base_sigma_xy,
+            base_sigma_yaw_deg: k * self.base_sigma_yaw_deg,
         }
     }
 
@@ -244,6 +257,13 @@ pub struct RobustParams {
     pub min_gain: f64,
 }
 
+/// How much wider the errors of the tie-break are.
+pub const WIDE_ERRORS: f64 = 1.5;
+
+/// Weight of the success under wider errors in the search objective: enough to order sets that
+/// succeed in every search sample, too little to trade away nominal success.
+const WIDE_WEIGHT: f64 = 0.15;
+
 /// Offset that keeps the robust objective's stream apart from the evaluation's trial seeds.
 pub const ROBUST_STREAM: u64 = 0x726F_6275_7374_0000;
 
@@ -252,7 +272,7 @@ impl RobustParams {
         RobustParams {
             errors,
             seed: 1,
-            search_samples: 32,
+            search_samples: 48,
             final_samples: 400,
             margin: 0.01,
             alpha: 0.1,
@@ -291,6 +311,10 @@ impl RobustParams {
 pub struct RobustScore {
     /// Share of the samples in which every goal is reached.
     pub success: f64,
+    /// The same under errors 1.5× as large (finalists only; 0 during the search): between
+    /// sets that succeed equally often, the one farther from the edge of its success region.
+    #[serde(default)]
+    pub wide_success: f64,
     /// Mean share of goals reached.
     pub fraction: f64,
     /// The paper's P_M of the set on the planning world.
@@ -303,10 +327,14 @@ impl RobustScore {
         self.success + p.alpha * self.fraction + p.beta * self.manipulability
     }
 
-    /// Success first, then the fraction of goals, then P_M.
+    /// Success first, then success under wider errors, then the fraction of goals, then P_M.
     fn better_than(&self, o: &RobustScore) -> bool {
-        (self.success, self.fraction, self.manipulability)
-            > (o.success, o.fraction, o.manipulability)
+        (
+            self.success,
+            self.wide_success,
+            self.fraction,
+            self.manipulability,
+        ) > (o.success, o.wide_success, o.fraction, o.manipulability)
     }
 }
 
@@ -360,6 +388,7 @@ impl<'a> RobustScorer<'a> {
         if configs.is_empty() {
             return RobustScore {
                 success: 0.0,
+                wide_success: 0.0,
                 fraction: 0.0,
                 manipulability: 0.0,
                 samples: self.worlds.len(),
@@ -374,6 +403,7 @@ impl<'a> RobustScorer<'a> {
             .collect();
         RobustScore {
             success: wins as f64 / k,
+            wide_success: 0.0,
             fraction: goals as f64 / (k * n),
             manipulability: self.problem.score_set(&scores).manipulability,
             samples: self.worlds.len(),
@@ -462,18 +492,18 @@ pub fn optimize_robust(
     }
     pool.retain(|s| !s.is_empty());
     dedup_sets(&mut pool);
-    let search = RobustScorer::new(problem, p, 0, p.search_samples)?;
-    let scored: Vec<(RobustScore, Vec<Config>)> = pool
+    let search = SearchObjective::new(problem, p)?;
+    let scored: Vec<(f64, Vec<Config>)> = pool
         .par_iter()
-        .map(|s| (search.score(s, false), s.clone()))
+        .map(|s| (search.value(s), s.clone()))
         .collect();
     let mut finalists: Vec<Vec<Config>> = pool.clone();
     let total_runs = p.runs * max_n;
     let mut run = 0;
     for n in 1..=max_n {
-        let mut of_n: Vec<&(RobustScore, Vec<Config>)> =
+        let mut of_n: Vec<&(f64, Vec<Config>)> =
             scored.iter().filter(|(_, s)| s.len() == n).collect();
-        of_n.sort_by(|a, b| b.0.objective(p).total_cmp(&a.0.objective(p)));
+        of_n.sort_by(|a, b| b.0.total_cmp(&a.0));
         for (_, set) in of_n.into_iter().take(p.runs) {
             if cancel.load(Ordering::Relaxed) {
                 break;
@@ -490,17 +520,27 @@ pub fn optimize_robust(
                 })
             };
             let seed = derive_seed(p.seed, run as u64);
-            let refined = refine(problem, &search, p, set, seed, &mut report, cancel)?;
-            finalists.push(refined);
+            let refined = refine(problem, &search, p, set, seed, 6, &mut report, cancel)?;
+            finalists.extend(refined);
             run += 1;
         }
     }
     dedup_sets(&mut finalists);
-    // Rank on fresh samples.
+    // Rank on fresh samples, and on fresh wider ones for ties.
     let fin = RobustScorer::new(problem, p, p.search_samples as u64, p.final_samples)?;
+    let wide_params = RobustParams {
+        errors: p.errors.scaled(WIDE_ERRORS),
+        ..p.clone()
+    };
+    let wide_first = (p.search_samples + p.final_samples) as u64;
+    let wide = RobustScorer::new(problem, &wide_params, wide_first, p.final_samples / 2 + 1)?;
+    let final_score = |s: &[Config]| RobustScore {
+        wide_success: wide.score(s, true).success,
+        ..fin.score(s, true)
+    };
     let ranked: Vec<(RobustScore, Vec<Config>)> = finalists
         .into_iter()
-        .map(|s| (fin.score(&s, true), s))
+        .map(|s| (final_score(&s), s))
         .collect();
     let mut by_n: Vec<(usize, RobustScore, Vec<Config>)> = Vec::new();
     for n in 1..=max_n {
@@ -524,13 +564,20 @@ pub fn optimize_robust(
             chosen = c.clone();
         }
     }
-    let toc_score = fin.score(&toc_set, true);
+    let toc_score = final_score(&toc_set);
     let v = problem.encode(&chosen.2);
-    let described = search::describe(problem, &v, chosen.1.objective(p), 0, vec![]);
+    let described = search::describe_set(problem, &v, chosen.1.objective(p), 0, vec![], true);
     let mut by_cardinality = Vec::new();
     for (_, sc, s) in &by_n {
         let v = problem.encode(s);
-        by_cardinality.push(search::describe(problem, &v, sc.objective(p), 0, vec![]));
+        by_cardinality.push(search::describe_set(
+            problem,
+            &v,
+            sc.objective(p),
+            0,
+            vec![],
+            true,
+        ));
     }
     let result = OptimizeResult {
         task: problem.task.name.clone(),
@@ -555,16 +602,61 @@ pub fn optimize_robust(
     Ok((result, summary))
 }
 
+/// The search's objective: the robust score on the search samples, plus a little of the
+/// success under 1.5× wider errors on samples of their own. Without the second term every set that
+/// succeeds in all search samples scores alike and the search stops at the first of them, often
+/// near the edge of its success region.
+struct SearchObjective<'a> {
+    nominal: RobustScorer<'a>,
+    wide: RobustScorer<'a>,
+    params: RobustParams,
+}
+
+impl<'a> SearchObjective<'a> {
+    fn new(problem: &'a Problem, p: &RobustParams) -> Result<SearchObjective<'a>, TocError> {
+        let wide_params = RobustParams {
+            errors: p.errors.scaled(WIDE_ERRORS),
+            ..p.clone()
+        };
+        // Indices far past every other use of the stream.
+        let first = 1 << 32;
+        Ok(SearchObjective {
+            nominal: RobustScorer::new(problem, p, 0, p.search_samples)?,
+            wide: RobustScorer::new(problem, &wide_params, first, p.search_samples / 2 + 1)?,
+            params: p.clone(),
+        })
+    }
+
+    fn value(&self, configs: &[Config]) -> f64 {
+        self.nominal.score(configs, false).objective(&self.params)
+            + WIDE_WEIGHT * self.wide.tally_success(configs)
+    }
+}
+
+impl RobustScorer<'_> {
+    /// Share of the samples in which every goal is reached (sequential, no P_M).
+    fn tally_success(&self, configs: &[Config]) -> f64 {
+        if configs.is_empty() {
+            return 0.0;
+        }
+        self.tally(configs, false).0 as f64 / self.worlds.len().max(1) as f64
+    }
+}
+
 /// CMA-ES on the robust objective from one set, with small steps (the start is already good).
+/// Returns the best `keep` distinct sets it evaluated, best first: the search samples
+/// flatter the best of them, so the fresh samples choose among several.
+#[allow(clippy::too_many_arguments)]
 fn refine(
     problem: &Problem,
-    scorer: &RobustScorer,
+    scorer: &SearchObjective,
     p: &RobustParams,
     start: &[Config],
     seed: u64,
+    keep: usize,
     progress: &mut dyn FnMut(usize, f64),
     cancel: &AtomicBool,
-) -> Result<Vec<Config>, TocError> {
+) -> Result<Vec<Vec<Config>>, TocError> {
     let b = problem.config_bounds();
     let d = problem.config_dim();
     let x0 = problem.encode(start);
@@ -585,14 +677,43 @@ fn refine(
     cp.max_restarts = 0;
     cp.tolfun = 1e-4;
     cp.tolx = 1e-4;
-    let objective = |v: &[f64]| -scorer.score(&problem.decode(v), false).objective(p);
-    let f0 = objective(&x0);
+    let seen: std::sync::Mutex<Vec<(f64, Vec<f64>)>> = std::sync::Mutex::new(Vec::new());
+    let objective = |v: &[f64]| {
+        let f = scorer.value(&problem.decode(v));
+        if let Ok(mut s) = seen.lock() {
+            s.push((f, v.to_vec()));
+        }
+        -f
+    };
+    objective(&x0);
     let mut observer = |q: &cmaes::Progress| progress(q.generation, -q.best_f);
-    let r = cmaes::minimize(&cp, &x0, &stds, seed, &objective, cancel, &mut observer)
+    cmaes::minimize(&cp, &x0, &stds, seed, &objective, cancel, &mut observer)
         .map_err(|e| TocError::Invalid(format!("robust search: {e}")))?;
-    Ok(if r.f <= f0 {
-        problem.decode(&r.x)
-    } else {
-        start.to_vec()
-    })
+    let mut seen = seen.into_inner().unwrap_or_default();
+    // Best first; equal values in vector order, so the choice does not depend on threads.
+    seen.sort_by(|a, b| {
+        b.0.total_cmp(&a.0).then_with(|| {
+            a.1.iter()
+                .zip(&b.1)
+                .map(|(x, y)| x.total_cmp(y))
+                .find(|o| o.is_ne())
+                .unwrap_or(std::cmp::Ordering::Equal)
+        })
+    });
+    let mut out: Vec<Vec<f64>> = Vec::new();
+    for (_, v) in seen {
+        if out.len() >= keep {
+            break;
+        }
+        // Distinct: a base at least 2 cm or 2° away in some configuration.
+        let distinct = out.iter().all(|o| {
+            o.chunks(d).zip(v.chunks(d)).any(|(a, b)| {
+                (a[0] - b[0]).hypot(a[1] - b[1]) > 0.02 || (a[2] - b[2]).abs() > 0.035
+            })
+        });
+        if distinct {
+            out.push(v);
+        }
+    }
+    Ok(out.iter().map(|v| problem.decode(v)).collect())
 }

@@ -166,7 +166,7 @@ fn initial_stds(problem: &Problem) -> Vec<f64> {
         .collect()
 }
 
-/// Turns a search vector into a reported set.
+/// Turns a search vector into a reported set: the configurations TOC's set score uses.
 pub fn describe(
     problem: &Problem,
     v: &[f64],
@@ -174,11 +174,29 @@ pub fn describe(
     evaluations: u64,
     terminations: Vec<String>,
 ) -> SetResult {
+    describe_set(problem, v, objective, evaluations, terminations, false)
+}
+
+/// [`describe`], keeping every configuration when `keep_all` (robust TOC's sets: a second
+/// configuration may add nothing nominally and still catch the goals the first misses under
+/// error).
+pub fn describe_set(
+    problem: &Problem,
+    v: &[f64],
+    objective: f64,
+    evaluations: u64,
+    terminations: Vec<String>,
+    keep_all: bool,
+) -> SetResult {
     let configs = problem.decode(v);
     let scores: Vec<_> = configs.iter().map(|c| problem.score_config(c)).collect();
     let set: SetScore = problem.score_set(&scores);
-    let results = set
-        .used
+    let used: Vec<usize> = if keep_all {
+        (0..configs.len()).collect()
+    } else {
+        set.used.clone()
+    };
+    let results = used
         .iter()
         .map(|&i| config_result(problem, &configs[i], &scores[i]))
         .collect();
