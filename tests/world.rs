@@ -89,6 +89,7 @@ fn empty_person() -> PersonInstance {
     PersonInstance {
         frames: Vec::new(),
         parts: Vec::new(),
+        body: toc_studio::world::Body::MALE50,
     }
 }
 

@@ -147,7 +147,7 @@ pub fn build(
     // Goals in this world.
     let goal_poses: Vec<Pose> = goals
         .iter()
-        .map(|(f, p)| world.person.frame(*f).mul_pose(p))
+        .map(|(f, p)| world.person.place(*f, p))
         .collect();
     let reached: Option<Vec<bool>> = layout.outcome.as_ref().map(|o| {
         (0..goal_poses.len())

@@ -188,6 +188,7 @@ pub fn empty_scene() -> Scene {
         person: PersonSpec {
             on: "bed".into(),
             model: BodyModel::Male50,
+            posture: Default::default(),
             offset_x: [0.0, 0.0],
             offset_y: [0.0, 0.0],
             neck_yaw_deg: [-45.0, 45.0],

@@ -275,9 +275,39 @@ pub struct EvaluateArgs {
     /// Configurations sampled for the score-vs-accuracy figure; 0 skips it.
     #[arg(long, default_value_t = 30)]
     pub score_samples: usize,
+    /// Also score every method's set for these bodies, e.g. "Female5,Male50,Male95"
+    /// (Monte-Carlo success per body in people.csv and the report).
+    #[arg(long)]
+    pub people: Option<String>,
     /// Output folder (results.json, results.csv, report.md and the figures).
     #[arg(long)]
     pub out: PathBuf,
+}
+
+/// Monte-Carlo success of a set for each body: (person, success rate, Wilson 95 % interval).
+fn success_per_body(
+    problem: &Problem,
+    configs: &[Config],
+    models: &[crate::world::BodyModel],
+    mc: &McParams,
+) -> Result<Vec<(String, f64, (f64, f64))>> {
+    models
+        .iter()
+        .map(|m| {
+            let p = problem.with_body(*m)?;
+            let r = crate::eval::monte_carlo::monte_carlo(&p, configs, mc)?;
+            let wins = r.successes.iter().filter(|s| **s).count();
+            Ok((
+                m.name(),
+                r.success_rate,
+                crate::eval::stats::wilson_interval(
+                    wins,
+                    r.successes.len(),
+                    crate::eval::stats::Z95,
+                ),
+            ))
+        })
+        .collect()
 }
 
 fn task_list(spec: &str) -> Vec<String> {
@@ -312,6 +342,13 @@ pub fn evaluate_cmd(a: &EvaluateArgs) -> Result<()> {
     let total = (a.scenes.len() * tasks.len()) as u64;
     let pb = progress_bar(total, "evaluate");
     let mut fig9_done = a.score_samples == 0;
+    let people = a
+        .people
+        .as_deref()
+        .map(crate::toc::people::parse_people)
+        .transpose()
+        .map_err(|e| anyhow::anyhow!("--people: {e}"))?;
+    let mut people_rows: Vec<String> = Vec::new();
     for scene_path in &a.scenes {
         for task in &tasks {
             let problem = load_problem(scene_path, task, &a.scoring)?;
@@ -414,6 +451,17 @@ pub fn evaluate_cmd(a: &EvaluateArgs) -> Result<()> {
                     fig9_done = true;
                 }
             }
+            if let Some(models) = &people {
+                for r in &new_rows {
+                    let configs = result_configs(&problem, &r.result);
+                    for (person, rate, ci) in success_per_body(&problem, &configs, models, &mc)? {
+                        people_rows.push(format!(
+                            "{},{},{},{person},{rate:.4},{:.4},{:.4}",
+                            problem.scene.name, task, r.method, ci.0, ci.1
+                        ));
+                    }
+                }
+            }
             rows.extend(new_rows);
             pb.inc(1);
         }
@@ -452,6 +500,18 @@ pub fn evaluate_cmd(a: &EvaluateArgs) -> Result<()> {
         }
     }
     crate::util::write_atomic(&a.out.join("trials.csv"), trials.as_bytes())?;
+    if people.is_some() {
+        let mut text = String::from("scene,task,method,person,success_rate,ci_low,ci_high\n");
+        for line in &people_rows {
+            text.push_str(line);
+            text.push('\n');
+        }
+        crate::util::write_atomic(&a.out.join("people.csv"), text.as_bytes())?;
+        notes.push(format!(
+            "Every set was also scored for the bodies {} (people.csv).",
+            a.people.as_deref().unwrap_or_default()
+        ));
+    }
     crate::util::write_atomic(
         &a.out.join("report.md"),
         report::markdown(&rows, &summary, &figures, &notes, &a.mc.describe()).as_bytes(),
@@ -578,6 +638,96 @@ pub fn compare_cmd(a: &CompareArgs) -> Result<()> {
     }
     if let Some(out) = &a.out_json {
         crate::util::write_atomic(out, serde_json::to_string_pretty(&entries)?.as_bytes())?;
+    }
+    Ok(())
+}
+
+#[derive(clap::Args, Debug)]
+pub struct PeopleArgs {
+    /// Scene files (RON).
+    #[arg(required = true)]
+    pub scenes: Vec<PathBuf>,
+    /// Comma-separated task names.
+    #[arg(long, default_value = "shaving,feeding")]
+    pub tasks: String,
+    /// The bodies to plan for and to score on.
+    #[arg(long, default_value = "Female5,Male50,Male95")]
+    pub people: String,
+    #[command(flatten)]
+    pub search: SearchOpts,
+    #[command(flatten)]
+    pub scoring: ScoringOpts,
+    #[command(flatten)]
+    pub mc: McOpts,
+    /// Output folder for people.md and people.csv (default: print the table only).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+/// `people`: TOC's set for the scene's own body against one set planned for every listed body,
+/// each scored by Monte-Carlo success on every body.
+pub fn people_cmd(a: &PeopleArgs) -> Result<()> {
+    let models = crate::toc::people::parse_people(&a.people)
+        .map_err(|e| anyhow::anyhow!("--people: {e}"))?;
+    let names: Vec<String> = models.iter().map(|m| m.name()).collect();
+    let mut md = format!(
+        "Monte-Carlo success ({}).\n\n| scene | task | planned for | configs | {} |\n|---|---|---|---|{}\n",
+        a.mc.describe(),
+        names.join(" | "),
+        "---|".repeat(names.len())
+    );
+    let mut csv =
+        String::from("scene,task,planned_for,configs,person,success_rate,ci_low,ci_high\n");
+    let tasks = task_list(&a.tasks);
+    let pb = progress_bar((a.scenes.len() * tasks.len()) as u64, "people");
+    for scene_path in &a.scenes {
+        for task in &tasks {
+            let problem = load_problem(scene_path, task, &a.scoring)?;
+            let mc = a.mc.params(&problem);
+            let own = optimize_with_progress(&problem, &a.search, "optimize")?;
+            let bodies = crate::toc::people::Bodies::new(&problem, &models)?;
+            let all = crate::toc::people::optimize_for_bodies(
+                &bodies,
+                &a.search.params(),
+                &AtomicBool::new(false),
+                &mut |_| {},
+            )?;
+            for (label, r) in [
+                (problem.scene.person.model.name(), &own),
+                ("all of them".to_string(), &all),
+            ] {
+                let configs = result_configs(&problem, r);
+                let scores = success_per_body(&problem, &configs, &models, &mc)?;
+                md.push_str(&format!(
+                    "| {} | {task} | {label} | {} | {} |\n",
+                    problem.scene.name,
+                    configs.len(),
+                    scores
+                        .iter()
+                        .map(|s| format!("{:.1} %", 100.0 * s.1))
+                        .collect::<Vec<_>>()
+                        .join(" | ")
+                ));
+                for (person, rate, ci) in &scores {
+                    csv.push_str(&format!(
+                        "{},{task},{label},{},{person},{rate:.4},{:.4},{:.4}\n",
+                        problem.scene.name,
+                        configs.len(),
+                        ci.0,
+                        ci.1
+                    ));
+                }
+            }
+            pb.inc(1);
+        }
+    }
+    pb.finish_and_clear();
+    print!("{md}");
+    if let Some(dir) = &a.out {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        crate::util::write_atomic(&dir.join("people.md"), md.as_bytes())?;
+        crate::util::write_atomic(&dir.join("people.csv"), csv.as_bytes())?;
+        eprintln!("wrote {}/people.md, people.csv", dir.display());
     }
     Ok(())
 }

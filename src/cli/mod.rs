@@ -52,6 +52,8 @@ pub enum Command {
     Robustness(eval_cmds::RobustnessArgs),
     /// The paper's evaluation on your scenes: TOC vs baselines under Monte-Carlo error.
     Evaluate(eval_cmds::EvaluateArgs),
+    /// One body's plan against a plan for several bodies, scored on each body.
+    People(eval_cmds::PeopleArgs),
     /// Two layouts side by side for one task: configurations, scores, success, heatmaps.
     Compare(eval_cmds::CompareArgs),
     /// Render a scene (with a result and a heatmap) to a PNG, headless.
@@ -117,6 +119,7 @@ pub fn main() -> i32 {
         Some(Command::Heatmap(a)) => eval_cmds::heatmap_cmd(&a),
         Some(Command::Robustness(a)) => eval_cmds::robustness_cmd(&a),
         Some(Command::Evaluate(a)) => eval_cmds::evaluate_cmd(&a),
+        Some(Command::People(a)) => eval_cmds::people_cmd(&a),
         Some(Command::Compare(a)) => eval_cmds::compare_cmd(&a),
     };
     match result {

@@ -293,7 +293,7 @@ fn default_robot_base(scene: &Scene, world: &WorldInstance) -> Option<Pose> {
 fn task_goal_poses(task: &Task, world: &WorldInstance) -> Vec<Pose> {
     task.goals
         .iter()
-        .map(|g| world.person.frame(g.frame).mul_pose(&g.pose))
+        .map(|g| world.person.place(g.frame, &g.pose))
         .collect()
 }
 

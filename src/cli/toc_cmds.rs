@@ -12,6 +12,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use crate::robot::RobotModel;
 use crate::task::Task;
 use crate::toc::offline::TocModel;
+use crate::toc::people::{Bodies, optimize_for_bodies, parse_people};
 use crate::toc::robust::{ErrorModel, ErrorModelName, RobustParams, optimize_robust};
 use crate::toc::{Config, Engine, Problem, ScoringParams, SearchParams, offline, optimize};
 use crate::world::Scene;
@@ -286,6 +287,10 @@ pub struct OptimizeArgs {
     pub scoring: ScoringOpts,
     #[command(flatten)]
     pub errors: ErrorOpts,
+    /// Plan one set for several bodies, e.g. "Female5,Male50,Male95": a goal counts as reached
+    /// only if reached for every one (the scene's own body is replaced by these).
+    #[arg(long)]
+    pub people: Option<String>,
     /// Robust objective: error samples during the search and fresh ones to rank the finalists.
     #[arg(long, default_value_t = 32)]
     pub robust_samples: usize,
@@ -333,6 +338,43 @@ pub fn optimize_with_progress(
 
 pub fn optimize_cmd(a: &OptimizeArgs) -> Result<()> {
     let problem = load_problem(&a.scene, &a.task, &a.scoring)?;
+    if let Some(list) = &a.people {
+        if a.objective != ObjectiveKind::Toc {
+            bail!("--people plans with the paper's objective; leave out --objective robust");
+        }
+        let models = parse_people(list).map_err(|e| anyhow::anyhow!("--people: {e}"))?;
+        let bodies = Bodies::new(&problem, &models)?;
+        let pb = progress_bar(3, "optimize");
+        let result = optimize_for_bodies(
+            &bodies,
+            &a.search.params(),
+            &AtomicBool::new(false),
+            &mut |p| {
+                pb.set_length(p.stages as u64);
+                pb.set_position(p.stage_index as u64);
+                pb.set_message(format!("{}: gen {}", p.stage, p.generation));
+            },
+        )?;
+        pb.finish_and_clear();
+        let configs: Vec<Config> = result
+            .configs
+            .iter()
+            .map(|c| c.to_config(&problem))
+            .collect();
+        let per = bodies.per_body(&configs);
+        for b in &per {
+            eprintln!(
+                "{}: {} of {} goals (P_R {:.3})",
+                b.person,
+                b.goals_reached.len(),
+                problem.goal_count(),
+                b.reachability
+            );
+        }
+        let mut json = serde_json::to_value(&result)?;
+        json["people"] = serde_json::to_value(&per)?;
+        return emit_json(&json, a.out.as_deref());
+    }
     match a.objective {
         ObjectiveKind::Toc => {
             let result = optimize_with_progress(&problem, &a.search, "optimize")?;

@@ -278,8 +278,8 @@ impl RobustParams {
             alpha: 0.1,
             beta: 0.01,
             population: 16,
-            max_iter: 60,
-            runs: 3,
+            max_iter: 40,
+            runs: 2,
             min_gain: 0.01,
         }
     }
@@ -500,7 +500,13 @@ pub fn optimize_robust(
     let mut finalists: Vec<Vec<Config>> = pool.clone();
     let total_runs = p.runs * max_n;
     let mut run = 0;
+    let mut best_single_success = 0.0f64;
     for n in 1..=max_n {
+        // A larger set must gain a point of success: nothing to gain when a single
+        // configuration already succeeds in every search sample.
+        if n > 1 && best_single_success >= 1.0 {
+            break;
+        }
         let mut of_n: Vec<&(f64, Vec<Config>)> =
             scored.iter().filter(|(_, s)| s.len() == n).collect();
         of_n.sort_by(|a, b| b.0.total_cmp(&a.0));
@@ -521,6 +527,12 @@ pub fn optimize_robust(
             };
             let seed = derive_seed(p.seed, run as u64);
             let refined = refine(problem, &search, p, set, seed, 6, &mut report, cancel)?;
+            if n == 1 {
+                for r in &refined {
+                    best_single_success =
+                        best_single_success.max(search.nominal.score(r, false).success);
+                }
+            }
             finalists.extend(refined);
             run += 1;
         }

@@ -386,6 +386,28 @@ impl Problem {
         out
     }
 
+    /// The same problem for another body in the same place (scene, task, offset, layout and
+    /// search space unchanged).
+    pub fn with_body(&self, model: crate::world::BodyModel) -> Result<Problem, TocError> {
+        let mut scene = self.scene.clone();
+        scene.person.model = model;
+        scene
+            .validate()
+            .map_err(|e| TocError::World(e.to_string()))?;
+        let mut p = Problem::new(
+            self.engine.clone(),
+            scene,
+            self.task.clone(),
+            self.person_offset,
+            self.params,
+        )?;
+        p.dofs = self.dofs.clone();
+        p.person_yaw = self.person_yaw;
+        p.layout = self.layout.clone();
+        p.prepare()?;
+        Ok(p)
+    }
+
     /// The same problem with another person offset and margin (e.g. a training sample).
     pub fn with_person(&self, person_offset: DVec2, margin: f64) -> Result<Problem, TocError> {
         self.variant(person_offset, margin, 0.0)
@@ -453,7 +475,7 @@ impl Problem {
             .task
             .goals
             .iter()
-            .map(|g| inst.person.frame(g.frame).mul_pose(&g.pose))
+            .map(|g| inst.person.place(g.frame, &g.pose))
             .collect();
         let (m, head, trunk) = (
             self.params.margin,

@@ -3,8 +3,10 @@
 //! - [`scene`]: the RON scene format ([`Scene`]), its validation, the controllable DoF
 //!   ([`DofSpec`]) and the environment state ([`EnvState`]) that turns a scene into geometry.
 //! - [`furniture`]: the bed (Autobed), the wheelchair with its overlap table, walls, boxes.
-//! - [`person`]: the 50th-percentile male as a jointed skeleton of capsules and boxes, lying on
-//!   the bed or sitting in the wheelchair, with named [`BodyFrame`]s for task goals.
+//! - [`body`]: body dimensions, the authors' 50th-percentile male and bodies scaled from it
+//!   with ANSUR II anthropometry (presets Female5, Female50, Male95, or measurements).
+//! - [`person`]: a body as a jointed skeleton of capsules and boxes, lying on the bed (supine
+//!   or turned on a bolster) or sitting in the wheelchair, with named [`BodyFrame`]s for goals.
 //! - [`collision`]: [`CollisionWorld`] (environment + person, inflated by a safety margin) and
 //!   [`Collider`] (a prebuilt query shape).
 //! - [`robot_collision`]: [`RobotCollision`], the robot's links against the world and itself.
@@ -12,19 +14,21 @@
 //! World frame: floor z = 0, metres and radians (the scene file uses degrees where people type
 //! angles, and says so in the field name).
 
+pub mod body;
 pub mod collision;
 pub mod furniture;
 pub mod person;
 pub mod robot_collision;
 pub mod scene;
 
+pub use body::Body;
 pub use collision::{Collider, CollisionWorld};
 pub use furniture::{Category, Obstacle};
 pub use person::{BodyFrame, PersonInstance, Posture};
 pub use robot_collision::{DEFAULT_PARKED_RIGHT_ARM, RobotCollision};
 pub use scene::{
     BodyModel, Control, DofBounds, DofSpec, EnvState, FloorPose, ObjectKind, PersonSpec,
-    RobotPlacement, Room, SCENE_VERSION, Scene, SceneObject, WorldInstance,
+    PostureOption, RobotPlacement, Room, SCENE_VERSION, Scene, SceneObject, WorldInstance,
 };
 
 /// Default safety margin (m) added around the environment and the person for planning.

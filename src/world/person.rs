@@ -1,5 +1,6 @@
-//! The person: a jointed skeleton of a 50th-percentile male, lying on the bed or sitting in the
-//! wheelchair, with the named body frames that task goals are written in.
+//! The person: a jointed skeleton, lying on the bed or sitting in the wheelchair, with the named
+//! body frames that task goals are written in. Its dimensions come from a [`Body`]: the
+//! authors' 50th-percentile male, or another body scaled from it ([`super::body`]).
 //!
 //! Segment lengths are the authors' human model (neck base → mid torso 0.351, mid → lower
 //! torso 0.151, shoulders ±0.175, upper arm 0.282 (0.286 with its outward slant), forearm 0.251,
@@ -28,6 +29,7 @@ use std::str::FromStr;
 use glam::{DMat3, DQuat, DVec2, DVec3};
 use serde::{Deserialize, Serialize};
 
+use super::body::Body;
 use crate::geometry::{PlacedShape, Pose, Shape};
 
 /// A named frame on the body that task goals are expressed in.
@@ -157,9 +159,19 @@ pub struct PersonInstance {
     pub frames: Vec<(BodyFrame, Pose)>,
     /// The solids, each tagged with the segment it belongs to.
     pub parts: Vec<(BodyFrame, PlacedShape)>,
+    /// The dimensions it was built from.
+    pub body: Body,
 }
 
 impl PersonInstance {
+    /// A pose written in a body frame of the 50th-percentile male (a task goal) placed on this
+    /// body in the world: its offset scaled as the body is ([`Body::frame_scale`]).
+    pub fn place(&self, f: BodyFrame, local: &Pose) -> Pose {
+        let k = DVec3::from_array(self.body.frame_scale(f));
+        self.frame(f)
+            .mul_pose(&Pose::new(local.translation * k, local.rotation))
+    }
+
     /// The pose of a body frame in the world.
     pub fn frame(&self, f: BodyFrame) -> Pose {
         if let Some((g, p)) = self.frames.get(f as usize)
@@ -175,36 +187,11 @@ impl PersonInstance {
     }
 }
 
-// Segment lengths (m).
-const HIP_TO_LUMBAR: f64 = 0.0515;
-const LUMBAR_TO_MID: f64 = 0.151;
-const MID_TO_NECK_BASE: f64 = 0.351;
-const SHOULDER_BELOW_NECK_BASE: f64 = 0.0965;
-const SHOULDER_HALF_WIDTH: f64 = 0.175;
-const NECK_BASE_TO_NECK: f64 = 0.0724;
-/// Neck joint → head centre: (anterior, cranial).
-const NECK_TO_HEAD: [f64; 2] = [0.0154, 0.0778];
-const UPPER_ARM: f64 = 0.286;
-const FOREARM: f64 = 0.251;
-const HIP_HALF_WIDTH: f64 = 0.086;
-const THIGH: f64 = 0.427;
-const SHIN: f64 = 0.414;
 /// Upper-arm slant away from the body: 0.286 long, 0.282 of it along the body.
 const ARM_ABDUCTION_DEG: f64 = 9.6;
-/// Mouth and chin surface points in the head frame.
-pub const MOUTH_IN_HEAD: [f64; 3] = [0.09, 0.0, -0.065];
-pub const CHIN_IN_HEAD: [f64; 3] = [0.07, 0.0, -0.105];
-
-// Capsule radii (m), from the authors' 50th-percentile capsule model (mean of the two ends).
-const HEAD_RADIUS: f64 = 0.0975;
-const HEAD_HALF_HEIGHT: f64 = 0.013;
-const NECK_RADIUS: f64 = 0.05;
-const UPPER_ARM_RADIUS: f64 = 0.045;
-const FOREARM_RADIUS: f64 = 0.035;
-const HAND_RADIUS: f64 = 0.03;
-const THIGH_RADIUS: f64 = 0.08;
-const SHIN_RADIUS: f64 = 0.055;
-const FOOT_RADIUS: f64 = 0.04;
+/// Mouth and chin surface points in the head frame of the 50th-percentile male.
+pub const MOUTH_IN_HEAD: [f64; 3] = Body::MALE50.mouth_in_head;
+pub const CHIN_IN_HEAD: [f64; 3] = Body::MALE50.chin_in_head;
 
 /// Joint angles (rad) and the pelvis placement for one posture.
 #[derive(Debug, Clone, Copy)]
@@ -242,7 +229,10 @@ fn interp(knots: &[(f64, f64)], x: f64) -> f64 {
     knots[knots.len() - 1].1
 }
 
-fn joints(posture: Posture) -> Joints {
+fn joints(posture: Posture, b: &Body) -> Joints {
+    // The back (bed) or the seat and backrest (chair) carry the body: a wider pelvis sits the
+    // hip joints that much farther from them.
+    let hip = b.hips_capsule[0] / Body::MALE50.hips_capsule[0];
     let d = f64::to_radians;
     match posture {
         Posture::Supine { headrest } => {
@@ -250,7 +240,7 @@ fn joints(posture: Posture) -> Joints {
             // Knots at head-rest 0°, 45°, 75° (degrees → degrees).
             let k = |v: [f64; 3]| d(interp(&[(0.0, v[0]), (45.0, v[1]), (75.0, v[2])], a));
             Joints {
-                pelvis: DVec3::new(1.049, 0.0, 0.63),
+                pelvis: DVec3::new(1.049, 0.0, 0.63 + (hip - 1.0) * 0.08),
                 pelvis_pitch: 0.0,
                 lumbar: k([0.0, 18.735, 18.767]),
                 thoracic: k([0.0, 29.173, 60.92]),
@@ -266,7 +256,8 @@ fn joints(posture: Posture) -> Joints {
             }
         }
         Posture::Seated => Joints {
-            pelvis: DVec3::new(0.506, 0.0, 0.744),
+            // Seat top 0.64, backrest front 0.22 (the wheelchair's own numbers).
+            pelvis: DVec3::new(0.22 + 0.286 * hip, 0.0, 0.64 + 0.104 * hip),
             pelvis_pitch: d(51.216),
             lumbar: 0.0,
             thoracic: d(32.1),
@@ -333,30 +324,36 @@ fn capsule_y(frame: &Pose, center: DVec3, half_height: f64, radius: f64) -> Plac
 /// Builds the person on a support: `support` is the bed frame (raised by the lift) or the
 /// wheelchair frame; `offset` shifts the body in the support's x and y; `neck_yaw` (rad) turns
 /// the head (positive = toward the person's left); `body_yaw` (rad) turns the whole body about
-/// the vertical through the pelvis.
+/// the vertical through the pelvis; `roll` (rad) turns a lying body about its long axis toward
+/// its left (positive) or right, as on a bolster.
+#[allow(clippy::too_many_arguments)]
 pub fn build(
+    body: &Body,
     posture: Posture,
     support: &Pose,
     offset: DVec2,
     neck_yaw: f64,
     body_yaw: f64,
+    roll: f64,
 ) -> PersonInstance {
-    let j = joints(posture);
+    let b = body;
+    let j = joints(posture, b);
     let hips = support
         .mul_pose(&t(offset.x, offset.y, 0.0))
         .mul_pose(&Pose::from_translation(j.pelvis))
         .mul_pose(&rz(body_yaw))
-        .mul_pose(&ry(j.pelvis_pitch - FRAC_PI_2));
+        .mul_pose(&ry(j.pelvis_pitch - FRAC_PI_2))
+        .mul_pose(&rz(roll));
     let lumbar = hips
-        .mul_pose(&t(0.0, 0.0, HIP_TO_LUMBAR))
+        .mul_pose(&t(0.0, 0.0, b.hip_to_lumbar))
         .mul_pose(&ry(j.lumbar));
     let thorax = lumbar
-        .mul_pose(&t(0.0, 0.0, LUMBAR_TO_MID))
+        .mul_pose(&t(0.0, 0.0, b.lumbar_to_mid))
         .mul_pose(&ry(j.thoracic));
     let neck_base = thorax
-        .mul_pose(&t(0.0, 0.0, MID_TO_NECK_BASE))
+        .mul_pose(&t(0.0, 0.0, b.mid_to_neck_base))
         .mul_pose(&ry(j.neck_lower));
-    let neck = neck_base.mul_pose(&t(0.0, 0.0, NECK_BASE_TO_NECK));
+    let neck = neck_base.mul_pose(&t(0.0, 0.0, b.neck_base_to_neck));
     let nodded = neck.mul_pose(&ry(j.neck_upper));
     let yaw_axis = if j.yaw_about_vertical {
         DVec3::Z
@@ -365,9 +362,9 @@ pub fn build(
     };
     let yaw = DQuat::from_axis_angle(yaw_axis, neck_yaw);
     let head_joint = Pose::new(neck.translation, (yaw * nodded.rotation).normalize());
-    let head = head_joint.mul_pose(&t(NECK_TO_HEAD[0], 0.0, NECK_TO_HEAD[1]));
-    let mouth = head.mul_pose(&Pose::from_translation(DVec3::from_array(MOUTH_IN_HEAD)));
-    let chin = head.mul_pose(&Pose::from_translation(DVec3::from_array(CHIN_IN_HEAD)));
+    let head = head_joint.mul_pose(&t(b.neck_to_head[0], 0.0, b.neck_to_head[1]));
+    let mouth = head.mul_pose(&Pose::from_translation(DVec3::from_array(b.mouth_in_head)));
+    let chin = head.mul_pose(&Pose::from_translation(DVec3::from_array(b.chin_in_head)));
 
     let limb = Pose::from_rotation(limb_base());
     let abduction = ARM_ABDUCTION_DEG.to_radians();
@@ -384,8 +381,8 @@ pub fn build(
     for (i, s) in [1.0, -1.0].into_iter().enumerate() {
         shoulder[i] = thorax.mul_pose(&t(
             0.0,
-            s * SHOULDER_HALF_WIDTH,
-            MID_TO_NECK_BASE - SHOULDER_BELOW_NECK_BASE,
+            s * b.shoulder_half_width,
+            b.mid_to_neck_base - b.shoulder_below_neck_base,
         ));
         // Limb z points to the person's right, so abduction of the left arm is +y rotation.
         upper_arm[i] = shoulder[i]
@@ -393,20 +390,20 @@ pub fn build(
             .mul_pose(&rz(j.shoulder_flexion))
             .mul_pose(&ry(s * abduction));
         forearm[i] = upper_arm[i]
-            .mul_pose(&t(UPPER_ARM, 0.0, 0.0))
+            .mul_pose(&t(b.upper_arm, 0.0, 0.0))
             .mul_pose(&rz(j.elbow));
         elbow[i] = forearm[i].mul_pose(&ry(PI));
-        hand[i] = forearm[i].mul_pose(&t(FOREARM, 0.0, 0.0));
+        hand[i] = forearm[i].mul_pose(&t(b.forearm, 0.0, 0.0));
         thigh[i] = hips
-            .mul_pose(&t(0.0, s * HIP_HALF_WIDTH, 0.0))
+            .mul_pose(&t(0.0, s * b.hip_half_width, 0.0))
             .mul_pose(&limb)
             .mul_pose(&rz(j.hip_flexion));
         shin[i] = thigh[i]
-            .mul_pose(&t(THIGH, 0.0, 0.0))
+            .mul_pose(&t(b.thigh, 0.0, 0.0))
             .mul_pose(&rz(-j.knee));
         knee[i] = shin[i].mul_pose(&ry(PI));
         foot[i] = shin[i]
-            .mul_pose(&t(SHIN, 0.0, 0.0))
+            .mul_pose(&t(b.shin, 0.0, 0.0))
             .mul_pose(&rz(FRAC_PI_2 - j.ankle));
     }
 
@@ -440,18 +437,28 @@ pub fn build(
     let mut parts = vec![
         (
             BodyFrame::Hips,
-            capsule_y(&hips, DVec3::new(0.03, 0.0, 0.0), 0.06, 0.11),
+            capsule_y(
+                &hips,
+                DVec3::new(0.03, 0.0, 0.0),
+                b.hips_capsule[1],
+                b.hips_capsule[0],
+            ),
         ),
         (
             BodyFrame::Torso,
-            capsule_y(&lumbar, DVec3::new(0.03, 0.0, 0.075), 0.06, 0.10),
+            capsule_y(
+                &lumbar,
+                DVec3::new(0.03, 0.0, 0.075),
+                b.lumbar_capsule[1],
+                b.lumbar_capsule[0],
+            ),
         ),
         (
             BodyFrame::Torso,
             PlacedShape {
-                pose: thorax.mul_pose(&t(0.045, 0.0, 0.18)),
+                pose: thorax.mul_pose(&t(b.chest_centre[0], 0.0, b.chest_centre[1])),
                 shape: Shape::Cuboid {
-                    half_extents: DVec3::new(0.11, 0.155, 0.19),
+                    half_extents: DVec3::from_array(b.chest_half),
                 },
             },
         ),
@@ -460,7 +467,7 @@ pub fn build(
             PlacedShape {
                 pose: neck_base.mul_pose(&t(0.0, 0.0, 0.045)),
                 shape: Shape::Capsule {
-                    radius: NECK_RADIUS,
+                    radius: b.neck_radius,
                     half_height: 0.03,
                 },
             },
@@ -470,8 +477,8 @@ pub fn build(
             PlacedShape {
                 pose: head,
                 shape: Shape::Capsule {
-                    radius: HEAD_RADIUS,
-                    half_height: HEAD_HALF_HEIGHT,
+                    radius: b.head_radius,
+                    half_height: b.head_half_height,
                 },
             },
         ),
@@ -497,21 +504,25 @@ pub fn build(
     for (i, (ua, fa, ha, th, sh, fo)) in sides.into_iter().enumerate() {
         parts.push((
             ua,
-            capsule_x(&upper_arm[i], 0.0, UPPER_ARM, UPPER_ARM_RADIUS),
+            capsule_x(&upper_arm[i], 0.0, b.upper_arm, b.upper_arm_radius),
         ));
-        parts.push((fa, capsule_x(&forearm[i], 0.0, FOREARM, FOREARM_RADIUS)));
-        parts.push((ha, capsule_x(&hand[i], 0.03, 0.14, HAND_RADIUS)));
-        parts.push((th, capsule_x(&thigh[i], 0.0, THIGH, THIGH_RADIUS)));
-        parts.push((sh, capsule_x(&shin[i], 0.0, SHIN, SHIN_RADIUS)));
+        parts.push((fa, capsule_x(&forearm[i], 0.0, b.forearm, b.forearm_radius)));
+        parts.push((ha, capsule_x(&hand[i], 0.03, b.hand, b.hand_radius)));
+        parts.push((th, capsule_x(&thigh[i], 0.0, b.thigh, b.thigh_radius)));
+        parts.push((sh, capsule_x(&shin[i], 0.0, b.shin, b.shin_radius)));
         parts.push((
             fo,
             capsule_x(
                 &foot[i].mul_pose(&t(0.0, -0.02, 0.0)),
                 -0.01,
-                0.13,
-                FOOT_RADIUS,
+                b.foot,
+                b.foot_radius,
             ),
         ));
     }
-    PersonInstance { frames, parts }
+    PersonInstance {
+        frames,
+        parts,
+        body: *body,
+    }
 }

@@ -50,6 +50,7 @@ use std::path::{Path, PathBuf};
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
 
+use super::body::{Body, MASS_RANGE, STATURE_RANGE, Segments};
 use super::furniture::{self, BED_HEADREST_MAX_DEG, BED_HEIGHT_MAX, Obstacle};
 use super::person::{self, PersonInstance, Posture};
 use super::{SceneError, WorldError};
@@ -212,11 +213,130 @@ pub enum DofBounds {
     Fixed,
 }
 
-/// The body model; only the 50th-percentile male exists today.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+/// The person's body: a preset or measurements (see [`super::body`] for the sources).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub enum BodyModel {
+    /// The authors' 50th-percentile male (stature 1.754 m).
     #[default]
     Male50,
+    /// ANSUR II stature-matched bodies: 1.527 m, 1.625 m and 1.867 m.
+    Female5,
+    Female50,
+    Male95,
+    /// Measurements: stature (m) and mass (kg), and any segment lengths measured (m, joint
+    /// to joint); the rest follows the stature.
+    Custom {
+        stature: f64,
+        mass: f64,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        upper_arm: Option<f64>,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        forearm: Option<f64>,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        thigh: Option<f64>,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        shin: Option<f64>,
+    },
+}
+
+impl BodyModel {
+    /// The presets by name, for command lines and the app.
+    pub const PRESETS: [(&'static str, BodyModel); 4] = [
+        ("Female5", BodyModel::Female5),
+        ("Female50", BodyModel::Female50),
+        ("Male50", BodyModel::Male50),
+        ("Male95", BodyModel::Male95),
+    ];
+
+    /// A preset by name (case-insensitive).
+    pub fn preset(name: &str) -> Option<BodyModel> {
+        Self::PRESETS
+            .iter()
+            .find(|(n, _)| n.eq_ignore_ascii_case(name.trim()))
+            .map(|p| p.1)
+    }
+
+    pub fn name(&self) -> String {
+        match self {
+            BodyModel::Male50 => "Male50".into(),
+            BodyModel::Female5 => "Female5".into(),
+            BodyModel::Female50 => "Female50".into(),
+            BodyModel::Male95 => "Male95".into(),
+            BodyModel::Custom { stature, mass, .. } => format!("Custom({stature} m, {mass} kg)"),
+        }
+    }
+
+    /// The dimensions the person is built from.
+    pub fn body(&self) -> Body {
+        match *self {
+            BodyModel::Female5 => Body::preset(0),
+            BodyModel::Female50 => Body::preset(1),
+            BodyModel::Male50 => Body::preset(2),
+            BodyModel::Male95 => Body::preset(3),
+            BodyModel::Custom {
+                stature,
+                mass,
+                upper_arm,
+                forearm,
+                thigh,
+                shin,
+            } => Body::custom(
+                stature,
+                mass,
+                &Segments {
+                    upper_arm,
+                    forearm,
+                    thigh,
+                    shin,
+                },
+            ),
+        }
+    }
+
+    fn validate(&self) -> Result<(), String> {
+        let BodyModel::Custom {
+            stature,
+            mass,
+            upper_arm,
+            forearm,
+            thigh,
+            shin,
+        } = *self
+        else {
+            return Ok(());
+        };
+        if !(stature.is_finite() && stature >= STATURE_RANGE[0] && stature <= STATURE_RANGE[1]) {
+            return Err(format!(
+                "person.model.stature = {stature} m is not a plausible adult stature ({}…{} m; \
+                 the unit is metres)",
+                STATURE_RANGE[0], STATURE_RANGE[1]
+            ));
+        }
+        if !(mass.is_finite() && mass >= MASS_RANGE[0] && mass <= MASS_RANGE[1]) {
+            return Err(format!(
+                "person.model.mass = {mass} kg is not a plausible adult mass ({}…{} kg)",
+                MASS_RANGE[0], MASS_RANGE[1]
+            ));
+        }
+        Segments {
+            upper_arm,
+            forearm,
+            thigh,
+            shin,
+        }
+        .validate(stature)
+    }
+}
+
+/// How the person lies or sits, where the support allows it.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub enum PostureOption {
+    /// Supine in bed; in the wheelchair, forearms on the overlap table.
+    #[default]
+    Default,
+    /// In bed only: turned about the body's long axis by this angle (degrees, positive toward
+    /// the person's left), as on a bolster; 15–30° is usual, at most 45°.
+    Turned(f64),
 }
 
 /// The person: which bed or wheelchair they are on (this sets the posture), and the ranges of
@@ -228,6 +348,9 @@ pub struct PersonSpec {
     pub on: String,
     #[serde(default)]
     pub model: BodyModel,
+    /// How the person lies or sits (default: supine, or seated with the forearms on the table).
+    #[serde(default, skip_serializing_if = "is_default_posture")]
+    pub posture: PostureOption,
     /// Uncontrollable shift of the whole body (m) along the support's x (along the bed) and y.
     #[serde(default)]
     pub offset_x: [f64; 2],
@@ -236,6 +359,10 @@ pub struct PersonSpec {
     /// Neck yaw range (degrees), bounds for the free-parameter samples and for editing.
     #[serde(default = "default_neck_yaw_deg")]
     pub neck_yaw_deg: [f64; 2],
+}
+
+fn is_default_posture(p: &PostureOption) -> bool {
+    *p == PostureOption::Default
 }
 
 fn default_neck_yaw_deg() -> [f64; 2] {
@@ -797,12 +924,18 @@ impl Scene {
                 ),
             })
         })?;
+        let roll = match self.person.posture {
+            PostureOption::Turned(deg) => deg.to_radians(),
+            PostureOption::Default => 0.0,
+        };
         let person = person::build(
+            &self.person.model.body(),
             posture,
             &support,
             state.person_offset,
             state.neck_yaw,
             state.person_yaw,
+            roll,
         );
         Ok(WorldInstance { obstacles, person })
     }
@@ -911,8 +1044,25 @@ impl Scene {
                         p.on
                     )));
                 }
+                if let PostureOption::Turned(deg) = p.posture {
+                    if !matches!(o.kind, ObjectKind::Bed { .. }) {
+                        return Err(err(format!(
+                            "person.posture = Turned({deg}): only a person lying in a bed can be \
+                             turned; \"{}\" is a {}",
+                            p.on,
+                            o.kind.kind_name()
+                        )));
+                    }
+                    if !(deg.is_finite() && deg.abs() <= 45.0) {
+                        return Err(err(format!(
+                            "person.posture = Turned({deg}): the angle must be within ±45° \
+                             (a bolster turns a person 15–30°)"
+                        )));
+                    }
+                }
             }
         }
+        p.model.validate().map_err(err)?;
         range_ok("person.offset_x", p.offset_x, false).map_err(err)?;
         range_ok("person.offset_y", p.offset_y, false).map_err(err)?;
         for (field, r) in [
