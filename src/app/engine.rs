@@ -322,3 +322,23 @@ impl Drop for HeatmapJob {
 pub fn result_json(result: &OptimizeResult) -> Result<String, String> {
     serde_json::to_string_pretty(result).map_err(|e| e.to_string())
 }
+
+/// How a result's configurations fare for every preset body in the same room: goals reached
+/// per body (the clinician's "will this work for a smaller or taller resident?"). A few
+/// milliseconds for the shipped robot, whose engine is built once.
+pub fn check_sizes(
+    scene: &Scene,
+    scene_path: Option<&PathBuf>,
+    task: &str,
+    person_offset: DVec2,
+    result: &OptimizeResult,
+) -> Result<Vec<crate::toc::people::BodyScore>, String> {
+    let p = problem(scene, scene_path, task, person_offset)?;
+    let models: Vec<crate::world::BodyModel> = crate::world::BodyModel::PRESETS
+        .iter()
+        .map(|m| m.1)
+        .collect();
+    let bodies = crate::toc::people::Bodies::new(&p, &models).map_err(|e| e.to_string())?;
+    let configs: Vec<_> = result.configs.iter().map(|c| c.to_config(&p)).collect();
+    Ok(bodies.per_body(&configs))
+}

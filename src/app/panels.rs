@@ -6,7 +6,7 @@ use egui::{Color32, RichText};
 
 use super::state::{AppState, Document, Selection};
 use crate::world::furniture::{BED_HEADREST_MAX_DEG, BED_HEIGHT_MAX};
-use crate::world::{Control, DofBounds, FloorPose, ObjectKind};
+use crate::world::{BodyModel, Control, DofBounds, FloorPose, ObjectKind, PostureOption};
 
 /// A letter on a coloured tile in the tree, one per kind.
 fn kind_icon(kind: &ObjectKind) -> (&'static str, Color32) {
@@ -736,7 +736,213 @@ fn person_inspector(ui: &mut egui::Ui, state: &mut AppState) {
     let scene = state.scene().clone();
     let doc = state.doc().clone();
     ui.label(RichText::new("Person").heading().size(17.0));
-    ui.label(RichText::new("50th-percentile male").weak());
+    let body = scene.person.model.body();
+    ui.label(
+        RichText::new(format!(
+            "{}: {:.2} m, {:.0} kg",
+            scene.person.model.name(),
+            body.stature,
+            body.mass
+        ))
+        .weak(),
+    );
+
+    section(ui, "BODY");
+    ui.horizontal(|ui| {
+        ui.label("Body");
+        let current = match scene.person.model {
+            BodyModel::Custom { .. } => "Custom".to_string(),
+            m => m.name(),
+        };
+        let mut chosen = current.clone();
+        egui::ComboBox::from_id_salt("person_body")
+            .selected_text(&chosen)
+            .show_ui(ui, |ui| {
+                for (name, _) in BodyModel::PRESETS {
+                    ui.selectable_value(&mut chosen, name.to_string(), name);
+                }
+                ui.selectable_value(&mut chosen, "Custom".to_string(), "Custom");
+            });
+        if chosen != current {
+            let model = BodyModel::preset(&chosen).unwrap_or(BodyModel::Custom {
+                stature: body.stature,
+                mass: body.mass,
+                upper_arm: None,
+                forearm: None,
+                thigh: None,
+                shin: None,
+            });
+            state.edit("Change the body", None, |d| d.scene.person.model = model);
+        }
+    });
+    if let BodyModel::Custom {
+        stature,
+        mass,
+        upper_arm,
+        forearm,
+        thigh,
+        shin,
+    } = scene.person.model
+    {
+        grid(ui, "person_body_custom", |ui| {
+            let set = |st: f64, ma: f64, ua, fa, th, sh| BodyModel::Custom {
+                stature: st,
+                mass: ma,
+                upper_arm: ua,
+                forearm: fa,
+                thigh: th,
+                shin: sh,
+            };
+            slider_field(
+                ui,
+                state,
+                "Stature",
+                stature,
+                1.3..=2.1,
+                " m",
+                3,
+                "person.stature",
+                move |d, v| d.scene.person.model = set(v, mass, upper_arm, forearm, thigh, shin),
+            );
+            slider_field(
+                ui,
+                state,
+                "Mass",
+                mass,
+                35.0..=200.0,
+                " kg",
+                1,
+                "person.mass",
+                move |d, v| d.scene.person.model = set(stature, v, upper_arm, forearm, thigh, shin),
+            );
+            let b = scene.person.model.body();
+            slider_field(
+                ui,
+                state,
+                "Upper arm",
+                b.upper_arm,
+                0.14 * stature..=0.22 * stature,
+                " m",
+                3,
+                "person.upper_arm",
+                move |d, v| {
+                    d.scene.person.model = set(stature, mass, Some(v), forearm, thigh, shin)
+                },
+            );
+            slider_field(
+                ui,
+                state,
+                "Forearm",
+                b.forearm,
+                0.11 * stature..=0.19 * stature,
+                " m",
+                3,
+                "person.forearm",
+                move |d, v| {
+                    d.scene.person.model = set(stature, mass, upper_arm, Some(v), thigh, shin)
+                },
+            );
+            slider_field(
+                ui,
+                state,
+                "Thigh",
+                b.thigh,
+                0.18 * stature..=0.30 * stature,
+                " m",
+                3,
+                "person.thigh",
+                move |d, v| {
+                    d.scene.person.model = set(stature, mass, upper_arm, forearm, Some(v), shin)
+                },
+            );
+            slider_field(
+                ui,
+                state,
+                "Shin",
+                b.shin,
+                0.18 * stature..=0.30 * stature,
+                " m",
+                3,
+                "person.shin",
+                move |d, v| {
+                    d.scene.person.model = set(stature, mass, upper_arm, forearm, thigh, Some(v))
+                },
+            );
+        });
+        ui.label(
+            RichText::new("Segments you leave alone follow the stature.")
+                .small()
+                .weak(),
+        );
+    }
+    if matches!(
+        scene.support().map(|o| &o.kind),
+        Some(ObjectKind::Bed { .. })
+    ) {
+        let turned = match scene.person.posture {
+            PostureOption::Turned(d) => d,
+            PostureOption::Default => 0.0,
+        };
+        grid(ui, "person_posture", |ui| {
+            slider_field(
+                ui,
+                state,
+                "Turned (bolster)",
+                turned,
+                -30.0..=30.0,
+                "°",
+                0,
+                "person.turned",
+                |d, v| {
+                    d.scene.person.posture = if v.abs() < 0.5 {
+                        PostureOption::Default
+                    } else {
+                        PostureOption::Turned(v)
+                    }
+                },
+            );
+        });
+    }
+    if let Some(o) = state.layout().outcome.as_ref() {
+        if ui
+            .button("Check the result for other sizes")
+            .on_hover_text("Goals the result's configurations reach for each preset body")
+            .clicked()
+        {
+            let l = state.layout();
+            state.size_check = Some(
+                crate::app::engine::check_sizes(
+                    &o.document.scene,
+                    l.path.as_ref(),
+                    &o.task,
+                    o.document.person_offset,
+                    &o.result,
+                )
+                .map(|rows| {
+                    rows.iter()
+                        .map(|b| {
+                            format!(
+                                "{}: {} of {} goals",
+                                b.person,
+                                b.goals_reached.len(),
+                                o.result.configs.first().map_or(0, |c| c.jlwki.len())
+                            )
+                        })
+                        .collect::<Vec<_>>()
+                        .join("\n")
+                }),
+            );
+        }
+        match &state.size_check {
+            Some(Ok(text)) => {
+                ui.label(RichText::new(text).small());
+            }
+            Some(Err(e)) => {
+                ui.colored_label(egui::Color32::LIGHT_RED, e);
+            }
+            None => {}
+        }
+    }
 
     section(ui, "SUPPORT");
     let supports: Vec<String> = scene

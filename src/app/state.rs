@@ -263,6 +263,8 @@ pub struct AppState {
     /// Layouts waiting to run after the current run ("Run A and B").
     run_queue: VecDeque<usize>,
     wake: Arc<dyn Fn() + Send + Sync>,
+    /// The last "check for other sizes" of the shown result: one line per preset body.
+    pub size_check: Option<Result<String, String>>,
 }
 
 impl AppState {
@@ -279,6 +281,7 @@ impl AppState {
             recent: Vec::new(),
             run_queue: VecDeque::new(),
             wake,
+            size_check: None,
         }
     }
 
