@@ -236,3 +236,28 @@ fn render_command_writes_the_png() {
     let msg = format!("{e:#}");
     assert!(msg.contains("bad.ron:1:"), "{msg}");
 }
+
+#[test]
+fn female5_and_male95_in_bed_and_in_the_wheelchair_match_their_goldens() {
+    let Some(mut r) = renderer() else { return };
+    let mut failures = Vec::new();
+    for scene_name in ["bed_wall", "wheelchair"] {
+        let path = root().join("scenes").join(format!("{scene_name}.ron"));
+        for (label, model) in [
+            ("female5", toc_studio::world::BodyModel::Female5),
+            ("male95", toc_studio::world::BodyModel::Male95),
+        ] {
+            let mut scene = Scene::load(&path).unwrap();
+            scene.person.model = model;
+            let d = scene_drawing_of(&scene, &path, &SceneInputs::default()).unwrap();
+            let cam = scene_camera(&d, CameraPreset::Side, W, H).unwrap();
+            let img = r.render(&d.list, &cam, W, H).unwrap();
+            let name = format!("{scene_name}__{label}__side");
+            match golden::check_golden(&name, &img) {
+                Ok(outcome) => eprintln!("{name}: {outcome:?}"),
+                Err(e) => failures.push(e.to_string()),
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
