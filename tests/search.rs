@@ -200,7 +200,7 @@ fn the_single_optimum_is_the_best_of_a_coarse_grid() {
 }
 
 #[test]
-#[ignore = "slow (tens of minutes); `toc-studio bench grid` runs the same check"]
+#[ignore = "slow (about ten minutes on two cores); `toc-studio bench grid` runs the same check"]
 fn the_single_optimum_is_the_best_of_the_full_grid_everywhere() {
     let spec = toc_studio::eval::grid::GridSpec::default();
     for s in [

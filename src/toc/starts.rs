@@ -11,7 +11,8 @@ use rayon::prelude::*;
 
 use super::scoring::{Config, ConfigScore, Problem, TocError};
 
-/// How the coarse map is sampled and how many starts it gives.
+/// How the coarse map is sampled and how many starts it gives. The torso is sampled at both
+/// ends of its range and the middle: many goals are reached only at full height.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StartParams {
     /// Grid step (m) of base positions.
@@ -36,8 +37,8 @@ impl Default for StartParams {
         Self {
             resolution: 0.10,
             yaw_step_deg: 45.0,
-            torso_fractions: vec![0.25, 0.75],
-            singles: 3,
+            torso_fractions: vec![0.0, 0.5, 1.0],
+            singles: 4,
             sets: 3,
             min_separation: 0.3,
             min_turn_deg: 60.0,
