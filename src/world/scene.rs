@@ -42,7 +42,14 @@
 //! ```
 //!
 //! Fields with defaults may be left out: `control` (Fixed), `description`, `name`, the person's
-//! `model` (Male50), offsets (0), `neck_yaw_deg` (±45°), `urdf` (None).
+//! `model` (Male50), `posture` (Default), offsets (0), `neck_yaw_deg` (±45°), `urdf` (None),
+//! `base_region_yaw_deg` (0).
+//!
+//! The person's body is a preset (`Female5`, `Female50`, `Male50`, `Male95`: ANSUR II
+//! stature-matched bodies) or measurements, e.g.
+//! `model: Custom(stature: 1.62, mass: 58.0, upper_arm: 0.27)` (metres and kilograms; the
+//! segments not given follow the stature). In bed the person may lie turned on a bolster:
+//! `posture: Turned(20.0)` (degrees toward their left; negative to the right).
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
