@@ -82,6 +82,20 @@ fn grid_frame(problem: &Problem) -> Result<(f64, f64, f64), TocError> {
 /// The poses of the coarse map: grid positions within arm's reach of some goal and inside the
 /// base region, every sampled yaw and torso height, at each DoF sample.
 pub fn coarse_poses(problem: &Problem, p: &StartParams) -> Result<Vec<Config>, TocError> {
+    let near = coarse_poses_within(problem, p, true)?;
+    if !near.is_empty() {
+        return Ok(near);
+    }
+    // No base pose of the region is within arm's reach: the whole region, so that the search
+    // still runs (on its pull-toward-the-goals heuristic) and can say what it found.
+    coarse_poses_within(problem, p, false)
+}
+
+fn coarse_poses_within(
+    problem: &Problem,
+    p: &StartParams,
+    within_reach: bool,
+) -> Result<Vec<Config>, TocError> {
     if !(p.resolution.is_finite() && p.resolution > 0.0) {
         return Err(TocError::Invalid(format!(
             "start grid resolution {} must be > 0",
@@ -104,7 +118,18 @@ pub fn coarse_poses(problem: &Problem, p: &StartParams) -> Result<Vec<Config>, T
         .iter()
         .map(|g| ((g.translation.x - cx).powi(2) + (g.translation.y - cy).powi(2)).sqrt())
         .fold(0.0, f64::max);
-    let half = ((spread + reach) / p.resolution).ceil() as i64;
+    let (rx, ry) = problem.scene.robot.region_bounds();
+    let far = [
+        (rx[0] - cx).abs(),
+        (rx[1] - cx).abs(),
+        (ry[0] - cy).abs(),
+        (ry[1] - cy).abs(),
+    ]
+    .into_iter()
+    .fold(0.0, f64::max)
+        * std::f64::consts::SQRT_2;
+    let extent = if within_reach { spread + reach } else { far };
+    let half = (extent / p.resolution).ceil().min(400.0) as i64;
     let b = problem.config_bounds();
     let torsos: Vec<f64> = p
         .torso_fractions
@@ -134,7 +159,7 @@ pub fn coarse_poses(problem: &Problem, p: &StartParams) -> Result<Vec<Config>, T
             let near = goals.iter().any(|g| {
                 ((g.translation.x - x).powi(2) + (g.translation.y - y).powi(2)).sqrt() <= reach
             });
-            if !near {
+            if within_reach && !near {
                 continue;
             }
             for dofs in &dof_samples {
@@ -281,7 +306,7 @@ pub fn global_starts(
     let cands = coarse_map(problem, p, objective)?;
     if cands.is_empty() {
         return Err(TocError::Invalid(
-            "no base pose of the robot's region lies within arm's reach of the goals; \
+            "the robot's base region holds no pose on the start grid; \
              widen robot.base_x / base_y"
                 .into(),
         ));
