@@ -655,3 +655,33 @@ fn snapshot_of_the_main_window() {
     h.run();
     h.snapshot("main_window");
 }
+
+#[test]
+fn pick_a_smaller_body_and_custom_measurements_in_the_person_inspector() {
+    let mut h = harness(app());
+    h.state_mut().state.select(Some(Selection::Person));
+    h.run();
+    h.get_by_label_contains("Male50: 1.75 m");
+    // The body combo box lists the presets; choosing one is one undoable edit.
+    h.get_by_role_and_label(Role::ComboBox, "Body").click();
+    h.run();
+    h.get_by_label("Female5").click();
+    h.run();
+    assert_eq!(
+        h.state().state.scene().person.model,
+        toc_studio::world::BodyModel::Female5
+    );
+    h.get_by_label_contains("Female5: 1.53 m");
+    assert!(h.state().state.layout().history.can_undo());
+    // Custom measurements show their sliders.
+    h.get_by_role_and_label(Role::ComboBox, "Body").click();
+    h.run();
+    h.get_by_label("Custom").click();
+    h.run();
+    assert!(matches!(
+        h.state().state.scene().person.model,
+        toc_studio::world::BodyModel::Custom { .. }
+    ));
+    assert!(h.get_all_by_label("Stature").count() >= 1);
+    assert!(h.get_all_by_label("Upper arm").count() >= 1);
+}

@@ -749,7 +749,7 @@ fn person_inspector(ui: &mut egui::Ui, state: &mut AppState) {
 
     section(ui, "BODY");
     ui.horizontal(|ui| {
-        ui.label("Body");
+        let label = ui.label("Body");
         let current = match scene.person.model {
             BodyModel::Custom { .. } => "Custom".to_string(),
             m => m.name(),
@@ -762,7 +762,9 @@ fn person_inspector(ui: &mut egui::Ui, state: &mut AppState) {
                     ui.selectable_value(&mut chosen, name.to_string(), name);
                 }
                 ui.selectable_value(&mut chosen, "Custom".to_string(), "Custom");
-            });
+            })
+            .response
+            .labelled_by(label.id);
         if chosen != current {
             let model = BodyModel::preset(&chosen).unwrap_or(BodyModel::Custom {
                 stature: body.stature,
@@ -957,7 +959,7 @@ fn person_inspector(ui: &mut egui::Ui, state: &mut AppState) {
         .map(|o| o.name.clone())
         .collect();
     ui.horizontal(|ui| {
-        ui.label("Lies / sits on");
+        let label = ui.label("Lies / sits on");
         let mut on = scene.person.on.clone();
         egui::ComboBox::from_id_salt("person_on")
             .selected_text(&on)
@@ -965,7 +967,9 @@ fn person_inspector(ui: &mut egui::Ui, state: &mut AppState) {
                 for s in &supports {
                     ui.selectable_value(&mut on, s.clone(), s);
                 }
-            });
+            })
+            .response
+            .labelled_by(label.id);
         if on != scene.person.on {
             state.edit("Move the person", None, |d| d.scene.person.on = on);
         }
