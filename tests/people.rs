@@ -242,3 +242,51 @@ fn one_plan_for_three_bodies_reaches_every_goal_for_each() {
         assert!(bodies.objective(&v) <= q.objective(&v) + 1e-12);
     }
 }
+
+#[test]
+fn the_people_command_writes_its_table() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_toc-studio"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args([
+            "people",
+            "scenes/wheelchair.ron",
+            "--tasks",
+            "wiping-mouth",
+            "--people",
+            "Female5,Male95",
+            "--trials",
+            "12",
+            "--max-iter",
+            "60",
+            "--out",
+        ])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let csv = std::fs::read_to_string(dir.path().join("people.csv")).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(
+        lines[0],
+        "scene,task,planned_for,configs,person,success_rate,ci_low,ci_high"
+    );
+    // Two plans × two bodies.
+    assert_eq!(lines.len(), 5, "{csv}");
+    assert!(
+        lines
+            .iter()
+            .any(|l| l.contains("all of them") && l.contains("Male95"))
+    );
+    let bad = std::process::Command::new(env!("CARGO_BIN_EXE_toc-studio"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args(["people", "scenes/wheelchair.ron", "--people", "Giant"])
+        .output()
+        .unwrap();
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("Giant"));
+}
