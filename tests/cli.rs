@@ -234,7 +234,91 @@ fn explain_says_why_goals_are_missed() {
         "1.0,0,0,0.2",
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(String::from_utf8_lossy(&o.stdout).contains("touches the room"));
+    assert!(
+        String::from_utf8_lossy(&o.stdout).contains("touches the bed"),
+        "the object is named: {}",
+        String::from_utf8_lossy(&o.stdout)
+    );
     let o = run(&["explain", &s, "--task", "shaving", "--config", "1,2"]);
     assert!(!o.status.success() && stderr(&o).contains("expected x,y,yaw_deg,torso"));
+}
+
+fn data(name: &str) -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data")
+        .join(name)
+        .display()
+        .to_string()
+}
+
+#[test]
+fn optimize_says_when_nothing_is_reachable_and_can_fail_for_scripts() {
+    let s = data("walled_in_bed.ron");
+    let mut args = vec!["optimize", s.as_str(), "--task", "shaving"];
+    args.extend(SMALL);
+    let o = run(&args);
+    let e = stderr(&o);
+    // Without the flag: the result is printed, exit 0, and a plain warning on stderr.
+    assert!(o.status.success(), "{e}");
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["reachability"], 0.0);
+    assert!(
+        e.contains("warning: no goal of task \"shaving\" is reachable"),
+        "{e}"
+    );
+    // Each goal gets a reason naming what blocks it (no bare "world").
+    for k in 0..8 {
+        assert!(e.contains(&format!("goal {k} (")), "goal {k} missing: {e}");
+    }
+    assert!(!e.contains("touches world"), "{e}");
+    args.push("--fail-if-unreachable");
+    let o = run(&args);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("8 of 8 goals are not reachable"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(serde_json::from_slice::<serde_json::Value>(&o.stdout).is_ok());
+    // A reachable task with the flag exits 0.
+    let b = scene("bed_no_wall.ron");
+    let mut args = vec!["optimize", b.as_str(), "--task", "scratch-left-knee"];
+    args.extend(SMALL);
+    args.push("--fail-if-unreachable");
+    let o = run(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("warning"), "{}", stderr(&o));
+}
+
+#[test]
+fn errors_say_each_thing_once_and_name_the_kind_of_file() {
+    let o = run(&["optimize", "nope.ron", "--task", "shaving"]);
+    let e = stderr(&o);
+    assert!(!o.status.success());
+    assert_eq!(e.matches("No such file").count(), 1, "{e}");
+    assert!(e.contains("nope.ron"), "{e}");
+    // A result is not a trained model.
+    let result =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/render/bed_wall_result.json");
+    let o = run(&["query", result.to_str().unwrap(), "--offset", "0,0"]);
+    let e = stderr(&o);
+    assert!(!o.status.success());
+    assert!(e.contains("not a trained model"), "{e}");
+    assert!(!e.contains("version 0"), "{e}");
+}
+
+#[cfg(feature = "gui")]
+#[test]
+fn the_app_without_a_display_says_so_and_what_to_do() {
+    let o = bin()
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .env_remove("WAYLAND_SOCKET")
+        .output()
+        .unwrap();
+    let e = stderr(&o);
+    assert!(!o.status.success());
+    assert!(e.contains("there is no display"), "{e}");
+    assert!(e.contains("xvfb-run -a toc-studio"), "{e}");
+    assert!(!e.contains(".cargo/registry"), "{e}");
 }

@@ -997,6 +997,24 @@ fn hit_names_the_obstacle_or_the_person() {
     let head = w.person.frame(BodyFrame::Head).translation;
     let hit = cw.hit(&probe, &Pose::from_translation(head)).unwrap();
     assert_eq!(hit.name, "person");
+    // Messages name the object or the body part, not "the world".
+    let at = |p: DVec3| {
+        cw.first_hit(&probe, &Pose::from_translation(p))
+            .map(|i| cw.item_label(i))
+    };
+    assert_eq!(
+        at(DVec3::new(0.25, -0.35, 0.3)).as_deref(),
+        Some("the nightstand")
+    );
+    assert_eq!(at(head).as_deref(), Some("the person's head"));
+    // Middle of the left forearm capsule (it runs along the frame's x).
+    let forearm = w.person.frame(BodyFrame::LeftForearm);
+    let mid = forearm.transform_point(DVec3::new(0.12, 0.0, 0.0));
+    let small = Collider::new(&Shape::Sphere { radius: 0.005 });
+    let label = cw
+        .first_hit(&small, &Pose::from_translation(mid))
+        .map(|i| cw.item_label(i));
+    assert_eq!(label.as_deref(), Some("the person's left forearm"));
     assert!(
         cw.hit(&probe, &Pose::from_translation(DVec3::new(3.0, -1.0, 1.5)))
             .is_none()
@@ -1016,6 +1034,10 @@ fn base_overlapping_the_nightstand_collides_and_a_clear_base_does_not() {
     let overlapping = Pose::planar(0.6, -0.8, 0.0, 0.0);
     assert!(rc.body_collides(&cw, &overlapping, 0.1));
     assert_eq!(rc.body_hit(&cw, &overlapping, 0.1), Some("base_footprint"));
+    assert_eq!(
+        rc.body_hit_detail(&cw, &overlapping, 0.1),
+        Some(("base_footprint".to_string(), "the nightstand".to_string()))
+    );
     let clear = Pose::planar(0.8, -1.0, 0.0, 0.0);
     assert!(!rc.body_collides(&cw, &clear, 0.1));
     // 2 cm gap in y: clear without a margin, a collision with the default 3 cm margin.
@@ -1089,8 +1111,9 @@ fn arm_through_the_mattress_collides_arm_above_it_does_not_and_the_margin_catche
         );
         // Solutions free of self-collision hit the world (the mattress).
         if !rc.arm_collides(&nothing, &base, 0.3, q) {
+            // The message names the scene object, not just "the world".
             let hit = rc.arm_hit(&cw0, &base, 0.3, q).unwrap();
-            assert_eq!(hit.1, "world", "{hit:?}");
+            assert_eq!(hit.1, "the bed", "{hit:?}");
             world_hits += 1;
         }
     }
@@ -1117,7 +1140,7 @@ fn arm_through_the_mattress_collides_arm_above_it_does_not_and_the_margin_catche
     }
     assert_eq!(
         rc.arm_hit(&cw0, &base, lo, &q).map(|h| h.1).as_deref(),
-        Some("world")
+        Some("the bed")
     );
     let near = hi + 0.02;
     assert!(

@@ -28,6 +28,9 @@ use std::path::PathBuf;
 
 /// Opens the window on `scene` (None: scenes/bed_wall.ron) and runs until it is closed.
 pub fn run(scene: Option<PathBuf>) -> anyhow::Result<()> {
+    if let Some(message) = missing_display(|k| std::env::var_os(k)) {
+        anyhow::bail!("{message}");
+    }
     ensure_runtime_dir();
     let options = eframe::NativeOptions {
         viewport: egui::ViewportBuilder::default()
@@ -47,7 +50,38 @@ pub fn run(scene: Option<PathBuf>) -> anyhow::Result<()> {
             Ok(Box::new(app))
         }),
     )
-    .map_err(|e| anyhow::anyhow!("could not open the window: {e}"))
+    .map_err(|e| {
+        // winit's own text names its source files; say what the user can do instead.
+        anyhow::anyhow!(
+            "could not open the window ({}); {NO_DISPLAY_HINT}",
+            e.to_string().lines().next().unwrap_or_default()
+        )
+    })
+}
+
+/// What to do without a usable display.
+const NO_DISPLAY_HINT: &str = "to run the app without a screen use `xvfb-run -a toc-studio`, or use the headless commands (`toc-studio optimize`, `heatmap`, `render`…; see `toc-studio --help`)";
+
+/// On Linux and the BSDs a window needs an X11 or Wayland display; without one, a plain
+/// message instead of the windowing library's error. `env` reads a variable (a parameter
+/// so tests need not change the process environment).
+pub fn missing_display(env: impl Fn(&str) -> Option<std::ffi::OsString>) -> Option<String> {
+    if !cfg!(any(
+        target_os = "linux",
+        target_os = "freebsd",
+        target_os = "openbsd",
+        target_os = "netbsd",
+        target_os = "dragonfly"
+    )) {
+        return None;
+    }
+    let set = |k: &str| env(k).is_some_and(|v| !v.is_empty());
+    if set("DISPLAY") || set("WAYLAND_DISPLAY") || set("WAYLAND_SOCKET") {
+        return None;
+    }
+    Some(format!(
+        "there is no display (neither DISPLAY nor WAYLAND_DISPLAY is set); {NO_DISPLAY_HINT}"
+    ))
 }
 
 /// Minimal sessions (CI, Xvfb, containers) may lack XDG_RUNTIME_DIR; the graphics and

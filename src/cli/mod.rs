@@ -9,6 +9,7 @@ pub mod eval_cmds;
 pub mod render_cmds;
 pub mod robot_cmds;
 pub mod toc_cmds;
+pub mod unreachable;
 pub mod world_cmds;
 
 #[derive(Parser, Debug)]
@@ -116,10 +117,27 @@ pub fn main() -> i32 {
     match result {
         Ok(()) => 0,
         Err(e) => {
-            eprintln!("error: {e:#}");
-            1
+            eprintln!("error: {}", error_text(&e));
+            match e.downcast_ref::<unreachable::Unreachable>() {
+                Some(_) => unreachable::Unreachable::EXIT_CODE,
+                None => 1,
+            }
         }
     }
+}
+
+/// The error and its causes joined by ": ", leaving out a cause whose text the message already
+/// contains (many errors print their source themselves; it would otherwise appear twice).
+pub fn error_text(e: &anyhow::Error) -> String {
+    let mut text = e.to_string();
+    for cause in e.chain().skip(1) {
+        let c = cause.to_string();
+        if !text.contains(&c) {
+            text.push_str(": ");
+            text.push_str(&c);
+        }
+    }
+    text
 }
 
 #[cfg(feature = "gui")]

@@ -183,6 +183,10 @@ pub struct OptimizeArgs {
     /// Also write the result JSON to this file.
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Exit with code 2 (after printing the result) when some goal is reached by no
+    /// configuration; the warning on stderr says what blocks each one.
+    #[arg(long)]
+    pub fail_if_unreachable: bool,
 }
 
 /// Reads a result JSON written by `optimize`.
@@ -220,7 +224,17 @@ pub fn optimize_with_progress(
 pub fn optimize_cmd(a: &OptimizeArgs) -> Result<()> {
     let problem = load_problem(&a.scene, &a.task, &a.scoring)?;
     let result = optimize_with_progress(&problem, &a.search, "optimize")?;
-    emit_json(&result, a.out.as_deref())
+    emit_json(&result, a.out.as_deref())?;
+    let what = a.scene.display().to_string();
+    if let Some((unreachable, report)) =
+        super::unreachable::unreached_report(&problem, &result, &what)
+    {
+        eprintln!("warning: {report}");
+        if a.fail_if_unreachable {
+            return Err(unreachable.into());
+        }
+    }
+    Ok(())
 }
 
 #[derive(clap::Args, Debug)]
@@ -283,11 +297,8 @@ pub fn explain_cmd(a: &ExplainArgs) -> Result<()> {
             c.yaw.to_degrees(),
             c.torso
         );
-        if d.keep_out {
-            println!("  the base stands in a keep-out zone");
-        }
-        if let Some(link) = &d.body_hit {
-            println!("  the robot's {link} touches the room: no goal can be reached");
+        if let Some(why) = super::unreachable::body_reason(d) {
+            println!("  {why}: no goal can be reached");
             continue;
         }
         println!(
@@ -295,11 +306,7 @@ pub fn explain_cmd(a: &ExplainArgs) -> Result<()> {
             "goal", "frame", "IK", "free", "JLWKI"
         );
         for g in &d.goals {
-            let why = match (&g.blocked_by, g.ik_solutions) {
-                (_, 0) => "out of the arm's reach (no IK solution)".to_string(),
-                (Some((arm, other)), _) => format!("{arm} touches {other}"),
-                (None, _) => String::new(),
-            };
+            let why = super::unreachable::goal_reason(g);
             println!(
                 "  {:>4} {:<18} {:>6} {:>6} {:>6.3}  {}",
                 g.goal, g.frame, g.ik_solutions, g.collision_free, g.best_jlwki, why

@@ -69,6 +69,12 @@ pub enum ModelError {
     Version { path: String, found: u32 },
     #[error("{path}: the model has no entries")]
     Empty { path: String },
+    /// Valid JSON of another kind (a result, a heatmap…): `what` says which, when known.
+    #[error("{path}: not a trained model ({what}); write one with `toc-studio train`")]
+    NotAModel { path: String, what: String },
+    /// Parsed, but a value is unusable (e.g. a non-finite offset).
+    #[error("{path}: {message}")]
+    Invalid { path: String, message: String },
 }
 
 /// FNV-1a 64-bit: a stable content hash without a dependency.
@@ -181,6 +187,12 @@ impl TocModel {
             path: p.clone(),
             source,
         })?;
+        TocModel::from_json_str(&text, &p)
+    }
+
+    /// Parses and checks model JSON; `p` names the source in errors.
+    pub fn from_json_str(text: &str, p: &str) -> Result<TocModel, ModelError> {
+        let p = p.to_string();
         // Check the version before the shape, so an old file gets the helpful message.
         let value: serde_json::Value =
             serde_json::from_str(&text).map_err(|e| ModelError::Parse {
@@ -189,11 +201,33 @@ impl TocModel {
                 column: e.column(),
                 message: e.to_string(),
             })?;
-        let found = value.get("version").and_then(|v| v.as_u64()).unwrap_or(0) as u32;
-        if found != MODEL_VERSION {
-            return Err(ModelError::Version { path: p, found });
+        let has = |k: &str| value.get(k).is_some();
+        if !(has("version") && has("provenance") && has("entries")) {
+            let what = if has("configs") && has("by_cardinality") {
+                "it is a result written by `optimize`"
+            } else if has("values") && has("nx") && has("ny") {
+                "it is a heatmap written by `heatmap`"
+            } else if value.is_object() {
+                "it lacks the fields version, provenance and entries"
+            } else {
+                "it is not a JSON object"
+            };
+            return Err(ModelError::NotAModel {
+                path: p,
+                what: what.to_string(),
+            });
         }
-        let model: TocModel = serde_json::from_str(&text).map_err(|e| ModelError::Parse {
+        let found = value.get("version").and_then(|v| v.as_u64());
+        if found != Some(MODEL_VERSION as u64) {
+            return match found.and_then(|f| u32::try_from(f).ok()) {
+                Some(found) => Err(ModelError::Version { path: p, found }),
+                None => Err(ModelError::Invalid {
+                    path: p,
+                    message: format!("version = {} is not a version number", value["version"]),
+                }),
+            };
+        }
+        let model: TocModel = serde_json::from_str(text).map_err(|e| ModelError::Parse {
             path: p.clone(),
             line: e.line(),
             column: e.column(),
@@ -201,6 +235,23 @@ impl TocModel {
         })?;
         if model.entries.is_empty() {
             return Err(ModelError::Empty { path: p });
+        }
+        for (i, e) in model.entries.iter().enumerate() {
+            let finite = e.offset.iter().all(|v| v.is_finite())
+                && [e.objective, e.reachability, e.manipulability]
+                    .iter()
+                    .all(|v| v.is_finite())
+                && e.configs.iter().all(|c| {
+                    c.base.iter().all(|v| v.is_finite())
+                        && c.torso.is_finite()
+                        && c.dofs.values().all(|v| v.is_finite())
+                });
+            if !finite {
+                return Err(ModelError::Invalid {
+                    path: p,
+                    message: format!("entries[{i}]: every number must be finite"),
+                });
+            }
         }
         Ok(model)
     }
@@ -282,6 +333,31 @@ mod tests {
             TocModel::load(&path),
             Err(ModelError::Parse { .. })
         ));
+    }
+
+    #[test]
+    fn a_result_or_other_json_is_not_a_trained_model() {
+        let result = r#"{"task":"shaving","scene":"s","seed":1,"person_offset":[0.0,0.0],
+            "configs":[],"objective":0.0,"reachability":0.0,"manipulability":0.0,
+            "evaluations":0,"seconds":0.0,"by_cardinality":[]}"#;
+        let e = TocModel::from_json_str(result, "r.json")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("r.json: not a trained model (it is a result written by `optimize`)"),
+            "{e}"
+        );
+        assert!(!e.contains("version"), "{e}");
+        let e = TocModel::from_json_str("[1, 2]", "x.json")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("x.json: not a trained model"), "{e}");
+        let mut m = serde_json::to_value(model()).unwrap();
+        m["version"] = serde_json::json!(-1);
+        let e = TocModel::from_json_str(&m.to_string(), "m.json")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("m.json: version = -1"), "{e}");
     }
 
     #[test]

@@ -174,7 +174,8 @@ pub struct GoalDiagnosis {
     /// Best JLWKI among the collision-free solutions (0 when none).
     pub best_jlwki: f64,
     /// For an unreached goal with IK solutions: what the best-JLWKI solution's arm touches
-    /// (arm link, "world" or a robot link).
+    /// (arm link, then a scene object or body part in words, "the bed", "the person's chin",
+    /// or a robot link name).
     pub blocked_by: Option<(String, String)>,
 }
 
@@ -183,6 +184,9 @@ pub struct GoalDiagnosis {
 pub struct ConfigDiagnosis {
     /// The body link that touches the world (then no goal is reachable), if any.
     pub body_hit: Option<String>,
+    /// What that link touches, in words ("the wall", "the person's left shin").
+    #[serde(default)]
+    pub body_hit_what: Option<String>,
     pub keep_out: bool,
     pub goals: Vec<GoalDiagnosis>,
 }
@@ -608,8 +612,8 @@ impl Problem {
             let Ok(w) = self.prepare_world(&c.dofs, b) else {
                 continue;
             };
-            if let Some(hit) = engine.body.body_hit(&w.collision, &base, c.torso) {
-                body_hit = Some(hit.to_string());
+            if let Some(hit) = engine.body.body_hit_detail(&w.collision, &base, c.torso) {
+                body_hit = Some(hit);
                 continue;
             }
             for (k, goal) in w.goals.iter().enumerate() {
@@ -648,8 +652,10 @@ impl Problem {
         if goals.iter().any(|g| g.ik_solutions > 0) {
             body_hit = None;
         }
+        let (body_hit, body_hit_what) = body_hit.unzip();
         ConfigDiagnosis {
             body_hit,
+            body_hit_what,
             keep_out: self.in_keep_out(c.x, c.y),
             goals,
         }

@@ -509,6 +509,26 @@ impl CollisionWorld {
         self.first_item(&collider.placed(pose)).is_some()
     }
 
+    /// Index of the first item the collider at `pose` overlaps (as fast as
+    /// [`CollisionWorld::intersects`]); [`CollisionWorld::item_label`] names it.
+    pub fn first_hit(&self, collider: &Collider, pose: &Pose) -> Option<usize> {
+        self.first_item(&collider.placed(pose))
+    }
+
+    /// Which scene object or body part item `i` belongs to.
+    pub fn item_owner(&self, i: usize) -> Option<ItemOwner> {
+        self.owners.get(i).copied()
+    }
+
+    /// Item `i` in words, for messages: "the bed", "the person's left forearm".
+    pub fn item_label(&self, i: usize) -> String {
+        match self.owners.get(i) {
+            Some(ItemOwner::Obstacle(o)) => format!("the {}", self.names[*o].0),
+            Some(ItemOwner::Person(f)) => format!("the person's {}", f.name().replace('_', " ")),
+            None => "the room".to_string(),
+        }
+    }
+
     /// The first item the collider at `pose` overlaps (a slower, descriptive query).
     pub fn hit(&self, collider: &Collider, pose: &Pose) -> Option<Hit> {
         let i = self.first_item(&collider.placed(pose))?;

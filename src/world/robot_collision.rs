@@ -454,19 +454,40 @@ impl RobotCollision {
 
     /// The first body link (name) that touches the world, if any.
     pub fn body_hit(&self, world: &CollisionWorld, base: &Pose, torso: f64) -> Option<&str> {
+        self.body_hit_item(world, base, torso).map(|(link, _)| link)
+    }
+
+    /// The first body link that touches the world and what it touches, in words ("the wall",
+    /// "the person's right shin"), for messages.
+    pub fn body_hit_detail(
+        &self,
+        world: &CollisionWorld,
+        base: &Pose,
+        torso: f64,
+    ) -> Option<(String, String)> {
+        self.body_hit_item(world, base, torso)
+            .map(|(link, item)| (link.to_string(), world.item_label(item)))
+    }
+
+    /// (body link name, world item index) of the first contact.
+    fn body_hit_item(
+        &self,
+        world: &CollisionWorld,
+        base: &Pose,
+        torso: f64,
+    ) -> Option<(&str, usize)> {
         if let Some((c, rel)) = &self.footprint
-            && world.intersects(c, &base.mul_pose(rel))
+            && let Some(item) = world.first_hit(c, &base.mul_pose(rel))
         {
-            return Some("base_footprint");
+            return Some(("base_footprint", item));
         }
         let torso_world = base.mul_pose(&self.torso_pose(torso));
-        self.body
-            .iter()
-            .find(|b| {
-                let frame = if b.on_torso { &torso_world } else { base };
-                world.intersects(&b.collider, &frame.mul_pose(&b.rel))
-            })
-            .map(|b| self.link_names[b.link].as_str())
+        self.body.iter().find_map(|b| {
+            let frame = if b.on_torso { &torso_world } else { base };
+            world
+                .first_hit(&b.collider, &frame.mul_pose(&b.rel))
+                .map(|item| (self.link_names[b.link].as_str(), item))
+        })
     }
 
     /// Does the left arm at `q_arm` touch the world or the robot's own body (or itself)?
@@ -480,8 +501,9 @@ impl RobotCollision {
         self.arm_check(world, base, torso, q_arm, |_, _| ())
     }
 
-    /// Like [`RobotCollision::arm_collides`], naming the arm link and what it touches
-    /// ("world" or the robot link), for messages and tests.
+    /// Like [`RobotCollision::arm_collides`], naming the arm link and what it touches: a
+    /// scene object or body part in words ("the bed", "the person's chin"), or the name of
+    /// the robot's own link ("torso_lift_link"), for messages and tests.
     pub fn arm_hit(
         &self,
         world: &CollisionWorld,
@@ -493,8 +515,8 @@ impl RobotCollision {
         self.arm_check(world, base, torso, q_arm, |i, other| {
             let arm_link = self.link_names[self.arm_shapes[i].link].clone();
             let what = match other {
-                None => "world".to_string(),
-                Some(j) => self.link_names[self.body[j].link].clone(),
+                Contact::World(item) => world.item_label(item),
+                Contact::Robot(j) => self.link_names[self.body[j].link].clone(),
             };
             hit = Some((arm_link, what));
         });
@@ -508,15 +530,15 @@ impl RobotCollision {
         base: &Pose,
         torso: f64,
         q: &[f64; 7],
-        mut report: impl FnMut(usize, Option<usize>),
+        mut report: impl FnMut(usize, Contact),
     ) -> bool {
         let torso_pose = self.torso_pose(torso);
         let torso_world = base.mul_pose(&torso_pose);
         let seg = self.segments(q);
         for (i, shape) in self.arm_shapes.iter().enumerate() {
             let local = seg[shape.segment].mul_pose(&shape.rel);
-            if world.intersects(&shape.collider, &torso_world.mul_pose(&local)) {
-                report(i, None);
+            if let Some(item) = world.first_hit(&shape.collider, &torso_world.mul_pose(&local)) {
+                report(i, Contact::World(item));
                 return true;
             }
             if !shape.torso_pairs.is_empty() {
@@ -527,7 +549,7 @@ impl RobotCollision {
                         .iter()
                         .find(|&&j| p.overlaps(&self.body_placed[j]))
                 {
-                    report(i, Some(j));
+                    report(i, Contact::Robot(j));
                     return true;
                 }
             }
@@ -539,11 +561,19 @@ impl RobotCollision {
                         .iter()
                         .find(|&&j| p.overlaps(&self.body_placed[j]))
                 {
-                    report(i, Some(j));
+                    report(i, Contact::Robot(j));
                     return true;
                 }
             }
         }
         false
     }
+}
+
+/// What an arm link touched: a world item (index into the [`CollisionWorld`]) or one of the
+/// robot's own body shapes.
+#[derive(Debug, Clone, Copy)]
+enum Contact {
+    World(usize),
+    Robot(usize),
 }
