@@ -761,24 +761,8 @@ impl AppState {
     /// Reads a result JSON file (what `optimize` prints and "Export result" writes).
     pub fn load_result_json(&mut self, path: &Path) -> Result<(), String> {
         let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-        let result: OptimizeResult = serde_json::from_str(&text).map_err(|e| {
-            format!(
-                "{}:{}:{}: not a TOC result: {e}",
-                path.display(),
-                e.line(),
-                e.column()
-            )
-        })?;
-        if result
-            .configs
-            .iter()
-            .any(|c| !c.base.iter().all(|v| v.is_finite()))
-        {
-            return Err(format!(
-                "{}: a configuration has a non-finite base pose",
-                path.display()
-            ));
-        }
+        let result = OptimizeResult::from_json_str(&text, &path.display().to_string())
+            .map_err(|e| e.to_string())?;
         self.show_result(result);
         self.info(format!("Loaded the result {}", path.display()));
         Ok(())

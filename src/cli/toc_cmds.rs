@@ -193,8 +193,10 @@ pub struct OptimizeArgs {
 pub fn load_result(path: &Path) -> Result<crate::toc::OptimizeResult> {
     let text =
         std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    serde_json::from_str(&text)
-        .with_context(|| format!("{}: not a result written by `optimize`", path.display()))
+    Ok(crate::toc::OptimizeResult::from_json_str(
+        &text,
+        &path.display().to_string(),
+    )?)
 }
 
 /// Runs the search with a progress bar on stderr (one step per search stage).

@@ -6,6 +6,7 @@ pub mod cmaes;
 pub mod formulas;
 pub mod job;
 pub mod offline;
+pub mod result_file;
 pub mod scoring;
 pub mod search;
 
