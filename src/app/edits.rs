@@ -191,6 +191,7 @@ pub fn empty_scene() -> Scene {
             offset_x: [0.0, 0.0],
             offset_y: [0.0, 0.0],
             neck_yaw_deg: [-45.0, 45.0],
+            offset: None,
         },
         robot: RobotPlacement {
             urdf: None,

@@ -97,6 +97,17 @@ impl Document {
             scene,
         }
     }
+
+    /// The scene as written to a file: it carries the person's offset when that differs from
+    /// what the file gives, so the offset survives a save and an untouched file is written
+    /// back unchanged.
+    pub fn file_scene(&self) -> Scene {
+        let mut scene = self.scene.clone();
+        if scene.default_state().person_offset != self.person_offset {
+            scene.person.offset = Some([self.person_offset.x, self.person_offset.y]);
+        }
+        scene
+    }
 }
 
 /// What is selected in the tree / viewport.
@@ -210,7 +221,7 @@ impl Layout {
 
     /// True when the scene differs from the file (or was never saved).
     pub fn is_dirty(&self) -> bool {
-        self.saved.as_ref() != Some(&self.doc.scene)
+        self.saved.as_ref() != Some(&self.doc.file_scene())
     }
 
     /// "bed_wall.ron" or "untitled".
@@ -547,7 +558,7 @@ impl AppState {
 
     /// Saves atomically to `path` and makes it the layout's file.
     pub fn save_as(&mut self, path: &Path) -> Result<(), String> {
-        let scene = self.scene().clone();
+        let scene = self.doc().file_scene();
         match scene.save(path) {
             Ok(()) => {
                 let layout = self.layout_mut();
@@ -940,6 +951,33 @@ mod tests {
         assert!(s.layout().result_is_stale());
         s.undo();
         assert!(!s.layout().result_is_stale());
+    }
+
+    #[test]
+    fn the_person_offset_survives_save_and_open() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("s.ron");
+        let mut s = state();
+        s.save_as(&p).unwrap();
+        let untouched = std::fs::read_to_string(&p).unwrap();
+        assert!(!untouched.contains("offset: Some"), "{untouched}");
+        s.edit("Set offset", None, |d| {
+            d.person_offset = DVec2::new(0.04, -0.02)
+        });
+        assert!(
+            s.layout().is_dirty(),
+            "an offset change is a change of the file"
+        );
+        s.save().unwrap();
+        assert!(!s.layout().is_dirty());
+        let mut t = state();
+        t.open(&p).unwrap();
+        assert_eq!(t.doc().person_offset, DVec2::new(0.04, -0.02));
+        assert!(!t.layout().is_dirty());
+        // Back to where the file started: saving writes the original bytes again.
+        s.edit("Set offset", None, |d| d.person_offset = DVec2::ZERO);
+        s.save().unwrap();
+        assert_eq!(std::fs::read_to_string(&p).unwrap(), untouched);
     }
 
     #[test]

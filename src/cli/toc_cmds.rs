@@ -27,9 +27,10 @@ pub struct ScoringOpts {
     /// IK free-joint sampling step (rad) while scoring.
     #[arg(long, default_value_t = crate::toc::scoring::SCORING_IK_STEP)]
     pub ik_step: f64,
-    /// The person's offset on the bed or chair (uncontrollable parameter h), "dx,dy" in m.
-    #[arg(long, default_value = "0,0", value_parser = parse_pair, allow_hyphen_values = true)]
-    pub offset: DVec2,
+    /// The person's offset on the bed or chair (uncontrollable parameter h), "dx,dy" in m
+    /// (default: the scene's `person.offset`, else 0).
+    #[arg(long, value_parser = parse_pair, allow_hyphen_values = true)]
+    pub offset: Option<DVec2>,
     /// Discrete layout: the pose variant of each uncontrollable object, "i,j,..." (see `check`).
     #[arg(long, default_value = "")]
     pub layout: String,
@@ -138,7 +139,11 @@ pub fn load_problem(scene_path: &Path, task: &str, opts: &ScoringOpts) -> Result
         ik_step: opts.ik_step,
         ..ScoringParams::default()
     };
-    let problem = Problem::new(engine, scene, task, opts.offset, params)
+    let offset = opts
+        .offset
+        .or(scene.person.offset.map(DVec2::from_array))
+        .unwrap_or(DVec2::ZERO);
+    let problem = Problem::new(engine, scene, task, offset, params)
         .with_context(|| format!("setting up task on {}", scene_path.display()))?;
     let layout = parse_layout(&opts.layout)?;
     if layout.is_empty() {
@@ -509,7 +514,7 @@ fn default_scoring() -> ScoringOpts {
         margin: 0.03,
         head_margin: 0.0,
         ik_step: crate::toc::scoring::SCORING_IK_STEP,
-        offset: DVec2::ZERO,
+        offset: None,
         layout: String::new(),
     }
 }

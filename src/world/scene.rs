@@ -42,7 +42,8 @@
 //! ```
 //!
 //! Fields with defaults may be left out: `control` (Fixed), `description`, `name`, the person's
-//! `model` (Male50), offsets (0), `neck_yaw_deg` (±45°), `urdf` (None).
+//! `model` (Male50), offsets (0), `neck_yaw_deg` (±45°), `offset` (where the person is for the
+//! view and runs, written by the app: `offset: (dx, dy)`; default 0), `urdf` (None).
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -236,6 +237,10 @@ pub struct PersonSpec {
     /// Neck yaw range (degrees), bounds for the free-parameter samples and for editing.
     #[serde(default = "default_neck_yaw_deg")]
     pub neck_yaw_deg: [f64; 2],
+    /// Where the person is (m, support frame) for the view and for runs: the app's offset
+    /// sliders, kept in the file. None: 0, clamped into `offset_x` / `offset_y`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub offset: Option<[f64; 2]>,
 }
 
 fn default_neck_yaw_deg() -> [f64; 2] {
@@ -522,14 +527,18 @@ impl Scene {
             .collect()
     }
 
-    /// DoF at their defaults, the person's offset at 0 (clamped into its range), neck yaw 0
-    /// (clamped into the neck range).
+    /// DoF at their defaults, the person at `person.offset` (or 0 clamped into its range),
+    /// neck yaw 0 (clamped into the neck range).
     pub fn default_state(&self) -> EnvState {
         let p = &self.person;
         let clamp = |r: [f64; 2]| 0.0f64.max(r[0]).min(r[1]);
+        let person_offset = match p.offset {
+            Some([x, y]) => DVec2::new(x, y),
+            None => DVec2::new(clamp(p.offset_x), clamp(p.offset_y)),
+        };
         EnvState {
             dofs: self.controllable_dofs().iter().map(|d| d.default).collect(),
-            person_offset: DVec2::new(clamp(p.offset_x), clamp(p.offset_y)),
+            person_offset,
             neck_yaw: clamp(p.neck_yaw_range()),
         }
     }
@@ -777,6 +786,20 @@ impl Scene {
                 return Err(err(format!(
                     "{field} = ({}, {}) m: offsets beyond ±0.5 m would put the person off the support",
                     r[0], r[1]
+                )));
+            }
+        }
+        if let Some(o) = p.offset {
+            if !(o[0].is_finite() && o[1].is_finite()) {
+                return Err(err(format!(
+                    "person.offset = ({}, {}) must be finite numbers",
+                    o[0], o[1]
+                )));
+            }
+            if o[0].abs() > 0.5 || o[1].abs() > 0.5 {
+                return Err(err(format!(
+                    "person.offset = ({}, {}) m: beyond ±0.5 m the person is off the support",
+                    o[0], o[1]
                 )));
             }
         }
