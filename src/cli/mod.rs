@@ -6,6 +6,7 @@
 use clap::{Parser, Subcommand};
 
 pub mod eval_cmds;
+pub mod fuzz;
 pub mod render_cmds;
 pub mod robot_cmds;
 pub mod toc_cmds;
@@ -33,7 +34,7 @@ pub enum Command {
     Fk(robot_cmds::FkArgs),
     /// Inverse kinematics of the left arm: tool pose → every joint solution.
     Ik(robot_cmds::IkArgs),
-    /// Benchmarks: `bench ik`, `bench collision`, `bench toc`, `bench render`.
+    /// Benchmarks: `bench ik`, `bench collision`, `bench toc`, `bench render`, `bench fuzz`.
     Bench(BenchArgs),
     /// Validate a scene file and print a summary of its objects, DoF and body frames.
     Check(world_cmds::CheckArgs),
@@ -78,6 +79,8 @@ pub struct BenchArgs {
     pub toc: toc_cmds::BenchTocArgs,
     #[command(flatten)]
     pub render: render_cmds::BenchRenderArgs,
+    #[command(flatten)]
+    pub fuzz: fuzz::BenchFuzzArgs,
 }
 
 #[derive(clap::ValueEnum, Clone, Copy, Debug)]
@@ -86,6 +89,8 @@ pub enum BenchKind {
     Collision,
     Toc,
     Render,
+    /// Every loader under generated bad input (`--cases` per loader).
+    Fuzz,
 }
 
 /// Entry point: parses arguments, runs the command, returns the process exit code.
@@ -103,6 +108,7 @@ pub fn main() -> i32 {
             BenchKind::Collision => world_cmds::bench_collision(&b.robot),
             BenchKind::Toc => toc_cmds::bench_toc(&b.toc),
             BenchKind::Render => render_cmds::bench_render(&b.render),
+            BenchKind::Fuzz => fuzz::bench_fuzz(&b.fuzz),
         },
         Some(Command::Optimize(a)) => toc_cmds::optimize_cmd(&a),
         Some(Command::Train(a)) => toc_cmds::train_cmd(&a),

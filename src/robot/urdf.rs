@@ -28,10 +28,30 @@ pub(crate) fn load(text: &str, source_name: &str) -> Result<RobotModel, RobotErr
             scan.elements[0].line, scan.elements[0].name
         )));
     }
+    check_depth(&scan).map_err(err)?;
     check_joint_tags(&scan).map_err(err)?;
     let robot =
         urdf_rs::read_from_string(text).map_err(|e| err(describe_parse_error(&e, &scan)))?;
     build(&robot, &scan).map_err(err)
+}
+
+/// Deepest element nesting accepted. A URDF needs five levels (robot, link, visual,
+/// geometry, box); urdf-rs descends recursively, so thousands of levels overflow the stack.
+const MAX_DEPTH: usize = 32;
+
+fn check_depth(scan: &Scan) -> Result<(), String> {
+    // Elements come in document order, each after its parent.
+    let mut depth = vec![0usize; scan.elements.len()];
+    for (i, e) in scan.elements.iter().enumerate() {
+        depth[i] = e.parent.map_or(1, |p| depth[p] + 1);
+        if depth[i] > MAX_DEPTH {
+            return Err(format!(
+                "line {}: <{}> is nested more than {MAX_DEPTH} elements deep (a URDF needs about five)",
+                e.line, e.name
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// Joint types are checked on the raw tags: urdf-rs's own message names neither the joint nor

@@ -45,7 +45,9 @@ impl FormulaParams {
             return 1.0 - self.eta;
         }
         let kappa = (qr - (qr - q + lower).abs()) / (self.zeta * qr) + 1.0;
-        1.0 - self.eta.powf(kappa)
+        // Inside the limits κ ≥ 1. Past a limit (a value read from a file, not an IK
+        // solution) the weight is 0, not negative or -inf: η^κ would grow without bound.
+        1.0 - self.eta.powf(kappa.max(0.0))
     }
 
     /// JLWKI = det(J T Jᵀ)^(1/a) / (tr(J T Jᵀ)/a) for a 6×N Jacobian `j` (rows vx vy vz wx wy wz)
