@@ -6,9 +6,11 @@
 use clap::{Parser, Subcommand};
 
 pub mod eval_cmds;
+pub mod fuzz;
 pub mod render_cmds;
 pub mod robot_cmds;
 pub mod toc_cmds;
+pub mod unreachable;
 pub mod world_cmds;
 
 #[derive(Parser, Debug)]
@@ -32,7 +34,7 @@ pub enum Command {
     Fk(robot_cmds::FkArgs),
     /// Inverse kinematics of the left arm: tool pose → every joint solution.
     Ik(robot_cmds::IkArgs),
-    /// Benchmarks: `bench ik`, `bench collision`, `bench toc`, `bench render`, `bench grid`, `bench frames`.
+    /// Benchmarks: `bench ik`, `bench collision`, `bench toc`, `bench render`, `bench grid`, `bench frames`, `bench fuzz`.
     Bench(BenchArgs),
     /// Validate a scene file and print a summary of its objects, DoF and body frames.
     Check(world_cmds::CheckArgs),
@@ -79,6 +81,8 @@ pub struct BenchArgs {
     pub toc: toc_cmds::BenchTocArgs,
     #[command(flatten)]
     pub render: render_cmds::BenchRenderArgs,
+    #[command(flatten)]
+    pub fuzz: fuzz::BenchFuzzArgs,
 }
 
 #[derive(clap::ValueEnum, Clone, Copy, Debug)]
@@ -91,6 +95,8 @@ pub enum BenchKind {
     Grid,
     /// Every scene and task turned and moved: the same answer (slow: minutes).
     Frames,
+    /// Every loader under generated bad input (`--cases` per loader).
+    Fuzz,
 }
 
 /// Entry point: parses arguments, runs the command, returns the process exit code.
@@ -110,6 +116,7 @@ pub fn main() -> i32 {
             BenchKind::Grid => toc_cmds::bench_grid(&b.toc),
             BenchKind::Frames => toc_cmds::bench_frames(&b.toc),
             BenchKind::Render => render_cmds::bench_render(&b.render),
+            BenchKind::Fuzz => fuzz::bench_fuzz(&b.fuzz),
         },
         Some(Command::Optimize(a)) => toc_cmds::optimize_cmd(&a),
         Some(Command::Train(a)) => toc_cmds::train_cmd(&a),
@@ -125,10 +132,27 @@ pub fn main() -> i32 {
     match result {
         Ok(()) => 0,
         Err(e) => {
-            eprintln!("error: {e:#}");
-            1
+            eprintln!("error: {}", error_text(&e));
+            match e.downcast_ref::<unreachable::Unreachable>() {
+                Some(_) => unreachable::Unreachable::EXIT_CODE,
+                None => 1,
+            }
         }
     }
+}
+
+/// The error and its causes joined by ": ", leaving out a cause whose text the message already
+/// contains (many errors print their source themselves; it would otherwise appear twice).
+pub fn error_text(e: &anyhow::Error) -> String {
+    let mut text = e.to_string();
+    for cause in e.chain().skip(1) {
+        let c = cause.to_string();
+        if !text.contains(&c) {
+            text.push_str(": ");
+            text.push_str(&c);
+        }
+    }
+    text
 }
 
 #[cfg(feature = "gui")]

@@ -33,9 +33,10 @@ pub struct ScoringOpts {
     /// IK free-joint sampling step (rad) while scoring.
     #[arg(long, default_value_t = crate::toc::scoring::SCORING_IK_STEP)]
     pub ik_step: f64,
-    /// The person's offset on the bed or chair (uncontrollable parameter h), "dx,dy" in m.
-    #[arg(long, default_value = "0,0", value_parser = parse_pair, allow_hyphen_values = true)]
-    pub offset: DVec2,
+    /// The person's offset on the bed or chair (uncontrollable parameter h), "dx,dy" in m
+    /// (default: the scene's `person.offset`, else 0).
+    #[arg(long, value_parser = parse_pair, allow_hyphen_values = true)]
+    pub offset: Option<DVec2>,
     /// Discrete layout: the pose variant of each uncontrollable object, "i,j,..." (see `check`).
     #[arg(long, default_value = "")]
     pub layout: String,
@@ -145,7 +146,11 @@ pub fn load_problem(scene_path: &Path, task: &str, opts: &ScoringOpts) -> Result
         ik_step: opts.ik_step,
         ..ScoringParams::default()
     };
-    let problem = Problem::new(engine, scene, task, opts.offset, params)
+    let offset = opts
+        .offset
+        .or(scene.person.offset.map(DVec2::from_array))
+        .unwrap_or(DVec2::ZERO);
+    let problem = Problem::new(engine, scene, task, offset, params)
         .with_context(|| format!("setting up task on {}", scene_path.display()))?;
     let layout = parse_layout(&opts.layout)?;
     if layout.is_empty() {
@@ -302,14 +307,20 @@ pub struct OptimizeArgs {
     /// Also write the result JSON to this file.
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Exit with code 2 (after printing the result) when some goal is reached by no
+    /// configuration; the warning on stderr says what blocks each one.
+    #[arg(long)]
+    pub fail_if_unreachable: bool,
 }
 
 /// Reads a result JSON written by `optimize`.
 pub fn load_result(path: &Path) -> Result<crate::toc::OptimizeResult> {
     let text =
         std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    serde_json::from_str(&text)
-        .with_context(|| format!("{}: not a result written by `optimize`", path.display()))
+    Ok(crate::toc::OptimizeResult::from_json_str(
+        &text,
+        &path.display().to_string(),
+    )?)
 }
 
 /// Runs the search with a progress bar on stderr (one step per search stage).
@@ -378,7 +389,17 @@ pub fn optimize_cmd(a: &OptimizeArgs) -> Result<()> {
     match a.objective {
         ObjectiveKind::Toc => {
             let result = optimize_with_progress(&problem, &a.search, "optimize")?;
-            emit_json(&result, a.out.as_deref())
+            emit_json(&result, a.out.as_deref())?;
+            let what = a.scene.display().to_string();
+            if let Some((unreachable, report)) =
+                super::unreachable::unreached_report(&problem, &result, &what)
+            {
+                eprintln!("warning: {report}");
+                if a.fail_if_unreachable {
+                    return Err(unreachable.into());
+                }
+            }
+            Ok(())
         }
         ObjectiveKind::Robust => {
             let rp = RobustParams {
@@ -480,11 +501,8 @@ pub fn explain_cmd(a: &ExplainArgs) -> Result<()> {
             c.yaw.to_degrees(),
             c.torso
         );
-        if d.keep_out {
-            println!("  the base stands in a keep-out zone");
-        }
-        if let Some(link) = &d.body_hit {
-            println!("  the robot's {link} touches the room: no goal can be reached");
+        if let Some(why) = super::unreachable::body_reason(d) {
+            println!("  {why}: no goal can be reached");
             continue;
         }
         println!(
@@ -492,11 +510,7 @@ pub fn explain_cmd(a: &ExplainArgs) -> Result<()> {
             "goal", "frame", "IK", "free", "JLWKI"
         );
         for g in &d.goals {
-            let why = match (&g.blocked_by, g.ik_solutions) {
-                (_, 0) => "out of the arm's reach (no IK solution)".to_string(),
-                (Some((arm, other)), _) => format!("{arm} touches {other}"),
-                (None, _) => String::new(),
-            };
+            let why = super::unreachable::goal_reason(g);
             println!(
                 "  {:>4} {:<18} {:>6} {:>6} {:>6.3}  {}",
                 g.goal, g.frame, g.ik_solutions, g.collision_free, g.best_jlwki, why
@@ -879,7 +893,7 @@ fn default_scoring() -> ScoringOpts {
         head_margin: 0.0,
         trunk_margin: 0.0,
         ik_step: crate::toc::scoring::SCORING_IK_STEP,
-        offset: DVec2::ZERO,
+        offset: None,
         layout: String::new(),
     }
 }

@@ -7,6 +7,7 @@ pub mod formulas;
 pub mod job;
 pub mod offline;
 pub mod people;
+pub mod result_file;
 pub mod robust;
 pub mod scoring;
 pub mod search;
