@@ -13,6 +13,7 @@
 //!  toc::starts (coarse map in the support's frame → diverse singles, complementary pairs)
 //!  toc::search (CMA-ES over 1 or 2 configurations from those starts) ──► toc::OptimizeResult
 //!  toc::robust (error models; success under sampled errors, warm-started from TOC)
+//!  toc::people (one set for several bodies: reached only if reached for every body)
 //!  toc::offline (grid over h, 1-NN)          eval (baselines, Monte-Carlo, paired statistics,
 //!                                                  heatmaps, plots, exhaustive grid check)
 //!  render (wgpu draw list → PNG)             app (egui editor; runs toc::job in the background)
@@ -22,10 +23,11 @@
 //! - [`geometry`]: poses and primitive shapes shared by everyone; [`colormap`]: viridis;
 //!   [`util`]: atomic writes.
 //! - [`robot`]: URDF model, forward kinematics, Jacobians, analytic (PR2) and numerical IK.
-//! - [`world`]: scene files, the bed, the wheelchair, the person, collision checking (parry).
+//! - [`world`]: scene files, the bed, the wheelchair, the person and its body dimensions
+//!   (presets from ANSUR II, measurements), collision checking (parry).
 //! - [`task`]: task goal poses relative to the person's body frames.
 //! - [`toc`]: the paper's formulas, scoring, the search's starts and CMA-ES, robust TOC and the
-//!   error models, offline/online, background jobs.
+//!   error models, plans for several bodies, result files, offline/online, background jobs.
 //! - [`eval`]: baselines, Monte-Carlo robustness, heatmaps, statistics (rank-sum, McNemar,
 //!   Wilson), plots, reports, and the exhaustive grid that checks the search.
 //! - [`render`]: wgpu drawing of a plain draw list, on screen or offscreen to PNG; it never sees

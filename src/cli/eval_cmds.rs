@@ -284,13 +284,16 @@ pub struct EvaluateArgs {
     pub out: PathBuf,
 }
 
-/// Monte-Carlo success of a set for each body: (person, success rate, Wilson 95 % interval).
+/// One body's Monte-Carlo success: (person, success rate, Wilson 95 % interval).
+type BodySuccess = (String, f64, (f64, f64));
+
+/// Monte-Carlo success of a set for each body.
 fn success_per_body(
     problem: &Problem,
     configs: &[Config],
     models: &[crate::world::BodyModel],
     mc: &McParams,
-) -> Result<Vec<(String, f64, (f64, f64))>> {
+) -> Result<Vec<BodySuccess>> {
     models
         .iter()
         .map(|m| {

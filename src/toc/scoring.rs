@@ -607,6 +607,26 @@ impl Problem {
             .any(|(kx, ky)| x >= kx[0] && x <= kx[1] && y >= ky[0] && y <= ky[1])
     }
 
+    /// The prepared worlds (one per free-parameter sample) at these DoF values: the cached
+    /// ones when nothing is controllable, else built into `built`.
+    fn worlds_at<'a>(
+        &'a self,
+        dofs: &[f64],
+        built: &'a mut Vec<PreparedWorld>,
+    ) -> &'a [PreparedWorld] {
+        match &self.fixed_worlds {
+            Some(w) => w,
+            None => {
+                built.extend(
+                    self.neck_yaws
+                        .iter()
+                        .filter_map(|&b| self.prepare_world(dofs, b).ok()),
+                );
+                built
+            }
+        }
+    }
+
     /// Scores one configuration: W and F for every goal, maximised over the free parameters.
     pub fn score_config(&self, c: &Config) -> ConfigScore {
         let n = self.goal_count();
@@ -622,18 +642,8 @@ impl Problem {
         let base_link = engine.base_link_pose(c.x, c.y, c.yaw);
         let to_base = base_link.inverse();
         let f = &self.params.formulas;
-        let built;
-        let worlds: &[PreparedWorld] = match &self.fixed_worlds {
-            Some(w) => w,
-            None => {
-                built = self
-                    .neck_yaws
-                    .iter()
-                    .filter_map(|&b| self.prepare_world(&c.dofs, b).ok())
-                    .collect::<Vec<_>>();
-                &built
-            }
-        };
+        let mut built = Vec::new();
+        let worlds = self.worlds_at(&c.dofs, &mut built);
         let keep_out = self.in_keep_out(c.x, c.y);
         let mut any_body_free = false;
         SCRATCH.with(|s| {
@@ -697,18 +707,8 @@ impl Problem {
         if self.in_keep_out(c.x, c.y) {
             return false;
         }
-        let built;
-        let worlds: &[PreparedWorld] = match &self.fixed_worlds {
-            Some(w) => w,
-            None => {
-                built = self
-                    .neck_yaws
-                    .iter()
-                    .filter_map(|&b| self.prepare_world(&c.dofs, b).ok())
-                    .collect::<Vec<_>>();
-                &built
-            }
-        };
+        let mut built = Vec::new();
+        let worlds = self.worlds_at(&c.dofs, &mut built);
         let mut any_body_free = false;
         SCRATCH.with(|s| {
             let s = &mut *s.borrow_mut();

@@ -313,14 +313,14 @@ impl BodyModel {
         else {
             return Ok(());
         };
-        if !(stature.is_finite() && stature >= STATURE_RANGE[0] && stature <= STATURE_RANGE[1]) {
+        if !(STATURE_RANGE[0]..=STATURE_RANGE[1]).contains(&stature) {
             return Err(format!(
                 "person.model.stature = {stature} m is not a plausible adult stature ({}…{} m; \
                  the unit is metres)",
                 STATURE_RANGE[0], STATURE_RANGE[1]
             ));
         }
-        if !(mass.is_finite() && mass >= MASS_RANGE[0] && mass <= MASS_RANGE[1]) {
+        if !(MASS_RANGE[0]..=MASS_RANGE[1]).contains(&mass) {
             return Err(format!(
                 "person.model.mass = {mass} kg is not a plausible adult mass ({}…{} kg)",
                 MASS_RANGE[0], MASS_RANGE[1]
