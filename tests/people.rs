@@ -290,3 +290,52 @@ fn the_people_command_writes_its_table() {
     assert!(!bad.status.success());
     assert!(String::from_utf8_lossy(&bad.stderr).contains("Giant"));
 }
+
+#[test]
+fn forearms_rest_on_the_wheelchairs_arm_rests() {
+    use toc_studio::world::furniture::{WHEELCHAIR_ARMREST_TOP, WHEELCHAIR_ARMREST_Y};
+    for m in PRESETS {
+        let mut s = with_model("wheelchair.ron", m);
+        s.person.posture = PostureOption::ArmsOnArmrests;
+        let w = world(&s);
+        let b = m.body();
+        for (hand, elbow, side) in [
+            (BodyFrame::LeftHand, BodyFrame::LeftElbow, 1.0),
+            (BodyFrame::RightHand, BodyFrame::RightElbow, -1.0),
+        ] {
+            // The chair stands at the origin facing +x: its frame is the world's.
+            let h = w.person.frame(hand).translation;
+            let e = w.person.frame(elbow).translation;
+            assert!(
+                (h.z - (WHEELCHAIR_ARMREST_TOP + b.forearm_radius)).abs() < 0.01,
+                "{}: wrist at z {:.3}",
+                m.name(),
+                h.z
+            );
+            assert!(
+                (side * e.y - WHEELCHAIR_ARMREST_Y).abs() < 0.005,
+                "{}: elbow y {:.3}",
+                m.name(),
+                e.y
+            );
+            assert!(
+                e.z > h.z,
+                "{}: the forearm slopes down to the rest",
+                m.name()
+            );
+        }
+        // Every goal still lands on the body and the problem scores.
+        let t = Task::builtin("cleaning-arms").unwrap();
+        for g in &t.goals {
+            assert!(w.person.place(g.frame, &g.pose).translation.is_finite());
+        }
+    }
+    let mut bed = scene("bed_wall.ron");
+    bed.person.posture = PostureOption::ArmsOnArmrests;
+    assert!(
+        bed.validate()
+            .unwrap_err()
+            .to_string()
+            .contains("wheelchair")
+    );
+}

@@ -883,7 +883,7 @@ fn person_inspector(ui: &mut egui::Ui, state: &mut AppState) {
     ) {
         let turned = match scene.person.posture {
             PostureOption::Turned(d) => d,
-            PostureOption::Default => 0.0,
+            PostureOption::Default | PostureOption::ArmsOnArmrests => 0.0,
         };
         grid(ui, "person_posture", |ui| {
             slider_field(
@@ -904,6 +904,25 @@ fn person_inspector(ui: &mut egui::Ui, state: &mut AppState) {
                 },
             );
         });
+    }
+    if matches!(
+        scene.support().map(|o| &o.kind),
+        Some(ObjectKind::Wheelchair { .. })
+    ) {
+        let mut armrests = scene.person.posture == PostureOption::ArmsOnArmrests;
+        if ui
+            .checkbox(&mut armrests, "Forearms on the arm rests")
+            .on_hover_text("Otherwise the forearms rest on the overlap table")
+            .changed()
+        {
+            state.edit("Change the posture", None, |d| {
+                d.scene.person.posture = if armrests {
+                    PostureOption::ArmsOnArmrests
+                } else {
+                    PostureOption::Default
+                }
+            });
+        }
     }
     if let Some(o) = state.layout().outcome.as_ref() {
         if ui

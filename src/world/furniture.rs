@@ -28,6 +28,9 @@ pub const TABLE_TOP_THICKNESS: f64 = 0.03;
 /// Top of the wheelchair's overlap table (m): the forearms rest on it, and the thigh goals of
 /// the leg-cleaning task (20 cm above the thigh axis) fall inside the board.
 pub const WHEELCHAIR_TABLE_TOP: f64 = 0.92;
+/// Top of the wheelchair's arm rests (m) and their centre line's distance from the middle.
+pub const WHEELCHAIR_ARMREST_TOP: f64 = 0.80;
+pub const WHEELCHAIR_ARMREST_Y: f64 = 0.30;
 
 /// What an obstacle is, for colouring and for rules that treat kinds differently.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
@@ -190,8 +193,14 @@ pub fn wheelchair_parts(overlap_table: bool) -> Vec<PlacedShape> {
         aabox([-0.067, -0.26, 1.00], [0.12, -0.22, 1.04]),
         aabox([-0.067, 0.22, 1.00], [0.12, 0.26, 1.04]),
         // Arm rests (side panels).
-        aabox([0.22, -0.33, 0.64], [0.62, -0.27, 0.80]),
-        aabox([0.22, 0.27, 0.64], [0.62, 0.33, 0.80]),
+        aabox(
+            [0.22, -WHEELCHAIR_ARMREST_Y - 0.03, 0.64],
+            [0.62, -WHEELCHAIR_ARMREST_Y + 0.03, WHEELCHAIR_ARMREST_TOP],
+        ),
+        aabox(
+            [0.22, WHEELCHAIR_ARMREST_Y - 0.03, 0.64],
+            [0.62, WHEELCHAIR_ARMREST_Y + 0.03, WHEELCHAIR_ARMREST_TOP],
+        ),
         // Rear wheels and front casters.
         wheel([0.28, -0.35, 0.30], 0.30, 0.02),
         wheel([0.28, 0.35, 0.30], 0.30, 0.02),

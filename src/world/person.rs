@@ -150,6 +150,8 @@ pub enum Posture {
     Supine { headrest: f64 },
     /// Sitting in the wheelchair, facing its +x, forearms on the overlap table.
     Seated,
+    /// Sitting in the wheelchair with the forearms resting on its arm rests.
+    SeatedArmrests,
 }
 
 /// The person made concrete: every body frame and every solid, in the world frame.
@@ -255,7 +257,7 @@ fn joints(posture: Posture, b: &Body) -> Joints {
                 yaw_about_vertical: false,
             }
         }
-        Posture::Seated => Joints {
+        Posture::Seated | Posture::SeatedArmrests => Joints {
             // Seat top 0.64, backrest front 0.22 (the wheelchair's own numbers).
             pelvis: DVec3::new(0.22 + 0.286 * hip, 0.0, 0.64 + 0.104 * hip),
             pelvis_pitch: d(51.216),
@@ -272,6 +274,65 @@ fn joints(posture: Posture, b: &Body) -> Joints {
             yaw_about_vertical: true,
         },
     }
+}
+
+/// Arm angles (shoulder flexion, abduction, elbow) that rest a forearm on the wheelchair's arm
+/// rest on side `s` (+1 left): the upper arm a little forward and turned out until the elbow is
+/// above the rest's centre line, the elbow bent until the wrist lies on the rest (or the
+/// forearm is level, when the rest is higher than the elbow). Two bisections, each on a
+/// monotonic function of one angle.
+fn armrest_arm(shoulder: &Pose, support: &Pose, s: f64, b: &Body) -> (f64, f64, f64) {
+    use super::furniture::{WHEELCHAIR_ARMREST_TOP, WHEELCHAIR_ARMREST_Y};
+    let flexion = 15f64.to_radians();
+    let local = support.inverse();
+    let limb = Pose::from_rotation(limb_base());
+    let upper = |abd: f64| {
+        shoulder
+            .mul_pose(&limb)
+            .mul_pose(&rz(flexion))
+            .mul_pose(&ry(s * abd))
+    };
+    let bisect = |lo: f64, hi: f64, f: &dyn Fn(f64) -> f64| {
+        let (mut lo, mut hi) = (lo, hi);
+        for _ in 0..50 {
+            let mid = 0.5 * (lo + hi);
+            if f(mid) < 0.0 {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        0.5 * (lo + hi)
+    };
+    // Elbow outward of the rest's centre line: increasing with the abduction.
+    let elbow_out = |abd: f64| {
+        let e =
+            local.transform_point(upper(abd).transform_point(DVec3::new(b.upper_arm, 0.0, 0.0)));
+        s * e.y - WHEELCHAIR_ARMREST_Y
+    };
+    let abduction = if elbow_out(0.0) >= 0.0 {
+        0.0
+    } else {
+        bisect(0.0, 70f64.to_radians(), &elbow_out)
+    };
+    let rest = WHEELCHAIR_ARMREST_TOP + b.forearm_radius;
+    // Wrist height above the rest: rising as the elbow bends from straight down to level.
+    let wrist_up = |bend: f64| {
+        let w = upper(abduction)
+            .mul_pose(&t(b.upper_arm, 0.0, 0.0))
+            .mul_pose(&rz(bend))
+            .transform_point(DVec3::new(b.forearm, 0.0, 0.0));
+        local.transform_point(w).z - rest
+    };
+    let level = FRAC_PI_2 + flexion;
+    let bend = if wrist_up(level) <= 0.0 {
+        level
+    } else if wrist_up(0.0) >= 0.0 {
+        0.0
+    } else {
+        bisect(0.0, level, &wrist_up)
+    };
+    (flexion, abduction, bend)
 }
 
 /// Limb frame from the trunk frame: x caudal (−z), y anterior (x), z = x × y (−y).
@@ -367,7 +428,7 @@ pub fn build(
     let chin = head.mul_pose(&Pose::from_translation(DVec3::from_array(b.chin_in_head)));
 
     let limb = Pose::from_rotation(limb_base());
-    let abduction = ARM_ABDUCTION_DEG.to_radians();
+    let on_armrests = posture == Posture::SeatedArmrests;
     // Index 0 = left (+y), 1 = right.
     let mut shoulder = [Pose::IDENTITY; 2];
     let mut upper_arm = [Pose::IDENTITY; 2];
@@ -385,13 +446,18 @@ pub fn build(
             b.mid_to_neck_base - b.shoulder_below_neck_base,
         ));
         // Limb z points to the person's right, so abduction of the left arm is +y rotation.
+        let (flexion, abduction, bend) = if on_armrests {
+            armrest_arm(&shoulder[i], support, s, b)
+        } else {
+            (j.shoulder_flexion, ARM_ABDUCTION_DEG.to_radians(), j.elbow)
+        };
         upper_arm[i] = shoulder[i]
             .mul_pose(&limb)
-            .mul_pose(&rz(j.shoulder_flexion))
+            .mul_pose(&rz(flexion))
             .mul_pose(&ry(s * abduction));
         forearm[i] = upper_arm[i]
             .mul_pose(&t(b.upper_arm, 0.0, 0.0))
-            .mul_pose(&rz(j.elbow));
+            .mul_pose(&rz(bend));
         elbow[i] = forearm[i].mul_pose(&ry(PI));
         hand[i] = forearm[i].mul_pose(&t(b.forearm, 0.0, 0.0));
         thigh[i] = hips

@@ -50,7 +50,8 @@
 //! stature-matched bodies) or measurements, e.g.
 //! `model: Custom(stature: 1.62, mass: 58.0, upper_arm: 0.27)` (metres and kilograms; the
 //! segments not given follow the stature). In bed the person may lie turned on a bolster:
-//! `posture: Turned(20.0)` (degrees toward their left; negative to the right).
+//! `posture: Turned(20.0)` (degrees toward their left; negative to the right); in the wheelchair
+//! the forearms rest on the overlap table or, with `posture: ArmsOnArmrests`, on the arm rests.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -345,6 +346,8 @@ pub enum PostureOption {
     /// In bed only: turned about the body's long axis by this angle (degrees, positive toward
     /// the person's left), as on a bolster; 15–30° is usual, at most 45°.
     Turned(f64),
+    /// In the wheelchair only: the forearms on the arm rests instead of the overlap table.
+    ArmsOnArmrests,
 }
 
 /// The person: which bed or wheelchair they are on (this sets the posture), and the ranges of
@@ -925,7 +928,14 @@ impl Scene {
                         pose.mul_pose(&Pose::from_translation(glam::DVec3::new(0.0, 0.0, height))),
                         Posture::Supine { headrest },
                     )),
-                    ObjectKind::Wheelchair { .. } => Some((pose, Posture::Seated)),
+                    ObjectKind::Wheelchair { .. } => Some((
+                        pose,
+                        if self.person.posture == PostureOption::ArmsOnArmrests {
+                            Posture::SeatedArmrests
+                        } else {
+                            Posture::Seated
+                        },
+                    )),
                     _ => None,
                 };
             }
@@ -942,7 +952,7 @@ impl Scene {
         })?;
         let roll = match self.person.posture {
             PostureOption::Turned(deg) => deg.to_radians(),
-            PostureOption::Default => 0.0,
+            PostureOption::Default | PostureOption::ArmsOnArmrests => 0.0,
         };
         let person = person::build(
             &self.person.model.body(),
@@ -1058,6 +1068,16 @@ impl Scene {
                         "person.on = \"{}\": the person's support cannot be Uncontrollable \
                          (use person.offset_x / offset_y for an uncertain position)",
                         p.on
+                    )));
+                }
+                if p.posture == PostureOption::ArmsOnArmrests
+                    && !matches!(o.kind, ObjectKind::Wheelchair { .. })
+                {
+                    return Err(err(format!(
+                        "person.posture = ArmsOnArmrests: only a person in a wheelchair has arm \
+                         rests; \"{}\" is a {}",
+                        p.on,
+                        o.kind.kind_name()
                     )));
                 }
                 if let PostureOption::Turned(deg) = p.posture {
