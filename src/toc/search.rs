@@ -108,6 +108,11 @@ pub struct OptimizeResult {
     pub by_cardinality: Vec<SetResult>,
 }
 
+/// How much a set with more configurations must score above a smaller one to be chosen: far
+/// below what a goal is worth (1/n) and below the search's own resolution of P_M, so only ties
+/// are decided, in favour of fewer configurations (the paper's design criterion).
+pub const CARDINALITY_TIE: f64 = 1e-3;
+
 /// Progress of a search, reported once per generation.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Progress {
@@ -363,10 +368,12 @@ pub fn optimize_with(
             by_cardinality.push(describe(problem, &x, objective_fn(&x), e, t));
         }
     }
+    // by_cardinality is in increasing cardinality: a larger set must win by more than
+    // CARDINALITY_TIE, so a tie (the same goals, P_M within noise) goes to fewer configurations.
     let best = by_cardinality
         .iter()
         .fold(None::<&SetResult>, |acc, s| match acc {
-            Some(b) if b.objective >= s.objective => Some(b),
+            Some(b) if b.objective + CARDINALITY_TIE >= s.objective => Some(b),
             _ => Some(s),
         })
         .cloned()

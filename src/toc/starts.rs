@@ -38,7 +38,7 @@ impl Default for StartParams {
             resolution: 0.10,
             yaw_step_deg: 45.0,
             torso_fractions: vec![0.0, 0.5, 1.0],
-            singles: 4,
+            singles: 6,
             sets: 3,
             min_separation: 0.3,
             min_turn_deg: 60.0,
@@ -136,14 +136,22 @@ fn coarse_poses_within(
         .iter()
         .map(|f| b.lower[3] + f.clamp(0.0, 1.0) * (b.upper[3] - b.lower[3]))
         .collect();
-    let mut dof_samples = vec![defaults.clone()];
-    let mids: Vec<f64> = problem.dofs.iter().map(|d| 0.5 * (d.min + d.max)).collect();
-    if mids
-        .iter()
-        .zip(&defaults)
-        .any(|(m, d)| (m - d).abs() > 1e-9)
-    {
-        dof_samples.push(mids);
+    // The DoF at their defaults, all at their lower bounds, all at their upper bounds and all
+    // in the middle (the bed flat and low, raised, half-way): distinct basins of the search.
+    let mut dof_samples: Vec<Vec<f64>> = Vec::new();
+    for pick in [
+        &(|d: &crate::world::DofSpec| d.default) as &dyn Fn(&crate::world::DofSpec) -> f64,
+        &|d| d.min,
+        &|d| d.max,
+        &|d| 0.5 * (d.min + d.max),
+    ] {
+        let v: Vec<f64> = problem.dofs.iter().map(pick).collect();
+        let seen = dof_samples
+            .iter()
+            .any(|o| o.iter().zip(&v).all(|(a, b)| (a - b).abs() < 1e-9));
+        if !seen {
+            dof_samples.push(v);
+        }
     }
     let yaws = ((360.0 / p.yaw_step_deg).round() as usize).max(1);
     let (s, c) = frame_yaw.sin_cos();
@@ -202,8 +210,17 @@ fn angle_between(a: f64, b: f64) -> f64 {
     d.min(std::f64::consts::TAU - d)
 }
 
+/// Two poses are one start when the base is near, turned alike, the torso within 10 cm and
+/// every DoF within a quarter of the larger value (a different head-rest angle is a different
+/// basin of the search).
 fn close(a: &Config, b: &Config, sep: f64, turn: f64) -> bool {
-    ((a.x - b.x).powi(2) + (a.y - b.y).powi(2)).sqrt() < sep && angle_between(a.yaw, b.yaw) < turn
+    ((a.x - b.x).powi(2) + (a.y - b.y).powi(2)).sqrt() < sep
+        && angle_between(a.yaw, b.yaw) < turn
+        && (a.torso - b.torso).abs() < 0.1
+        && a.dofs
+            .iter()
+            .zip(&b.dofs)
+            .all(|(x, y)| (x - y).abs() < 0.25 * x.abs().max(y.abs()).max(0.05))
 }
 
 /// The best candidates, at most `n`, no two of them close (greedy, best first; ties keep map
