@@ -9,6 +9,7 @@
 //! - [`engine`]: background TOC runs and heatmaps.
 //! - [`draw`], [`edits`], [`history`], [`export`]: draw lists, editing helpers, undo, exports.
 
+pub mod autosave;
 pub mod draw;
 pub mod edits;
 pub mod engine;

@@ -194,6 +194,8 @@ pub struct Layout {
     pub shown_config: usize,
     /// Which goal's arm solution is drawn (None = the first goal each configuration reaches).
     pub shown_goal: Option<usize>,
+    /// The revision last written to the recovery file (None: no recovery file).
+    pub(crate) autosaved_revision: Option<u64>,
 }
 
 impl Layout {
@@ -216,6 +218,7 @@ impl Layout {
             heatmap: None,
             shown_config: 0,
             shown_goal: None,
+            autosaved_revision: None,
         }
     }
 
@@ -274,6 +277,10 @@ pub struct AppState {
     /// Layouts waiting to run after the current run ("Run A and B").
     run_queue: VecDeque<usize>,
     wake: Arc<dyn Fn() + Send + Sync>,
+    /// Recovery files (off unless enabled: see [`AppState::enable_autosave`]).
+    pub autosave: Option<super::autosave::Autosave>,
+    /// Unsaved changes found at start-up, waiting for "Recover" or "Discard".
+    pub recovery: Option<super::autosave::Recovery>,
 }
 
 impl AppState {
@@ -290,6 +297,8 @@ impl AppState {
             recent: Vec::new(),
             run_queue: VecDeque::new(),
             wake,
+            autosave: None,
+            recovery: None,
         }
     }
 
@@ -368,6 +377,7 @@ impl AppState {
         let scene = Scene::load(path).inspect_err(|e| self.error(format!("Open failed: {e}")))?;
         let b = Layout::new("B", scene, Some(path.to_path_buf()));
         if self.layouts.len() > 1 {
+            self.remove_autosave(1);
             self.layouts[1] = b;
         } else {
             self.layouts.push(b);
@@ -382,6 +392,7 @@ impl AppState {
     /// Removes layout B (its run is cancelled).
     pub fn close_b(&mut self) {
         if self.layouts.len() > 1 {
+            self.remove_autosave(1);
             self.layouts.truncate(1);
             self.active = 0;
             self.run_queue.retain(|&i| i == 0);
@@ -544,6 +555,8 @@ impl AppState {
 
     fn replace_layout(&mut self, layout: Layout) {
         let i = self.active;
+        // The user chose to leave these changes (the app asks first when there are any).
+        self.remove_autosave(i);
         self.run_queue.retain(|&q| q != i);
         self.layouts[i] = layout;
     }
@@ -561,9 +574,12 @@ impl AppState {
         let scene = self.doc().file_scene();
         match scene.save(path) {
             Ok(()) => {
+                let i = self.active;
+                self.remove_autosave(i);
                 let layout = self.layout_mut();
                 layout.path = Some(path.to_path_buf());
                 layout.saved = Some(scene);
+                self.remove_autosave(i);
                 self.push_recent(path);
                 self.info(format!("Saved {}", path.display()));
                 Ok(())
@@ -937,23 +953,6 @@ mod tests {
     }
 
     #[test]
-    fn a_result_goes_stale_on_edit_and_fresh_again_on_undo() {
-        let mut s = state();
-        let r: OptimizeResult = serde_json::from_str(
-            r#"{"task":"shaving","scene":"bed_wall","seed":1,"person_offset":[0.0,0.0],
-                "configs":[],"objective":0.0,"reachability":0.0,"manipulability":0.0,
-                "evaluations":0,"seconds":0.0,"by_cardinality":[]}"#,
-        )
-        .unwrap();
-        s.show_result(r);
-        assert!(!s.layout().result_is_stale());
-        s.edit("Move", None, |d| d.scene.objects[1].pose.x = 0.5);
-        assert!(s.layout().result_is_stale());
-        s.undo();
-        assert!(!s.layout().result_is_stale());
-    }
-
-    #[test]
     fn the_person_offset_survives_save_and_open() {
         let dir = tempfile::tempdir().unwrap();
         let p = dir.path().join("s.ron");
@@ -978,6 +977,23 @@ mod tests {
         s.edit("Set offset", None, |d| d.person_offset = DVec2::ZERO);
         s.save().unwrap();
         assert_eq!(std::fs::read_to_string(&p).unwrap(), untouched);
+    }
+
+    #[test]
+    fn a_result_goes_stale_on_edit_and_fresh_again_on_undo() {
+        let mut s = state();
+        let r: OptimizeResult = serde_json::from_str(
+            r#"{"task":"shaving","scene":"bed_wall","seed":1,"person_offset":[0.0,0.0],
+                "configs":[],"objective":0.0,"reachability":0.0,"manipulability":0.0,
+                "evaluations":0,"seconds":0.0,"by_cardinality":[]}"#,
+        )
+        .unwrap();
+        s.show_result(r);
+        assert!(!s.layout().result_is_stale());
+        s.edit("Move", None, |d| d.scene.objects[1].pose.x = 0.5);
+        assert!(s.layout().result_is_stale());
+        s.undo();
+        assert!(!s.layout().result_is_stale());
     }
 
     #[test]

@@ -215,6 +215,8 @@ impl StudioApp {
         let gpu = cc.wgpu_render_state.as_ref().map(GpuContext::install);
         let mut app = StudioApp::new(scene, gpu, Box::new(NativeDialogs));
         let _ = app.repaint.set(cc.egui_ctx.clone());
+        app.state
+            .enable_autosave(super::autosave::AutosaveConfig::standard());
         if let Some(storage) = cc.storage {
             let recent: Vec<PathBuf> = eframe::get_value(storage, RECENT_KEY).unwrap_or_default();
             let current = app.state.recent.clone();
@@ -334,6 +336,7 @@ impl StudioApp {
             self.style_done = true;
         }
         self.state.poll();
+        self.state.autosave_tick();
         if self.state.any_running() || self.state.layouts.iter().any(|l| l.heatmap_job.is_some()) {
             // Keep the elapsed-time counter moving even between progress events.
             ctx.request_repaint_after(std::time::Duration::from_millis(250));
@@ -476,6 +479,8 @@ impl StudioApp {
                 let _ = self.state.open(&p);
             }
             Guarded::Quit => {
+                // Saved or deliberately dropped: no recovery file should outlive the session.
+                self.state.discard_autosaves();
                 self.ui_state.allow_close = true;
                 if let Some(ctx) = self.repaint.get() {
                     ctx.send_viewport_cmd(egui::ViewportCommand::Close);
@@ -1111,6 +1116,39 @@ impl StudioApp {
     }
 
     fn modals(&mut self, ctx: &egui::Context) {
+        if let Some(r) = &self.state.recovery {
+            let file = self.state.layouts[r.layout].file_name();
+            let age = r
+                .modified
+                .and_then(|m| m.elapsed().ok())
+                .map(|d| format!(" ({} ago)", super::autosave::human_age(d)))
+                .unwrap_or_default();
+            let mut choice = None;
+            egui::Modal::new(egui::Id::unique("recover")).show(ctx, |ui| {
+                ui.set_width(400.0);
+                ui.heading("Recover unsaved changes?");
+                ui.label(format!(
+                    "{file} has changes that were never saved{age}; the app probably did not close normally. Recover them (then save), or discard them?"
+                ));
+                ui.add_space(10.0);
+                ui.horizontal(|ui| {
+                    if ui.button(RichText::new("Recover").strong()).clicked() {
+                        choice = Some(true);
+                    }
+                    if ui.button("Discard").clicked() {
+                        choice = Some(false);
+                    }
+                });
+            });
+            match choice {
+                Some(true) => {
+                    self.state.recover();
+                }
+                Some(false) => self.state.discard_recovery(),
+                None => {}
+            }
+            return;
+        }
         if let Some(action) = self.ui_state.pending.clone() {
             let what = match &action {
                 Guarded::New => "starting a new scene",
