@@ -586,7 +586,7 @@ fn mutate(t: &str, syntax: Syntax, rng: &mut ChaCha8Rng) -> String {
             let i = char_boundary(t, rng.random_range(0..=t.len()));
             let j = char_boundary(t, (i + rng.random_range(0..200)).min(t.len()));
             let k = char_boundary(t, rng.random_range(0..=t.len()));
-            splice(t, k, k, &t[i..j].to_string())
+            splice(t, k, k, &t[i..j])
         }
         _ => {
             // A slice deleted.
@@ -917,18 +917,20 @@ pub fn check_dir(loader: Loader, dir: &Path, ctx: &Context) -> Vec<(PathBuf, Str
     bad
 }
 
+/// The cases in flight: (case, start, input) per slot.
+type Slots = Arc<Mutex<Vec<Option<(u64, Instant, Arc<Vec<u8>>)>>>>;
+
 /// Watches the cases in flight; one running past the hang time ends the process (a thread
 /// cannot be stopped) after writing its input where it can be kept as a regression file.
 struct Watchdog {
-    slots: Arc<Mutex<Vec<Option<(u64, Instant, Arc<Vec<u8>>)>>>>,
+    slots: Slots,
     stop: Arc<AtomicBool>,
     thread: Option<std::thread::JoinHandle<()>>,
 }
 
 impl Watchdog {
     fn start(loader: Loader, limits: &Limits) -> Watchdog {
-        let slots: Arc<Mutex<Vec<Option<(u64, Instant, Arc<Vec<u8>>)>>>> =
-            Arc::new(Mutex::new(Vec::new()));
+        let slots: Slots = Arc::new(Mutex::new(Vec::new()));
         let stop = Arc::new(AtomicBool::new(false));
         let (s, st, limit, dir) = (
             slots.clone(),

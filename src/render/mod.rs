@@ -84,13 +84,13 @@ impl FloorHeatmap {
                 self.nx, self.ny
             ));
         }
-        if self.values.len() != self.nx * self.ny {
+        // checked: nx and ny come from files, and their product can overflow.
+        if self.nx.checked_mul(self.ny) != Some(self.values.len()) {
             return bad(format!(
-                "{} values for a {}×{} grid (expected {})",
+                "{} values for a {}×{} grid",
                 self.values.len(),
                 self.nx,
-                self.ny,
-                self.nx * self.ny
+                self.ny
             ));
         }
         let range_ok = |r: [f64; 2]| r[0].is_finite() && r[1].is_finite() && r[1] > r[0];

@@ -195,7 +195,7 @@ impl TocModel {
         let p = p.to_string();
         // Check the version before the shape, so an old file gets the helpful message.
         let value: serde_json::Value =
-            serde_json::from_str(&text).map_err(|e| ModelError::Parse {
+            serde_json::from_str(text).map_err(|e| ModelError::Parse {
                 path: p.clone(),
                 line: e.line(),
                 column: e.column(),

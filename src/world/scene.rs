@@ -838,6 +838,20 @@ impl Scene {
         range_ok("robot.base_x", r.base_x, false).map_err(err)?;
         range_ok("robot.base_y", r.base_y, false).map_err(err)?;
         range_ok("robot.torso", r.torso, false).map_err(err)?;
+        // As for object poses: beyond a kilometre is a typing error, and the search's
+        // distances from such bounds overflow to infinity.
+        for (field, v) in [
+            ("robot.base_x", r.base_x),
+            ("robot.base_y", r.base_y),
+            ("robot.torso", r.torso),
+        ] {
+            if v[0].abs() > 1000.0 || v[1].abs() > 1000.0 {
+                return Err(err(format!(
+                    "{field} = ({}, {}) reaches more than 1 km away",
+                    v[0], v[1]
+                )));
+            }
+        }
         if r.torso[0] < 0.0 {
             return Err(err(format!(
                 "robot.torso = ({}, {}): the torso lift cannot be negative",
