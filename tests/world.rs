@@ -1397,3 +1397,33 @@ fn check_command_prints_a_summary_and_fails_on_bad_scenes() {
         "{text}"
     );
 }
+
+#[test]
+fn the_person_offset_in_the_file_sets_the_default_state_and_is_validated() {
+    let text = std::fs::read_to_string(root().join("scenes/bed_wall.ron")).unwrap();
+    let with = |offset: &str| {
+        text.replace(
+            "neck_yaw_deg: (-45.0, 45.0)),",
+            &format!("neck_yaw_deg: (-45.0, 45.0), offset: {offset}),"),
+        )
+    };
+    let s = Scene::from_ron_str(&with("(0.04, -0.02)"), "s.ron").unwrap();
+    assert_eq!(s.default_state().person_offset, DVec2::new(0.04, -0.02));
+    // Written back as it was read.
+    let again = Scene::from_ron_str(&s.to_ron_string().unwrap(), "again.ron").unwrap();
+    assert_eq!(again, s);
+    for bad in ["(0.6, 0.0)", "(0.0, -0.51)"] {
+        let e = Scene::from_ron_str(&with(bad), "s.ron")
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("s.ron: person.offset = "), "{e}");
+    }
+    let e = Scene::from_ron_str(&with("(NaN, 0.0)"), "s.ron")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("person.offset") && e.contains("finite"), "{e}");
+    // Without it: 0, as before.
+    let plain = Scene::from_ron_str(&text, "s.ron").unwrap();
+    assert_eq!(plain.person.offset, None);
+    assert_eq!(plain.default_state().person_offset, DVec2::ZERO);
+}

@@ -110,3 +110,26 @@ fn ensure_runtime_dir() {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn no_display_is_named_with_what_to_do_instead() {
+        let none = |_: &str| None;
+        let msg = missing_display(none);
+        if cfg!(target_os = "linux") {
+            let msg = msg.expect("no display on Linux");
+            assert!(msg.contains("there is no display"), "{msg}");
+            assert!(msg.contains("xvfb-run -a toc-studio"), "{msg}");
+        }
+        let x11 = |k: &str| (k == "DISPLAY").then(|| std::ffi::OsString::from(":0"));
+        assert_eq!(missing_display(x11), None);
+        let wayland = |k: &str| (k == "WAYLAND_DISPLAY").then(|| "wayland-0".into());
+        assert_eq!(missing_display(wayland), None);
+        // An empty DISPLAY is no display.
+        let empty = |k: &str| (k == "DISPLAY").then(std::ffi::OsString::new);
+        assert_eq!(missing_display(empty).is_some(), cfg!(target_os = "linux"));
+    }
+}
