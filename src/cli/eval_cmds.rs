@@ -734,3 +734,141 @@ pub fn people_cmd(a: &PeopleArgs) -> Result<()> {
     }
     Ok(())
 }
+
+#[derive(clap::Args, Debug)]
+pub struct SurveyArgs {
+    /// Scene file (RON).
+    pub scene: PathBuf,
+    /// "all" or a comma-separated list of task names.
+    #[arg(long, default_value = "all")]
+    pub tasks: String,
+    #[command(flatten)]
+    pub search: SearchOpts,
+    #[command(flatten)]
+    pub scoring: ScoringOpts,
+    #[command(flatten)]
+    pub mc: McOpts,
+    /// Skip the pictures (one per task of where the robot stands).
+    #[arg(long)]
+    pub no_pictures: bool,
+    /// Output folder: survey.md, survey.csv, the results and the pictures.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// `survey`: every task in one room — configurations needed, P_R, P_M, Monte-Carlo success
+/// with its interval, which goals fail and why, and a picture of where the robot stands.
+pub fn survey_cmd(a: &SurveyArgs) -> Result<()> {
+    std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+    let tasks = task_list(&a.tasks);
+    let mut renderer = if a.no_pictures {
+        None
+    } else {
+        match crate::render::OffscreenRenderer::new() {
+            Ok(r) => Some(r),
+            Err(e) => {
+                eprintln!("warning: no pictures ({e}); the table is written all the same");
+                None
+            }
+        }
+    };
+    let mut md = String::new();
+    let mut csv = String::from(
+        "task,configs,reachability,manipulability,success_rate,ci_low,ci_high,goals_not_reached\n",
+    );
+    let pb = progress_bar(tasks.len() as u64, "survey");
+    let mut scene_name = String::new();
+    let mut rows = Vec::new();
+    for task in &tasks {
+        let problem = load_problem(&a.scene, task, &a.scoring)?;
+        scene_name = problem.scene.name.clone();
+        pb.set_message(task.clone());
+        let r = optimize_with_progress(&problem, &a.search, task)?;
+        let configs = result_configs(&problem, &r);
+        let mc = crate::eval::monte_carlo::monte_carlo(&problem, &configs, &a.mc.params(&problem))?;
+        let wins = mc.successes.iter().filter(|s| **s).count();
+        let ci =
+            crate::eval::stats::wilson_interval(wins, mc.successes.len(), crate::eval::stats::Z95);
+        let why: Vec<String> =
+            super::unreachable::unreached_report(&problem, &r, &a.scene.display().to_string())
+                .map(|(_, text)| {
+                    text.lines()
+                        .filter(|l| l.trim_start().starts_with("goal "))
+                        .map(|l| l.trim().to_string())
+                        .collect()
+                })
+                .unwrap_or_default();
+        let stem = slug(task);
+        let result_file = a.out.join(format!("result__{stem}.json"));
+        crate::util::write_atomic(&result_file, serde_json::to_string_pretty(&r)?.as_bytes())?;
+        let mut picture = None;
+        if let Some(rend) = renderer.as_mut() {
+            let d = super::render_cmds::scene_drawing(
+                &a.scene,
+                &super::render_cmds::SceneInputs {
+                    result: Some(&result_file),
+                    heatmap: None,
+                    task: Some(task),
+                    no_robot: false,
+                },
+            )?;
+            let cam =
+                super::render_cmds::scene_camera(&d, crate::render::CameraPreset::Iso, 640, 400)?;
+            let img = rend.render(&d.list, &cam, 640, 400)?;
+            let file = format!("survey__{stem}.png");
+            img.save(a.out.join(&file))
+                .with_context(|| format!("writing {}", a.out.join(&file).display()))?;
+            picture = Some(file);
+        }
+        csv.push_str(&format!(
+            "{},{},{:.4},{:.4},{:.4},{:.4},{:.4},\"{}\"\n",
+            task,
+            configs.len(),
+            r.reachability,
+            r.manipulability,
+            mc.success_rate,
+            ci.0,
+            ci.1,
+            why.join("; ").replace('"', "'")
+        ));
+        rows.push((
+            task.clone(),
+            configs.len(),
+            r.reachability,
+            r.manipulability,
+            mc.success_rate,
+            ci,
+            why,
+            picture,
+        ));
+        pb.inc(1);
+    }
+    pb.finish_and_clear();
+    md.push_str(&format!(
+        "# Task survey: {scene_name}\n\nMonte-Carlo success: {}.\n\n| task | configurations | P_R | P_M | success (95 % CI) | goals not reached, and why |\n|---|---|---|---|---|---|\n",
+        a.mc.describe()
+    ));
+    for (task, n, pr, pm, rate, ci, why, _) in &rows {
+        md.push_str(&format!(
+            "| {task} | {n} | {pr:.3} | {pm:.3} | {:.1} % ({:.1}–{:.1} %) | {} |\n",
+            100.0 * rate,
+            100.0 * ci.0,
+            100.0 * ci.1,
+            if why.is_empty() {
+                "–".to_string()
+            } else {
+                why.join("<br>")
+            }
+        ));
+    }
+    for (task, _, _, _, _, _, _, pic) in &rows {
+        if let Some(p) = pic {
+            md.push_str(&format!("\n**{task}**\n\n![{task}]({p})\n"));
+        }
+    }
+    crate::util::write_atomic(&a.out.join("survey.md"), md.as_bytes())?;
+    crate::util::write_atomic(&a.out.join("survey.csv"), csv.as_bytes())?;
+    print!("{}", md.split("\n\n**").next().unwrap_or(&md));
+    eprintln!("wrote {}/survey.md, survey.csv", a.out.display());
+    Ok(())
+}

@@ -56,6 +56,8 @@ pub enum Command {
     Evaluate(eval_cmds::EvaluateArgs),
     /// One body's plan against a plan for several bodies, scored on each body.
     People(eval_cmds::PeopleArgs),
+    /// Every task in one room: configurations, P_R, P_M, success, failing goals and why.
+    Survey(eval_cmds::SurveyArgs),
     /// Two layouts side by side for one task: configurations, scores, success, heatmaps.
     Compare(eval_cmds::CompareArgs),
     /// Render a scene (with a result and a heatmap) to a PNG, headless.
@@ -127,6 +129,7 @@ pub fn main() -> i32 {
         Some(Command::Robustness(a)) => eval_cmds::robustness_cmd(&a),
         Some(Command::Evaluate(a)) => eval_cmds::evaluate_cmd(&a),
         Some(Command::People(a)) => eval_cmds::people_cmd(&a),
+        Some(Command::Survey(a)) => eval_cmds::survey_cmd(&a),
         Some(Command::Compare(a)) => eval_cmds::compare_cmd(&a),
     };
     match result {
