@@ -262,6 +262,19 @@ impl Problem {
         person_offset: DVec2,
         params: ScoringParams,
     ) -> Result<Problem, TocError> {
+        let mut problem = Problem::unprepared(engine, scene, task, person_offset, params)?;
+        problem.prepare()?;
+        Ok(problem)
+    }
+
+    /// [`Problem::new`] without building the worlds, for constructors that set more first.
+    fn unprepared(
+        engine: Arc<Engine>,
+        scene: Scene,
+        task: Task,
+        person_offset: DVec2,
+        params: ScoringParams,
+    ) -> Result<Problem, TocError> {
         for (name, v) in [
             ("margin", params.margin),
             ("head margin", params.head_margin),
@@ -314,7 +327,7 @@ impl Problem {
         if neck_yaws.is_empty() {
             neck_yaws.push(0.0);
         }
-        let mut problem = Problem {
+        Ok(Problem {
             engine,
             scene,
             task,
@@ -326,9 +339,31 @@ impl Problem {
             layout: Vec::new(),
             keep_out,
             fixed_worlds: None,
-        };
-        problem.prepare()?;
-        Ok(problem)
+        })
+    }
+
+    /// This problem's search space (DoF bounds after preferences) in another scene, person
+    /// place, parameters or layout: every variant below is one of these, its worlds built once.
+    fn derived(
+        &self,
+        scene: Scene,
+        person_offset: DVec2,
+        person_yaw: f64,
+        params: ScoringParams,
+        layout: &[usize],
+    ) -> Result<Problem, TocError> {
+        let mut p = Problem::unprepared(
+            self.engine.clone(),
+            scene,
+            self.task.clone(),
+            person_offset,
+            params,
+        )?;
+        p.dofs = self.dofs.clone();
+        p.person_yaw = person_yaw;
+        p.layout = layout.to_vec();
+        p.prepare()?;
+        Ok(p)
     }
 
     /// Checks the scene instantiates for every free-parameter sample, and caches the worlds
@@ -364,11 +399,13 @@ impl Problem {
                 )));
             }
         }
-        let mut p = self.variant(self.person_offset, self.params.margin, 0.0)?;
-        p.params = self.params;
-        p.layout = layout.to_vec();
-        p.prepare()?;
-        Ok(p)
+        self.derived(
+            self.scene.clone(),
+            self.person_offset,
+            self.person_yaw,
+            self.params,
+            layout,
+        )
     }
 
     /// Every discrete layout of the scene: the cartesian product of the uncontrollable objects'
@@ -398,18 +435,13 @@ impl Problem {
         scene
             .validate()
             .map_err(|e| TocError::World(e.to_string()))?;
-        let mut p = Problem::new(
-            self.engine.clone(),
+        self.derived(
             scene,
-            self.task.clone(),
             self.person_offset,
+            self.person_yaw,
             self.params,
-        )?;
-        p.dofs = self.dofs.clone();
-        p.person_yaw = self.person_yaw;
-        p.layout = self.layout.clone();
-        p.prepare()?;
-        Ok(p)
+            &self.layout,
+        )
     }
 
     /// The same problem with another person offset and margin (e.g. a training sample).
@@ -448,20 +480,13 @@ impl Problem {
         if scene.free_neck_yaw.is_empty() && neck_yaw_error != 0.0 {
             scene.free_neck_yaw.push(neck_yaw_error);
         }
-        let mut p = Problem::new(
-            self.engine.clone(),
+        self.derived(
             scene,
-            self.task.clone(),
             person_offset,
+            self.person_yaw + person_yaw,
             params,
-        )?;
-        p.dofs = self.dofs.clone();
-        p.person_yaw = self.person_yaw + person_yaw;
-        if !self.layout.is_empty() || p.person_yaw != 0.0 {
-            p.layout = self.layout.clone();
-            p.prepare()?;
-        }
-        Ok(p)
+            &self.layout,
+        )
     }
 
     fn prepare_world(&self, dofs: &[f64], neck_yaw: f64) -> Result<PreparedWorld, TocError> {
