@@ -5,6 +5,7 @@ use std::ops::RangeInclusive;
 use egui::{Color32, RichText};
 
 use super::state::{AppState, Document, Selection};
+use crate::world::body::Segments;
 use crate::world::furniture::{BED_HEADREST_MAX_DEG, BED_HEIGHT_MAX};
 use crate::world::{BodyModel, Control, DofBounds, FloorPose, ObjectKind, PostureOption};
 
@@ -766,35 +767,36 @@ fn person_inspector(ui: &mut egui::Ui, state: &mut AppState) {
             .response
             .labelled_by(label.id);
         if chosen != current {
-            let model = BodyModel::preset(&chosen).unwrap_or(BodyModel::Custom {
-                stature: body.stature,
-                mass: body.mass,
-                upper_arm: None,
-                forearm: None,
-                thigh: None,
-                shin: None,
-            });
+            let model = BodyModel::preset(&chosen).unwrap_or(BodyModel::custom(
+                body.stature,
+                body.mass,
+                &Segments::default(),
+            ));
             state.edit("Change the body", None, |d| d.scene.person.model = model);
         }
     });
-    if let BodyModel::Custom {
-        stature,
-        mass,
-        upper_arm,
-        forearm,
-        thigh,
-        shin,
-    } = scene.person.model
-    {
+    if let Some((stature, mass, segments)) = scene.person.model.measurements() {
+        // Measured segments: label, merge key, the field, and its range as shares of stature.
+        type Field = fn(&mut Segments) -> &mut Option<f64>;
+        let rows: [(&str, &str, Field, [f64; 2]); 4] = [
+            (
+                "Upper arm",
+                "person.upper_arm",
+                |s| &mut s.upper_arm,
+                [0.14, 0.22],
+            ),
+            (
+                "Forearm",
+                "person.forearm",
+                |s| &mut s.forearm,
+                [0.11, 0.19],
+            ),
+            ("Thigh", "person.thigh", |s| &mut s.thigh, [0.18, 0.30]),
+            ("Shin", "person.shin", |s| &mut s.shin, [0.18, 0.30]),
+        ];
+        let b = scene.person.model.body();
+        let now = [b.upper_arm, b.forearm, b.thigh, b.shin];
         grid(ui, "person_body_custom", |ui| {
-            let set = |st: f64, ma: f64, ua, fa, th, sh| BodyModel::Custom {
-                stature: st,
-                mass: ma,
-                upper_arm: ua,
-                forearm: fa,
-                thigh: th,
-                shin: sh,
-            };
             slider_field(
                 ui,
                 state,
@@ -804,7 +806,7 @@ fn person_inspector(ui: &mut egui::Ui, state: &mut AppState) {
                 " m",
                 3,
                 "person.stature",
-                move |d, v| d.scene.person.model = set(v, mass, upper_arm, forearm, thigh, shin),
+                move |d, v| d.scene.person.model = BodyModel::custom(v, mass, &segments),
             );
             slider_field(
                 ui,
@@ -815,61 +817,25 @@ fn person_inspector(ui: &mut egui::Ui, state: &mut AppState) {
                 " kg",
                 1,
                 "person.mass",
-                move |d, v| d.scene.person.model = set(stature, v, upper_arm, forearm, thigh, shin),
+                move |d, v| d.scene.person.model = BodyModel::custom(stature, v, &segments),
             );
-            let b = scene.person.model.body();
-            slider_field(
-                ui,
-                state,
-                "Upper arm",
-                b.upper_arm,
-                0.14 * stature..=0.22 * stature,
-                " m",
-                3,
-                "person.upper_arm",
-                move |d, v| {
-                    d.scene.person.model = set(stature, mass, Some(v), forearm, thigh, shin)
-                },
-            );
-            slider_field(
-                ui,
-                state,
-                "Forearm",
-                b.forearm,
-                0.11 * stature..=0.19 * stature,
-                " m",
-                3,
-                "person.forearm",
-                move |d, v| {
-                    d.scene.person.model = set(stature, mass, upper_arm, Some(v), thigh, shin)
-                },
-            );
-            slider_field(
-                ui,
-                state,
-                "Thigh",
-                b.thigh,
-                0.18 * stature..=0.30 * stature,
-                " m",
-                3,
-                "person.thigh",
-                move |d, v| {
-                    d.scene.person.model = set(stature, mass, upper_arm, forearm, Some(v), shin)
-                },
-            );
-            slider_field(
-                ui,
-                state,
-                "Shin",
-                b.shin,
-                0.18 * stature..=0.30 * stature,
-                " m",
-                3,
-                "person.shin",
-                move |d, v| {
-                    d.scene.person.model = set(stature, mass, upper_arm, forearm, thigh, Some(v))
-                },
-            );
+            for ((label, key, field, share), value) in rows.into_iter().zip(now) {
+                slider_field(
+                    ui,
+                    state,
+                    label,
+                    value,
+                    share[0] * stature..=share[1] * stature,
+                    " m",
+                    3,
+                    key,
+                    move |d, v| {
+                        let mut s = segments;
+                        *field(&mut s) = Some(v);
+                        d.scene.person.model = BodyModel::custom(stature, mass, &s);
+                    },
+                );
+            }
         });
         ui.label(
             RichText::new("Segments you leave alone follow the stature.")

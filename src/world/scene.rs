@@ -275,13 +275,21 @@ impl BodyModel {
         }
     }
 
-    /// The dimensions the person is built from.
-    pub fn body(&self) -> Body {
+    /// A measured body (the `Custom` variant) from its parts.
+    pub fn custom(stature: f64, mass: f64, s: &Segments) -> BodyModel {
+        BodyModel::Custom {
+            stature,
+            mass,
+            upper_arm: s.upper_arm,
+            forearm: s.forearm,
+            thigh: s.thigh,
+            shin: s.shin,
+        }
+    }
+
+    /// Stature, mass and measured segments of a `Custom` body; None for a preset.
+    pub fn measurements(&self) -> Option<(f64, f64, Segments)> {
         match *self {
-            BodyModel::Female5 => Body::preset(0),
-            BodyModel::Female50 => Body::preset(1),
-            BodyModel::Male50 => Body::preset(2),
-            BodyModel::Male95 => Body::preset(3),
             BodyModel::Custom {
                 stature,
                 mass,
@@ -289,29 +297,36 @@ impl BodyModel {
                 forearm,
                 thigh,
                 shin,
-            } => Body::custom(
+            } => Some((
                 stature,
                 mass,
-                &Segments {
+                Segments {
                     upper_arm,
                     forearm,
                     thigh,
                     shin,
                 },
-            ),
+            )),
+            _ => None,
         }
     }
 
+    /// The dimensions the person is built from.
+    pub fn body(&self) -> Body {
+        if let Some((stature, mass, segments)) = self.measurements() {
+            return Body::custom(stature, mass, &segments);
+        }
+        // Rows of the ANSUR table; Male50 is row 2.
+        Body::preset(match self {
+            BodyModel::Female5 => 0,
+            BodyModel::Female50 => 1,
+            BodyModel::Male95 => 3,
+            _ => 2,
+        })
+    }
+
     fn validate(&self) -> Result<(), String> {
-        let BodyModel::Custom {
-            stature,
-            mass,
-            upper_arm,
-            forearm,
-            thigh,
-            shin,
-        } = *self
-        else {
+        let Some((stature, mass, segments)) = self.measurements() else {
             return Ok(());
         };
         if !(STATURE_RANGE[0]..=STATURE_RANGE[1]).contains(&stature) {
@@ -327,13 +342,7 @@ impl BodyModel {
                 MASS_RANGE[0], MASS_RANGE[1]
             ));
         }
-        Segments {
-            upper_arm,
-            forearm,
-            thigh,
-            shin,
-        }
-        .validate(stature)
+        segments.validate(stature)
     }
 }
 
@@ -466,14 +475,19 @@ impl RobotPlacement {
 
     /// The world-axis bounding box of the region: (x range, y range).
     pub fn region_bounds(&self) -> ([f64; 2], [f64; 2]) {
-        let mut bx = [f64::INFINITY, f64::NEG_INFINITY];
-        let mut by = bx;
-        for (x, y) in self.region_corners() {
-            bx = [bx[0].min(x), bx[1].max(x)];
-            by = [by[0].min(y), by[1].max(y)];
-        }
-        (bx, by)
+        bounds_of(self.region_corners())
     }
+}
+
+/// The world-axis bounding box of planar points: (x range, y range).
+fn bounds_of(points: impl IntoIterator<Item = (f64, f64)>) -> ([f64; 2], [f64; 2]) {
+    let mut bx = [f64::INFINITY, f64::NEG_INFINITY];
+    let mut by = bx;
+    for (x, y) in points {
+        bx = [bx[0].min(x), bx[1].max(x)];
+        by = [by[0].min(y), by[1].max(y)];
+    }
+    (bx, by)
 }
 
 /// One controllable degree of freedom, in SI units (m, rad).
@@ -652,18 +666,15 @@ impl Scene {
             }
         }
         let (fx, fy) = (self.room.floor_x, self.room.floor_y);
-        let mut bx = [f64::INFINITY, f64::NEG_INFINITY];
-        let mut by = bx;
-        for (x, y) in [
-            (fx[0], fy[0]),
-            (fx[1], fy[0]),
-            (fx[1], fy[1]),
-            (fx[0], fy[1]),
-        ] {
-            let (x, y) = map(x, y);
-            bx = [bx[0].min(x), bx[1].max(x)];
-            by = [by[0].min(y), by[1].max(y)];
-        }
+        let (bx, by) = bounds_of(
+            [
+                (fx[0], fy[0]),
+                (fx[1], fy[0]),
+                (fx[1], fy[1]),
+                (fx[0], fy[1]),
+            ]
+            .map(|(x, y)| map(x, y)),
+        );
         out.room = Room {
             floor_x: bx,
             floor_y: by,
