@@ -66,9 +66,7 @@ pub struct Starts {
 
 /// The planar frame of the person's support (position of the goals' centroid, yaw of the
 /// support object), in which the grid is laid.
-fn grid_frame(problem: &Problem) -> Result<(f64, f64, f64), TocError> {
-    let defaults: Vec<f64> = problem.dofs.iter().map(|d| d.default).collect();
-    let goals = problem.goal_poses(&defaults, problem.neck_yaws[0])?;
+fn grid_frame(problem: &Problem, goals: &[crate::geometry::Pose]) -> (f64, f64, f64) {
     let n = goals.len().max(1) as f64;
     let cx = goals.iter().map(|g| g.translation.x).sum::<f64>() / n;
     let cy = goals.iter().map(|g| g.translation.y).sum::<f64>() / n;
@@ -76,7 +74,7 @@ fn grid_frame(problem: &Problem) -> Result<(f64, f64, f64), TocError> {
         .scene
         .support()
         .map_or(0.0, |o| o.pose.yaw_deg.to_radians());
-    Ok((cx, cy, yaw))
+    (cx, cy, yaw)
 }
 
 /// The poses of the coarse map: grid positions within arm's reach of some goal and inside the
@@ -108,9 +106,9 @@ fn coarse_poses_within(
             p.yaw_step_deg
         )));
     }
-    let (cx, cy, frame_yaw) = grid_frame(problem)?;
     let defaults: Vec<f64> = problem.dofs.iter().map(|d| d.default).collect();
     let goals = problem.goal_poses(&defaults, problem.neck_yaws[0])?;
+    let (cx, cy, frame_yaw) = grid_frame(problem, &goals);
     // A base farther than this from every goal reaches none (PR2: shoulder ~0.2 m from the
     // base centre, arm and tool ~1.0 m).
     let reach = problem.base_reach();
