@@ -573,6 +573,67 @@ impl CollisionWorld {
 mod tests {
     use super::*;
 
+    /// Deepest penetration (m, ≥ 0) of any body part into any of `parts`.
+    fn deepest(
+        person: &super::super::PersonInstance,
+        parts: &[crate::geometry::PlacedShape],
+    ) -> (f64, String) {
+        let mut worst = (0.0, String::new());
+        for (frame, part) in &person.parts {
+            let a = Collider::new(&part.shape).placed(&part.pose);
+            for p in parts {
+                let b = Collider::new(&p.shape).placed(&p.pose);
+                if let Ok(Some(c)) = query::contact(&a.iso, a.parry(), &b.iso, b.parry(), 0.0)
+                    && -c.dist > worst.0
+                {
+                    worst = (-c.dist, frame.name().to_string());
+                }
+            }
+        }
+        worst
+    }
+
+    /// Every body size lies on the bed at every head-rest angle and sits in the chair without
+    /// sinking into them: at most 5 mm into the bed, and 1 cm into the seat cushion (the
+    /// authors' seated thigh slopes 6° down toward the knee).
+    #[test]
+    fn people_rest_on_their_support_not_inside_it() {
+        use super::super::furniture::{bed_parts, wheelchair_parts};
+        use super::super::{Body, Posture, person};
+        use glam::DVec2;
+        for row in 0..4 {
+            let body = Body::preset(row);
+            for deg in (0..=75).step_by(5) {
+                let a = (deg as f64).to_radians();
+                let p = person::build(
+                    &body,
+                    Posture::Supine { headrest: a },
+                    &Pose::IDENTITY,
+                    DVec2::ZERO,
+                    0.0,
+                    0.0,
+                    0.0,
+                );
+                let (d, part) = deepest(&p, &bed_parts(0.0, a));
+                assert!(
+                    d < 0.005,
+                    "preset {row}, head rest {deg}°: the {part} is {:.1} cm inside the bed",
+                    d * 100.0
+                );
+            }
+            for posture in [Posture::Seated, Posture::SeatedArmrests] {
+                let p = person::build(&body, posture, &Pose::IDENTITY, DVec2::ZERO, 0.0, 0.0, 0.0);
+                let (d, part) = deepest(&p, &wheelchair_parts(false));
+
+                assert!(
+                    d < 0.01,
+                    "preset {row}, {posture:?}: the {part} is {:.1} cm inside the chair",
+                    d * 100.0
+                );
+            }
+        }
+    }
+
     #[test]
     fn segment_distance_known_values() {
         let d = segment_segment_distance_squared(

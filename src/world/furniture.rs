@@ -19,8 +19,10 @@ pub const BED_HEADREST_MAX_DEG: f64 = 75.0;
 pub const BED_HINGE: [f64; 2] = [0.755, 0.53];
 /// Top of the flat mattress sections (m, lift 0).
 pub const BED_MATTRESS_TOP: f64 = 0.53;
-/// Top of the head-rest section (m, lift 0, flat), a little above the hinge like the authors'.
-pub const BED_HEADREST_TOP: f64 = 0.58;
+/// Top of the head-rest section (m, lift 0, flat), a little above the hinge: where the back of
+/// the head lies in the authors' flat posture (their chest lies 2 cm higher), so the person
+/// rests on the head rest instead of 3 cm into it.
+pub const BED_HEADREST_TOP: f64 = 0.545;
 /// Half width of the mattress (m).
 pub const BED_MATTRESS_HALF_WIDTH: f64 = 0.438;
 /// Thickness of a table's top (m).
@@ -31,6 +33,8 @@ pub const WHEELCHAIR_TABLE_TOP: f64 = 0.92;
 /// Top of the wheelchair's arm rests (m) and their centre line's distance from the middle.
 pub const WHEELCHAIR_ARMREST_TOP: f64 = 0.80;
 pub const WHEELCHAIR_ARMREST_Y: f64 = 0.30;
+/// Top of the wheelchair's footrest plate (m): a long shin opens the knee to rest on it.
+pub const WHEELCHAIR_FOOTREST_TOP: f64 = 0.22;
 
 /// What an obstacle is, for colouring and for rules that treat kinds differently.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
@@ -209,7 +213,7 @@ pub fn wheelchair_parts(overlap_table: bool) -> Vec<PlacedShape> {
         // Footrest hangers and plate.
         aabox([0.80, -0.22, 0.22], [0.92, -0.18, 0.55]),
         aabox([0.80, 0.18, 0.22], [0.92, 0.22, 0.55]),
-        aabox([0.90, -0.22, 0.18], [1.226, 0.22, 0.22]),
+        aabox([0.90, -0.22, 0.18], [1.226, 0.22, WHEELCHAIR_FOOTREST_TOP]),
     ];
     if overlap_table {
         parts.push(aabox(

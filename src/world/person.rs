@@ -382,6 +382,47 @@ fn capsule_y(frame: &Pose, center: DVec3, half_height: f64, radius: f64) -> Plac
     }
 }
 
+/// Lowest point of the foot's solid (support frame) for a knee flexion `knee` (rad).
+fn foot_bottom(thigh: &Pose, local: &Pose, b: &Body, knee: f64, ankle: f64) -> f64 {
+    let foot = thigh
+        .mul_pose(&t(b.thigh, 0.0, 0.0))
+        .mul_pose(&rz(-knee))
+        .mul_pose(&t(b.shin, 0.0, 0.0))
+        .mul_pose(&rz(FRAC_PI_2 - ankle));
+    let z = |x: f64| {
+        local
+            .transform_point(foot.transform_point(DVec3::new(x, -0.02, 0.0)))
+            .z
+    };
+    z(-0.01).min(z(b.foot)) - b.foot_radius
+}
+
+/// Knee flexion (rad) of a seated leg: the posture's own, unless the foot would go through the
+/// wheelchair's footrest plate (long shins), then extended just enough for the sole to rest on
+/// it (the foot's lowest point rises monotonically as the knee opens; a bisection).
+fn footrest_knee(thigh: &Pose, support: &Pose, b: &Body, knee: f64, ankle: f64) -> f64 {
+    use super::furniture::WHEELCHAIR_FOOTREST_TOP;
+    let local = support.inverse();
+    let above = |k: f64| foot_bottom(thigh, &local, b, k, ankle) - WHEELCHAIR_FOOTREST_TOP;
+    if above(knee) >= 0.0 {
+        return knee;
+    }
+    let (mut lo, mut hi) = (knee - 45f64.to_radians(), knee);
+    if above(lo) < 0.0 {
+        return lo;
+    }
+    // above(lo) ≥ 0 > above(hi).
+    for _ in 0..50 {
+        let mid = 0.5 * (lo + hi);
+        if above(mid) >= 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    lo
+}
+
 /// Builds the person on a support: `support` is the bed frame (raised by the lift) or the
 /// wheelchair frame; `offset` shifts the body in the support's x and y; `neck_yaw` (rad) turns
 /// the head (positive = toward the person's left); `body_yaw` (rad) turns the whole body about
@@ -464,9 +505,14 @@ pub fn build(
             .mul_pose(&t(0.0, s * b.hip_half_width, 0.0))
             .mul_pose(&limb)
             .mul_pose(&rz(j.hip_flexion));
+        let knee_flexion = if j.yaw_about_vertical {
+            footrest_knee(&thigh[i], support, b, j.knee, j.ankle)
+        } else {
+            j.knee
+        };
         shin[i] = thigh[i]
             .mul_pose(&t(b.thigh, 0.0, 0.0))
-            .mul_pose(&rz(-j.knee));
+            .mul_pose(&rz(-knee_flexion));
         knee[i] = shin[i].mul_pose(&ry(PI));
         foot[i] = shin[i]
             .mul_pose(&t(b.shin, 0.0, 0.0))
