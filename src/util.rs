@@ -27,9 +27,53 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     result
 }
 
+/// Parses `K/N` (1 ≤ K ≤ N): shard K of a work list split N ways.
+pub fn parse_shard(s: &str) -> Result<(usize, usize), String> {
+    let bad = || format!("--shard '{s}': write K/N with 1 ≤ K ≤ N, e.g. 2/4");
+    let (k, n) = s.split_once('/').ok_or_else(bad)?;
+    let k: usize = k.trim().parse().map_err(|_| bad())?;
+    let n: usize = n.trim().parse().map_err(|_| bad())?;
+    if k == 0 || n == 0 || k > n {
+        return Err(bad());
+    }
+    Ok((k, n))
+}
+
+/// File name of shard K of N in a sweep's output folder.
+pub fn shard_file_name(k: usize, n: usize) -> String {
+    format!("shard-{k}-of-{n}.json")
+}
+
+/// One shard's output: what command made it, its part of the work list, and a header that
+/// every shard of the sweep must share (the settings), checked by `merge`.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct ShardFile<H, I> {
+    /// Always [`SHARD_FORMAT`].
+    pub format: String,
+    pub command: String,
+    pub shard: usize,
+    pub of: usize,
+    /// Items in the whole work list.
+    pub total: usize,
+    pub header: H,
+    pub items: Vec<I>,
+}
+
+/// The `format` tag of shard files.
+pub const SHARD_FORMAT: &str = "toc-studio shard 1";
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn shard_specs_parse_or_explain() {
+        assert_eq!(parse_shard("2/4"), Ok((2, 4)));
+        assert_eq!(parse_shard(" 1 / 1 "), Ok((1, 1)));
+        for bad in ["0/4", "5/4", "4", "a/b", "1/0", ""] {
+            assert!(parse_shard(bad).unwrap_err().contains("K/N"), "{bad}");
+        }
+    }
 
     #[test]
     fn atomic_write_replaces_content_and_leaves_no_temp() {

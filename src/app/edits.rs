@@ -159,6 +159,7 @@ pub fn new_object(scene: &Scene, what: NewObject) -> SceneObject {
             yaw_deg: 0.0,
         },
         control: Control::Fixed,
+        placement: Default::default(),
     }
 }
 
@@ -184,6 +185,7 @@ pub fn empty_scene() -> Scene {
                 height: Default::default(),
                 headrest_deg: Default::default(),
             },
+            placement: Default::default(),
         }],
         person: PersonSpec {
             on: "bed".into(),
@@ -385,6 +387,7 @@ mod tests {
                 yaw_deg: 0.0,
             },
             control: Control::Fixed,
+            placement: Default::default(),
         });
         let i = s.objects.len() - 1;
         // The wall's +x face is at -0.0925 + 0.0055 = -0.087; the nightstand's half depth is 0.2.

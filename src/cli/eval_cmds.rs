@@ -313,7 +313,7 @@ fn success_per_body(
         .collect()
 }
 
-fn task_list(spec: &str) -> Vec<String> {
+pub fn task_list(spec: &str) -> Vec<String> {
     if spec == "all" {
         crate::task::builtin_names()
             .iter()

@@ -5,6 +5,7 @@
 
 use clap::{Parser, Subcommand};
 
+pub mod design_cmds;
 pub mod eval_cmds;
 pub mod fuzz;
 pub mod render_cmds;
@@ -58,6 +59,10 @@ pub enum Command {
     People(eval_cmds::PeopleArgs),
     /// Every task in one room: configurations, P_R, P_M, success, failing goals and why.
     Survey(eval_cmds::SurveyArgs),
+    /// Where should the furniture go? Search the layouts the scene allows for the best room score.
+    Design(design_cmds::DesignArgs),
+    /// Combine the shard files of a `design` or `train` sweep into what one run writes.
+    Merge(design_cmds::MergeArgs),
     /// Two layouts side by side for one task: configurations, scores, success, heatmaps.
     Compare(eval_cmds::CompareArgs),
     /// Render a scene (with a result and a heatmap) to a PNG, headless.
@@ -131,6 +136,8 @@ pub fn main() -> i32 {
         Some(Command::People(a)) => eval_cmds::people_cmd(&a),
         Some(Command::Survey(a)) => eval_cmds::survey_cmd(&a),
         Some(Command::Compare(a)) => eval_cmds::compare_cmd(&a),
+        Some(Command::Design(a)) => design_cmds::design_cmd(&a),
+        Some(Command::Merge(a)) => design_cmds::merge_cmd(&a),
     };
     match result {
         Ok(()) => 0,

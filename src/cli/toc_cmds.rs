@@ -537,6 +537,10 @@ pub struct TrainArgs {
     pub search: SearchOpts,
     #[command(flatten)]
     pub scoring: ScoringOpts,
+    /// Only this part of the samples, K/N (1-based): OUT is then a folder and gets
+    /// shard-K-of-N.json (`toc-studio merge OUT` makes the model).
+    #[arg(long)]
+    pub shard: Option<String>,
     /// Model file to write (JSON).
     #[arg(long)]
     pub out: PathBuf,
@@ -550,16 +554,49 @@ pub fn train_cmd(a: &TrainArgs) -> Result<()> {
         .iter()
         .flat_map(|&x| gy.iter().map(move |&y| DVec2::new(x, y)))
         .collect();
+    let shard = match &a.shard {
+        Some(s) => crate::util::parse_shard(s).map_err(anyhow::Error::msg)?,
+        None => (1, 1),
+    };
     let pb = progress_bar(offsets.len() as u64, "train");
     let cancel = AtomicBool::new(false);
-    let model = offline::train(
+    let (model, indices, total) = offline::train_shard(
         &problem,
         &offsets,
         &a.search.params(),
+        shard,
         &cancel,
-        &|done, _| pb.set_position(done as u64),
+        &|done, all| {
+            pb.set_length(all as u64);
+            pb.set_position(done as u64)
+        },
     )?;
     pb.finish_and_clear();
+    if a.shard.is_some() {
+        let (k, n) = shard;
+        let mut header = model.clone();
+        header.entries.clear();
+        let file = crate::util::ShardFile {
+            format: crate::util::SHARD_FORMAT.into(),
+            command: "train".into(),
+            shard: k,
+            of: n,
+            total,
+            header,
+            items: indices.into_iter().zip(model.entries).collect::<Vec<_>>(),
+        };
+        std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+        let path = a.out.join(crate::util::shard_file_name(k, n));
+        crate::util::write_atomic(&path, serde_json::to_string_pretty(&file)?.as_bytes())
+            .with_context(|| format!("writing {}", path.display()))?;
+        eprintln!(
+            "wrote {} ({} of {total} samples); `toc-studio merge {}` once every shard is done",
+            path.display(),
+            file.items.len(),
+            a.out.display()
+        );
+        return Ok(());
+    }
     model.save(&a.out)?;
     eprintln!(
         "wrote {} ({} samples)",

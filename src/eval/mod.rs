@@ -3,6 +3,7 @@
 
 pub mod baselines;
 pub mod capmap;
+pub mod design;
 pub mod experiment;
 pub mod grid;
 pub mod heatmap;

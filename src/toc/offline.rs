@@ -102,6 +102,20 @@ pub fn train(
     cancel: &AtomicBool,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<TocModel, TocError> {
+    Ok(train_shard(problem, offsets, search, (1, 1), cancel, progress)?.0)
+}
+
+/// [`train`] on shard `k` of `n` of its samples (sample `i` when `i mod n = k−1`): the model
+/// with only those entries, their indices in the whole sample list, and that list's length.
+/// Every sample is optimised on its own, so the entries are the ones the whole run makes.
+pub fn train_shard(
+    problem: &Problem,
+    offsets: &[DVec2],
+    search: &SearchParams,
+    (k, n): (usize, usize),
+    cancel: &AtomicBool,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<(TocModel, Vec<usize>, usize), TocError> {
     if offsets.is_empty() {
         return Err(TocError::Invalid(
             "training needs at least one offset".into(),
@@ -113,6 +127,11 @@ pub fn train(
         .into_iter()
         .flat_map(|l| offsets.iter().map(move |&h| (h, l.clone())))
         .collect();
+    let total = samples.len();
+    let indices: Vec<usize> = (0..total)
+        .filter(|i| i % n.max(1) == k.max(1) - 1)
+        .collect();
+    let samples: Vec<(DVec2, Vec<usize>)> = indices.iter().map(|&i| samples[i].clone()).collect();
     let entries: Result<Vec<ModelEntry>, TocError> = samples
         .par_iter()
         .map(|(h, layout)| {
@@ -132,7 +151,7 @@ pub fn train(
             })
         })
         .collect();
-    Ok(TocModel {
+    let model = TocModel {
         version: MODEL_VERSION,
         provenance: Provenance {
             program: env!("CARGO_PKG_NAME").into(),
@@ -144,7 +163,8 @@ pub fn train(
             search: search.clone(),
         },
         entries: entries?,
-    })
+    };
+    Ok((model, indices, total))
 }
 
 impl TocModel {

@@ -27,7 +27,7 @@ pub use furniture::{Category, Obstacle};
 pub use person::{BodyFrame, PersonInstance, Posture};
 pub use robot_collision::{DEFAULT_PARKED_RIGHT_ARM, RobotCollision};
 pub use scene::{
-    BodyModel, Control, DofBounds, DofSpec, EnvState, FloorPose, ObjectKind, PersonSpec,
+    BodyModel, Control, DofBounds, DofSpec, EnvState, FloorPose, ObjectKind, PersonSpec, Placement,
     PostureOption, RobotPlacement, Room, SCENE_VERSION, Scene, SceneObject, WorldInstance,
 };
 

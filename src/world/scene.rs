@@ -135,7 +135,40 @@ pub struct SceneObject {
     pub pose: FloorPose,
     #[serde(default)]
     pub control: Control,
+    /// Where the layout optimiser (`design`) may put the object; `Fixed` (the default) keeps it.
+    #[serde(default, skip_serializing_if = "Placement::is_fixed")]
+    pub placement: Placement,
 }
+
+/// The designer's freedom over one object, searched by `design` (never by TOC itself).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub enum Placement {
+    /// Not the designer's to move.
+    #[default]
+    Fixed,
+    /// Its reference point anywhere on a grid over a box of the floor (ends included, `step` m
+    /// apart), turned to each of `yaw_deg` (empty: its own yaw).
+    Region {
+        x: [f64; 2],
+        y: [f64; 2],
+        step: f64,
+        #[serde(default)]
+        yaw_deg: Vec<f64>,
+    },
+    /// One of these poses, or its own.
+    Poses(Vec<FloorPose>),
+    /// In the room as written, or taken out of it (a wall that could go, a table).
+    Optional,
+}
+
+impl Placement {
+    pub fn is_fixed(&self) -> bool {
+        *self == Placement::Fixed
+    }
+}
+
+/// Most grid points one `Placement::Region` may hold.
+pub const MAX_REGION_POINTS: usize = 10_000;
 
 /// What an object is, with its size. Every box-like kind stands on the floor, centred on its
 /// pose in x and y; `size` is (x, y, z) extent in metres in the object's frame.
@@ -531,6 +564,57 @@ enum BedDof {
     Headrest,
 }
 
+/// Checks a placement's numbers: finite, ordered, a grid of at most [`MAX_REGION_POINTS`].
+fn placement_ok(at: &str, p: &Placement) -> Result<(), String> {
+    match p {
+        Placement::Fixed | Placement::Optional => Ok(()),
+        Placement::Region {
+            x,
+            y,
+            step,
+            yaw_deg,
+        } => {
+            range_ok(&format!("{at}: placement.x"), *x, false)?;
+            range_ok(&format!("{at}: placement.y"), *y, false)?;
+            if x.iter().chain(y).any(|v| v.abs() > 1000.0) {
+                return Err(format!("{at}: placement is more than 1 km away"));
+            }
+            if !(step.is_finite() && *step >= 0.01) {
+                return Err(format!(
+                    "{at}: placement.step = {step}: the grid step must be at least 0.01 m"
+                ));
+            }
+            let n = |r: [f64; 2]| ((r[1] - r[0]) / step + 1e-9).floor() + 1.0;
+            let points = n(*x) * n(*y) * yaw_deg.len().max(1) as f64;
+            if points > MAX_REGION_POINTS as f64 {
+                return Err(format!(
+                    "{at}: placement holds {points} poses (more than {MAX_REGION_POINTS}); \
+                     use a larger step or fewer yaws"
+                ));
+            }
+            for (k, a) in yaw_deg.iter().enumerate() {
+                if !(a.is_finite() && a.abs() <= 360.0) {
+                    return Err(format!(
+                        "{at}: placement.yaw_deg[{k}] = {a}: must be within ±360°"
+                    ));
+                }
+            }
+            Ok(())
+        }
+        Placement::Poses(poses) => {
+            if poses.is_empty() {
+                return Err(format!(
+                    "{at}: placement = Poses([]) lists no pose; write at least one, or remove it"
+                ));
+            }
+            for (k, q) in poses.iter().enumerate() {
+                floor_pose_ok(&format!("{at}: placement[{k}]"), q)?;
+            }
+            Ok(())
+        }
+    }
+}
+
 impl Scene {
     /// Reads, parses and validates a scene file, and checks that its URDF (if any) exists.
     pub fn load(path: &Path) -> Result<Scene, SceneError> {
@@ -646,6 +730,7 @@ impl Scene {
     /// the robot's base region turned by `yaw_deg` about the world origin, then shifted by
     /// (dx, dy). Nothing else changes (the person's offsets are in the support's own frame).
     pub fn transformed(&self, dx: f64, dy: f64, yaw_deg: f64) -> Scene {
+        let yaw_deg_turn = yaw_deg;
         let (s, c) = yaw_deg.to_radians().sin_cos();
         let map = |x: f64, y: f64| (c * x - s * y + dx, s * x + c * y + dy);
         let move_pose = |p: &FloorPose| {
@@ -663,6 +748,26 @@ impl Scene {
                 for p in poses.iter_mut() {
                     *p = move_pose(p);
                 }
+            }
+            match &mut o.placement {
+                Placement::Poses(poses) => {
+                    for p in poses.iter_mut() {
+                        *p = move_pose(p);
+                    }
+                }
+                // A world-axis box: exact for turns by multiples of 90° (its grid maps onto
+                // itself when the box spans whole steps), the box around it otherwise.
+                Placement::Region { x, y, yaw_deg, .. } => {
+                    let (bx, by) = bounds_of(
+                        [(x[0], y[0]), (x[1], y[0]), (x[1], y[1]), (x[0], y[1])]
+                            .map(|(x, y)| map(x, y)),
+                    );
+                    (*x, *y) = (bx, by);
+                    for a in yaw_deg.iter_mut() {
+                        *a += yaw_deg_turn;
+                    }
+                }
+                Placement::Fixed | Placement::Optional => {}
             }
         }
         let (fx, fy) = (self.room.floor_x, self.room.floor_y);
@@ -1050,6 +1155,13 @@ impl Scene {
                         floor_pose_ok(&format!("{at}: control.poses[{k}]"), p).map_err(err)?;
                     }
                 }
+            }
+            placement_ok(&at, &o.placement).map_err(err)?;
+            if o.placement == Placement::Optional && o.name == self.person.on {
+                return Err(err(format!(
+                    "{at}: placement = Optional, but the person is on it (person.on); \
+                     move it with Region or Poses instead"
+                )));
             }
         }
 
