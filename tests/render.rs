@@ -136,6 +136,7 @@ fn synthetic() -> DrawList {
         vmin: 0.0,
         vmax: 1.0,
         label: "score".into(),
+        blocked: Vec::new(),
     });
     list
 }

@@ -231,6 +231,7 @@ pub fn build(
             vmin: 0.0,
             vmax,
             label: label.into(),
+            blocked: d.blocked.clone(),
         });
     }
 

@@ -219,6 +219,8 @@ pub struct HeatmapData {
     pub score_max: f64,
     /// Fraction of goals with a collision-free IK solution.
     pub reach: Vec<f64>,
+    /// The base collides at every yaw (drawn apart from cells that reach nothing).
+    pub blocked: Vec<bool>,
 }
 
 pub enum HeatmapEvent {
@@ -294,6 +296,7 @@ impl HeatmapJob {
                         score: mask(&h.values),
                         score_max: h.vmax,
                         reach: mask(&h.reach),
+                        blocked: h.blocked.clone(),
                     }
                 });
                 let _ = tx.send(HeatmapEvent::Finished(result));

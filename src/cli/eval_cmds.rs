@@ -620,18 +620,24 @@ pub fn compare_cmd(a: &CompareArgs) -> Result<()> {
         && plots_data.len() == 2
     {
         let vmax = plots_data.iter().map(|p| p.0.vmax).fold(0.0, f64::max);
+        let masked: Vec<Vec<f64>> = plots_data
+            .iter()
+            .map(|(h, _, _)| crate::eval::report::blocked_as_nan(&h.values, &h.blocked))
+            .collect();
         let panels: Vec<plots::HeatmapPlot> = plots_data
             .iter()
-            .map(|(h, outlines, markers)| plots::HeatmapPlot {
+            .zip(&masked)
+            .map(|((h, outlines, markers), values)| plots::HeatmapPlot {
                 title: format!("{} · {}: TOC score", h.scene, h.task),
                 x_range: h.x,
                 y_range: h.y,
                 nx: h.nx,
                 ny: h.ny,
-                values: &h.values,
+                values,
                 vmin: 0.0,
                 vmax,
                 colorbar_label: "TOC score".into(),
+                nan_label: "base collides",
                 outlines: outlines.clone(),
                 markers: markers.clone(),
             })

@@ -149,13 +149,14 @@ struct HeatmapFile {
     vmax: Option<f64>,
     #[serde(default)]
     label: Option<String>,
-    /// Cells where the robot's base cannot stand at all (drawn as no data), if given.
+    /// Cells where the robot's base cannot stand at all (drawn in red), if given.
     #[serde(default)]
     blocked: Option<Vec<bool>>,
 }
 
 /// Parses a heatmap JSON into a floor heatmap; `vmin`/`vmax` default to the data range.
-/// `null` values and cells flagged in an optional `blocked` array are drawn as no data.
+/// `null` values are drawn as no data, cells flagged in an optional `blocked` array in red
+/// (the base collides there).
 pub fn parse_heatmap(text: &str, source: &str) -> Result<FloorHeatmap> {
     let h: HeatmapFile =
         serde_json::from_str(text).with_context(|| format!("{source}: not a heatmap file"))?;
@@ -168,6 +169,7 @@ pub fn parse_heatmap(text: &str, source: &str) -> Result<FloorHeatmap> {
                 values.len()
             );
         }
+        // Out of the colour range too; drawn from the flags.
         for (v, &b) in values.iter_mut().zip(blocked) {
             if b {
                 *v = f64::NAN;
@@ -190,6 +192,7 @@ pub fn parse_heatmap(text: &str, source: &str) -> Result<FloorHeatmap> {
         vmin: if vmin.is_finite() { vmin } else { 0.0 },
         vmax: if vmax.is_finite() { vmax } else { 1.0 },
         label: h.label.unwrap_or_else(|| "score".into()),
+        blocked: h.blocked.unwrap_or_default(),
     };
     heat.validate().map_err(|e| anyhow!("{source}: {e}"))?;
     Ok(heat)
@@ -594,6 +597,11 @@ mod tests {
                        "label": "score"}"#;
         let h = parse_heatmap(text, "h.json").unwrap();
         assert!(h.values[1].is_nan() && h.values[2].is_nan());
+        assert_eq!(
+            h.blocked,
+            [false, false, true, false],
+            "blocked drawn apart from null"
+        );
         assert_eq!((h.vmin, h.vmax), (0.25, 0.5));
         let bad = r#"{"x": [0, 1], "y": [0, 2], "nx": 3, "ny": 2, "values": [1, 2]}"#;
         let e = parse_heatmap(bad, "h.json").unwrap_err().to_string();

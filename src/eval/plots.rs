@@ -67,6 +67,8 @@ pub struct HeatmapPlot<'a> {
     pub vmin: f64,
     pub vmax: f64,
     pub colorbar_label: String,
+    /// What NaN cells mean, for the swatch under the colour bar ("no data", "base collides").
+    pub nan_label: &'static str,
     /// Closed polygons (e.g. bed or wheelchair footprints).
     pub outlines: Vec<Outline>,
     /// Robot base poses.
@@ -783,7 +785,7 @@ fn draw_colorbar<DB: DrawingBackend>(
             .map_err(de)?;
             let style = text(12.0 * s).pos(Pos::new(HPos::Left, VPos::Center));
             root.draw_text(
-                "no data",
+                p.nan_label,
                 &style,
                 (cb.x + cb.w + (5.0 * s) as i32, y + sw / 2),
             )
@@ -1267,6 +1269,7 @@ mod tests {
             vmin: 0.0,
             vmax: 1.0,
             colorbar_label: "TC-reachability".to_string(),
+            nan_label: "no data",
             outlines: vec![Outline {
                 points: vec![(-0.04, -0.47), (2.16, -0.47), (2.16, 0.47), (-0.04, 0.47)],
                 label: Some("bed".to_string()),

@@ -134,6 +134,21 @@ pub fn config_markers(configs: &[ConfigResult]) -> Vec<Marker> {
 }
 
 /// The paper's Fig. 3 for a heatmap: reach fraction (left) and TOC score (right).
+/// Cells where the base collides become NaN, drawn apart from cells that reach nothing.
+pub fn blocked_as_nan(values: &[f64], blocked: &[bool]) -> Vec<f64> {
+    values
+        .iter()
+        .enumerate()
+        .map(|(i, &v)| {
+            if blocked.get(i).copied().unwrap_or(false) {
+                f64::NAN
+            } else {
+                v
+            }
+        })
+        .collect()
+}
+
 fn heatmap_panels(h: &Heatmap) -> [(String, Vec<f64>, f64, f64, String); 2] {
     [
         (
@@ -141,14 +156,14 @@ fn heatmap_panels(h: &Heatmap) -> [(String, Vec<f64>, f64, f64, String); 2] {
                 "{} · {}: goals with a collision-free IK solution",
                 h.scene, h.task
             ),
-            h.reach.clone(),
+            blocked_as_nan(&h.reach, &h.blocked),
             0.0,
             1.0,
             "fraction of goals".into(),
         ),
         (
             format!("{} · {}: TOC score", h.scene, h.task),
-            h.values.clone(),
+            blocked_as_nan(&h.values, &h.blocked),
             h.vmin,
             h.vmax,
             "TOC score (≥ 1: all goals)".into(),
@@ -177,6 +192,7 @@ pub fn heatmap_png(
             vmin: *vmin,
             vmax: *vmax,
             colorbar_label: label.clone(),
+            nan_label: "base collides",
             outlines: outlines.to_vec(),
             markers: markers.to_vec(),
         })
@@ -213,6 +229,7 @@ pub fn robustness_png(
             vmin: 0.0,
             vmax: 100.0,
             colorbar_label: "% goals reached".into(),
+            nan_label: "no data",
             outlines: vec![],
             markers: vec![Marker {
                 x: 0.0,
@@ -393,6 +410,29 @@ pub fn markdown(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn blocked_cells_are_drawn_apart_from_cells_that_reach_nothing() {
+        let v = blocked_as_nan(&[0.0, 0.0, 0.5], &[true, false, false]);
+        assert!(v[0].is_nan(), "a collided cell is 'base collides'");
+        assert_eq!(
+            v[1], 0.0,
+            "a free cell reaching nothing keeps the colour map's 0"
+        );
+        assert_eq!(v[2], 0.5);
+        let h = crate::render::FloorHeatmap {
+            x: [0.0, 1.0],
+            y: [0.0, 1.0],
+            nx: 3,
+            ny: 1,
+            values: vec![0.0; 3],
+            vmin: 0.0,
+            vmax: 1.0,
+            label: "s".into(),
+            blocked: vec![true],
+        };
+        assert!(h.validate().is_err(), "one flag for three cells");
+    }
 
     #[test]
     fn hull_of_a_square_with_inner_points() {

@@ -112,6 +112,7 @@ pub fn demo_list() -> DrawList {
                 (-(((i - 15.0) / 8.0).powi(2) + ((j - 7.0) / 4.0).powi(2))).exp()
             })
             .collect(),
+        blocked: Vec::new(),
         vmin: 0.0,
         vmax: 1.0,
         label: "TOC score".into(),

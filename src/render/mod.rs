@@ -72,7 +72,13 @@ pub struct FloorHeatmap {
     pub vmin: f64,
     pub vmax: f64,
     pub label: String,
+    /// Cells where the robot's base collides at every yaw, drawn in [`BLOCKED_COLOR`] so they
+    /// differ from cells that reach nothing; empty = none marked.
+    pub blocked: Vec<bool>,
 }
+
+/// Colour (sRGB, alpha) of heatmap cells where the base cannot stand: a muted red.
+pub const BLOCKED_COLOR: [u8; 4] = [190, 80, 80, 210];
 
 impl FloorHeatmap {
     /// Checks sizes, ranges and finiteness; the renderer refuses a heatmap that fails this.
@@ -104,6 +110,13 @@ impl FloorHeatmap {
             return bad(format!(
                 "vmin {} and vmax {} must be finite with vmin <= vmax",
                 self.vmin, self.vmax
+            ));
+        }
+        if !self.blocked.is_empty() && self.blocked.len() != self.values.len() {
+            return bad(format!(
+                "{} blocked flags for {} values",
+                self.blocked.len(),
+                self.values.len()
             ));
         }
         if self.values.iter().any(|v| v.is_infinite()) {

@@ -111,8 +111,16 @@ pub fn draw_legend(img: &mut RgbaImage, heat: &FloorHeatmap) {
     let lo = format_value(heat.vmin);
     let label_w = text_width(&heat.label, font_px);
     let num_w = text_width(&hi, font_px).max(text_width(&lo, font_px));
-    let panel_w = (bar_w + pad + num_w).max(label_w) + 2.0 * pad;
-    let panel_h = font_px * 1.4 + bar_h + 2.0 * pad + font_px * 0.2;
+    let blocked = heat.blocked.iter().any(|b| *b);
+    let swatch = "base collides";
+    let swatch_w = if blocked {
+        bar_w + pad * 0.6 + text_width(swatch, font_px)
+    } else {
+        0.0
+    };
+    let panel_w = (bar_w + pad + num_w).max(label_w).max(swatch_w) + 2.0 * pad;
+    let swatch_h = if blocked { font_px * 1.5 } else { 0.0 };
+    let panel_h = font_px * 1.4 + bar_h + 2.0 * pad + font_px * 0.2 + swatch_h;
     let x0 = (w - panel_w - pad).max(0.0);
     let y0 = pad;
     fill_rect(
@@ -142,6 +150,19 @@ pub fn draw_legend(img: &mut RgbaImage, heat: &FloorHeatmap) {
     let tx = bx + bar_w + pad * 0.6;
     draw_text(img, &hi, tx, by - font_px * 0.15, font_px, ink);
     draw_text(img, &lo, tx, by + bar_h - font_px * 0.95, font_px, ink);
+    if blocked {
+        let sy = by + bar_h + font_px * 0.5;
+        let c = super::BLOCKED_COLOR;
+        fill_rect(
+            img,
+            bx as i64,
+            sy as i64,
+            (bx + bar_w) as i64,
+            (sy + font_px) as i64,
+            [c[0], c[1], c[2], 255],
+        );
+        draw_text(img, swatch, tx, sy - font_px * 0.1, font_px, ink);
+    }
 }
 
 /// A caption in the top-left corner on a translucent white band (README pictures).

@@ -599,8 +599,10 @@ impl Renderer {
             );
         }
         self.heat_texels.clear();
-        for &v in &h.values {
-            if v.is_nan() {
+        for (i, &v) in h.values.iter().enumerate() {
+            if h.blocked.get(i).copied().unwrap_or(false) {
+                self.heat_texels.extend_from_slice(&super::BLOCKED_COLOR);
+            } else if v.is_nan() {
                 self.heat_texels.extend_from_slice(&[0, 0, 0, 0]);
             } else {
                 let c = viridis(h.normalized(v));
