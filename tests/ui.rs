@@ -314,6 +314,8 @@ fn a_loaded_result_fills_the_table_and_goes_stale_after_an_edit() {
         cam.eye
     );
     assert!(cam.eye.z > 1.0, "{}", cam.eye);
+    // Without live re-scoring an edit leaves the result stale until the next run.
+    h.state_mut().state.live = false;
     h.state_mut()
         .state
         .edit("Move", None, |d| d.scene.objects[0].pose.x -= 0.05);
@@ -376,7 +378,8 @@ fn run_toc_with_a_small_budget_and_see_the_result_table() {
     assert!(!layout.result_is_stale());
     h.get_by_label("Configuration 1");
     h.get_by_label_contains("Objective");
-    // Editing marks it stale.
+    // Editing (live re-scoring off) marks it stale.
+    h.state_mut().state.live = false;
     h.state_mut()
         .state
         .edit("Move", None, |d| d.scene.objects[1].pose.y += 0.05);
@@ -684,4 +687,126 @@ fn pick_a_smaller_body_and_custom_measurements_in_the_person_inspector() {
     ));
     assert!(h.get_all_by_label("Stature").count() >= 1);
     assert!(h.get_all_by_label("Upper arm").count() >= 1);
+}
+
+/// Live re-scoring: while the nightstand is dragged onto the spot where a configuration
+/// stands, that configuration's goals turn unreached before the pointer is released; on
+/// release a warm re-optimisation makes the result current again. Frame times are printed.
+#[test]
+fn dragging_the_nightstand_rescores_the_goals_before_release() {
+    let mut h = harness(app());
+    h.state_mut().state.params = SearchParams {
+        max_configs: 2,
+        ..quick_params()
+    };
+    h.state_mut()
+        .state
+        .load_result_json(Path::new("screenshots/data/bed_wall_shaving.json"))
+        .unwrap();
+    h.state_mut().state.add_object(NewObject::Nightstand);
+    let i = h.state().state.scene().objects.len() - 1;
+    h.state_mut().state.edit("Place", None, |d| {
+        d.scene.objects[i].pose.x = 1.6;
+        d.scene.objects[i].pose.y = 1.5;
+    });
+    // The edits above re-optimise from the loaded result (live); wait for it.
+    step_until_idle(&mut h, 6000);
+    h.run();
+    let layout = h.state().state.layout();
+    assert!(!layout.result_is_stale());
+    let before = layout.outcome.as_ref().unwrap().result.clone();
+    assert!((before.reachability - 1.0).abs() < 1e-9);
+    let side = before
+        .configs
+        .iter()
+        .find(|c| c.base[1] > 0.3)
+        .expect("a configuration on the +y side");
+    // Onto that configuration's base (its footprint reaches 0.33 m from its centre).
+    let target = DVec3::new(side.base[0], side.base[1] + 0.45, 0.0);
+    h.get_by_label("Top").click();
+    h.run();
+    let from = screen_pos(&mut h, DVec3::new(1.6, 1.5, 0.0));
+    h.hover_at(from);
+    h.step();
+    h.drag_at(from);
+    h.step();
+    h.drop_at(from);
+    h.run();
+    assert_eq!(h.state().state.selection(), Some(Selection::Object(i)));
+    let to = screen_pos(&mut h, target);
+    let mut times = Vec::new();
+    let mut frame = |h: &mut Harness<'static, StudioApp>| {
+        let t = Instant::now();
+        h.step();
+        times.push(t.elapsed().as_secs_f64() * 1e3);
+    };
+    h.hover_at(from);
+    frame(&mut h);
+    h.drag_at(from);
+    frame(&mut h);
+    for k in 1..=10 {
+        h.hover_at(from + (to - from) * (k as f32 / 10.0));
+        frame(&mut h);
+    }
+    // The pointer is still down: wait for the live score of this very layout.
+    let mut live = None;
+    for _ in 0..300 {
+        frame(&mut h);
+        let l = h.state().state.layout();
+        if let Some(s) = l.live_score() {
+            live = Some(s.clone());
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let live = live.expect("the goals were re-scored before the release");
+    assert!(h.state().state.layout().result_is_stale());
+    assert!(
+        live.reachability < before.reachability - 0.1,
+        "the configuration under the nightstand reaches nothing: P_R {}",
+        live.reachability
+    );
+    h.get_by_label_contains("live: P_R");
+    assert!(
+        h.state().state.layout().run.is_none(),
+        "nothing is re-optimised before the release"
+    );
+    h.drop_at(to);
+    frame(&mut h);
+    assert!(
+        h.state()
+            .state
+            .layout()
+            .run
+            .as_ref()
+            .is_some_and(|r| r.warm),
+        "the release starts a warm re-optimisation"
+    );
+    step_until_idle(&mut h, 6000);
+    h.run();
+    let layout = h.state().state.layout();
+    assert!(!layout.result_is_stale(), "the result is current again");
+    let after = &layout.outcome.as_ref().unwrap().result;
+    assert!(
+        after.reachability >= live.reachability,
+        "{}",
+        after.reachability
+    );
+    let mut sorted = times.clone();
+    sorted.sort_by(f64::total_cmp);
+    let median = sorted[sorted.len() / 2];
+    let p95 = sorted[(sorted.len() * 95 / 100).min(sorted.len() - 1)];
+    eprintln!(
+        "live drag: {} frames, median {median:.1} ms, p95 {p95:.1} ms; re-scored in {:.1} ms; \
+         P_R {:.2} → live {:.2} → re-optimised {:.2}",
+        times.len(),
+        live.seconds * 1e3,
+        before.reachability,
+        live.reachability,
+        after.reachability
+    );
+    assert!(
+        p95 < 250.0,
+        "frames stay short during the drag: p95 {p95:.1} ms"
+    );
 }

@@ -149,16 +149,25 @@ pub fn build(
         .iter()
         .map(|(f, p)| world.person.place(*f, p))
         .collect();
-    let reached: Option<Vec<bool>> = layout.outcome.as_ref().map(|o| {
-        (0..goal_poses.len())
-            .map(|k| {
-                o.result
-                    .configs
-                    .iter()
-                    .any(|c| c.goals_reached.contains(&k))
-            })
-            .collect()
-    });
+    // While the layout is edited, the live re-score of the result's configurations.
+    let reached: Option<Vec<bool>> = match (layout.live_score(), &layout.outcome) {
+        (Some(live), _) => Some(
+            (0..goal_poses.len())
+                .map(|k| live.reached.iter().any(|r| r.contains(&k)))
+                .collect(),
+        ),
+        (None, Some(o)) => Some(
+            (0..goal_poses.len())
+                .map(|k| {
+                    o.result
+                        .configs
+                        .iter()
+                        .any(|c| c.goals_reached.contains(&k))
+                })
+                .collect(),
+        ),
+        (None, None) => None,
+    };
     if opts.goals {
         for (k, g) in goal_poses.iter().enumerate() {
             let mut a = crate::render::scene::goal_arrow(g, true);

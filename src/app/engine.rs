@@ -16,7 +16,7 @@ use crate::eval::heatmap::{HeatmapSpec, base_heatmap};
 use crate::geometry::Pose;
 use crate::robot::RobotModel;
 use crate::task::Task;
-use crate::toc::job::{JobEvent, JobHandle, spawn};
+use crate::toc::job::{JobEvent, JobHandle, spawn_warm};
 use crate::toc::{Engine, Problem, ScoringParams};
 use crate::world::{BodyFrame, Scene};
 
@@ -81,6 +81,8 @@ pub struct RunRequest {
     pub task: String,
     pub person_offset: DVec2,
     pub params: SearchParams,
+    /// Start from these configurations (a previous result) instead of the full search.
+    pub warm: Vec<ConfigResult>,
 }
 
 /// What a run reports.
@@ -118,7 +120,8 @@ impl RunJob {
                 )
                 .and_then(|p| {
                     let w = wake.clone();
-                    spawn(Arc::new(p), request.params, Box::new(move || w()))
+                    let warm = request.warm.iter().map(|c| c.to_config(&p)).collect();
+                    spawn_warm(Arc::new(p), request.params, warm, Box::new(move || w()))
                         .map_err(|e| format!("cannot start the search thread: {e}"))
                 });
                 if let Ok(h) = &handle
@@ -188,6 +191,91 @@ impl RunJob {
         if let Some(j) = &self.job {
             j.cancel();
         }
+    }
+}
+
+/// The current result's configurations scored again in an edited layout (live re-scoring).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LiveScore {
+    /// Per configuration, the goals it reaches collision-free in the edited layout.
+    pub reached: Vec<Vec<usize>>,
+    pub reachability: f64,
+    pub manipulability: f64,
+    /// From the request to the answer (s).
+    pub seconds: f64,
+}
+
+/// A background re-scoring of a result in an edited layout. Dropping it cancels it: a newer
+/// edit supersedes it.
+pub struct RescoreJob {
+    rx: Receiver<Result<LiveScore, String>>,
+    cancel: Arc<AtomicBool>,
+}
+
+impl LiveScore {
+    pub fn score_ms(&self) -> f64 {
+        self.seconds * 1e3
+    }
+}
+
+impl RescoreJob {
+    pub fn spawn(
+        scene: Scene,
+        scene_path: Option<PathBuf>,
+        task: String,
+        person_offset: DVec2,
+        configs: Vec<ConfigResult>,
+        wake: Box<dyn Fn() + Send + Sync>,
+    ) -> Result<RescoreJob, String> {
+        let (tx, rx) = sync_channel(1);
+        let cancel = Arc::new(AtomicBool::new(false));
+        let flag = cancel.clone();
+        let started = std::time::Instant::now();
+        std::thread::Builder::new()
+            .name("toc-rescore".into())
+            .spawn(move || {
+                let result = (|| {
+                    let p = problem(&scene, scene_path.as_ref(), &task, person_offset)?;
+                    let mut scores = Vec::new();
+                    for c in &configs {
+                        if flag.load(Ordering::Relaxed) {
+                            return Err("superseded".to_string());
+                        }
+                        scores.push(p.score_config(&c.to_config(&p)));
+                    }
+                    let set = p.score_set(&scores);
+                    Ok(LiveScore {
+                        reached: scores
+                            .iter()
+                            .map(|s| (0..s.reached.len()).filter(|&k| s.reached[k]).collect())
+                            .collect(),
+                        reachability: set.reachability,
+                        manipulability: set.manipulability,
+                        seconds: started.elapsed().as_secs_f64(),
+                    })
+                })();
+                if !flag.load(Ordering::Relaxed) {
+                    let _ = tx.send(result);
+                    wake();
+                }
+            })
+            .map_err(|e| format!("cannot start a thread: {e}"))?;
+        Ok(RescoreJob { rx, cancel })
+    }
+
+    /// The answer, once it has arrived.
+    pub fn poll(&mut self) -> Option<Result<LiveScore, String>> {
+        match self.rx.try_recv() {
+            Ok(r) => Some(r),
+            Err(TryRecvError::Empty) => None,
+            Err(TryRecvError::Disconnected) => Some(Err("the re-scoring thread died".into())),
+        }
+    }
+}
+
+impl Drop for RescoreJob {
+    fn drop(&mut self) {
+        self.cancel.store(true, Ordering::Relaxed);
     }
 }
 

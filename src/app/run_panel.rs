@@ -171,6 +171,12 @@ pub fn run_controls(
         }
     }
 
+    ui.checkbox(&mut state.live, "Live re-scoring while editing")
+        .on_hover_text(
+            "While you drag an object or a slider, the result's configurations are scored \
+             again in the new layout (goals turn green or red) and a coarse heatmap follows; \
+             on release, the full heatmap and a re-optimisation from the last result",
+        );
     ui.add_space(8.0);
     section(ui, "HEATMAP OF BASE POSITIONS");
     ui.horizontal(|ui| {
@@ -289,12 +295,45 @@ pub fn results(ui: &mut egui::Ui, state: &mut AppState) -> Option<RunAction> {
         if let Some(o) = &layout.outcome {
             ui.label(RichText::new(format!("{} · layout {}", o.task, layout.label)).small());
             if stale {
-                ui.label(
-                    RichText::new("⚠ stale: the layout changed since this run")
-                        .small()
-                        .color(BAD),
-                )
-                .on_hover_text("Press Run again to update");
+                match layout.live_score() {
+                    Some(live) => {
+                        let n: usize = live
+                            .reached
+                            .iter()
+                            .flatten()
+                            .collect::<std::collections::BTreeSet<_>>()
+                            .len();
+                        let color = if live.reachability >= 1.0 - 1e-9 {
+                            GOOD
+                        } else {
+                            BAD
+                        };
+                        ui.label(
+                            RichText::new(format!(
+                                "live: P_R {:.2} ({n} goals) in this layout, re-scored in {:.0} ms",
+                                live.reachability,
+                                live.score_ms()
+                            ))
+                            .small()
+                            .color(color),
+                        )
+                        .on_hover_text(
+                            "The result's configurations scored again in the edited layout; \
+                             on release a re-optimisation from them follows",
+                        );
+                    }
+                    None => {
+                        ui.label(
+                            RichText::new("⚠ stale: the layout changed since this run")
+                                .small()
+                                .color(BAD),
+                        )
+                        .on_hover_text("Press Run again to update");
+                    }
+                }
+                if layout.run.as_ref().is_some_and(|r| r.warm) {
+                    ui.label(RichText::new("re-optimising…").small());
+                }
             }
         }
         ui.with_layout(egui::Layout::right_to_left(egui::Align::Center), |ui| {

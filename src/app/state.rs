@@ -24,6 +24,8 @@ pub const DEFAULT_SCENE_TEXT: &str = include_str!("../../scenes/bed_wall.ron");
 pub const DEFAULT_SCENE_PATH: &str = "scenes/bed_wall.ron";
 /// The app's default heatmap cell size (m): coarse, so it is ready in seconds.
 pub const DEFAULT_HEATMAP_RESOLUTION: f64 = 0.10;
+/// Cell size (m) of the heatmap refreshed while the layout is dragged.
+pub const LIVE_HEATMAP_RESOLUTION: f64 = 0.15;
 /// Recent files kept.
 pub const MAX_RECENT: usize = 8;
 
@@ -152,6 +154,16 @@ pub struct ActiveRun {
     pub document: Document,
     pub task: String,
     pub params: SearchParams,
+    /// Started by live re-scoring after an edit (warm from the previous result); a newer
+    /// edit cancels it.
+    pub warm: bool,
+}
+
+/// The result re-scored in the edited layout, and which document that was.
+#[derive(Debug, Clone)]
+pub struct LiveOutcome {
+    pub score: super::engine::LiveScore,
+    pub document: Document,
 }
 
 /// A heatmap in progress.
@@ -196,6 +208,12 @@ pub struct Layout {
     pub shown_goal: Option<usize>,
     /// The revision last written to the recovery file (None: no recovery file).
     pub(crate) autosaved_revision: Option<u64>,
+    /// The result re-scored in the current layout while it is edited.
+    pub live: Option<LiveOutcome>,
+    /// The re-scoring in progress (dropping it cancels it).
+    pub live_job: Option<super::engine::RescoreJob>,
+    /// The revision the full heatmap and the warm re-optimisation were last started for.
+    released_revision: Option<u64>,
 }
 
 impl Layout {
@@ -219,7 +237,18 @@ impl Layout {
             shown_config: 0,
             shown_goal: None,
             autosaved_revision: None,
+            live: None,
+            live_job: None,
+            released_revision: None,
         }
+    }
+
+    /// The live re-score of the result for the current layout, if it has arrived.
+    pub fn live_score(&self) -> Option<&super::engine::LiveScore> {
+        self.live
+            .as_ref()
+            .filter(|l| l.document == self.doc && self.result_is_stale())
+            .map(|l| &l.score)
     }
 
     /// True when the scene differs from the file (or was never saved).
@@ -281,6 +310,10 @@ pub struct AppState {
     pub size_check: Option<Result<String, String>>,
     /// Recovery files (off unless enabled: see [`AppState::enable_autosave`]).
     pub autosave: Option<super::autosave::Autosave>,
+    /// Live re-scoring: while the layout is edited, the result's configurations are scored
+    /// again at once and a coarse heatmap follows; on release, the full heatmap and a warm
+    /// re-optimisation.
+    pub live: bool,
     /// Unsaved changes found at start-up, waiting for "Recover" or "Discard".
     pub recovery: Option<super::autosave::Recovery>,
 }
@@ -302,6 +335,7 @@ impl AppState {
             size_check: None,
             autosave: None,
             recovery: None,
+            live: true,
         }
     }
 
@@ -452,6 +486,7 @@ impl AppState {
         let before = layout.doc.clone();
         layout.history.record(label, before, merge);
         layout.replace_doc(next);
+        self.after_change(merge.is_some());
         true
     }
 
@@ -460,6 +495,97 @@ impl AppState {
         for l in &mut self.layouts {
             l.history.end_group();
         }
+        self.after_release(self.active);
+    }
+
+    /// Live re-scoring after the active layout changed: the result's configurations are
+    /// scored in the new layout in the background (superseding any older re-scoring or warm
+    /// run), and a coarse heatmap refreshes if one is shown. A one-off edit (not a drag or a
+    /// slider) is released at once.
+    fn after_change(&mut self, continuous: bool) {
+        let i = self.active;
+        if !self.live {
+            return;
+        }
+        let wake = self.wake.clone();
+        let l = &mut self.layouts[i];
+        let Some(o) = &l.outcome else {
+            return;
+        };
+        if o.document == l.doc {
+            // Back where the run was made (an undo): the result is current again.
+            l.live = None;
+            l.live_job = None;
+            return;
+        }
+        if l.run.as_ref().is_some_and(|r| r.warm) {
+            l.run = None; // superseded: dropping cancels it
+        }
+        match super::engine::RescoreJob::spawn(
+            l.doc.scene.clone(),
+            l.path.clone(),
+            o.task.clone(),
+            l.doc.person_offset,
+            o.result.configs.clone(),
+            Box::new(move || wake()),
+        ) {
+            Ok(job) => l.live_job = Some(job),
+            Err(e) => {
+                self.error(format!("Live re-scoring failed: {e}"));
+                return;
+            }
+        }
+        let has_heatmap = l.heatmap.is_some() || l.heatmap_job.is_some();
+        if has_heatmap {
+            let coarse = LIVE_HEATMAP_RESOLUTION.max(self.heatmap_resolution);
+            self.restart_heatmap(i, coarse);
+        }
+        if !continuous {
+            self.after_release(i);
+        }
+    }
+
+    /// After a drag or a slider is released: the full-resolution heatmap (if one is shown) and
+    /// a re-optimisation warm-started from the previous result.
+    fn after_release(&mut self, i: usize) {
+        if !self.live || i >= self.layouts.len() {
+            return;
+        }
+        let l = &self.layouts[i];
+        if !l.result_is_stale() || l.released_revision == Some(l.revision) {
+            return;
+        }
+        let has_heatmap = l.heatmap.is_some() || l.heatmap_job.is_some();
+        self.layouts[i].released_revision = Some(self.layouts[i].revision);
+        if has_heatmap {
+            self.restart_heatmap(i, self.heatmap_resolution);
+        }
+        if !self
+            .layouts
+            .iter()
+            .any(|l| l.run.as_ref().is_some_and(|r| !r.warm))
+        {
+            for l in &mut self.layouts {
+                if l.run.as_ref().is_some_and(|r| r.warm) {
+                    l.run = None;
+                }
+            }
+            self.start_warm_run(i);
+        }
+    }
+
+    /// Replaces the layout's heatmap job by one at `resolution` (the old one is cancelled).
+    fn restart_heatmap(&mut self, i: usize, resolution: f64) {
+        if let Some(h) = self.layouts[i].heatmap_job.take() {
+            h.job.cancel();
+        }
+        let keep = self.heatmap_resolution;
+        self.heatmap_resolution = resolution;
+        let active = self.active;
+        self.active = i;
+        self.start_heatmap_quiet(true);
+        self.active = active;
+        self.heatmap_resolution = keep;
     }
 
     pub fn undo(&mut self) {
@@ -469,6 +595,7 @@ impl AppState {
             Some((doc, label)) => {
                 layout.replace_doc(doc);
                 self.info(format!("Undid: {label}"));
+                self.after_change(false);
             }
             None => self.info("Nothing to undo".into()),
         }
@@ -481,6 +608,7 @@ impl AppState {
             Some((doc, label)) => {
                 layout.replace_doc(doc);
                 self.info(format!("Redid: {label}"));
+                self.after_change(false);
             }
             None => self.info("Nothing to redo".into()),
         }
@@ -636,6 +764,27 @@ impl AppState {
             self.warn("A run is already in progress; cancel it or wait".into());
             return false;
         }
+        self.spawn_run(i, Vec::new())
+    }
+
+    /// Re-optimises layout `i` from its (stale) result's configurations, for the result's
+    /// task; quietly (live re-scoring).
+    fn start_warm_run(&mut self, i: usize) -> bool {
+        let Some(o) = &self.layouts[i].outcome else {
+            return false;
+        };
+        let warm = o.result.configs.clone();
+        if warm.is_empty() {
+            return false;
+        }
+        let task = std::mem::replace(&mut self.task, o.task.clone());
+        let ok = self.spawn_run(i, warm);
+        self.task = task;
+        ok
+    }
+
+    fn spawn_run(&mut self, i: usize, warm: Vec<super::engine::ConfigResult>) -> bool {
+        let is_warm = !warm.is_empty();
         let layout = &self.layouts[i];
         let request = RunRequest {
             scene: layout.doc.scene.clone(),
@@ -643,6 +792,7 @@ impl AppState {
             task: self.task.clone(),
             person_offset: layout.doc.person_offset,
             params: self.params.clone(),
+            warm,
         };
         let wake = self.wake.clone();
         match RunJob::spawn(request, Box::new(move || wake())) {
@@ -656,8 +806,11 @@ impl AppState {
                     document: layout.doc.clone(),
                     task: self.task.clone(),
                     params: self.params.clone(),
+                    warm: is_warm,
                 });
-                self.info(format!("Running {} on layout {label}…", self.task));
+                if !is_warm {
+                    self.info(format!("Running {} on layout {label}…", self.task));
+                }
                 true
             }
             Err(e) => {
@@ -689,6 +842,22 @@ impl AppState {
         let mut finished_any = false;
         let mut notes: Vec<(Level, String)> = Vec::new();
         for l in &mut self.layouts {
+            if let Some(job) = &mut l.live_job
+                && let Some(r) = job.poll()
+            {
+                l.live_job = None;
+                changed = true;
+                match r {
+                    Ok(score) => {
+                        l.live = Some(LiveOutcome {
+                            score,
+                            document: l.doc.clone(),
+                        });
+                        l.output_revision += 1;
+                    }
+                    Err(e) => notes.push((Level::Error, format!("Live re-scoring failed: {e}"))),
+                }
+            }
             if let Some(run) = &mut l.run {
                 let mut finished = None;
                 for e in run.job.poll() {
@@ -706,9 +875,10 @@ impl AppState {
                             notes.push((
                                 Level::Info,
                                 format!(
-                                    "Layout {}: {} done in {:.1} s: objective {:.3}, P_R {:.2}, {} configuration(s)",
+                                    "Layout {}: {}{} done in {:.1} s: objective {:.3}, P_R {:.2}, {} configuration(s)",
                                     l.label,
                                     run.task,
+                                    if run.warm { " (re-optimised from the last result)" } else { "" },
                                     result.seconds,
                                     result.objective,
                                     result.reachability,
@@ -722,6 +892,7 @@ impl AppState {
                             });
                             l.shown_config = 0;
                             l.shown_goal = None;
+                            l.live = None;
                             l.output_revision += 1;
                         }
                         Err(e) => notes.push((Level::Error, format!("Run failed: {e}"))),
@@ -803,6 +974,12 @@ impl AppState {
     /// Computes the base-pose heatmap of the active layout in the background, at the best
     /// configuration's torso and DoF values when a fresh result exists, else at the defaults.
     pub fn start_heatmap(&mut self) -> bool {
+        self.start_heatmap_quiet(false)
+    }
+
+    /// [`AppState::start_heatmap`]; `live` = for live re-scoring: no message, and the torso
+    /// and DoF of the result even when the layout was edited since.
+    fn start_heatmap_quiet(&mut self, live: bool) -> bool {
         let i = self.active;
         let layout = &self.layouts[i];
         if layout.heatmap_job.is_some() {
@@ -813,7 +990,7 @@ impl AppState {
         let (torso, dofs) = match layout
             .outcome
             .as_ref()
-            .filter(|_| !layout.result_is_stale())
+            .filter(|_| live || !layout.result_is_stale())
         {
             Some(o) if !o.result.configs.is_empty() => {
                 let c = &o.result.configs[layout.shown_config.min(o.result.configs.len() - 1)];
@@ -850,10 +1027,12 @@ impl AppState {
                     document: layout.doc.clone(),
                     task: self.task.clone(),
                 });
-                self.info(format!(
-                    "Computing the heatmap ({:.0} cm cells)…",
-                    self.heatmap_resolution * 100.0
-                ));
+                if !live {
+                    self.info(format!(
+                        "Computing the heatmap ({:.0} cm cells)…",
+                        self.heatmap_resolution * 100.0
+                    ));
+                }
                 true
             }
             Err(e) => {

@@ -35,7 +35,7 @@ pub enum Command {
     Fk(robot_cmds::FkArgs),
     /// Inverse kinematics of the left arm: tool pose → every joint solution.
     Ik(robot_cmds::IkArgs),
-    /// Benchmarks: `bench ik`, `bench collision`, `bench toc`, `bench render`, `bench grid`, `bench frames`, `bench fuzz`.
+    /// Benchmarks: `bench ik`, `bench collision`, `bench toc`, `bench render`, `bench grid`, `bench frames`, `bench fuzz`, `bench live`.
     Bench(BenchArgs),
     /// Validate a scene file and print a summary of its objects, DoF and body frames.
     Check(world_cmds::CheckArgs),
@@ -104,6 +104,8 @@ pub enum BenchKind {
     Frames,
     /// Every loader under generated bad input (`--cases` per loader).
     Fuzz,
+    /// What the app does after an edit: re-score, heatmaps, warm re-optimisation.
+    Live,
 }
 
 /// Entry point: parses arguments, runs the command, returns the process exit code.
@@ -124,6 +126,7 @@ pub fn main() -> i32 {
             BenchKind::Frames => toc_cmds::bench_frames(&b.toc),
             BenchKind::Render => render_cmds::bench_render(&b.render),
             BenchKind::Fuzz => fuzz::bench_fuzz(&b.fuzz),
+            BenchKind::Live => toc_cmds::bench_live(&b.toc),
         },
         Some(Command::Optimize(a)) => toc_cmds::optimize_cmd(&a),
         Some(Command::Train(a)) => toc_cmds::train_cmd(&a),

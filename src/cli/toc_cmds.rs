@@ -942,3 +942,89 @@ fn jitter(v: &[f64], i: usize) -> Vec<f64> {
         .map(|(j, x)| x + 0.05 * (((i * 7 + j * 13) % 11) as f64 / 11.0 - 0.5))
         .collect()
 }
+
+/// `bench live`: what the app does after an edit, on each scene's shaving task (8 goals): the
+/// support moved 5 cm, then (1) the result's configurations re-scored in the new layout (the
+/// first feedback, target ≤ 100 ms), (2) the coarse heatmap (15 cm), (3) the full heatmap at
+/// the app's default 10 cm (target ≤ 1 s), (4) the re-optimisation warm-started from the
+/// previous result (target ≤ 2 s), against a full search.
+pub fn bench_live(a: &BenchTocArgs) -> Result<()> {
+    use crate::eval::heatmap::{HeatmapSpec, base_heatmap};
+    let threads = rayon::current_num_threads();
+    println!("threads: {threads}");
+    println!(
+        "| scene | re-score (ms) | heatmap 15 cm (s) | heatmap 10 cm (s) | warm re-optimisation (s) | full search (s) | P_R: before / moved / warm / full |"
+    );
+    println!("|---|---|---|---|---|---|---|");
+    let cancel = AtomicBool::new(false);
+    for scene_path in &a.scenes {
+        let p = load_problem(scene_path, "shaving", &default_scoring())?;
+        let r = optimize(&p, &SearchParams::default(), &cancel, &mut |_| {})?;
+        let mut moved = p.scene.clone();
+        let support = moved
+            .objects
+            .iter_mut()
+            .find(|o| o.name == p.scene.person.on)
+            .context("the scene has no support")?;
+        support.pose.x += 0.05;
+        let t = Instant::now();
+        let q = Problem::new(
+            p.engine.clone(),
+            moved,
+            p.task.clone(),
+            p.person_offset,
+            p.params,
+        )?;
+        let scores: Vec<_> = r
+            .configs
+            .iter()
+            .map(|c| q.score_config(&c.to_config(&q)))
+            .collect();
+        let live = q.score_set(&scores);
+        let t_first = t.elapsed().as_secs_f64();
+        let c0 = r.configs[0].to_config(&q);
+        let spec = |res: f64| HeatmapSpec {
+            resolution: res,
+            yaw_step_deg: 45.0,
+            torso: c0.torso,
+            dofs: c0.dofs.clone(),
+            x: None,
+            y: None,
+        };
+        let time_heatmap = |res: f64| -> Result<f64> {
+            let t = Instant::now();
+            base_heatmap(&q, &spec(res), &cancel, &|_, _| {}).map_err(anyhow::Error::msg)?;
+            Ok(t.elapsed().as_secs_f64())
+        };
+        let t_coarse = time_heatmap(0.15)?;
+        let t_hm = time_heatmap(0.10)?;
+        let warm_from: Vec<Config> = r.configs.iter().map(|c| c.to_config(&q)).collect();
+        let t = Instant::now();
+        let w = crate::toc::search::optimize_warm(
+            &q,
+            &SearchParams::default(),
+            &warm_from,
+            &cancel,
+            &mut |_| {},
+        )?;
+        let t_warm = t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        let full = optimize(&q, &SearchParams::default(), &cancel, &mut |_| {})?;
+        let t_full = t.elapsed().as_secs_f64();
+        println!(
+            "| {} | {:.1} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} / {:.2} / {:.2} / {:.2} |",
+            scene_path.display(),
+            t_first * 1e3,
+            t_coarse,
+            t_hm,
+            t_warm,
+            t_full,
+            r.reachability,
+            live.reachability,
+            w.reachability,
+            full.reachability
+        );
+    }
+    println!("targets: re-score ≤ 100 ms, heatmap ≤ 1 s, warm re-optimisation ≤ 2 s");
+    Ok(())
+}

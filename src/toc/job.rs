@@ -57,16 +57,32 @@ pub fn spawn(
     params: SearchParams,
     wake: Box<dyn Fn() + Send + Sync>,
 ) -> std::io::Result<JobHandle> {
+    spawn_warm(problem, params, Vec::new(), wake)
+}
+
+/// [`spawn`] warm-started from a previous set (`optimize_warm`); an empty set runs the full
+/// search.
+pub fn spawn_warm(
+    problem: Arc<Problem>,
+    params: SearchParams,
+    warm: Vec<super::Config>,
+    wake: Box<dyn Fn() + Send + Sync>,
+) -> std::io::Result<JobHandle> {
     let (tx, rx) = sync_channel(64);
     let cancel = Arc::new(AtomicBool::new(false));
     let flag = cancel.clone();
     let thread = std::thread::Builder::new()
         .name("toc-search".into())
         .spawn(move || {
-            let result = optimize(&problem, &params, &flag, &mut |p| {
+            let mut report = |p: &Progress| {
                 send_progress(&tx, JobEvent::Progress(p.clone()));
                 wake();
-            });
+            };
+            let result = if warm.is_empty() {
+                optimize(&problem, &params, &flag, &mut report)
+            } else {
+                super::search::optimize_warm(&problem, &params, &warm, &flag, &mut report)
+            };
             let _ = tx.send(JobEvent::Finished(
                 result.map(Box::new).map_err(|e| e.to_string()),
             ));

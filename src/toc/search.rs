@@ -268,11 +268,6 @@ pub fn optimize_with(
         params.max_configs,
         &first_config,
     )?;
-    let stds1 = initial_stds(problem);
-    let bounds1 = problem.config_bounds();
-    let evaluations = AtomicU64::new(found.evaluated as u64);
-    let mut best_overall = f64::NEG_INFINITY;
-    let mut by_cardinality = Vec::new();
     // Stages: one single-configuration run per start, then one joint run per start set of
     // each larger cardinality.
     let mut stages: Vec<(usize, Vec<Config>)> =
@@ -282,12 +277,87 @@ pub fn optimize_with(
             stages.push((set.len(), set.clone()));
         }
     }
+    run_stages(
+        problem,
+        params,
+        objective_fn,
+        stages,
+        1.0,
+        false,
+        found.evaluated as u64,
+        start,
+        cancel,
+        progress,
+    )
+}
+
+/// TOC warm-started from a previous set (the layout was edited a little): CMA-ES from that
+/// set and from each of its configurations alone, with half the usual initial steps, and no
+/// coarse map. Much faster than [`optimize`]; it finds the nearby optimum, not a new basin.
+pub fn optimize_warm(
+    problem: &Problem,
+    params: &SearchParams,
+    previous: &[Config],
+    cancel: &AtomicBool,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<OptimizeResult, TocError> {
+    if previous.is_empty() {
+        return optimize(problem, params, cancel, progress);
+    }
+    let start = Instant::now();
+    let previous: Vec<Config> = previous.iter().map(|c| problem.clamp_config(c)).collect();
+    let mut stages: Vec<(usize, Vec<Config>)> = Vec::new();
+    if previous.len() <= params.max_configs {
+        stages.push((previous.len(), previous.clone()));
+    }
+    if previous.len() > 1 {
+        stages.extend(previous.iter().map(|c| (1, vec![c.clone()])));
+    }
+    stages.sort_by_key(|s| s.0);
+    run_stages(
+        problem,
+        params,
+        &|v| problem.objective(v),
+        stages,
+        0.5,
+        true,
+        0,
+        start,
+        cancel,
+        progress,
+    )
+}
+
+/// CMA-ES from every start set of `stages` ((cardinality, set), in increasing cardinality),
+/// the best set of each cardinality, and the best overall (ties to fewer configurations).
+#[allow(clippy::too_many_arguments)]
+fn run_stages(
+    problem: &Problem,
+    params: &SearchParams,
+    objective_fn: &(dyn Fn(&[f64]) -> f64 + Sync),
+    stages: Vec<(usize, Vec<Config>)>,
+    step_scale: f64,
+    keep_start: bool,
+    evaluated: u64,
+    start: Instant,
+    cancel: &AtomicBool,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<OptimizeResult, TocError> {
+    let stds1: Vec<f64> = initial_stds(problem)
+        .into_iter()
+        .map(|s| s * step_scale)
+        .collect();
+    let bounds1 = problem.config_bounds();
+    let evaluations = AtomicU64::new(evaluated);
+    let mut best_overall = f64::NEG_INFINITY;
+    let mut by_cardinality = Vec::new();
     let total_stages = stages.len();
     let runs_of = |n: usize| stages.iter().filter(|s| s.0 == n).count();
-    let runs: Vec<usize> = (0..=params.max_configs).map(runs_of).collect();
+    let max_n = stages.iter().map(|s| s.0).max().unwrap_or(1);
+    let runs: Vec<usize> = (0..=max_n).map(runs_of).collect();
     // Best run per cardinality: (objective, search vector, evaluations, terminations).
     let mut best_of: BTreeMap<usize, (f64, Vec<f64>, u64, Vec<String>)> = BTreeMap::new();
-    let mut run_of = vec![0usize; params.max_configs + 1];
+    let mut run_of = vec![0usize; max_n + 1];
     for (si, (n, start_set)) in stages.into_iter().enumerate() {
         if cancel.load(Ordering::Relaxed) {
             break;
@@ -351,6 +421,14 @@ pub fn optimize_with(
             &mut observer,
         )
         .map_err(|e| TocError::Invalid(format!("search: {e}")))?;
+        let (mut x, mut f) = (r.x, r.f);
+        if keep_start {
+            // A warm start is a good set already: never return worse.
+            let f0 = objective(&x0);
+            if f0 < f {
+                (x, f) = (x0.clone(), f0);
+            }
+        }
         let evals = evaluations.load(Ordering::Relaxed) - before;
         let term = format!("{:?} after {} restart(s)", r.termination, r.restarts);
         let entry = best_of
@@ -358,9 +436,9 @@ pub fn optimize_with(
             .or_insert_with(|| (f64::NEG_INFINITY, Vec::new(), 0, Vec::new()));
         entry.2 += evals;
         entry.3.push(term);
-        if -r.f > entry.0 {
-            entry.0 = -r.f;
-            entry.1 = r.x;
+        if -f > entry.0 {
+            entry.0 = -f;
+            entry.1 = x;
         }
     }
     for (_, (_, x, e, t)) in best_of {
