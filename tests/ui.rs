@@ -810,3 +810,71 @@ fn dragging_the_nightstand_rescores_the_goals_before_release() {
         "frames stay short during the drag: p95 {p95:.1} ms"
     );
 }
+
+/// Steps until the survey or design job is done.
+fn step_until_analysis_done(h: &mut Harness<'static, StudioApp>) {
+    for _ in 0..20000 {
+        h.step();
+        if h.state().state.analysis.job.is_none() {
+            h.run();
+            return;
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    panic!("the analysis did not finish");
+}
+
+#[test]
+fn the_survey_window_lists_every_task_and_the_design_window_opens_a_layout_as_b() {
+    let mut h = harness(app());
+    h.state_mut().state.params = quick_params();
+    h.get_by_label("Survey all tasks").click();
+    h.run();
+    assert!(h.state().state.analysis.job.is_some());
+    step_until_analysis_done(&mut h);
+    let a = &h.state().state.analysis;
+    assert!(a.error.is_none(), "{:?}", a.error);
+    assert_eq!(a.survey.len(), 9, "one row per shipped task");
+    assert!(
+        a.survey
+            .iter()
+            .all(|r| (0.0..=1.0).contains(&r.success_rate))
+    );
+    h.get_by_label("Room survey");
+    h.get_by_label("cleaning-legs");
+
+    // Design: a scene with a placement; the ranked layouts; one opens as layout B.
+    let mut h = harness(StudioApp::new(
+        Some(Path::new("scenes/bed_away_from_wall.ron")),
+        None,
+        Box::new(NoDialogs),
+    ));
+    h.state_mut().state.params = quick_params();
+    h.state_mut().state.task = "scratch-left-knee".into();
+    h.get_by_label("Design layout").click();
+    h.run();
+    step_until_analysis_done(&mut h);
+    let d = h.state().state.analysis.design.clone().expect("a design");
+    assert!(d.ranked.len() >= 2 && d.layouts_total == 5, "{d:?}");
+    h.get_by_label("Layout design");
+    let moved = d.ranked.iter().position(|r| !r.moves.is_empty()).unwrap();
+    h.get_all_by_label("Open as B").nth(moved).unwrap().click();
+    h.run();
+    let s = h.state();
+    assert_eq!(s.state.layouts.len(), 2);
+    let bed_b = s.state.layouts[1]
+        .doc
+        .scene
+        .objects
+        .iter()
+        .find(|o| o.name == "bed")
+        .unwrap();
+    let want = d.ranked[moved].moves[0].pose.unwrap();
+    assert!((bed_b.pose.x - want.x).abs() < 1e-9);
+    // Nothing to design: a clear message.
+    let mut h = harness(app());
+    h.get_by_label("Design layout").click();
+    h.run();
+    let e = h.state().state.analysis.error.clone().unwrap();
+    assert!(e.contains("placement"), "{e}");
+}

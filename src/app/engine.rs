@@ -37,7 +37,10 @@ pub fn task_goals(task: &str) -> Result<Vec<(BodyFrame, Pose)>, String> {
 }
 
 /// The scoring engine for a scene's robot: the shipped PR2 (built once) or its URDF.
-fn engine_for(scene: &Scene, scene_path: Option<&PathBuf>) -> Result<Arc<Engine>, String> {
+pub(crate) fn engine_for(
+    scene: &Scene,
+    scene_path: Option<&PathBuf>,
+) -> Result<Arc<Engine>, String> {
     static PR2: OnceLock<Result<Arc<Engine>, String>> = OnceLock::new();
     match &scene.robot.urdf {
         None => PR2
@@ -54,7 +57,7 @@ fn engine_for(scene: &Scene, scene_path: Option<&PathBuf>) -> Result<Arc<Engine>
     }
 }
 
-fn problem(
+pub(crate) fn problem(
     scene: &Scene,
     scene_path: Option<&PathBuf>,
     task: &str,

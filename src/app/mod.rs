@@ -6,9 +6,11 @@
 //! - [`studio`]: the UI ([`StudioApp`]), drawn each frame from the state.
 //! - [`viewport`] and [`gpu`]: the 3-D view (orbit / pan / zoom, picking, dragging) and its
 //!   bridge to egui's wgpu renderer.
-//! - [`engine`]: background TOC runs and heatmaps.
+//! - [`engine`]: background TOC runs, live re-scoring and heatmaps; [`analysis`]: the room
+//!   survey and layout design windows.
 //! - [`draw`], [`edits`], [`history`], [`export`]: draw lists, editing helpers, undo, exports.
 
+pub mod analysis;
 pub mod autosave;
 pub mod draw;
 pub mod edits;

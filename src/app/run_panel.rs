@@ -171,6 +171,30 @@ pub fn run_controls(
         }
     }
 
+    ui.horizontal(|ui| {
+        let busy = state.analysis.job.is_some();
+        if ui
+            .add_enabled(!busy, egui::Button::new("Survey all tasks"))
+            .on_hover_text(
+                "Every task in this layout: configurations, P_R, P_M, Monte-Carlo success and \
+                 the goals that fail and why (background)",
+            )
+            .clicked()
+        {
+            state.start_survey();
+        }
+        if ui
+            .add_enabled(!busy, egui::Button::new("Design layout"))
+            .on_hover_text(
+                "Where should the objects with a `placement` go for this task? Ranks the \
+                 layouts by Monte-Carlo success (background)",
+            )
+            .clicked()
+        {
+            let task = state.task.clone();
+            state.start_design(vec![task]);
+        }
+    });
     ui.checkbox(&mut state.live, "Live re-scoring while editing")
         .on_hover_text(
             "While you drag an object or a slider, the result's configurations are scored \

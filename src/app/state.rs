@@ -316,6 +316,8 @@ pub struct AppState {
     pub live: bool,
     /// Unsaved changes found at start-up, waiting for "Recover" or "Discard".
     pub recovery: Option<super::autosave::Recovery>,
+    /// The survey and design windows and their background jobs.
+    pub analysis: super::analysis::Analysis,
 }
 
 impl AppState {
@@ -336,7 +338,13 @@ impl AppState {
             autosave: None,
             recovery: None,
             live: true,
+            analysis: Default::default(),
         }
+    }
+
+    /// The repaint request background jobs call.
+    pub(crate) fn wake_handle(&self) -> Arc<dyn Fn() + Send + Sync> {
+        self.wake.clone()
     }
 
     /// Opens `path`, or the default scene (the built-in copy if the file is missing).
@@ -938,6 +946,7 @@ impl AppState {
         if finished_any {
             self.run_next_queued();
         }
+        changed |= self.analysis.poll();
         changed
     }
 

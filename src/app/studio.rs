@@ -1213,6 +1213,7 @@ impl StudioApp {
                 None => {}
             }
         }
+        super::analysis::window(ctx, &mut self.state);
         if self.ui_state.show_help {
             egui::Window::new("Controls")
                 .open(&mut self.ui_state.show_help)

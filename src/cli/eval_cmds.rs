@@ -789,24 +789,20 @@ pub fn survey_cmd(a: &SurveyArgs) -> Result<()> {
         let problem = load_problem(&a.scene, task, &a.scoring)?;
         scene_name = problem.scene.name.clone();
         pb.set_message(task.clone());
-        let r = optimize_with_progress(&problem, &a.search, task)?;
-        let configs = result_configs(&problem, &r);
-        let mc = crate::eval::monte_carlo::monte_carlo(&problem, &configs, &a.mc.params(&problem))?;
-        let wins = mc.successes.iter().filter(|s| **s).count();
-        let ci =
-            crate::eval::stats::wilson_interval(wins, mc.successes.len(), crate::eval::stats::Z95);
-        let why: Vec<String> =
-            super::unreachable::unreached_report(&problem, &r, &a.scene.display().to_string())
-                .map(|(_, text)| {
-                    text.lines()
-                        .filter(|l| l.trim_start().starts_with("goal "))
-                        .map(|l| l.trim().to_string())
-                        .collect()
-                })
-                .unwrap_or_default();
+        let row = crate::eval::survey::survey_task(
+            &problem,
+            &a.search.params(),
+            &a.mc.params(&problem),
+            &a.scene.display().to_string(),
+            &std::sync::atomic::AtomicBool::new(false),
+            &mut |_| {},
+        )
+        .map_err(anyhow::Error::msg)?;
+        let (r, ci, why) = (&row.result, row.ci, row.why.clone());
+        let configs = row.configs;
         let stem = slug(task);
         let result_file = a.out.join(format!("result__{stem}.json"));
-        crate::util::write_atomic(&result_file, serde_json::to_string_pretty(&r)?.as_bytes())?;
+        crate::util::write_atomic(&result_file, serde_json::to_string_pretty(r)?.as_bytes())?;
         let mut picture = None;
         if let Some(rend) = renderer.as_mut() {
             let d = super::render_cmds::scene_drawing(
@@ -829,20 +825,20 @@ pub fn survey_cmd(a: &SurveyArgs) -> Result<()> {
         csv.push_str(&format!(
             "{},{},{:.4},{:.4},{:.4},{:.4},{:.4},\"{}\"\n",
             task,
-            configs.len(),
+            configs,
             r.reachability,
             r.manipulability,
-            mc.success_rate,
+            row.success_rate,
             ci.0,
             ci.1,
             why.join("; ").replace('"', "'")
         ));
         rows.push((
             task.clone(),
-            configs.len(),
+            configs,
             r.reachability,
             r.manipulability,
-            mc.success_rate,
+            row.success_rate,
             ci,
             why,
             picture,

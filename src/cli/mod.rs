@@ -11,7 +11,8 @@ pub mod fuzz;
 pub mod render_cmds;
 pub mod robot_cmds;
 pub mod toc_cmds;
-pub mod unreachable;
+/// Why goals are not reached (shared with the app, so it lives in `eval`).
+pub use crate::eval::reasons as unreachable;
 pub mod world_cmds;
 
 #[derive(Parser, Debug)]

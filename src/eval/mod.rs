@@ -9,5 +9,7 @@ pub mod grid;
 pub mod heatmap;
 pub mod monte_carlo;
 pub mod plots;
+pub mod reasons;
 pub mod report;
 pub mod stats;
+pub mod survey;

@@ -420,18 +420,6 @@ mod tests {
             "a free cell reaching nothing keeps the colour map's 0"
         );
         assert_eq!(v[2], 0.5);
-        let h = crate::render::FloorHeatmap {
-            x: [0.0, 1.0],
-            y: [0.0, 1.0],
-            nx: 3,
-            ny: 1,
-            values: vec![0.0; 3],
-            vmin: 0.0,
-            vmax: 1.0,
-            label: "s".into(),
-            blocked: vec![true],
-        };
-        assert!(h.validate().is_err(), "one flag for three cells");
     }
 
     #[test]

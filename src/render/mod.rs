@@ -236,3 +236,28 @@ pub(crate) fn srgb_to_linear(c: f32) -> f32 {
         ((c + 0.055) / 1.055).powf(2.4)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn blocked_flags_must_match_the_cells() {
+        let mut h = FloorHeatmap {
+            x: [0.0, 1.0],
+            y: [0.0, 1.0],
+            nx: 3,
+            ny: 1,
+            values: vec![0.0; 3],
+            vmin: 0.0,
+            vmax: 1.0,
+            label: "s".into(),
+            blocked: vec![true],
+        };
+        assert!(h.validate().is_err(), "one flag for three cells");
+        h.blocked = vec![true, false, false];
+        assert!(h.validate().is_ok());
+        h.blocked.clear();
+        assert!(h.validate().is_ok(), "no flags: none marked");
+    }
+}
