@@ -41,7 +41,7 @@ impl AnalysisKind {
 
 enum Event {
     Progress(String, usize, usize),
-    Survey(SurveyRow),
+    Survey(Box<SurveyRow>),
     Design(Box<Design>),
     Failed(String),
     Done,
@@ -117,7 +117,7 @@ impl AnalysisJob {
                             )
                         });
                     match row {
-                        Ok(r) => send(Event::Survey(r)),
+                        Ok(r) => send(Event::Survey(Box::new(r))),
                         Err(e) if cancel.load(Ordering::Relaxed) => {
                             let _ = e;
                             return;
@@ -207,7 +207,7 @@ impl Analysis {
         loop {
             match job.rx.try_recv() {
                 Ok(Event::Progress(what, k, n)) => self.progress = Some((what, k, n)),
-                Ok(Event::Survey(r)) => self.survey.push(r),
+                Ok(Event::Survey(r)) => self.survey.push(*r),
                 Ok(Event::Design(d)) => self.design = Some(*d),
                 Ok(Event::Failed(e)) => self.error = Some(e),
                 Ok(Event::Done) | Err(TryRecvError::Disconnected) => done = true,
