@@ -313,7 +313,7 @@ pub fn window(ctx: &egui::Context, state: &mut AppState) {
         .analysis
         .document
         .as_ref()
-        .is_some_and(|d| d != state.doc());
+        .is_some_and(|d| state.layouts.iter().all(|l| l.doc != *d));
     egui::Window::new(kind.title())
         .open(&mut open)
         .default_width(720.0)

@@ -1045,11 +1045,20 @@ impl StudioApp {
         );
         if layout.result_is_stale() {
             let pos = rect.center_top() + egui::vec2(0.0, 12.0);
-            let galley = painter.layout_no_wrap(
-                "Result is stale: the layout changed since the run".into(),
-                egui::FontId::proportional(13.0),
-                Color32::WHITE,
-            );
+            let text = match layout.live_score() {
+                Some(live) => format!(
+                    "Live: the result's configurations reach {:.0} % of the goals in this layout{}",
+                    100.0 * live.reachability,
+                    if layout.run.as_ref().is_some_and(|r| r.warm) {
+                        " · re-optimising…"
+                    } else {
+                        " · release to re-optimise"
+                    }
+                ),
+                None => "Result is stale: the layout changed since the run".into(),
+            };
+            let galley =
+                painter.layout_no_wrap(text, egui::FontId::proportional(13.0), Color32::WHITE);
             let bg = egui::Rect::from_center_size(
                 pos + egui::vec2(0.0, galley.size().y / 2.0 + 4.0),
                 galley.size() + egui::vec2(16.0, 8.0),
@@ -1060,7 +1069,7 @@ impl StudioApp {
         // Heatmap legend.
         if let Some(h) = &view.list.floor_heatmap {
             let w = 180.0;
-            let origin = rect.right_bottom() + egui::vec2(-w - 16.0, -46.0);
+            let origin = rect.right_bottom() + egui::vec2(-w - 16.0, -62.0);
             let bar = egui::Rect::from_min_size(origin, egui::vec2(w, 12.0));
             let steps = 48;
             for s in 0..steps {
@@ -1105,13 +1114,28 @@ impl StudioApp {
                 font,
                 Color32::from_gray(40),
             );
-            painter.text(
+            let note = painter.text(
                 bar.center_bottom() + egui::vec2(0.0, 3.0),
                 egui::Align2::CENTER_TOP,
                 "blank: nothing reached",
                 egui::FontId::proportional(10.0),
                 Color32::from_gray(90),
             );
+            if h.blocked.iter().any(|b| *b) {
+                let c = crate::render::BLOCKED_COLOR;
+                let swatch = egui::Rect::from_min_size(
+                    egui::pos2(bar.left(), note.bottom() + 3.0),
+                    egui::vec2(10.0, 10.0),
+                );
+                painter.rect_filled(swatch, 0.0, Color32::from_rgb(c[0], c[1], c[2]));
+                painter.text(
+                    swatch.right_center() + egui::vec2(4.0, 0.0),
+                    egui::Align2::LEFT_CENTER,
+                    "the robot's base collides",
+                    egui::FontId::proportional(10.0),
+                    Color32::from_gray(90),
+                );
+            }
         }
     }
 

@@ -292,8 +292,9 @@ pub fn optimize_with(
 }
 
 /// TOC warm-started from a previous set (the layout was edited a little): CMA-ES from that
-/// set and from each of its configurations alone, with half the usual initial steps, and no
-/// coarse map. Much faster than [`optimize`]; it finds the nearby optimum, not a new basin.
+/// set and from each of its configurations alone, plus the coarse map's best single pose and
+/// best start set of each size (the edit may have blocked the old place), all with half the
+/// usual initial steps. Much faster than [`optimize`] (a handful of runs instead of a dozen).
 pub fn optimize_warm(
     problem: &Problem,
     params: &SearchParams,
@@ -313,6 +314,13 @@ pub fn optimize_warm(
     if previous.len() > 1 {
         stages.extend(previous.iter().map(|c| (1, vec![c.clone()])));
     }
+    let toc = |c: &Config| problem.objective(&problem.encode(std::slice::from_ref(c)));
+    let found = starts::global_starts(problem, &StartParams::default(), params.max_configs, &toc)?;
+    stages.extend(found.singles.first().map(|c| (1, vec![c.clone()])));
+    for sets in &found.sets {
+        stages.extend(sets.first().map(|s| (s.len(), s.clone())));
+    }
+    // Stable: the previous set's runs come first within each cardinality.
     stages.sort_by_key(|s| s.0);
     run_stages(
         problem,
@@ -321,7 +329,7 @@ pub fn optimize_warm(
         stages,
         0.5,
         true,
-        0,
+        found.evaluated as u64,
         start,
         cancel,
         progress,
