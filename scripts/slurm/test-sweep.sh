@@ -13,7 +13,7 @@
 #
 # Environment:
 #   TOC_STUDIO          the binary                     (default target/debug/toc-studio)
-#   TEST_SWEEP_COMMAND  command and arguments           (default: design scenes/bed_wall.ron --tasks shaving)
+#   TEST_SWEEP_COMMAND  command and arguments           (default: design scenes/bed_away_from_wall.ron --tasks shaving)
 #   SWEEP_ARGS          more arguments, e.g. small-budget flags, appended to it   (default: none)
 #   TEST_SWEEP_SHARDS   number of shards                (default 4)
 #   TEST_SWEEP_CPUS     CPUs per shard                  (default 1)
@@ -41,7 +41,7 @@ bin=${TOC_STUDIO:-target/debug/toc-studio}
 TOC_STUDIO=$(cd "$(dirname "$bin")" && pwd)/$(basename "$bin")
 export TOC_STUDIO
 
-read -r -a base <<<"${TEST_SWEEP_COMMAND:-design scenes/bed_wall.ron --tasks shaving}"
+read -r -a base <<<"${TEST_SWEEP_COMMAND:-design scenes/bed_away_from_wall.ron --tasks shaving}"
 eval "extra=(${SWEEP_ARGS:-})"
 args=("${base[@]:1}" "${extra[@]}")
 command=${base[0]:-}
