@@ -33,6 +33,21 @@ fn run(args: &[&str], out: &Path, threads: Option<&str>) -> String {
     String::from_utf8_lossy(&o.stdout).to_string()
 }
 
+/// `toc-studio merge DIR [extra...]`: (success, stderr).
+fn merge(dir: &Path, extra: &[&std::ffi::OsStr]) -> (bool, String) {
+    let o = Command::new(env!("CARGO_BIN_EXE_toc-studio"))
+        .arg("merge")
+        .arg(dir)
+        .args(extra)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    (
+        o.status.success(),
+        String::from_utf8_lossy(&o.stderr).to_string(),
+    )
+}
+
 /// Every file of two folders, byte for byte.
 fn same_files(a: &Path, b: &Path) {
     let names = |d: &Path| {
@@ -130,14 +145,33 @@ fn bad_placements_are_refused_with_the_field() {
 }
 
 /// The paper's design result: with the bed against the wall shaving needs two configurations,
-/// pulled a metre away one configuration behind the head reaches every goal.
+/// pulled a metre away one configuration behind the head reaches every goal. The same room
+/// turned by 90° and moved gives the same answer.
 #[test]
 fn pulling_the_bed_away_from_the_wall_needs_fewer_configurations_for_shaving() {
+    let turned = tempfile::tempdir().unwrap();
+    let turned_scene = turned.path().join("turned.ron");
+    scene("bed_away_from_wall.ron")
+        .transformed(2.0, -1.0, 90.0)
+        .save(&turned_scene)
+        .unwrap();
+    for (i, path) in [
+        "scenes/bed_away_from_wall.ron",
+        turned_scene.to_str().unwrap(),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        check_wall_design(path, i == 1);
+    }
+}
+
+fn check_wall_design(scene_path: &str, turned: bool) {
     let dir = tempfile::tempdir().unwrap();
     run(
         &[
             "design",
-            "scenes/bed_away_from_wall.ron",
+            scene_path,
             "--tasks",
             "shaving",
             "--criterion",
@@ -162,8 +196,11 @@ fn pulling_the_bed_away_from_the_wall_needs_fewer_configurations_for_shaving() {
     };
     // Columns: rank, layout, moves, conflict, coarse_score, coarse_configs, room_score,
     // configs, shaving_configs, ...
+    // Layout 0 is the scene as written (against the wall); the bed a metre away is the last
+    // grid point in the original (x from 0 to 1) and, turned by 90°, in y.
     let against = row("0");
     let away = row("4");
+    let _ = turned;
     assert_eq!(against[7], "2", "against the wall: {against:?}");
     assert_eq!(away[7], "1", "1 m away: {away:?}");
     assert_eq!(away[0], "1", "fewest configurations ranks first: {away:?}");
@@ -178,7 +215,12 @@ fn pulling_the_bed_away_from_the_wall_needs_fewer_configurations_for_shaving() {
     // The best layout's scene file opens and has the bed a metre from the wall.
     let best = Scene::load(&dir.path().join("layout-1.ron")).unwrap();
     let bed = best.objects.iter().find(|o| o.name == "bed").unwrap();
-    assert!((bed.pose.x - 1.0).abs() < 1e-9);
+    let wall = best.objects.iter().find(|o| o.name == "wall").unwrap();
+    let (dx, dy) = (bed.pose.x - wall.pose.x, bed.pose.y - wall.pose.y);
+    assert!(
+        ((dx * dx + dy * dy).sqrt() - (1.0 + 0.0925)).abs() < 1e-6,
+        "the best bed stands 1 m from the wall ({dx}, {dy})"
+    );
 }
 
 /// Shards (one of them on one thread) merged give exactly the single run's files.
@@ -212,31 +254,22 @@ fn sharded_design_and_train_merge_to_the_single_run_byte_for_byte() {
     }
     assert!(shards.join("shard-2-of-3.json").is_file());
     let merged = dir.path().join("merged");
-    let o = Command::new(env!("CARGO_BIN_EXE_toc-studio"))
-        .args(["merge"])
-        .arg(&shards)
-        .args(["--no-pictures", "--out"])
-        .arg(&merged)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (ok, err) = merge(
+        &shards,
+        &[
+            "--no-pictures".as_ref(),
+            "--out".as_ref(),
+            merged.as_os_str(),
+        ],
+    );
+    assert!(ok, "{err}");
     same_files(&single, &merged);
 
     // A missing shard is named.
     std::fs::remove_file(shards.join("shard-2-of-3.json")).unwrap();
-    let o = Command::new(env!("CARGO_BIN_EXE_toc-studio"))
-        .args(["merge"])
-        .arg(&shards)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap();
-    assert!(!o.status.success());
-    assert!(
-        String::from_utf8_lossy(&o.stderr).contains("shard 2 of 3 is missing"),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    let (ok, err) = merge(&shards, &[]);
+    assert!(!ok);
+    assert!(err.contains("shard 2 of 3 is missing"), "{err}");
 
     // train: 2 shards of a 2 × 2 grid of offsets.
     let t = [
@@ -264,14 +297,7 @@ fn sharded_design_and_train_merge_to_the_single_run_byte_for_byte() {
         run(&a, &tshards, Some("1"));
     }
     let merged_model = dir.path().join("merged_model.json");
-    let o = Command::new(env!("CARGO_BIN_EXE_toc-studio"))
-        .args(["merge"])
-        .arg(&tshards)
-        .arg("--out")
-        .arg(&merged_model)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (ok, err) = merge(&tshards, &["--out".as_ref(), merged_model.as_os_str()]);
+    assert!(ok, "{err}");
     assert!(std::fs::read(&model).unwrap() == std::fs::read(&merged_model).unwrap());
 }

@@ -345,14 +345,23 @@ const RESULT_JSON: &str = r#"{
 
 /// Steps the harness until no run is active, at most `max_steps` frames of ~10 ms.
 fn step_until_idle(h: &mut Harness<'static, StudioApp>, max_steps: usize) -> usize {
+    step_while(h, max_steps, |app| app.state.any_running())
+}
+
+/// Steps frames (10 ms apart) while `busy` holds; returns how many it took.
+fn step_while(
+    h: &mut Harness<'static, StudioApp>,
+    max_steps: usize,
+    busy: impl Fn(&StudioApp) -> bool,
+) -> usize {
     for k in 0..max_steps {
         h.step();
-        if !h.state().state.any_running() {
+        if !busy(h.state()) {
             return k;
         }
         std::thread::sleep(Duration::from_millis(10));
     }
-    panic!("the run did not finish within {max_steps} frames");
+    panic!("still busy after {max_steps} frames");
 }
 
 #[test]
@@ -813,15 +822,8 @@ fn dragging_the_nightstand_rescores_the_goals_before_release() {
 
 /// Steps until the survey or design job is done.
 fn step_until_analysis_done(h: &mut Harness<'static, StudioApp>) {
-    for _ in 0..20000 {
-        h.step();
-        if h.state().state.analysis.job.is_none() {
-            h.run();
-            return;
-        }
-        std::thread::sleep(Duration::from_millis(5));
-    }
-    panic!("the analysis did not finish");
+    step_while(h, 20000, |app| app.state.analysis.job.is_some());
+    h.run();
 }
 
 #[test]

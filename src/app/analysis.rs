@@ -432,17 +432,7 @@ fn design_table(ui: &mut egui::Ui, d: &Design) -> Option<usize> {
                 ui.label(if r.moves.is_empty() {
                     "as it is now".to_string()
                 } else {
-                    r.moves
-                        .iter()
-                        .map(|m| match m.pose {
-                            Some(p) => format!(
-                                "{} to ({:.2}, {:.2}, {:.0}°)",
-                                m.object, p.x, p.y, p.yaw_deg
-                            ),
-                            None => format!("no {}", m.object),
-                        })
-                        .collect::<Vec<_>>()
-                        .join(", ")
+                    crate::eval::design::describe_moves(&r.moves, false)
                 });
                 ui.label(format!("{:.3}", r.room_score(&d.criterion).unwrap_or(0.0)));
                 ui.label(r.fine_configs().unwrap_or(0).to_string());

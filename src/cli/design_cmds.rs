@@ -187,39 +187,13 @@ pub fn design_cmd(a: &DesignArgs) -> Result<()> {
     Ok(())
 }
 
-/// The moves for a CSV cell: no commas.
-fn csv_moves(moves: &[Move]) -> String {
+/// The moves of a layout in words ("as shipped" for none); `plain` for a CSV cell.
+fn moves_text(moves: &[Move], plain: bool) -> String {
     if moves.is_empty() {
-        return "as shipped".into();
+        "as shipped".into()
+    } else {
+        crate::eval::design::describe_moves(moves, plain)
     }
-    moves
-        .iter()
-        .map(|m| match m.pose {
-            Some(p) => format!(
-                "{} x={:.2} y={:.2} yaw={:.0}",
-                m.object, p.x, p.y, p.yaw_deg
-            ),
-            None => format!("no {}", m.object),
-        })
-        .collect::<Vec<_>>()
-        .join("; ")
-}
-
-fn describe_moves(moves: &[Move]) -> String {
-    if moves.is_empty() {
-        return "as shipped".into();
-    }
-    moves
-        .iter()
-        .map(|m| match m.pose {
-            Some(p) => format!(
-                "{} at ({:.2}, {:.2}, {:.0}°)",
-                m.object, p.x, p.y, p.yaw_deg
-            ),
-            None => format!("no {}", m.object),
-        })
-        .collect::<Vec<_>>()
-        .join(", ")
 }
 
 /// Writes the design's files (the same from one run or from merged shards).
@@ -243,7 +217,7 @@ fn write_design(out: &Path, h: &DesignHeader, d: &Design, no_pictures: bool) -> 
             "**Best: layout {}** ({}) — room score {:.3} with {} configurations, against the \
              shipped layout's {:.3} with {} (rank {} of {}).\n\n",
             best.index,
-            describe_moves(&best.moves),
+            moves_text(&best.moves, false),
             best.room_score(c).unwrap_or(0.0),
             best.fine_configs().unwrap_or(0),
             s.room_score(c).unwrap_or(0.0),
@@ -275,14 +249,14 @@ fn write_design(out: &Path, h: &DesignHeader, d: &Design, no_pictures: bool) -> 
             "{} — layout {} of the design, rank {rank}: {}",
             scene.description,
             r.index,
-            describe_moves(&r.moves)
+            moves_text(&r.moves, false)
         );
         s.save(&out.join(&file))?;
         let fine = r.fine.as_deref().unwrap_or(&[]);
         md.push_str(&format!(
             "| {rank} | {} | {} | {:.3} | {} |",
             r.index,
-            describe_moves(&r.moves),
+            moves_text(&r.moves, false),
             r.room_score(c).unwrap_or(0.0),
             r.fine_configs().unwrap_or(0)
         ));
@@ -297,7 +271,7 @@ fn write_design(out: &Path, h: &DesignHeader, d: &Design, no_pictures: bool) -> 
         csv.push_str(&format!(
             "{rank},{},{},,{:.4},{},{:.4},{}",
             r.index,
-            csv_moves(&r.moves),
+            moves_text(&r.moves, true),
             r.coarse_score(c),
             r.coarse_configs(),
             r.room_score(c).unwrap_or(0.0),
@@ -317,7 +291,7 @@ fn write_design(out: &Path, h: &DesignHeader, d: &Design, no_pictures: bool) -> 
         csv.push_str(&format!(
             ",{},{},{},{:.4},{},,",
             r.index,
-            csv_moves(&r.moves),
+            moves_text(&r.moves, true),
             r.conflict.clone().unwrap_or_default().replace(',', ";"),
             r.coarse_score(c),
             r.coarse_configs()
@@ -333,7 +307,7 @@ fn write_design(out: &Path, h: &DesignHeader, d: &Design, no_pictures: bool) -> 
             "\n## Rank {} — layout {} ({})\n\n| task | configurations | P_R | P_M | success (95 % CI) |\n|---|---|---|---|---|\n",
             i + 1,
             r.index,
-            describe_moves(&r.moves)
+            moves_text(&r.moves, false)
         ));
         for (t, f) in d.tasks.iter().zip(r.fine.as_deref().unwrap_or(&[])) {
             md.push_str(&format!(

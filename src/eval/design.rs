@@ -193,6 +193,26 @@ pub struct DesignSetup<'a> {
     pub finalists: usize,
 }
 
+/// The moves in words, "bed at (0.25, 0.00, 0°), no wall" (empty for none); `plain` writes
+/// them without commas, "bed x=0.25 y=0.00 yaw=0; no wall", for a CSV cell.
+pub fn describe_moves(moves: &[Move], plain: bool) -> String {
+    moves
+        .iter()
+        .map(|m| match (m.pose, plain) {
+            (Some(p), false) => format!(
+                "{} at ({:.2}, {:.2}, {:.0}°)",
+                m.object, p.x, p.y, p.yaw_deg
+            ),
+            (Some(p), true) => format!(
+                "{} x={:.2} y={:.2} yaw={:.0}",
+                m.object, p.x, p.y, p.yaw_deg
+            ),
+            (None, _) => format!("no {}", m.object),
+        })
+        .collect::<Vec<_>>()
+        .join(if plain { "; " } else { ", " })
+}
+
 /// Candidates of one movable object: its own pose first.
 fn candidates(o: &crate::world::SceneObject) -> Vec<Option<FloorPose>> {
     let mut out = vec![Some(o.pose)];
