@@ -301,3 +301,47 @@ fn sharded_design_and_train_merge_to_the_single_run_byte_for_byte() {
     assert!(ok, "{err}");
     assert!(std::fs::read(&model).unwrap() == std::fs::read(&merged_model).unwrap());
 }
+
+/// A design run again with `--cache` reuses the finished results and writes the same files; a
+/// damaged cache entry is computed again.
+#[test]
+fn a_cached_design_gives_the_same_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = dir.path().join("cache");
+    let args = [
+        "design",
+        "scenes/bed_away_from_wall.ron",
+        "--tasks",
+        "scratch-left-knee",
+        "--finalists",
+        "1",
+        "--trials",
+        "10",
+        "--population",
+        "12",
+        "--max-iter",
+        "30",
+        "--max-restarts",
+        "0",
+        "--no-pictures",
+        "--cache",
+        cache.to_str().unwrap(),
+    ];
+    let first = dir.path().join("first");
+    run(&args, &first, None);
+    let entries: Vec<_> = std::fs::read_dir(&cache)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    // 5 coarse entries and 2 fine ones (a finalist and the shipped layout).
+    assert_eq!(entries.len(), 7, "{entries:?}");
+    let second = dir.path().join("second");
+    run(&args, &second, None);
+    same_files(&first, &second);
+    for e in &entries {
+        std::fs::write(e, "not json").unwrap();
+    }
+    let third = dir.path().join("third");
+    run(&args, &third, None);
+    same_files(&first, &third);
+}

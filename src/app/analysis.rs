@@ -159,6 +159,7 @@ impl AnalysisJob {
                         mc: &paper_mc,
                         criterion: Criterion::Mean,
                         finalists: 4,
+                        cache: None,
                     };
                     let records = crate::eval::design::run_shard(
                         &setup,

@@ -11,8 +11,8 @@ use serde::{Deserialize, Serialize};
 use super::eval_cmds::{McOpts, task_list};
 use super::toc_cmds::{ScoringOpts, SearchOpts, load_engine, progress_bar};
 use crate::eval::design::{
-    Criterion, Design, DesignSetup, LayoutRecord, Move, apply_layout, assemble, enumerate_layouts,
-    run_shard,
+    Criterion, Design, DesignCache, DesignSetup, LayoutRecord, Move, apply_layout, assemble,
+    enumerate_layouts, run_shard,
 };
 use crate::task::Task;
 use crate::toc::ScoringParams;
@@ -57,6 +57,11 @@ pub struct DesignArgs {
     /// Skip the pictures of the top three.
     #[arg(long)]
     pub no_pictures: bool,
+    /// Keep every finished layout × task result in this folder and reuse it on the next run
+    /// (entries are keyed by the layout, the task and every setting, so a changed setting
+    /// computes afresh).
+    #[arg(long)]
+    pub cache: Option<PathBuf>,
     /// Only this part of the layouts, K/N (1-based): writes OUT/shard-K-of-N.json.
     #[arg(long)]
     pub shard: Option<String>,
@@ -124,6 +129,10 @@ pub fn design_cmd(a: &DesignArgs) -> Result<()> {
         mc: &mc_of,
         criterion: criterion.clone(),
         finalists: a.finalists,
+        cache: match &a.cache {
+            Some(d) => Some(DesignCache::new(d).map_err(anyhow::Error::msg)?),
+            None => None,
+        },
     };
     let header = DesignHeader {
         scene: scene.to_ron_string()?,
@@ -158,6 +167,9 @@ pub fn design_cmd(a: &DesignArgs) -> Result<()> {
     })
     .map_err(anyhow::Error::msg)?;
     pb.finish_and_clear();
+    if let (Some(c), Some(d)) = (&setup.cache, &a.cache) {
+        eprintln!("cache {}: {} entries", d.display(), c.len());
+    }
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     if a.shard.is_some() {
         let file = ShardFile {

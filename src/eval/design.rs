@@ -191,6 +191,89 @@ pub struct DesignSetup<'a> {
     pub criterion: Criterion,
     /// How many layouts (besides the shipped one) get the fine stage.
     pub finalists: usize,
+    /// Finished results kept between runs (None: compute everything).
+    pub cache: Option<DesignCache>,
+}
+
+/// A folder of finished per-layout, per-task results, so that a design run again (more
+/// candidates, another criterion, more finalists) computes only what is new. An entry's name is
+/// a hash of everything that determines it: the stage, the layout's scene text, the task and
+/// the settings (search, scoring, Monte-Carlo), and the cache format. An entry that does not
+/// parse is computed again and overwritten.
+#[derive(Debug, Clone)]
+pub struct DesignCache {
+    dir: std::path::PathBuf,
+}
+
+/// Bumped whenever what an entry holds, or how it is computed, changes.
+const CACHE_FORMAT: &str = "toc-studio design cache 1";
+
+impl DesignCache {
+    pub fn new(dir: &std::path::Path) -> Result<DesignCache, String> {
+        std::fs::create_dir_all(dir).map_err(|e| format!("cache folder {}: {e}", dir.display()))?;
+        Ok(DesignCache {
+            dir: dir.to_path_buf(),
+        })
+    }
+
+    /// FNV-1a over the key's parts: the same on every machine and Rust version.
+    fn path(&self, parts: &[&str]) -> std::path::PathBuf {
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        for p in std::iter::once(CACHE_FORMAT).chain(parts.iter().copied()) {
+            for b in p.bytes().chain(std::iter::once(0xff)) {
+                h ^= b as u64;
+                h = h.wrapping_mul(0x0100_0000_01b3);
+            }
+        }
+        self.dir.join(format!("{h:016x}.json"))
+    }
+
+    fn get<T: serde::de::DeserializeOwned>(&self, parts: &[&str]) -> Option<T> {
+        let text = std::fs::read_to_string(self.path(parts)).ok()?;
+        serde_json::from_str(&text).ok()
+    }
+
+    fn put<T: Serialize>(&self, parts: &[&str], value: &T) -> Result<(), String> {
+        let path = self.path(parts);
+        let text = serde_json::to_string(value).map_err(|e| e.to_string())?;
+        crate::util::write_atomic(&path, text.as_bytes())
+            .map_err(|e| format!("writing the cache entry {}: {e}", path.display()))
+    }
+
+    /// How many entries the folder holds.
+    pub fn len(&self) -> usize {
+        std::fs::read_dir(&self.dir)
+            .map(|d| {
+                d.filter(|e| {
+                    e.as_ref()
+                        .is_ok_and(|e| e.file_name().to_string_lossy().ends_with(".json"))
+                })
+                .count()
+            })
+            .unwrap_or(0)
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+/// `compute`, or its cached value under `parts`.
+fn cached<T: Serialize + serde::de::DeserializeOwned>(
+    cache: Option<&DesignCache>,
+    parts: &[&str],
+    compute: impl FnOnce() -> Result<T, String>,
+) -> Result<T, String> {
+    if let Some(c) = cache
+        && let Some(v) = c.get(parts)
+    {
+        return Ok(v);
+    }
+    let v = compute()?;
+    if let Some(c) = cache {
+        c.put(parts, &v)?;
+    }
+    Ok(v)
 }
 
 /// The moves in words, "bed at (0.25, 0.00, 0°), no wall" (empty for none); `plain` writes
@@ -496,33 +579,50 @@ fn problem(setup: &DesignSetup, scene: &Scene, task: &Task) -> Result<Problem, S
 /// The fine stage for one layout: TOC's search and Monte-Carlo success per task.
 fn fine(setup: &DesignSetup, scene: &Scene, cancel: &AtomicBool) -> Result<Vec<Fine>, String> {
     let mut out = Vec::new();
+    let text = scene.to_ron_string().map_err(|e| e.to_string())?;
     for task in &setup.tasks {
         let p = problem(setup, scene, task)?;
-        let mut r = optimize(&p, &setup.search, cancel, &mut |_| {})
-            .map_err(|e| format!("task {}: {e}", task.name))?;
-        r.seconds = 0.0;
-        let configs: Vec<_> = r.configs.iter().map(|c| c.to_config(&p)).collect();
-        let (rate, ci) = if configs.is_empty() {
-            (0.0, (0.0, 0.0))
-        } else {
-            let mc = monte_carlo(&p, &configs, &(setup.mc)(&p))
-                .map_err(|e| format!("task {}: {e}", task.name))?;
-            let wins = mc.successes.iter().filter(|s| **s).count();
-            (
-                mc.success_rate,
-                wilson_interval(wins, mc.successes.len(), Z95),
-            )
-        };
-        out.push(Fine {
-            configs: r.configs.len(),
-            reachability: r.reachability,
-            manipulability: r.manipulability,
-            success_rate: rate,
-            ci: [ci.0, ci.1],
-            result: r,
-        });
+        let settings = format!(
+            "{:?} {:?} {:?}",
+            setup.search,
+            setup.scoring,
+            (setup.mc)(&p)
+        );
+        let f = cached(
+            setup.cache.as_ref(),
+            &["fine", &text, &task.name, &settings],
+            || fine_task(setup, &p, cancel),
+        )?;
+        out.push(f);
     }
     Ok(out)
+}
+
+fn fine_task(setup: &DesignSetup, p: &Problem, cancel: &AtomicBool) -> Result<Fine, String> {
+    let name = &p.task.name;
+    let mut r =
+        optimize(p, &setup.search, cancel, &mut |_| {}).map_err(|e| format!("task {name}: {e}"))?;
+    r.seconds = 0.0;
+    let configs: Vec<_> = r.configs.iter().map(|c| c.to_config(p)).collect();
+    let (rate, ci) = if configs.is_empty() {
+        (0.0, (0.0, 0.0))
+    } else {
+        let mc =
+            monte_carlo(p, &configs, &(setup.mc)(p)).map_err(|e| format!("task {name}: {e}"))?;
+        let wins = mc.successes.iter().filter(|s| **s).count();
+        (
+            mc.success_rate,
+            wilson_interval(wins, mc.successes.len(), Z95),
+        )
+    };
+    Ok(Fine {
+        configs: r.configs.len(),
+        reachability: r.reachability,
+        manipulability: r.manipulability,
+        success_rate: rate,
+        ci: [ci.0, ci.1],
+        result: r,
+    })
 }
 
 /// Total order of the coarse stage: best room score first, then fewer configurations, then
@@ -575,10 +675,18 @@ pub fn run_shard(
             let coarse = if conflict.is_some() {
                 Vec::new()
             } else {
+                let text = scene.to_ron_string().map_err(|e| e.to_string())?;
+                let settings = format!("{:?}", setup.scoring);
                 setup
                     .tasks
                     .iter()
-                    .map(|t| problem(setup, &scene, t).map(|p| coarse(&p)))
+                    .map(|t| {
+                        cached(
+                            setup.cache.as_ref(),
+                            &["coarse", &text, &t.name, &settings],
+                            || problem(setup, &scene, t).map(|p| coarse(&p)),
+                        )
+                    })
                     .collect::<Result<Vec<_>, _>>()?
             };
             let d = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
