@@ -15,13 +15,14 @@
 //!  toc::robust (error models; success under sampled errors, warm-started from TOC)
 //!  toc::people (one set for several bodies: reached only if reached for every body)
 //!  toc::offline (grid over h, 1-NN)          eval (baselines, Monte-Carlo, paired statistics,
-//!                                                  heatmaps, plots, exhaustive grid check)
+//!                                                  heatmaps, plots, exhaustive grid check,
+//!                                                  task survey, layout design)
 //!  render (wgpu draw list → PNG)             app (egui editor; runs toc::job in the background)
 //! ```
 //!
 //! Each layer imports only those above it:
 //! - [`geometry`]: poses and primitive shapes shared by everyone; [`colormap`]: viridis;
-//!   [`util`]: atomic writes.
+//!   [`util`]: atomic writes and the shard files of split sweeps.
 //! - [`robot`]: URDF model, forward kinematics, Jacobians, analytic (PR2) and numerical IK.
 //! - [`world`]: scene files, the bed, the wheelchair, the person and its body dimensions
 //!   (presets from ANSUR II, measurements), collision checking (parry).
@@ -29,11 +30,14 @@
 //! - [`toc`]: the paper's formulas, scoring, the search's starts and CMA-ES, robust TOC and the
 //!   error models, plans for several bodies, result files, offline/online, background jobs.
 //! - [`eval`]: baselines, Monte-Carlo robustness, heatmaps, statistics (rank-sum, McNemar,
-//!   Wilson), plots, reports, and the exhaustive grid that checks the search.
+//!   Wilson), plots, reports, the exhaustive grid that checks the search, the task survey and
+//!   the words for unreached goals, and the layout optimiser (`design`: placements, coarse to
+//!   fine, shards, cache).
 //! - [`render`]: wgpu drawing of a plain draw list, on screen or offscreen to PNG; it never sees
 //!   `toc`, `eval` or the GUI.
-//! - [`cli`]: the headless commands; `app` (feature `gui`): the desktop editor, the only place
-//!   egui lives.
+//! - [`cli`]: the headless commands (and `merge` of sharded sweeps); `app` (feature `gui`): the
+//!   desktop editor with live re-scoring and the survey and design windows, the only place egui
+//!   lives.
 //!
 //! The core (robot, world, task, toc, eval) runs without a display or GPU.
 
