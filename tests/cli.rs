@@ -322,3 +322,67 @@ fn the_app_without_a_display_says_so_and_what_to_do() {
     assert!(e.contains("xvfb-run -a toc-studio"), "{e}");
     assert!(!e.contains(".cargo/registry"), "{e}");
 }
+
+/// `ik --poses` (solved in parallel, written in input order): one line per pose, every
+/// solution's FK back at its pose; a bad line is named by its number, the first one in the file.
+#[test]
+fn ik_over_a_poses_file_answers_every_line_in_order() {
+    use rand::{Rng, SeedableRng};
+    use toc_studio::robot::{ArmSide, Pr2ArmIk, RobotModel};
+    let m = RobotModel::pr2().unwrap();
+    let ik = Pr2ArmIk::new(&m, ArmSide::Left).unwrap();
+    let lim = ik.limits();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("poses.jsonl");
+    let mut text = String::new();
+    let mut targets = Vec::new();
+    for _ in 0..3000 {
+        let q: [f64; 7] =
+            std::array::from_fn(|i| rng.random_range(lim[i].0.max(-3.0)..lim[i].1.min(3.0)));
+        let h = rng.random_range(0.0..0.3);
+        let p = ik.fk(&q, h);
+        let (t, r) = (p.translation, p.rotation);
+        text.push_str(&format!(
+            "{{\"pose\":[{},{},{},{},{},{},{}],\"torso\":{h}}}\n",
+            t.x, t.y, t.z, r.x, r.y, r.z, r.w
+        ));
+        targets.push((p, h));
+    }
+    std::fs::write(&file, &text).unwrap();
+    let o = run(&["ik", "--poses", file.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = String::from_utf8(o.stdout).unwrap();
+    let lines: Vec<&str> = out.lines().collect();
+    assert_eq!(lines.len(), targets.len());
+    let mut solved = 0;
+    for (line, (p, h)) in lines.iter().zip(&targets) {
+        let v: serde_json::Value = serde_json::from_str(line).unwrap();
+        let sols = v["solutions"].as_array().unwrap();
+        solved += !sols.is_empty() as usize;
+        for s in sols {
+            let q: Vec<f64> = s
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|x| x.as_f64().unwrap())
+                .collect();
+            let back = ik.fk(&q.try_into().unwrap(), *h);
+            assert!((back.translation - p.translation).length() < 1e-6, "{line}");
+        }
+    }
+    assert!(
+        solved * 100 >= targets.len() * 95,
+        "{solved} of {}",
+        targets.len()
+    );
+    // Bad lines 3 and 5: line 3 is named.
+    let bad = dir.path().join("bad.jsonl");
+    let mut t: Vec<&str> = text.lines().take(4).collect();
+    t.insert(2, "{\"pose\":[1]}");
+    t.insert(4, "garbage");
+    std::fs::write(&bad, t.join("\n")).unwrap();
+    let o = run(&["ik", "--poses", bad.to_str().unwrap()]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("bad.jsonl:3:"), "{}", stderr(&o));
+}

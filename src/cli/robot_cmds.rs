@@ -176,6 +176,34 @@ impl Selected {
         NumericIk::new(&self.model, self.chain.clone())
     }
 
+    /// Writes `{"solutions":[...]}` for one target (as [`IkOut`] would), without building
+    /// the nested vectors when the analytic solver answers.
+    fn write_solutions(
+        &self,
+        numeric: &NumericIk,
+        target: &Pose,
+        torso: f64,
+        step: f64,
+        buf: &mut Vec<[f64; 7]>,
+        out: &mut Vec<u8>,
+    ) -> anyhow::Result<()> {
+        #[derive(Serialize)]
+        struct Sets<'a> {
+            solutions: &'a [[f64; 7]],
+        }
+        match &self.analytic {
+            Some(ik) => {
+                ik.solve(target, torso, step, buf);
+                serde_json::to_writer(&mut *out, &Sets { solutions: buf })?;
+            }
+            None => {
+                let solutions = self.solve(numeric, target, torso, step, buf);
+                serde_json::to_writer(&mut *out, &IkOut { solutions })?;
+            }
+        }
+        Ok(())
+    }
+
     /// Every solution (free joints only) for one target.
     fn solve(
         &self,
@@ -300,10 +328,35 @@ pub fn ik(a: &IkArgs) -> anyhow::Result<()> {
         (None, Some(file)) => read_pose_lines(&sel, file, a.torso)?,
         (None, None) => bail!("give --pose or --poses"),
     };
-    for (target, torso) in &jobs {
+    if jobs.len() == 1 {
+        let (target, torso) = &jobs[0];
         let solutions = sel.solve(&numeric, target, *torso, step, &mut buf);
         println!("{}", serde_json::to_string(&IkOut { solutions })?);
+        return Ok(());
     }
+    // Many poses: solved in parallel, in batches written in input order through one buffer.
+    use rayon::prelude::*;
+    use std::io::Write;
+    let mut stdout = std::io::BufWriter::with_capacity(1 << 20, std::io::stdout().lock());
+    for batch in jobs.chunks(1 << 16) {
+        let parts: Vec<Vec<u8>> = batch
+            .par_chunks(1024)
+            .map(|chunk| -> anyhow::Result<Vec<u8>> {
+                let numeric = sel.numeric();
+                let mut buf = Vec::with_capacity(64);
+                let mut out = Vec::with_capacity(chunk.len() * 256);
+                for (target, torso) in chunk {
+                    sel.write_solutions(&numeric, target, *torso, step, &mut buf, &mut out)?;
+                    out.push(b'\n');
+                }
+                Ok(out)
+            })
+            .collect::<anyhow::Result<_>>()?;
+        for p in parts {
+            stdout.write_all(&p)?;
+        }
+    }
+    stdout.flush()?;
     Ok(())
 }
 
@@ -313,22 +366,31 @@ fn read_pose_lines(
     file: &Path,
     torso: Option<f64>,
 ) -> anyhow::Result<Vec<(Pose, f64)>> {
+    use rayon::prelude::*;
     let text = std::fs::read_to_string(file)
         .with_context(|| format!("{}: cannot read the poses file", file.display()))?;
-    let mut jobs = Vec::new();
-    for (i, line) in text.lines().enumerate() {
-        if line.trim().is_empty() {
-            continue;
-        }
-        let at = format!("{}:{}", file.display(), i + 1);
-        let parsed: PoseLine = serde_json::from_str(line).with_context(|| {
-            format!("{at}: expected {{\"pose\":[x,y,z,qx,qy,qz,qw],\"torso\":H}}")
-        })?;
-        let pose = pose_from(&parsed.pose, &format!("{at}: \"pose\""))?;
-        let h = sel.torso_value(parsed.torso.or(torso), &format!("{at}: \"torso\""))?;
-        jobs.push((pose, h));
-    }
-    Ok(jobs)
+    let lines: Vec<(usize, &str)> = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty())
+        .collect();
+    // Parsed in parallel; the first bad line (in file order) is the one reported.
+    let parsed: Vec<anyhow::Result<(Pose, f64)>> = lines
+        .par_iter()
+        .map(|&(i, line)| {
+            let at = || format!("{}:{}", file.display(), i + 1);
+            let parsed: PoseLine = serde_json::from_str(line).with_context(|| {
+                format!(
+                    "{}: expected {{\"pose\":[x,y,z,qx,qy,qz,qw],\"torso\":H}}",
+                    at()
+                )
+            })?;
+            let pose = pose_from(&parsed.pose, &format!("{}: \"pose\"", at()))?;
+            let h = sel.torso_value(parsed.torso.or(torso), &format!("{}: \"torso\"", at()))?;
+            Ok((pose, h))
+        })
+        .collect();
+    parsed.into_iter().collect()
 }
 
 #[derive(Serialize)]
