@@ -497,18 +497,19 @@ fn bad_urdfs_give_clear_errors() {
 }
 
 #[test]
-fn meshes_are_skipped_with_a_warning_naming_the_link() {
+fn a_mesh_that_cannot_be_found_is_an_error_naming_the_link() {
     let text = r#"<robot name="m"><link name="base"><visual><geometry><mesh filename="base.stl"/></geometry></visual>
         <collision><geometry><sphere radius="0.2"/></geometry></collision></link></robot>"#;
-    let m = RobotModel::from_urdf_str(text, "m.urdf").unwrap();
-    assert_eq!(m.warnings.len(), 1);
+    let e = RobotModel::from_urdf_str(text, "m.urdf")
+        .unwrap_err()
+        .to_string();
     assert!(
-        m.warnings[0].contains("link 'base'") && m.warnings[0].contains("mesh"),
-        "{:?}",
-        m.warnings
+        e.contains("m.urdf")
+            && e.contains("link 'base'")
+            && e.contains("base.stl")
+            && e.contains("relative"),
+        "{e}"
     );
-    assert!(m.links[0].visuals.is_empty());
-    assert_eq!(m.links[0].collisions.len(), 1);
 }
 
 #[test]
@@ -896,4 +897,203 @@ fn body_shapes_leave_room_for_typical_poses() {
     let mut q = m.default_q();
     set(&mut q, "l_", &[-0.7, 1.3, 0.0, -2.3, 0.0, 0.0, 0.0]);
     assert!(!distant_overlaps(&m, &q).is_empty());
+}
+
+// ---------------------------------------------------------------------------------------------
+// Mesh geometry: package:// and relative names, STL, OBJ and COLLADA files.
+
+/// The 8 corners and 12 triangles of an axis-aligned box of half sizes `h` centred at `c`.
+fn box_mesh(h: [f64; 3], c: [f64; 3]) -> (Vec<[f64; 3]>, Vec<[usize; 3]>) {
+    let v: Vec<[f64; 3]> = (0..8)
+        .map(|i| {
+            let s = |b: usize, k: usize| if i & b != 0 { c[k] + h[k] } else { c[k] - h[k] };
+            [s(1, 0), s(2, 1), s(4, 2)]
+        })
+        .collect();
+    let f = vec![
+        [0, 2, 1],
+        [1, 2, 3],
+        [4, 5, 6],
+        [5, 7, 6],
+        [0, 1, 4],
+        [1, 5, 4],
+        [2, 6, 3],
+        [3, 6, 7],
+        [0, 4, 2],
+        [2, 4, 6],
+        [1, 3, 5],
+        [3, 7, 5],
+    ];
+    (v, f)
+}
+
+fn write_stl(path: &std::path::Path, h: [f64; 3], c: [f64; 3]) {
+    let (v, f) = box_mesh(h, c);
+    let mut s = String::from("solid box\n");
+    for t in f {
+        s.push_str("facet normal 0 0 0\nouter loop\n");
+        for i in t {
+            s.push_str(&format!("vertex {} {} {}\n", v[i][0], v[i][1], v[i][2]));
+        }
+        s.push_str("endloop\nendfacet\n");
+    }
+    s.push_str("endsolid box\n");
+    std::fs::write(path, s).unwrap();
+}
+
+fn write_obj(path: &std::path::Path, h: [f64; 3], c: [f64; 3]) {
+    let (v, f) = box_mesh(h, c);
+    let mut s = String::new();
+    for p in &v {
+        s.push_str(&format!("v {} {} {}\n", p[0], p[1], p[2]));
+    }
+    for t in f {
+        s.push_str(&format!("f {} {} {}\n", t[0] + 1, t[1] + 1, t[2] + 1));
+    }
+    std::fs::write(path, s).unwrap();
+}
+
+fn write_dae(path: &std::path::Path, h: [f64; 3], c: [f64; 3]) {
+    let (v, f) = box_mesh(h, c);
+    let pos: Vec<String> = v.iter().flatten().map(|x| x.to_string()).collect();
+    let idx: Vec<String> = f.iter().flatten().map(|i| i.to_string()).collect();
+    let s = format!(
+        r##"<?xml version="1.0" encoding="utf-8"?>
+<COLLADA xmlns="http://www.collada.org/2005/11/COLLADASchema" version="1.4.1">
+  <asset><unit name="meter" meter="1"/><up_axis>Z_UP</up_axis></asset>
+  <library_geometries>
+    <geometry id="box" name="box"><mesh>
+      <source id="box-pos"><float_array id="box-pos-array" count="{n}">{pos}</float_array>
+        <technique_common><accessor source="#box-pos-array" count="8" stride="3">
+          <param name="X" type="float"/><param name="Y" type="float"/><param name="Z" type="float"/>
+        </accessor></technique_common></source>
+      <vertices id="box-vtx"><input semantic="POSITION" source="#box-pos"/></vertices>
+      <triangles count="12"><input semantic="VERTEX" source="#box-vtx" offset="0"/><p>{idx}</p></triangles>
+    </mesh></geometry>
+  </library_geometries>
+  <library_visual_scenes><visual_scene id="s"><node id="n"><instance_geometry url="#box"/></node></visual_scene></library_visual_scenes>
+  <scene><instance_visual_scene url="#s"/></scene>
+</COLLADA>
+"##,
+        n = pos.len(),
+        pos = pos.join(" "),
+        idx = idx.join(" ")
+    );
+    std::fs::write(path, s).unwrap();
+}
+
+fn urdf_with_meshes(visual: &str, collision: &str) -> String {
+    format!(
+        r#"<robot name="m">
+  <link name="base"/>
+  <link name="arm">
+    <visual><origin xyz="0 0 0.5" rpy="0 0 0"/><geometry><mesh filename="{visual}"/></geometry></visual>
+    <collision><origin xyz="0 0 0.5" rpy="0 0 0"/><geometry><mesh filename="{collision}" scale="2 1 1"/></geometry></collision>
+  </link>
+  <joint name="j" type="revolute"><parent link="base"/><child link="arm"/><axis xyz="0 0 1"/>
+    <limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+</robot>"#
+    )
+}
+
+fn half_extents(s: &toc_studio::geometry::PlacedShape) -> [f64; 3] {
+    let toc_studio::geometry::Shape::Cuboid { half_extents: h } = s.shape else {
+        panic!("not a box: {s:?}")
+    };
+    let mut v = [h.x, h.y, h.z];
+    v.sort_by(f64::total_cmp);
+    v
+}
+
+#[test]
+fn urdf_meshes_load_as_their_bounding_boxes_from_stl_obj_and_collada() {
+    use toc_studio::robot::mesh::PackagePaths;
+    let dir = tempfile::tempdir().unwrap();
+    let pkg = dir.path().join("arm_description");
+    std::fs::create_dir_all(pkg.join("meshes")).unwrap();
+    std::fs::create_dir_all(dir.path().join("urdf")).unwrap();
+    let (h, c) = ([0.05, 0.15, 0.025], [0.0, 0.1, 0.0]);
+    write_stl(&pkg.join("meshes/arm.stl"), h, c);
+    write_obj(&pkg.join("meshes/arm.obj"), h, c);
+    write_dae(&pkg.join("meshes/arm.dae"), h, c);
+    let packages = PackagePaths {
+        explicit: vec![("arm_description".into(), pkg.clone())],
+        search: vec![],
+    };
+    for ext in ["stl", "obj", "dae"] {
+        let urdf = dir.path().join("urdf").join(format!("m_{ext}.urdf"));
+        std::fs::write(
+            &urdf,
+            urdf_with_meshes(
+                &format!("package://arm_description/meshes/arm.{ext}"),
+                &format!("../arm_description/meshes/arm.{ext}"),
+            ),
+        )
+        .unwrap();
+        let m = RobotModel::from_urdf_file_with(&urdf, &packages)
+            .unwrap_or_else(|e| panic!("{ext}: {e}"));
+        let link = &m.links[m.link_index("arm").unwrap()];
+        assert_eq!(link.visuals.len(), 1, "{ext}");
+        assert_eq!(link.collisions.len(), 1, "{ext}");
+        let v = half_extents(&link.visuals[0].shape);
+        assert!(
+            (v[0] - 0.025).abs() < 1e-6 && (v[1] - 0.05).abs() < 1e-6 && (v[2] - 0.15).abs() < 1e-6,
+            "{ext}: {v:?}"
+        );
+        // The visual's centre: the mesh's (0, 0.1, 0) above the origin's 0.5 m.
+        let t = link.visuals[0].shape.pose.translation;
+        assert!(
+            (t - DVec3::new(0.0, 0.1, 0.5)).length() < 1e-6,
+            "{ext}: {t}"
+        );
+        // The collision is scaled ×2 along x: 0.1 half size.
+        let c = half_extents(&link.collisions[0]);
+        assert!(
+            (c[1] - 0.1).abs() < 1e-6 || (c[0] - 0.1).abs() < 1e-6,
+            "{ext}: {c:?}"
+        );
+        assert!(
+            m.warnings.iter().any(|w| w.contains("2 mesh(es)")),
+            "{:?}",
+            m.warnings
+        );
+    }
+
+    // Bad files: each error names the URDF, the link and the mesh.
+    let urdf = dir.path().join("urdf").join("bad.urdf");
+    let cases = [
+        ("package://nowhere/m.stl", "package 'nowhere' is not known"),
+        (
+            "package://arm_description/meshes/missing.stl",
+            "no such file",
+        ),
+        ("../arm_description/meshes/missing.obj", "no such file"),
+    ];
+    for (name, want) in cases {
+        std::fs::write(&urdf, urdf_with_meshes(name, name)).unwrap();
+        let e = RobotModel::from_urdf_file_with(&urdf, &packages)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("bad.urdf") && e.contains("link 'arm'") && e.contains(want),
+            "{e}"
+        );
+    }
+    std::fs::write(
+        pkg.join("meshes/broken.stl"),
+        b"solid x\nfacet normal 0 0 0\nouter loop\nvertex 1 2\n",
+    )
+    .unwrap();
+    std::fs::write(
+        &urdf,
+        urdf_with_meshes(
+            "../arm_description/meshes/broken.stl",
+            "../arm_description/meshes/broken.stl",
+        ),
+    )
+    .unwrap();
+    let e = RobotModel::from_urdf_file_with(&urdf, &packages)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("broken.stl"), "{e}");
 }

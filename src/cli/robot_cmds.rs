@@ -30,6 +30,10 @@ pub struct RobotSelect {
     /// Tip link of the chain.
     #[arg(long, default_value = "l_gripper_tool_frame")]
     pub tip: String,
+    /// Where a `package://NAME/...` mesh of the URDF is: NAME=DIR (repeatable). Also searched:
+    /// the folders in TOC_PACKAGE_PATH (each holding package folders), then beside the URDF.
+    #[arg(long, value_parser = crate::robot::mesh::PackagePaths::parse_pair)]
+    pub package_path: Vec<(String, PathBuf)>,
 }
 
 #[derive(clap::Args, Debug)]
@@ -87,7 +91,13 @@ struct Selected {
 impl Selected {
     fn load(r: &RobotSelect) -> anyhow::Result<Selected> {
         let (model, label) = match &r.urdf {
-            Some(p) => (RobotModel::from_urdf_file(p)?, p.display().to_string()),
+            Some(p) => (
+                RobotModel::from_urdf_file_with(
+                    p,
+                    &crate::robot::mesh::PackagePaths::new(r.package_path.clone()),
+                )?,
+                p.display().to_string(),
+            ),
             None => (RobotModel::pr2()?, "pr2 (built in)".to_string()),
         };
         for w in &model.warnings {

@@ -6,6 +6,7 @@
 //! - [`Pr2ArmIk`]: the complete analytic IK of a PR2 arm (one joint sampled, six in closed form).
 //! - [`NumericIk`]: damped least squares with seeded random restarts, for any chain.
 
+pub mod mesh;
 mod model;
 mod numeric_ik;
 mod pr2_ik;

@@ -5,6 +5,7 @@ use std::path::Path;
 use glam::{DQuat, DVec3};
 
 use super::RobotError;
+use super::mesh::PackagePaths;
 use crate::geometry::{PlacedShape, Pose};
 
 /// The shipped PR2 model (see the comment at the top of the file for its conventions).
@@ -117,17 +118,36 @@ impl RobotModel {
         PR2_URDF
     }
 
+    /// A URDF file; its meshes are found by [`PackagePaths::new`] with no explicit package
+    /// (the `TOC_PACKAGE_PATH` folders, then beside the URDF).
     pub fn from_urdf_file(path: &Path) -> Result<RobotModel, RobotError> {
+        Self::from_urdf_file_with(path, &PackagePaths::new(Vec::new()))
+    }
+
+    /// A URDF file whose `package://` meshes are found by `packages`.
+    pub fn from_urdf_file_with(
+        path: &Path,
+        packages: &PackagePaths,
+    ) -> Result<RobotModel, RobotError> {
         let text = std::fs::read_to_string(path).map_err(|source| RobotError::Io {
             path: path.display().to_string(),
             source,
         })?;
-        Self::from_urdf_str(&text, &path.display().to_string())
+        let meshes = super::urdf::MeshSource {
+            packages: packages.clone(),
+            urdf_dir: path.parent().map(Path::to_path_buf),
+        };
+        super::urdf::load(&text, &path.display().to_string(), &meshes)
     }
 
     /// Parses and validates URDF text; `source_name` (usually the file path) prefixes every error.
+    /// Relative mesh names cannot be resolved without a file (an error names them).
     pub fn from_urdf_str(text: &str, source_name: &str) -> Result<RobotModel, RobotError> {
-        super::urdf::load(text, source_name)
+        let meshes = super::urdf::MeshSource {
+            packages: PackagePaths::new(Vec::new()),
+            urdf_dir: None,
+        };
+        super::urdf::load(text, source_name, &meshes)
     }
 
     /// Number of movable joints, i.e. the length of a full joint vector.

@@ -16,7 +16,19 @@ use crate::geometry::{PlacedShape, Pose, Shape};
 
 const DEFAULT_COLOR: [f32; 4] = [0.7, 0.7, 0.7, 1.0];
 
-pub(crate) fn load(text: &str, source_name: &str) -> Result<RobotModel, RobotError> {
+/// Where a URDF's mesh files are found.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct MeshSource {
+    pub packages: super::mesh::PackagePaths,
+    /// The URDF file's folder (None for a URDF given as text).
+    pub urdf_dir: Option<std::path::PathBuf>,
+}
+
+pub(crate) fn load(
+    text: &str,
+    source_name: &str,
+    meshes: &MeshSource,
+) -> Result<RobotModel, RobotError> {
     let err = |message: String| RobotError::Urdf {
         source_name: source_name.to_string(),
         message,
@@ -32,7 +44,7 @@ pub(crate) fn load(text: &str, source_name: &str) -> Result<RobotModel, RobotErr
     check_joint_tags(&scan).map_err(err)?;
     let robot =
         urdf_rs::read_from_string(text).map_err(|e| err(describe_parse_error(&e, &scan)))?;
-    build(&robot, &scan).map_err(err)
+    build(&robot, &scan, meshes).map_err(err)
 }
 
 /// Deepest element nesting accepted. A URDF needs five levels (robot, link, visual,
@@ -173,7 +185,29 @@ fn shape_of(g: &urdf_rs::Geometry, what: &str) -> Result<Option<Shape>, String> 
     Ok(Some(shape))
 }
 
-fn build(robot: &urdf_rs::Robot, scan: &Scan) -> Result<RobotModel, String> {
+/// A link's `<mesh>` as its bounding box in the link frame, or None for a primitive.
+fn mesh_of(
+    g: &urdf_rs::Geometry,
+    pose: &Pose,
+    what: &str,
+    meshes: &MeshSource,
+) -> Result<Option<PlacedShape>, String> {
+    let urdf_rs::Geometry::Mesh { filename, scale } = g else {
+        return Ok(None);
+    };
+    let scale = scale.map(|s| s.0).unwrap_or([1.0; 3]);
+    super::mesh::mesh_box(
+        filename,
+        scale,
+        pose,
+        &meshes.packages,
+        meshes.urdf_dir.as_deref(),
+    )
+    .map(Some)
+    .map_err(|e| format!("{what}: {e}"))
+}
+
+fn build(robot: &urdf_rs::Robot, scan: &Scan, meshes: &MeshSource) -> Result<RobotModel, String> {
     // urdf-rs keeps the file order of links and of joints, so the i-th <link> tag is links[i].
     let link_lines: Vec<usize> = scan.top_level("link").map(|(_, e)| e.line).collect();
     let joint_lines: Vec<usize> = scan.top_level("joint").map(|(_, e)| e.line).collect();
@@ -187,6 +221,7 @@ fn build(robot: &urdf_rs::Robot, scan: &Scan) -> Result<RobotModel, String> {
         return Err("the robot has no <link>".to_string());
     }
     let mut warnings = Vec::new();
+    let mut mesh_count = 0usize;
     let materials: HashMap<&str, [f32; 4]> = robot
         .materials
         .iter()
@@ -208,11 +243,15 @@ fn build(robot: &urdf_rs::Robot, scan: &Scan) -> Result<RobotModel, String> {
         for (k, v) in l.visual.iter().enumerate() {
             let what = format!("{at}: visual {}", k + 1);
             let pose = pose_of(&v.origin, &what)?;
-            let Some(shape) = shape_of(&v.geometry, &what)? else {
-                warnings.push(format!(
-                    "{what}: mesh skipped (only primitive shapes are supported)"
-                ));
-                continue;
+            let placed = match mesh_of(&v.geometry, &pose, &what, meshes)? {
+                Some(b) => {
+                    mesh_count += 1;
+                    b
+                }
+                None => match shape_of(&v.geometry, &what)? {
+                    Some(shape) => PlacedShape { pose, shape },
+                    None => continue,
+                },
             };
             let color = match &v.material {
                 Some(m) => match (&m.color, materials.get(m.name.as_str())) {
@@ -229,7 +268,7 @@ fn build(robot: &urdf_rs::Robot, scan: &Scan) -> Result<RobotModel, String> {
                 None => DEFAULT_COLOR,
             };
             visuals.push(Visual {
-                shape: PlacedShape { pose, shape },
+                shape: placed,
                 color,
             });
         }
@@ -237,11 +276,16 @@ fn build(robot: &urdf_rs::Robot, scan: &Scan) -> Result<RobotModel, String> {
         for (k, c) in l.collision.iter().enumerate() {
             let what = format!("{at}: collision {}", k + 1);
             let pose = pose_of(&c.origin, &what)?;
-            match shape_of(&c.geometry, &what)? {
-                Some(shape) => collisions.push(PlacedShape { pose, shape }),
-                None => warnings.push(format!(
-                    "{what}: mesh skipped, the link has no collision shape there (only primitive shapes are supported)"
-                )),
+            match mesh_of(&c.geometry, &pose, &what, meshes)? {
+                Some(b) => {
+                    mesh_count += 1;
+                    collisions.push(b);
+                }
+                None => {
+                    if let Some(shape) = shape_of(&c.geometry, &what)? {
+                        collisions.push(PlacedShape { pose, shape });
+                    }
+                }
             }
         }
         links.push(Link {
@@ -253,6 +297,12 @@ fn build(robot: &urdf_rs::Robot, scan: &Scan) -> Result<RobotModel, String> {
         });
     }
 
+    if mesh_count > 0 {
+        warnings.push(format!(
+            "{mesh_count} mesh(es) are drawn and checked for collision as the box that bounds \
+             each along its principal axes (conservative: a collision is never missed)"
+        ));
+    }
     let mut joint_names: HashMap<&str, usize> = HashMap::new();
     let mut joints = Vec::with_capacity(robot.joints.len());
     let mut next_q = 0;
