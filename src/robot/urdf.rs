@@ -300,7 +300,7 @@ fn build(robot: &urdf_rs::Robot, scan: &Scan, meshes: &MeshSource) -> Result<Rob
     if mesh_count > 0 {
         warnings.push(format!(
             "{mesh_count} mesh(es) are drawn and checked for collision as the box that bounds \
-             each along its principal axes (conservative: a collision is never missed)"
+             each (along its own or its principal axes; conservative: a collision is never missed)"
         ));
     }
     let mut joint_names: HashMap<&str, usize> = HashMap::new();
