@@ -20,9 +20,8 @@ use crate::toc::offline::{ModelEntry, TocModel};
 use crate::util::{SHARD_FORMAT, ShardFile, parse_shard, shard_file_name, write_atomic};
 use crate::world::Scene;
 
-#[derive(clap::Args, Debug)]
-#[command(
-    long_about = "Searches the layouts the scene allows — every object with a `placement` \
+/// The long help of `design` (on its subcommand).
+pub const DESIGN_LONG_ABOUT: &str = "Searches the layouts the scene allows — every object with a `placement` \
 (Region: a grid over a box of the floor, with yaw steps; Poses: a list; Optional: in the room or \
 not) — for the best room score over the chosen tasks.\n\nCoarse to fine: every layout is first \
 scored by the best set of one or two configurations among TOC's global starts (reachability); \
@@ -33,8 +32,10 @@ person are listed with the reason and not scored.\n\nWrites design.md, design.cs
 a scene file per finalist (layout-1.ron is the best; each opens in the app), TOC's result per \
 finalist and task, and a picture of the top three.\n\nWith --shard K/N it does only its part of \
 the layouts and writes OUT/shard-K-of-N.json; `toc-studio merge OUT` then writes what one run \
-would have (see scripts/slurm/README.md)."
-)]
+would have (see scripts/slurm/README.md). With --cache DIR, finished layout × task results are \
+kept and reused by the next run.";
+
+#[derive(clap::Args, Debug)]
 pub struct DesignArgs {
     /// Scene file (RON) with at least one object's `placement`.
     pub scene: PathBuf,

@@ -61,6 +61,7 @@ pub enum Command {
     /// Every task in one room: configurations, P_R, P_M, success, failing goals and why.
     Survey(eval_cmds::SurveyArgs),
     /// Where should the furniture go? Search the layouts the scene allows for the best room score.
+    #[command(long_about = design_cmds::DESIGN_LONG_ABOUT)]
     Design(design_cmds::DesignArgs),
     /// Combine the shard files of a `design` or `train` sweep into what one run writes.
     Merge(design_cmds::MergeArgs),
