@@ -89,6 +89,7 @@ impl Loader {
                 include_str!("../../scenes/bed_no_wall.ron"),
                 include_str!("../../scenes/wheelchair.ron"),
                 include_str!("../../scenes/bedroom.ron"),
+                include_str!("../../scenes/bed_away_from_wall.ron"),
                 include_str!("../../tests/data/walled_in_bed.ron"),
             ],
             Loader::Task => vec![
@@ -307,6 +308,24 @@ fn accepted_scene(scene: Scene, ctx: &Context) -> Result<(), String> {
         scene
             .instantiate_variant(&state, &v)
             .map_err(|e| format!("an accepted scene's variant does not instantiate: {e}"))?;
+    }
+    // Its design layouts (a few from each end of the list): a buildable one validates and
+    // instantiates.
+    if let Ok(layouts) = crate::eval::design::enumerate_layouts(&scene) {
+        let n = layouts.len();
+        for moves in layouts
+            .iter()
+            .take(4)
+            .chain(layouts.iter().skip(n.saturating_sub(4)))
+        {
+            let s = crate::eval::design::apply_layout(&scene, moves);
+            if crate::eval::design::layout_conflict(&s, moves).is_none() {
+                s.validate()
+                    .map_err(|e| format!("a buildable design layout does not validate: {e}"))?;
+                s.instantiate(&s.default_state())
+                    .map_err(|e| format!("a buildable design layout does not instantiate: {e}"))?;
+            }
+        }
     }
     // A scene with its own URDF is scored with the PR2 (the file is not read here).
     let mut scene = scene;

@@ -27,7 +27,7 @@ use crate::toc::search::CARDINALITY_TIE;
 use crate::toc::starts::{self, StartParams};
 use crate::toc::{Engine, OptimizeResult, Problem, ScoringParams, SearchParams, optimize};
 use crate::world::scene::Placement;
-use crate::world::{Collider, Control, EnvState, FloorPose, Scene};
+use crate::world::{Collider, Control, FloorPose, Scene};
 
 /// Most layouts one design may hold (the product of every object's candidates).
 pub const MAX_LAYOUTS: usize = 20_000;
@@ -444,17 +444,7 @@ pub fn layout_conflict(scene: &Scene, moves: &[Move]) -> Option<String> {
     if let Err(e) = scene.validate() {
         return Some(e.to_string());
     }
-    let state = EnvState {
-        dofs: scene
-            .controllable_dofs()
-            .iter()
-            .map(|d| d.default)
-            .collect(),
-        person_offset: DVec2::ZERO,
-        neck_yaw: 0.0,
-        person_yaw: 0.0,
-    };
-    let world = match scene.instantiate(&state) {
+    let world = match scene.instantiate(&scene.default_state()) {
         Ok(w) => w,
         Err(e) => return Some(e.to_string()),
     };
