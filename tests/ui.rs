@@ -770,6 +770,13 @@ fn dragging_the_nightstand_rescores_the_goals_before_release() {
     }
     let live = live.expect("the goals were re-scored before the release");
     assert!(h.state().state.layout().result_is_stale());
+    {
+        let l = h.state().state.layout();
+        assert!(
+            l.heatmap_job.is_some() || l.heatmap.as_ref().is_some_and(|m| m.document == l.doc),
+            "a coarse heatmap of the dragged layout is on its way"
+        );
+    }
     assert!(
         live.reachability < before.reachability - 0.1,
         "the configuration under the nightstand reaches nothing: P_R {}",
@@ -793,8 +800,13 @@ fn dragging_the_nightstand_rescores_the_goals_before_release() {
     );
     step_until_idle(&mut h, 6000);
     h.run();
+    step_while(&mut h, 6000, |app| app.state.layout().heatmap_job.is_some());
     let layout = h.state().state.layout();
     assert!(!layout.result_is_stale(), "the result is current again");
+    assert!(
+        layout.heatmap.is_some() && !layout.heatmap_is_stale(),
+        "the full heatmap of the final layout"
+    );
     let after = &layout.outcome.as_ref().unwrap().result;
     assert!(
         after.reachability >= live.reachability,

@@ -508,7 +508,7 @@ impl AppState {
 
     /// Live re-scoring after the active layout changed: the result's configurations are
     /// scored in the new layout in the background (superseding any older re-scoring or warm
-    /// run), and a coarse heatmap refreshes if one is shown. A one-off edit (not a drag or a
+    /// run), and a coarse heatmap of the new layout follows. A one-off edit (not a drag or a
     /// slider) is released at once.
     fn after_change(&mut self, continuous: bool) {
         let i = self.active;
@@ -543,18 +543,16 @@ impl AppState {
                 return;
             }
         }
-        let has_heatmap = l.heatmap.is_some() || l.heatmap_job.is_some();
-        if has_heatmap {
-            let coarse = LIVE_HEATMAP_RESOLUTION.max(self.heatmap_resolution);
-            self.restart_heatmap(i, coarse);
-        }
+        // The heatmap of the edited layout, coarse while dragging (drawn when "Show" is on).
+        let coarse = LIVE_HEATMAP_RESOLUTION.max(self.heatmap_resolution);
+        self.restart_heatmap(i, coarse);
         if !continuous {
             self.after_release(i);
         }
     }
 
-    /// After a drag or a slider is released: the full-resolution heatmap (if one is shown) and
-    /// a re-optimisation warm-started from the previous result.
+    /// After a drag or a slider is released: the full-resolution heatmap and a re-optimisation
+    /// warm-started from the previous result.
     fn after_release(&mut self, i: usize) {
         if !self.live || i >= self.layouts.len() {
             return;
@@ -563,11 +561,8 @@ impl AppState {
         if !l.result_is_stale() || l.released_revision == Some(l.revision) {
             return;
         }
-        let has_heatmap = l.heatmap.is_some() || l.heatmap_job.is_some();
         self.layouts[i].released_revision = Some(self.layouts[i].revision);
-        if has_heatmap {
-            self.restart_heatmap(i, self.heatmap_resolution);
-        }
+        self.restart_heatmap(i, self.heatmap_resolution);
         if !self
             .layouts
             .iter()
