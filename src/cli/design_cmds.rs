@@ -15,7 +15,6 @@ use crate::eval::design::{
     enumerate_layouts, run_shard,
 };
 use crate::task::Task;
-use crate::toc::ScoringParams;
 use crate::toc::offline::{ModelEntry, TocModel};
 use crate::util::{SHARD_FORMAT, ShardFile, parse_shard, shard_file_name, write_atomic};
 use crate::world::Scene;
@@ -90,16 +89,6 @@ pub struct DesignHeader {
 
 type DesignShard = ShardFile<DesignHeader, LayoutRecord>;
 
-fn scoring_params(o: &ScoringOpts) -> ScoringParams {
-    ScoringParams {
-        margin: o.margin,
-        head_margin: o.head_margin,
-        trunk_margin: o.trunk_margin,
-        ik_step: o.ik_step,
-        ..ScoringParams::default()
-    }
-}
-
 pub fn design_cmd(a: &DesignArgs) -> Result<()> {
     let start = std::time::Instant::now();
     let scene = Scene::load(&a.scene)?;
@@ -125,7 +114,7 @@ pub fn design_cmd(a: &DesignArgs) -> Result<()> {
         engine,
         scene: scene.clone(),
         tasks: loaded,
-        scoring: scoring_params(&a.scoring),
+        scoring: a.scoring.params(),
         search: a.search.params(),
         mc: &mc_of,
         criterion: criterion.clone(),

@@ -43,6 +43,19 @@ pub struct ScoringOpts {
 }
 
 /// "1,0" → [1, 0]; "" → [].
+impl ScoringOpts {
+    /// The scoring settings these flags give.
+    pub fn params(&self) -> ScoringParams {
+        ScoringParams {
+            margin: self.margin,
+            head_margin: self.head_margin,
+            trunk_margin: self.trunk_margin,
+            ik_step: self.ik_step,
+            ..ScoringParams::default()
+        }
+    }
+}
+
 pub fn parse_layout(s: &str) -> Result<Vec<usize>> {
     s.split(',')
         .map(str::trim)
@@ -139,13 +152,7 @@ pub fn load_problem(scene_path: &Path, task: &str, opts: &ScoringOpts) -> Result
     let scene = Scene::load(scene_path)?;
     let task = Task::resolve(task)?;
     let engine = Arc::new(load_engine(&scene, scene_path)?);
-    let params = ScoringParams {
-        margin: opts.margin,
-        head_margin: opts.head_margin,
-        trunk_margin: opts.trunk_margin,
-        ik_step: opts.ik_step,
-        ..ScoringParams::default()
-    };
+    let params = opts.params();
     let offset = opts
         .offset
         .or(scene.person.offset.map(DVec2::from_array))
