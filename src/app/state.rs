@@ -582,13 +582,7 @@ impl AppState {
         if let Some(h) = self.layouts[i].heatmap_job.take() {
             h.job.cancel();
         }
-        let keep = self.heatmap_resolution;
-        self.heatmap_resolution = resolution;
-        let active = self.active;
-        self.active = i;
-        self.start_heatmap_quiet(true);
-        self.active = active;
-        self.heatmap_resolution = keep;
+        self.heatmap_for(i, resolution, true);
     }
 
     pub fn undo(&mut self) {
@@ -767,7 +761,8 @@ impl AppState {
             self.warn("A run is already in progress; cancel it or wait".into());
             return false;
         }
-        self.spawn_run(i, Vec::new())
+        let task = self.task.clone();
+        self.spawn_run(i, task, Vec::new())
     }
 
     /// Re-optimises layout `i` from its (stale) result's configurations, for the result's
@@ -780,19 +775,23 @@ impl AppState {
         if warm.is_empty() {
             return false;
         }
-        let task = std::mem::replace(&mut self.task, o.task.clone());
-        let ok = self.spawn_run(i, warm);
-        self.task = task;
-        ok
+        let task = o.task.clone();
+        self.spawn_run(i, task, warm)
     }
 
-    fn spawn_run(&mut self, i: usize, warm: Vec<super::engine::ConfigResult>) -> bool {
+    /// Starts TOC for `task` on layout `i`: the full search, or warm from `warm`.
+    fn spawn_run(
+        &mut self,
+        i: usize,
+        task: String,
+        warm: Vec<super::engine::ConfigResult>,
+    ) -> bool {
         let is_warm = !warm.is_empty();
         let layout = &self.layouts[i];
         let request = RunRequest {
             scene: layout.doc.scene.clone(),
             scene_path: layout.path.clone(),
-            task: self.task.clone(),
+            task: task.clone(),
             person_offset: layout.doc.person_offset,
             params: self.params.clone(),
             warm,
@@ -807,12 +806,12 @@ impl AppState {
                     progress: None,
                     started: Instant::now(),
                     document: layout.doc.clone(),
-                    task: self.task.clone(),
+                    task: task.clone(),
                     params: self.params.clone(),
                     warm: is_warm,
                 });
                 if !is_warm {
-                    self.info(format!("Running {} on layout {label}…", self.task));
+                    self.info(format!("Running {task} on layout {label}…"));
                 }
                 true
             }
@@ -978,13 +977,13 @@ impl AppState {
     /// Computes the base-pose heatmap of the active layout in the background, at the best
     /// configuration's torso and DoF values when a fresh result exists, else at the defaults.
     pub fn start_heatmap(&mut self) -> bool {
-        self.start_heatmap_quiet(false)
+        self.heatmap_for(self.active, self.heatmap_resolution, false)
     }
 
-    /// [`AppState::start_heatmap`]; `live` = for live re-scoring: no message, and the torso
-    /// and DoF of the result even when the layout was edited since.
-    fn start_heatmap_quiet(&mut self, live: bool) -> bool {
-        let i = self.active;
+    /// [`AppState::start_heatmap`] for layout `i` at `resolution`; `live` = for live
+    /// re-scoring: no message, and the torso and DoF of the result even when the layout was
+    /// edited since.
+    fn heatmap_for(&mut self, i: usize, resolution: f64, live: bool) -> bool {
         let layout = &self.layouts[i];
         if layout.heatmap_job.is_some() {
             return false;
@@ -1016,7 +1015,7 @@ impl AppState {
             scene_path: layout.path.clone(),
             task: self.task.clone(),
             person_offset: layout.doc.person_offset,
-            resolution: self.heatmap_resolution,
+            resolution,
             torso,
             dofs,
         };
@@ -1034,7 +1033,7 @@ impl AppState {
                 if !live {
                     self.info(format!(
                         "Computing the heatmap ({:.0} cm cells)…",
-                        self.heatmap_resolution * 100.0
+                        resolution * 100.0
                     ));
                 }
                 true
