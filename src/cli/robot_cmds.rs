@@ -328,8 +328,6 @@ fn check_step(step: Option<f64>, analytic: bool) -> anyhow::Result<f64> {
 pub fn ik(a: &IkArgs) -> anyhow::Result<()> {
     let sel = Selected::load(&a.robot)?;
     let step = check_step(a.step, sel.analytic.is_some())?;
-    let numeric = sel.numeric();
-    let mut buf = Vec::with_capacity(256);
     let jobs: Vec<(Pose, f64)> = match (&a.pose, &a.poses) {
         (Some(p), _) => vec![(
             pose_from(p, "--pose")?,
@@ -338,13 +336,7 @@ pub fn ik(a: &IkArgs) -> anyhow::Result<()> {
         (None, Some(file)) => read_pose_lines(&sel, file, a.torso)?,
         (None, None) => bail!("give --pose or --poses"),
     };
-    if jobs.len() == 1 {
-        let (target, torso) = &jobs[0];
-        let solutions = sel.solve(&numeric, target, *torso, step, &mut buf);
-        println!("{}", serde_json::to_string(&IkOut { solutions })?);
-        return Ok(());
-    }
-    // Many poses: solved in parallel, in batches written in input order through one buffer.
+    // Solved in parallel, in batches written in input order through one buffer.
     use rayon::prelude::*;
     use std::io::Write;
     let mut stdout = std::io::BufWriter::with_capacity(1 << 20, std::io::stdout().lock());

@@ -82,7 +82,7 @@ impl PackagePaths {
             }
             let known = self.explicit.iter().any(|(n, _)| n == pkg);
             return Err(
-                if known || !tried.is_empty() && self.search.iter().any(|d| d.join(pkg).is_dir()) {
+                if known || self.search.iter().any(|d| d.join(pkg).is_dir()) {
                     format!(
                         "mesh '{name}': no such file (looked in {})",
                         tried.join(", ")
