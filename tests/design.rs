@@ -155,18 +155,15 @@ fn pulling_the_bed_away_from_the_wall_needs_fewer_configurations_for_shaving() {
         .transformed(2.0, -1.0, 90.0)
         .save(&turned_scene)
         .unwrap();
-    for (i, path) in [
+    for path in [
         "scenes/bed_away_from_wall.ron",
         turned_scene.to_str().unwrap(),
-    ]
-    .into_iter()
-    .enumerate()
-    {
-        check_wall_design(path, i == 1);
+    ] {
+        check_wall_design(path);
     }
 }
 
-fn check_wall_design(scene_path: &str, turned: bool) {
+fn check_wall_design(scene_path: &str) {
     let dir = tempfile::tempdir().unwrap();
     run(
         &[
@@ -200,7 +197,6 @@ fn check_wall_design(scene_path: &str, turned: bool) {
     // grid point in the original (x from 0 to 1) and, turned by 90°, in y.
     let against = row("0");
     let away = row("4");
-    let _ = turned;
     assert_eq!(against[7], "2", "against the wall: {against:?}");
     assert_eq!(away[7], "1", "1 m away: {away:?}");
     assert_eq!(away[0], "1", "fewest configurations ranks first: {away:?}");

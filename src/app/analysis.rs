@@ -118,10 +118,7 @@ impl AnalysisJob {
                         });
                     match row {
                         Ok(r) => send(Event::Survey(Box::new(r))),
-                        Err(e) if cancel.load(Ordering::Relaxed) => {
-                            let _ = e;
-                            return;
-                        }
+                        Err(_) if cancel.load(Ordering::Relaxed) => return,
                         Err(e) => {
                             send(Event::Failed(format!("{t}: {e}")));
                             return;
