@@ -164,6 +164,16 @@ fn open_and_save_a_scene_in_a_temp_dir() {
     assert!(msg.contains("bad.ron"), "{msg}");
 }
 
+/// A click (press and release without moving) at `p`, then frames until the UI settles.
+fn click_at(h: &mut Harness<'static, StudioApp>, p: egui::Pos2) {
+    h.hover_at(p);
+    h.step();
+    h.drag_at(p);
+    h.step();
+    h.drop_at(p);
+    h.run();
+}
+
 /// Screen position of a world point in layout 0's viewport.
 fn screen_pos(h: &mut Harness<'static, StudioApp>, p: DVec3) -> egui::Pos2 {
     let app = h.state_mut();
@@ -217,12 +227,7 @@ fn drag_a_nightstand_in_the_top_view_until_it_snaps_to_the_wall() {
     h.get_by_label("Top").click();
     h.run();
     // A click selects it; then a drag moves it.
-    h.hover_at(from);
-    h.step();
-    h.drag_at(from);
-    h.step();
-    h.drop_at(from);
-    h.run();
+    click_at(&mut h, from);
     assert_eq!(h.state().state.selection(), Some(Selection::Object(i)));
     // Drop 2.7 cm from the wall's face (x = -0.087 + 0.225 + 0.027).
     let to = screen_pos(&mut h, DVec3::new(0.165, 1.012, 0.0));
@@ -255,12 +260,7 @@ fn drag_a_nightstand_in_the_top_view_until_it_snaps_to_the_wall() {
     assert_eq!((o.pose.x, o.pose.y), (1.2, 1.0));
     // A click in the view picks the bed.
     let bed = screen_pos(&mut h, DVec3::new(1.8, 0.3, 0.5));
-    h.hover_at(bed);
-    h.step();
-    h.drag_at(bed);
-    h.step();
-    h.drop_at(bed);
-    h.run();
+    click_at(&mut h, bed);
     assert_eq!(h.state().state.selection(), Some(Selection::Object(1)));
 }
 
@@ -735,12 +735,7 @@ fn dragging_the_nightstand_rescores_the_goals_before_release() {
     h.get_by_label("Top").click();
     h.run();
     let from = screen_pos(&mut h, DVec3::new(1.6, 1.5, 0.0));
-    h.hover_at(from);
-    h.step();
-    h.drag_at(from);
-    h.step();
-    h.drop_at(from);
-    h.run();
+    click_at(&mut h, from);
     assert_eq!(h.state().state.selection(), Some(Selection::Object(i)));
     let to = screen_pos(&mut h, target);
     let mut times = Vec::new();
