@@ -505,7 +505,7 @@ pub fn build(
             .mul_pose(&t(0.0, s * b.hip_half_width, 0.0))
             .mul_pose(&limb)
             .mul_pose(&rz(j.hip_flexion));
-        let knee_flexion = if j.yaw_about_vertical {
+        let knee_flexion = if matches!(posture, Posture::Seated | Posture::SeatedArmrests) {
             footrest_knee(&thigh[i], support, b, j.knee, j.ankle)
         } else {
             j.knee
