@@ -350,33 +350,19 @@ fn write_design(out: &Path, h: &DesignHeader, d: &Design, no_pictures: bool) -> 
                     let scene_file = out.join(format!("layout-{rank}.ron"));
                     let task = &d.tasks[0];
                     let result = out.join(format!("result__layout-{rank}__{task}.json"));
-                    let dr = super::render_cmds::scene_drawing(
-                        &scene_file,
-                        &super::render_cmds::SceneInputs {
-                            result: Some(&result),
-                            heatmap: None,
-                            task: Some(task),
-                            no_robot: false,
-                        },
-                    )?;
-                    let cam = super::render_cmds::scene_camera(
-                        &dr,
-                        crate::render::CameraPreset::Iso,
-                        640,
-                        400,
-                    )?;
-                    let mut img = rend.render(&dr.list, &cam, 640, 400)?;
-                    crate::render::overlay::draw_caption(
-                        &mut img,
-                        &format!(
-                            "rank {rank}: layout {}, room score {:.3}, {task} shown",
-                            r.index,
-                            r.room_score(c).unwrap_or(0.0)
-                        ),
+                    let caption = format!(
+                        "rank {rank}: layout {}, room score {:.3}, {task} shown",
+                        r.index,
+                        r.room_score(c).unwrap_or(0.0)
                     );
-                    let png = out.join(format!("design__rank-{rank}.png"));
-                    img.save(&png)
-                        .with_context(|| format!("writing {}", png.display()))?;
+                    super::render_cmds::save_result_picture(
+                        &mut rend,
+                        &scene_file,
+                        &result,
+                        task,
+                        Some(&caption),
+                        &out.join(format!("design__rank-{rank}.png")),
+                    )?;
                 }
             }
             Err(e) => eprintln!("warning: no pictures ({e}); the tables are written all the same"),

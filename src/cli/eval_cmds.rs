@@ -798,51 +798,37 @@ pub fn survey_cmd(a: &SurveyArgs) -> Result<()> {
             &mut |_| {},
         )
         .map_err(anyhow::Error::msg)?;
-        let (r, ci, why) = (&row.result, row.ci, row.why.clone());
-        let configs = row.configs;
         let stem = slug(task);
         let result_file = a.out.join(format!("result__{stem}.json"));
-        crate::util::write_atomic(&result_file, serde_json::to_string_pretty(r)?.as_bytes())?;
+        crate::util::write_atomic(
+            &result_file,
+            serde_json::to_string_pretty(&row.result)?.as_bytes(),
+        )?;
         let mut picture = None;
         if let Some(rend) = renderer.as_mut() {
-            let d = super::render_cmds::scene_drawing(
-                &a.scene,
-                &super::render_cmds::SceneInputs {
-                    result: Some(&result_file),
-                    heatmap: None,
-                    task: Some(task),
-                    no_robot: false,
-                },
-            )?;
-            let cam =
-                super::render_cmds::scene_camera(&d, crate::render::CameraPreset::Iso, 640, 400)?;
-            let img = rend.render(&d.list, &cam, 640, 400)?;
             let file = format!("survey__{stem}.png");
-            img.save(a.out.join(&file))
-                .with_context(|| format!("writing {}", a.out.join(&file).display()))?;
+            super::render_cmds::save_result_picture(
+                rend,
+                &a.scene,
+                &result_file,
+                task,
+                None,
+                &a.out.join(&file),
+            )?;
             picture = Some(file);
         }
         csv.push_str(&format!(
             "{},{},{:.4},{:.4},{:.4},{:.4},{:.4},\"{}\"\n",
             task,
-            configs,
-            r.reachability,
-            r.manipulability,
+            row.configs,
+            row.reachability,
+            row.manipulability,
             row.success_rate,
-            ci.0,
-            ci.1,
-            why.join("; ").replace('"', "'")
+            row.ci.0,
+            row.ci.1,
+            row.why.join("; ").replace('"', "'")
         ));
-        rows.push((
-            task.clone(),
-            configs,
-            r.reachability,
-            r.manipulability,
-            row.success_rate,
-            ci,
-            why,
-            picture,
-        ));
+        rows.push((row, picture));
         pb.inc(1);
     }
     pb.finish_and_clear();
@@ -850,22 +836,26 @@ pub fn survey_cmd(a: &SurveyArgs) -> Result<()> {
         "# Task survey: {scene_name}\n\nMonte-Carlo success: {}.\n\n| task | configurations | P_R | P_M | success (95 % CI) | goals not reached, and why |\n|---|---|---|---|---|---|\n",
         a.mc.describe()
     ));
-    for (task, n, pr, pm, rate, ci, why, _) in &rows {
+    for (r, _) in &rows {
         md.push_str(&format!(
-            "| {task} | {n} | {pr:.3} | {pm:.3} | {:.1} % ({:.1}–{:.1} %) | {} |\n",
-            100.0 * rate,
-            100.0 * ci.0,
-            100.0 * ci.1,
-            if why.is_empty() {
+            "| {} | {} | {:.3} | {:.3} | {:.1} % ({:.1}–{:.1} %) | {} |\n",
+            r.task,
+            r.configs,
+            r.reachability,
+            r.manipulability,
+            100.0 * r.success_rate,
+            100.0 * r.ci.0,
+            100.0 * r.ci.1,
+            if r.why.is_empty() {
                 "–".to_string()
             } else {
-                why.join("<br>")
+                r.why.join("<br>")
             }
         ));
     }
-    for (task, _, _, _, _, _, _, pic) in &rows {
+    for (r, pic) in &rows {
         if let Some(p) = pic {
-            md.push_str(&format!("\n**{task}**\n\n![{task}]({p})\n"));
+            md.push_str(&format!("\n**{}**\n\n![{}]({p})\n", r.task, r.task));
         }
     }
     crate::util::write_atomic(&a.out.join("survey.md"), md.as_bytes())?;

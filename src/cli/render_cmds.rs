@@ -320,6 +320,34 @@ pub struct SceneInputs<'a> {
     pub no_robot: bool,
 }
 
+/// A 640×400 iso picture of a scene file with a result's configurations and the task's goals
+/// (the survey's and the design's pictures), with an optional caption, saved as PNG.
+pub fn save_result_picture(
+    renderer: &mut crate::render::OffscreenRenderer,
+    scene_path: &Path,
+    result: &Path,
+    task: &str,
+    caption: Option<&str>,
+    png: &Path,
+) -> Result<()> {
+    let d = scene_drawing(
+        scene_path,
+        &SceneInputs {
+            result: Some(result),
+            heatmap: None,
+            task: Some(task),
+            no_robot: false,
+        },
+    )?;
+    let cam = scene_camera(&d, CameraPreset::Iso, 640, 400)?;
+    let mut img = renderer.render(&d.list, &cam, 640, 400)?;
+    if let Some(c) = caption {
+        overlay::draw_caption(&mut img, c);
+    }
+    img.save(png)
+        .with_context(|| format!("writing {}", png.display()))
+}
+
 /// Loads the scene and the optional files and builds the draw list.
 pub fn scene_drawing(scene_path: &Path, inputs: &SceneInputs<'_>) -> Result<SceneDrawing> {
     let scene = Scene::load(scene_path)?;
