@@ -197,7 +197,9 @@ pub fn empty_scene() -> Scene {
             offset: None,
         },
         robot: RobotPlacement {
+            profile: None,
             urdf: None,
+            mount: None,
             base_x: [0.3, 3.0],
             base_y: [-1.7, 1.7],
             torso: [0.0, 0.3],

@@ -14,7 +14,6 @@ use glam::DVec2;
 
 use crate::eval::heatmap::{HeatmapSpec, base_heatmap};
 use crate::geometry::Pose;
-use crate::robot::RobotModel;
 use crate::task::Task;
 use crate::toc::job::{JobEvent, JobHandle, spawn_warm};
 use crate::toc::{Engine, Problem, ScoringParams};
@@ -42,19 +41,14 @@ pub(crate) fn engine_for(
     scene_path: Option<&PathBuf>,
 ) -> Result<Arc<Engine>, String> {
     static PR2: OnceLock<Result<Arc<Engine>, String>> = OnceLock::new();
-    match &scene.robot.urdf {
-        None => PR2
+    if scene.robot.profile.is_none() && scene.robot.urdf.is_none() {
+        return PR2
             .get_or_init(|| Engine::pr2().map(Arc::new).map_err(|e| e.to_string()))
-            .clone(),
-        Some(u) => {
-            let path = match scene_path {
-                Some(p) => scene.urdf_path(p).unwrap_or_else(|| PathBuf::from(u)),
-                None => PathBuf::from(u),
-            };
-            let model = RobotModel::from_urdf_file(&path).map_err(|e| e.to_string())?;
-            Engine::new(model).map(Arc::new).map_err(|e| e.to_string())
-        }
+            .clone();
     }
+    Engine::for_scene(scene, scene_path.map(PathBuf::as_path))
+        .map(Arc::new)
+        .map_err(|e| e.to_string())
 }
 
 pub(crate) fn problem(

@@ -9,7 +9,6 @@ use anyhow::{Context, Result, bail};
 use glam::DVec2;
 use indicatif::{ProgressBar, ProgressStyle};
 
-use crate::robot::RobotModel;
 use crate::task::Task;
 use crate::toc::offline::TocModel;
 use crate::toc::people::{Bodies, optimize_for_bodies, parse_people};
@@ -40,10 +39,22 @@ pub struct ScoringOpts {
     /// Discrete layout: the pose variant of each uncontrollable object, "i,j,..." (see `check`).
     #[arg(long, default_value = "")]
     pub layout: String,
+    /// Plan for this robot instead of the scene's: a shipped profile (pr2, stretch3,
+    /// panda_base, jaco2_wheelchair) or a robot.ron path. The torso range becomes the robot's
+    /// own; a mounted robot goes on the object the person is on, in its profile's region.
+    #[arg(long)]
+    pub robot: Option<String>,
 }
 
-/// "1,0" → [1, 0]; "" → [].
 impl ScoringOpts {
+    /// The scene with `--robot`'s robot in it (unchanged without the flag).
+    pub fn apply_robot(&self, scene: &mut Scene) -> Result<()> {
+        if let Some(name) = &self.robot {
+            use_robot(scene, name)?;
+        }
+        Ok(())
+    }
+
     /// The scoring settings these flags give.
     pub fn params(&self) -> ScoringParams {
         ScoringParams {
@@ -135,21 +146,46 @@ pub fn parse_list(s: &str) -> Result<Vec<f64>, String> {
         .collect()
 }
 
-/// The robot a scene asks for: its URDF (relative to the scene file) or the shipped PR2.
+/// The robot a scene asks for: its profile, its URDF (relative to the scene file) or the
+/// shipped PR2.
 pub fn load_engine(scene: &Scene, scene_path: &Path) -> Result<Engine> {
-    match &scene.robot.urdf {
-        None => Ok(Engine::pr2()?),
-        Some(p) => {
-            let path = scene_path.parent().unwrap_or(Path::new(".")).join(p);
-            let model = RobotModel::from_urdf_file(&path)?;
-            Ok(Engine::new(model)?)
-        }
+    Ok(Engine::for_scene(scene, Some(scene_path))?)
+}
+
+/// Puts the robot of profile `name` in the scene: the torso range becomes the robot's own,
+/// and a mounted robot goes on the person's support in its profile's region (unless the
+/// scene already mounts it).
+pub fn use_robot(scene: &mut Scene, name: &str) -> Result<()> {
+    let robot = crate::robot::RobotProfile::resolve(name, None)?;
+    let engine = Engine::from_robot(crate::robot::Robot::from_profile(robot.clone(), None)?)?;
+    // A path is kept absolute: the scene resolves its own relative paths from its folder.
+    let name = match std::fs::canonicalize(name) {
+        Ok(p) if Path::new(name).exists() => p.display().to_string(),
+        _ => name.to_string(),
+    };
+    let r = &mut scene.robot;
+    r.profile = Some(name);
+    r.urdf = None;
+    r.torso = engine.spec.torso_range();
+    if engine.spec.is_mounted() && r.mount.is_none() {
+        let (x, y) = robot.profile.mount_region.ok_or_else(|| {
+            anyhow::anyhow!(
+                "{}: a mounted robot needs mount_region in its profile, or a scene with robot.mount",
+                robot.source
+            )
+        })?;
+        r.mount = Some(scene.person.on.clone());
+        r.base_x = x;
+        r.base_y = y;
+        r.base_region_yaw_deg = 0.0;
     }
+    Ok(())
 }
 
 /// Loads a scene and a task into a scoring problem.
 pub fn load_problem(scene_path: &Path, task: &str, opts: &ScoringOpts) -> Result<Problem> {
-    let scene = Scene::load(scene_path)?;
+    let mut scene = Scene::load(scene_path)?;
+    opts.apply_robot(&mut scene)?;
     let task = Task::resolve(task)?;
     let engine = Arc::new(load_engine(&scene, scene_path)?);
     let params = opts.params();
@@ -939,6 +975,7 @@ fn default_scoring() -> ScoringOpts {
         ik_step: crate::toc::scoring::SCORING_IK_STEP,
         offset: None,
         layout: String::new(),
+        robot: None,
     }
 }
 

@@ -76,9 +76,7 @@ impl CapMap {
         spec: CapMapSpec,
         progress: &(dyn Fn(usize, usize) + Sync),
     ) -> CapMap {
-        // The box around the shoulder that the arm can reach (≈1 m from the pan axis).
-        let lo = DVec3::new(-1.0, -0.85, -1.05);
-        let hi = DVec3::new(1.1, 1.25, 1.0);
+        let (lo, hi) = engine.reach_box();
         let dims = [0, 1, 2].map(|a| ((hi[a] - lo[a]) / spec.resolution).round() as usize + 1);
         let rots = orientations(spec.directions, spec.rolls);
         // Torso frame → base_link at torso 0: the IK takes targets in base_link.
@@ -97,7 +95,7 @@ impl CapMap {
                         let mut hit = 0usize;
                         for r in &rots {
                             let target = torso_in_base.mul_pose(&Pose::new(p, *r));
-                            engine.ik.solve(&target, 0.0, spec.ik_step, &mut sols);
+                            engine.solve(&target, 0.0, spec.ik_step, &mut sols);
                             hit += usize::from(!sols.is_empty());
                         }
                         out.push(hit as f32 / rots.len() as f32);

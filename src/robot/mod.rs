@@ -5,17 +5,26 @@
 //! - [`Chain`]: a base→tip path with its forward kinematics and 6×n geometric Jacobian.
 //! - [`Pr2ArmIk`]: the complete analytic IK of a PR2 arm (one joint sampled, six in closed form).
 //! - [`NumericIk`]: damped least squares with seeded random restarts, for any chain.
+//! - [`RobotProfile`] (`assets/robots/<name>/robot.ron`): which URDF, how the robot stands,
+//!   which joints TOC sets and which the IK solves; [`Robot`] is one loaded, with its
+//!   [`ArmChain`] (FK, Jacobian, multi-start numerical IK of any arm) and [`ArmSolver`].
 
+pub mod arm;
 pub mod mesh;
 mod model;
 mod numeric_ik;
 mod pr2_ik;
+pub mod profile;
+mod robot;
 mod urdf;
 mod xml_scan;
 
+pub use arm::{ArmChain, ArmQ, ArmValue};
 pub use model::{Chain, Joint, JointKind, Link, RobotModel, Visual};
 pub use numeric_ik::{NumericIk, NumericIkParams};
 pub use pr2_ik::{ArmSide, DEFAULT_IK_STEP, PR2_ARM_JOINTS, PR2_RIGHT_ARM_TUCKED, Pr2ArmIk};
+pub use profile::{Placement, RobotProfile};
+pub use robot::{ArmSolver, PEDESTAL_LIFT, PEDESTAL_LINK, Robot};
 
 use crate::geometry::Pose;
 use glam::DQuat;

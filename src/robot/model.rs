@@ -140,6 +140,20 @@ impl RobotModel {
         super::urdf::load(&text, &path.display().to_string(), &meshes)
     }
 
+    /// URDF text read from `path` (its meshes resolved from there), `source_name` naming it.
+    pub fn from_urdf_text(
+        text: &str,
+        source_name: &str,
+        path: Option<&Path>,
+        packages: &PackagePaths,
+    ) -> Result<RobotModel, RobotError> {
+        let meshes = super::urdf::MeshSource {
+            packages: packages.clone(),
+            urdf_dir: path.and_then(Path::parent).map(Path::to_path_buf),
+        };
+        super::urdf::load(text, source_name, &meshes)
+    }
+
     /// Parses and validates URDF text; `source_name` (usually the file path) prefixes every error.
     /// Relative mesh names cannot be resolved without a file (an error names them).
     pub fn from_urdf_str(text: &str, source_name: &str) -> Result<RobotModel, RobotError> {

@@ -153,7 +153,7 @@ impl<'a> NumericIk<'a> {
         let mut dq = vec![0.0; n];
         for iter in 0..p.max_iters {
             let cur = self.chain.fk(self.model, q);
-            let (ep, er) = error(&cur, target);
+            let (ep, er) = pose_error(&cur, target);
             let (dp, dr) = (ep.length(), er.length());
             if dp < p.tol_pos && dr < p.tol_rot {
                 for k in 0..n {
@@ -229,7 +229,7 @@ impl<'a> NumericIk<'a> {
 }
 
 /// Position error and rotation error (axis·angle, base frame) that take `cur` to `target`.
-fn error(cur: &Pose, target: &Pose) -> (DVec3, DVec3) {
+pub(super) fn pose_error(cur: &Pose, target: &Pose) -> (DVec3, DVec3) {
     let ep = target.translation - cur.translation;
     let mut d = target.rotation * cur.rotation.conjugate();
     if d.w < 0.0 {
@@ -246,7 +246,7 @@ fn error(cur: &Pose, target: &Pose) -> (DVec3, DVec3) {
 }
 
 /// Solves the symmetric positive definite 6×6 system `a x = b`.
-fn cholesky_solve(a: &[[f64; 6]; 6], b: &[f64; 6]) -> Option<[f64; 6]> {
+pub(super) fn cholesky_solve(a: &[[f64; 6]; 6], b: &[f64; 6]) -> Option<[f64; 6]> {
     let mut l = [[0.0; 6]; 6];
     for i in 0..6 {
         for j in 0..=i {

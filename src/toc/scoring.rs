@@ -13,8 +13,9 @@ use serde::{Deserialize, Serialize};
 
 use super::formulas::FormulaParams;
 use crate::geometry::Pose;
-use crate::robot::{ArmSide, Pr2ArmIk, RobotModel};
+use crate::robot::{ArmSolver, Robot, RobotModel};
 use crate::task::{Preference, Task};
+use crate::world::robot_collision::ArmCollisionSpec;
 use crate::world::{BodyFrame, CollisionWorld, DofSpec, EnvState, RobotCollision, Scene};
 
 /// Errors while setting up a scoring problem.
@@ -67,67 +68,222 @@ impl Default for ScoringParams {
     }
 }
 
-/// The robot-side machinery shared by every problem: model, IK solver, collision bodies.
+/// The robot-side machinery shared by every problem: model, profile, IK solver, collision
+/// bodies.
 pub struct Engine {
     pub robot: Arc<RobotModel>,
-    pub ik: Pr2ArmIk,
+    /// The profile, the arm chain and the solver picked for it.
+    pub spec: Arc<Robot>,
     pub body: RobotCollision,
-    /// base_footprint → base_link.
-    base_link_offset: Pose,
-    /// base_link → torso_lift_link at torso height 0.
+    /// Root (the placed frame) → the frame the solver works in (PR2: base_link).
+    ik_offset: Pose,
+    /// The solver's frame → the torso joint's frame at value 0 (its origin).
     torso_offset: Pose,
-    /// Planar distance limit used by the heuristic: shoulder-pan axis to the farthest tool.
+    /// Planar distance limit used by the heuristic: shoulder axis to the farthest tool.
     reach: f64,
     limits: [(f64, f64); 7],
     continuous: [bool; 7],
+    n_values: usize,
 }
 
 impl Engine {
-    /// The shipped PR2, or another URDF with a PR2-like left arm.
+    /// A URDF with a PR2-like left arm (the shipped PR2's profile on another model).
     pub fn new(robot: RobotModel) -> Result<Engine, TocError> {
-        let ik = Pr2ArmIk::new(&robot, ArmSide::Left)?;
-        let body = RobotCollision::new(&robot, &[]).map_err(|e| TocError::World(e.to_string()))?;
-        let origin = |name: &str| {
-            robot
-                .joint_index(name)
-                .map(|j| robot.joints[j].origin)
-                .unwrap_or(Pose::IDENTITY)
-        };
-        let base_link_offset = origin("base_footprint_joint");
-        let torso_offset = origin("torso_lift_joint");
-        Ok(Engine {
-            limits: ik.limits(),
-            continuous: ik.is_continuous(),
-            ik,
-            body,
-            base_link_offset,
-            torso_offset,
-            reach: 1.0,
-            robot: Arc::new(robot),
-        })
+        Engine::from_robot(Robot::pr2_like(robot)?)
     }
 
     pub fn pr2() -> Result<Engine, TocError> {
-        Engine::new(RobotModel::pr2()?)
+        Engine::from_robot(Robot::pr2()?)
     }
 
-    /// The pose of base_link in the world for a base at (x, y, yaw).
+    /// The robot a scene asks for: its `robot.profile` (a shipped name or a path relative to
+    /// the scene file), its `robot.urdf` (a PR2-like arm), or the shipped PR2.
+    pub fn for_scene(
+        scene: &Scene,
+        scene_path: Option<&std::path::Path>,
+    ) -> Result<Engine, TocError> {
+        let dir = scene_path.and_then(std::path::Path::parent);
+        let r = &scene.robot;
+        match (&r.profile, &r.urdf) {
+            (Some(p), _) => Engine::from_robot(Robot::load(p, dir)?),
+            (None, Some(u)) => {
+                let path = dir.map_or_else(|| std::path::PathBuf::from(u), |d| d.join(u));
+                Engine::new(RobotModel::from_urdf_file(&path)?)
+            }
+            (None, None) => Engine::pr2(),
+        }
+    }
+
+    /// Any robot of a profile.
+    pub fn from_robot(spec: Robot) -> Result<Engine, TocError> {
+        let world_err = |e: crate::world::WorldError| TocError::World(e.to_string());
+        let body =
+            RobotCollision::for_arm(&spec.model, &collision_spec(&spec)).map_err(world_err)?;
+        let (ik_offset, limits, continuous, reach) = match &spec.solver {
+            ArmSolver::Pr2 { ik, frame } => (*frame, ik.limits(), ik.is_continuous(), 1.0),
+            ArmSolver::Numerical => {
+                let (_, reach) = spec.arm.shoulder(0.0);
+                let reach = reach + spec.arm.base_slack();
+                (
+                    Pose::IDENTITY,
+                    spec.arm.limits(),
+                    spec.arm.is_continuous(),
+                    reach,
+                )
+            }
+        };
+        let torso_offset = spec
+            .torso_joint
+            .as_deref()
+            .and_then(|t| spec.model.joint_index(t))
+            .map_or(Pose::IDENTITY, |j| spec.model.joints[j].origin);
+        Ok(Engine {
+            torso_offset,
+            robot: Arc::new(spec.model.clone()),
+            n_values: spec.arm.dof(),
+            spec: Arc::new(spec),
+            body,
+            ik_offset,
+            reach,
+            limits,
+            continuous,
+        })
+    }
+
+    /// The robot's name (its profile's).
+    pub fn robot_name(&self) -> &str {
+        self.spec.name()
+    }
+
+    /// Number of values in an arm vector.
+    pub fn arm_dof(&self) -> usize {
+        self.n_values
+    }
+
+    /// The placed root frame in the world for a configuration: on the floor for mobile
+    /// robots, at height `torso` for a mounted one.
+    pub fn root_pose(&self, x: f64, y: f64, yaw: f64, torso: f64) -> Pose {
+        let z = if self.spec.is_mounted() { torso } else { 0.0 };
+        Pose::planar(x, y, z, yaw)
+    }
+
+    /// The torso joint's value for a configuration's torso value (a mounted robot has none).
+    pub fn torso_joint_value(&self, torso: f64) -> f64 {
+        if self.spec.is_mounted() { 0.0 } else { torso }
+    }
+
+    /// The pose of the solver's frame (PR2: base_link) in the world for a base at (x, y, yaw).
     pub fn base_link_pose(&self, x: f64, y: f64, yaw: f64) -> Pose {
-        Pose::planar(x, y, 0.0, yaw).mul_pose(&self.base_link_offset)
+        Pose::planar(x, y, 0.0, yaw).mul_pose(&self.ik_offset)
     }
 
-    /// The pose of torso_lift_link (the arm's mounting frame) in the world.
+    /// The solver's frame in the world for a whole configuration.
+    pub fn ik_frame_pose(&self, x: f64, y: f64, yaw: f64, torso: f64) -> Pose {
+        self.root_pose(x, y, yaw, torso).mul_pose(&self.ik_offset)
+    }
+
+    /// Root → the solver's frame.
+    pub fn ik_offset(&self) -> Pose {
+        self.ik_offset
+    }
+
+    /// Every arm solution for `target` in the solver's frame at torso joint value `torso`.
+    #[inline]
+    pub fn solve(&self, target: &Pose, torso: f64, step: f64, out: &mut Vec<[f64; 7]>) -> usize {
+        match &self.spec.solver {
+            ArmSolver::Pr2 { ik, .. } => ik.solve(target, torso, step, out),
+            ArmSolver::Numerical => self.spec.arm.solve(target, torso, out),
+        }
+    }
+
+    /// Tool pose in the solver's frame.
+    pub fn fk(&self, q: &[f64; 7], torso: f64) -> Pose {
+        match &self.spec.solver {
+            ArmSolver::Pr2 { ik, .. } => ik.fk(q, torso),
+            ArmSolver::Numerical => self.spec.arm.fk(q, torso),
+        }
+    }
+
+    /// Does the arm at `q` (from a base placed at `base`, the root pose) touch the world or
+    /// the robot? A robot that drives per goal also checks its moved body.
+    #[inline]
+    pub fn solution_collides(
+        &self,
+        world: &CollisionWorld,
+        base: &Pose,
+        torso: f64,
+        q: &[f64; 7],
+    ) -> bool {
+        if self.spec.arm.base_values() > 0 {
+            let moved = base.mul_pose(&self.spec.arm.base_motion(q));
+            self.body.body_collides(world, &moved, torso)
+                || self.body.arm_collides(world, &moved, torso, q)
+        } else {
+            self.body.arm_collides(world, base, torso, q)
+        }
+    }
+
+    /// What the arm at `q` touches (see [`Engine::solution_collides`]).
+    pub fn solution_hit(
+        &self,
+        world: &CollisionWorld,
+        base: &Pose,
+        torso: f64,
+        q: &[f64; 7],
+    ) -> Option<(String, String)> {
+        if self.spec.arm.base_values() > 0 {
+            let moved = base.mul_pose(&self.spec.arm.base_motion(q));
+            self.body
+                .body_hit_detail(world, &moved, torso)
+                .or_else(|| self.body.arm_hit(world, &moved, torso, q))
+        } else {
+            self.body.arm_hit(world, base, torso, q)
+        }
+    }
+
+    /// The shoulder (first arm joint) in the world for a configuration.
+    fn shoulder(&self, c: &Config) -> DVec3 {
+        match &self.spec.solver {
+            // The shoulder-pan axis sits at (−0.05, 0.188, 0.74 + torso) in base_link.
+            ArmSolver::Pr2 { .. } => self
+                .base_link_pose(c.x, c.y, c.yaw)
+                .transform_point(DVec3::new(-0.05, 0.188, 0.74 + c.torso)),
+            ArmSolver::Numerical => {
+                let (p, _) = self.spec.arm.shoulder(self.torso_joint_value(c.torso));
+                self.root_pose(c.x, c.y, c.yaw, c.torso).transform_point(p)
+            }
+        }
+    }
+
+    /// The pose of the arm's mounting frame (PR2: torso_lift_link) in the world: the solver's
+    /// frame raised by the torso (what the capability map is relative to).
     pub fn torso_pose(&self, x: f64, y: f64, yaw: f64, torso: f64) -> Pose {
-        let lift = Pose::from_translation(DVec3::new(0.0, 0.0, torso));
-        self.base_link_pose(x, y, yaw)
+        let lift = Pose::from_translation(DVec3::new(0.0, 0.0, self.torso_joint_value(torso)));
+        self.ik_frame_pose(x, y, yaw, torso)
             .mul_pose(&self.torso_offset)
             .mul_pose(&lift)
+    }
+
+    /// The box (in the frame of [`Engine::torso_pose`] at torso 0) that holds every tool
+    /// position the arm reaches, for the capability map.
+    pub fn reach_box(&self) -> (DVec3, DVec3) {
+        match &self.spec.solver {
+            // ≈1 m from the PR2's pan axis.
+            ArmSolver::Pr2 { .. } => (DVec3::new(-1.0, -0.85, -1.05), DVec3::new(1.1, 1.25, 1.0)),
+            ArmSolver::Numerical => {
+                let (p, reach) = self.spec.arm.shoulder(0.0);
+                let frame = self.ik_offset.mul_pose(&self.torso_offset).inverse();
+                let c = frame.transform_point(p);
+                let r = DVec3::splat(reach + self.spec.arm.base_slack());
+                (c - r, c + r)
+            }
+        }
     }
 
     /// Joint-limit weights T for an arm configuration (continuous joints: 1).
     pub fn weights(&self, f: &FormulaParams, q: &[f64; 7]) -> [f64; 7] {
         let mut t = [1.0; 7];
-        for i in 0..7 {
+        for i in 0..self.n_values {
             if !self.continuous[i] {
                 let (lo, hi) = self.limits[i];
                 t[i] = f.joint_limit_weight(q[i], lo, hi);
@@ -138,8 +294,39 @@ impl Engine {
 
     /// JLWKI of an arm configuration.
     pub fn jlwki(&self, f: &FormulaParams, q: &[f64; 7], torso: f64) -> f64 {
-        let j = self.ik.jacobian(q, torso);
+        let j = match &self.spec.solver {
+            ArmSolver::Pr2 { ik, .. } => ik.jacobian(q, torso),
+            ArmSolver::Numerical => self.spec.arm.jacobian(q, torso),
+        };
         f.jlwki(&j, &self.weights(f, q))
+    }
+}
+
+/// The collision model's view of a robot: its arm joints by arm value, the torso, the
+/// parked joints and the pairs to skip.
+fn collision_spec(robot: &Robot) -> ArmCollisionSpec {
+    let mut joints = Vec::new();
+    for (k, v) in robot.arm.values.iter().enumerate() {
+        for (name, share) in &v.joints {
+            joints.push((name.clone(), k, *share));
+        }
+    }
+    // Chain order (a group's joints and single joints may interleave in the file).
+    joints.sort_by_key(|(name, _, _)| {
+        robot
+            .model
+            .joint_index(name)
+            .map(|j| robot.model.joints[j].child)
+            .unwrap_or(usize::MAX)
+    });
+    ArmCollisionSpec {
+        joints,
+        value_limits: robot.arm.limits()[..robot.arm.dof()].to_vec(),
+        torso: robot.torso_joint.clone(),
+        defaults: robot.profile.parked.clone(),
+        parked: Vec::new(),
+        allowed: robot.profile.skip_pairs.clone(),
+        footprint: !robot.is_mounted(),
     }
 }
 
@@ -290,6 +477,22 @@ impl Problem {
             return Err(TocError::Invalid(format!(
                 "ik step = {} must be a finite number > 0",
                 params.ik_step
+            )));
+        }
+        let scene = scene.with_mount_resolved().map_err(TocError::Invalid)?;
+        let [lo, hi] = engine.spec.torso_range();
+        let t = scene.robot.torso;
+        if t[0] < lo - 1e-9 || t[1] > hi + 1e-9 {
+            return Err(TocError::Invalid(format!(
+                "robot.torso = ({}, {}) is outside {}'s {} range ({lo}, {hi}) m",
+                t[0],
+                t[1],
+                engine.robot_name(),
+                if engine.spec.is_mounted() {
+                    "mount height"
+                } else {
+                    "torso"
+                }
             )));
         }
         let mut dofs = scene.controllable_dofs();
@@ -663,9 +866,9 @@ impl Problem {
             heuristic: 0.0,
         };
         let engine = &*self.engine;
-        let base = Pose::planar(c.x, c.y, 0.0, c.yaw);
-        let base_link = engine.base_link_pose(c.x, c.y, c.yaw);
-        let to_base = base_link.inverse();
+        let base = engine.root_pose(c.x, c.y, c.yaw, c.torso);
+        let to_base = engine.ik_frame_pose(c.x, c.y, c.yaw, c.torso).inverse();
+        let torso = engine.torso_joint_value(c.torso);
         let f = &self.params.formulas;
         let mut built = Vec::new();
         let worlds = self.worlds_at(&c.dofs, &mut built);
@@ -674,21 +877,19 @@ impl Problem {
         SCRATCH.with(|s| {
             let s = &mut *s.borrow_mut();
             for (bi, w) in worlds.iter().enumerate() {
-                if keep_out || engine.body.body_collides(&w.collision, &base, c.torso) {
+                if keep_out || engine.body.body_collides(&w.collision, &base, torso) {
                     continue;
                 }
                 any_body_free = true;
                 for (k, goal) in w.goals.iter().enumerate() {
                     let target = to_base.mul_pose(goal);
-                    engine
-                        .ik
-                        .solve(&target, c.torso, self.params.ik_step, &mut s.solutions);
+                    engine.solve(&target, torso, self.params.ik_step, &mut s.solutions);
                     if s.solutions.is_empty() {
                         continue;
                     }
                     s.order.clear();
                     for (i, q) in s.solutions.iter().enumerate() {
-                        s.order.push((engine.jlwki(f, q, c.torso), i));
+                        s.order.push((engine.jlwki(f, q, torso), i));
                     }
                     s.order
                         .sort_unstable_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
@@ -698,7 +899,7 @@ impl Problem {
                             break;
                         }
                         let q = s.solutions[i];
-                        if !engine.body.arm_collides(&w.collision, &base, c.torso, &q) {
+                        if !engine.solution_collides(&w.collision, &base, torso, &q) {
                             score.reached[k] = true;
                             score.jlwki[k] = value;
                             score.solutions[k] = Some((q, bi));
@@ -727,8 +928,9 @@ impl Problem {
     ) -> bool {
         reached.iter_mut().for_each(|r| *r = false);
         let engine = &*self.engine;
-        let base = Pose::planar(c.x, c.y, 0.0, c.yaw);
-        let to_base = engine.base_link_pose(c.x, c.y, c.yaw).inverse();
+        let base = engine.root_pose(c.x, c.y, c.yaw, c.torso);
+        let to_base = engine.ik_frame_pose(c.x, c.y, c.yaw, c.torso).inverse();
+        let torso = engine.torso_joint_value(c.torso);
         if self.in_keep_out(c.x, c.y) {
             return false;
         }
@@ -741,7 +943,7 @@ impl Problem {
                 if reached.iter().all(|r| *r) {
                     break;
                 }
-                if engine.body.body_collides(&w.collision, &base, c.torso) {
+                if engine.body.body_collides(&w.collision, &base, torso) {
                     continue;
                 }
                 any_body_free = true;
@@ -750,15 +952,13 @@ impl Problem {
                         continue;
                     }
                     let target = to_base.mul_pose(goal);
-                    engine
-                        .ik
-                        .solve(&target, c.torso, self.params.ik_step, &mut s.solutions);
+                    engine.solve(&target, torso, self.params.ik_step, &mut s.solutions);
                     reached[k] = if ignore_arm_collisions {
                         !s.solutions.is_empty()
                     } else {
                         s.solutions
                             .iter()
-                            .any(|q| !engine.body.arm_collides(&w.collision, &base, c.torso, q))
+                            .any(|q| !engine.solution_collides(&w.collision, &base, torso, q))
                     };
                 }
             }
@@ -771,8 +971,9 @@ impl Problem {
     /// people, not for the search.
     pub fn diagnose(&self, c: &Config) -> ConfigDiagnosis {
         let engine = &*self.engine;
-        let base = Pose::planar(c.x, c.y, 0.0, c.yaw);
-        let to_base = engine.base_link_pose(c.x, c.y, c.yaw).inverse();
+        let base = engine.root_pose(c.x, c.y, c.yaw, c.torso);
+        let to_base = engine.ik_frame_pose(c.x, c.y, c.yaw, c.torso).inverse();
+        let torso = engine.torso_joint_value(c.torso);
         let f = &self.params.formulas;
         let mut goals: Vec<GoalDiagnosis> = self
             .task
@@ -794,14 +995,14 @@ impl Problem {
             let Ok(w) = self.prepare_world(&c.dofs, b) else {
                 continue;
             };
-            if let Some(hit) = engine.body.body_hit_detail(&w.collision, &base, c.torso) {
+            if let Some(hit) = engine.body.body_hit_detail(&w.collision, &base, torso) {
                 body_hit = Some(hit);
                 continue;
             }
             for (k, goal) in w.goals.iter().enumerate() {
-                engine.ik.solve(
+                engine.solve(
                     &to_base.mul_pose(goal),
-                    c.torso,
+                    torso,
                     self.params.ik_step,
                     &mut sols,
                 );
@@ -810,8 +1011,8 @@ impl Problem {
                 let mut free = 0;
                 let mut best_blocked: Option<(f64, (String, String))> = None;
                 for q in &sols {
-                    let value = engine.jlwki(f, q, c.torso);
-                    match engine.body.arm_hit(&w.collision, &base, c.torso, q) {
+                    let value = engine.jlwki(f, q, torso);
+                    match engine.solution_hit(&w.collision, &base, torso, q) {
                         None => {
                             free += 1;
                             d.best_jlwki = d.best_jlwki.max(value);
@@ -849,9 +1050,9 @@ impl Problem {
         if self.in_keep_out(c.x, c.y) {
             return true;
         }
-        let base = Pose::planar(c.x, c.y, 0.0, c.yaw);
-        let check =
-            |w: &PreparedWorld| self.engine.body.body_collides(&w.collision, &base, c.torso);
+        let base = self.engine.root_pose(c.x, c.y, c.yaw, c.torso);
+        let torso = self.engine.torso_joint_value(c.torso);
+        let check = |w: &PreparedWorld| self.engine.body.body_collides(&w.collision, &base, torso);
         match &self.fixed_worlds {
             Some(w) => w.first().is_none_or(check),
             None => self
@@ -876,8 +1077,7 @@ impl Problem {
             return -1.0;
         };
         let base_link = self.engine.base_link_pose(c.x, c.y, c.yaw);
-        // The shoulder-pan axis sits at (−0.05, 0.188, 0.74 + torso) in base_link.
-        let shoulder = base_link.transform_point(DVec3::new(-0.05, 0.188, 0.74 + c.torso));
+        let shoulder = self.engine.shoulder(c);
         let planar_min = goals
             .iter()
             .map(|g| (g.translation - base_link.translation).truncate().length())

@@ -45,6 +45,9 @@ struct ArmJoint {
     pre: Pose,
     axis: DVec3,
     prismatic: bool,
+    /// The arm value that drives it, and the share of that value it gets (groups).
+    slot: usize,
+    share: f64,
 }
 
 impl ArmJoint {
@@ -103,7 +106,8 @@ pub struct RobotCollision {
     torso_joint: Pose,
     torso_axis: DVec3,
     torso_limits: (f64, f64),
-    arm: [ArmJoint; 7],
+    arm: [ArmJoint; MAX_ARM_JOINTS],
+    n_arm: usize,
     arm_shapes: Vec<ArmShape>,
     body: Vec<BodyShape>,
     /// Body shapes placed in their own frame (torso link or root): constant.
@@ -113,6 +117,29 @@ pub struct RobotCollision {
     pair_count: usize,
     /// Candidate pairs dropped because they overlapped in every sampled configuration.
     always_overlapping: Vec<(String, String)>,
+}
+
+/// Most URDF joints on the arm a [`RobotCollision`] moves.
+pub const MAX_ARM_JOINTS: usize = 12;
+
+/// Which joints of a model are the arm, for [`RobotCollision::for_arm`].
+#[derive(Debug, Clone, Default)]
+pub struct ArmCollisionSpec {
+    /// The arm's URDF joints, base to tip: name, the arm value that drives it, its share.
+    pub joints: Vec<(String, usize, f64)>,
+    /// Limits of each arm value (for the sample that finds always-overlapping pairs).
+    pub value_limits: Vec<(f64, f64)>,
+    /// The prismatic joint under the arm set per configuration; `None`: the arm's parent
+    /// link is rigid on the root.
+    pub torso: Option<String>,
+    /// Joint values used where the joint exists, clamped into its limits (defaults).
+    pub defaults: Vec<(String, f64)>,
+    /// Joint values that must exist and be within limits (the user's parked joints).
+    pub parked: Vec<(String, f64)>,
+    /// Link pairs that may touch.
+    pub allowed: Vec<(String, String)>,
+    /// Add a box from the floor to the top of the lowest root shape (a mobile base).
+    pub footprint: bool,
 }
 
 impl RobotCollision {
@@ -132,9 +159,46 @@ impl RobotCollision {
         parked: &[(&str, f64)],
         allowed: &[(&str, &str)],
     ) -> Result<RobotCollision, WorldError> {
+        let joints: Vec<(String, usize, f64)> = PR2_ARM_JOINTS
+            .iter()
+            .enumerate()
+            .map(|(k, n)| (format!("l_{n}"), k, 1.0))
+            .collect();
+        let value_limits = joints
+            .iter()
+            .map(|(n, _, _)| {
+                model
+                    .joint_index(n)
+                    .map_or((0.0, 0.0), |j| model.joints[j].range())
+            })
+            .collect();
+        let spec = ArmCollisionSpec {
+            joints,
+            value_limits,
+            // Any prismatic joint under the arm.
+            torso: Some(String::new()),
+            defaults: DEFAULT_PARKED_RIGHT_ARM
+                .iter()
+                .map(|(n, v)| (n.to_string(), *v))
+                .collect(),
+            parked: parked.iter().map(|(n, v)| (n.to_string(), *v)).collect(),
+            allowed: allowed
+                .iter()
+                .map(|(a, b)| (a.to_string(), b.to_string()))
+                .collect(),
+            footprint: true,
+        };
+        Self::for_arm(model, &spec)
+    }
+
+    /// Prepares the checks for the arm `spec` names (see [`ArmCollisionSpec`]).
+    pub fn for_arm(
+        model: &RobotModel,
+        spec: &ArmCollisionSpec,
+    ) -> Result<RobotCollision, WorldError> {
         let err = |m: String| WorldError::Robot(format!("robot '{}': {m}", model.name));
         let mut q0 = model.default_q();
-        for (name, v) in DEFAULT_PARKED_RIGHT_ARM {
+        for (name, v) in &spec.defaults {
             if let Some(j) = model.joint_index(name)
                 && let Some(k) = model.joints[j].q_index
             {
@@ -142,8 +206,14 @@ impl RobotCollision {
                 q0[k] = v.clamp(lo, hi);
             }
         }
-        let arm_names: Vec<String> = PR2_ARM_JOINTS.iter().map(|n| format!("l_{n}")).collect();
-        for (name, v) in parked {
+        let arm_names: Vec<String> = spec.joints.iter().map(|(n, _, _)| n.clone()).collect();
+        let n_arm = arm_names.len();
+        if n_arm == 0 || n_arm > MAX_ARM_JOINTS {
+            return Err(err(format!(
+                "the arm has {n_arm} joints; 1 to {MAX_ARM_JOINTS} are supported"
+            )));
+        }
+        for (name, v) in &spec.parked {
             let j = model
                 .joint_index(name)
                 .ok_or_else(|| err(format!("parked joint '{name}' does not exist")))?;
@@ -153,7 +223,7 @@ impl RobotCollision {
             };
             if arm_names.iter().any(|a| a == name) {
                 return Err(err(format!(
-                    "parked joint '{name}' belongs to the searched left arm"
+                    "parked joint '{name}' belongs to the searched arm"
                 )));
             }
             let (lo, hi) = joint.range();
@@ -166,13 +236,23 @@ impl RobotCollision {
             }
             q0[k] = *v;
         }
+        let allowed: Vec<(&str, &str)> = spec
+            .allowed
+            .iter()
+            .map(|(a, b)| (a.as_str(), b.as_str()))
+            .collect();
+        let allowed = &allowed[..];
 
-        // The seven arm joints, in chain order.
-        let mut arm_joint_ids = [0usize; 7];
+        // The arm joints, in chain order.
+        let mut arm_joint_ids = [0usize; MAX_ARM_JOINTS];
         for (k, name) in arm_names.iter().enumerate() {
-            let j = model
-                .joint_index(name)
-                .ok_or_else(|| err(format!("no joint '{name}' (a PR2 left arm is required)")))?;
+            let j = model.joint_index(name).ok_or_else(|| {
+                if spec.footprint && name.starts_with("l_") {
+                    err(format!("no joint '{name}' (a PR2 left arm is required)"))
+                } else {
+                    err(format!("no arm joint '{name}'"))
+                }
+            })?;
             if !model.joints[j].kind.is_movable() {
                 return Err(err(format!("joint '{name}' is fixed")));
             }
@@ -187,7 +267,7 @@ impl RobotCollision {
                 None => break false,
             }
         };
-        for k in 1..7 {
+        for k in 1..n_arm {
             let parent = model.joints[arm_joint_ids[k]].parent;
             let prev_child = model.joints[arm_joint_ids[k - 1]].child;
             if !is_descendant(parent, prev_child) {
@@ -199,31 +279,54 @@ impl RobotCollision {
             }
         }
         let torso_link = model.joints[arm_joint_ids[0]].parent;
-        let torso_joint_id = model.links[torso_link]
-            .parent_joint
-            .filter(|&j| model.joints[j].kind == JointKind::Prismatic)
-            .ok_or_else(|| {
-                err(format!(
-                    "the arm's parent link '{}' must sit on a prismatic torso joint",
-                    model.links[torso_link].name
-                ))
-            })?;
-        let torso = &model.joints[torso_joint_id];
-        if let Some(k) = torso.q_index {
+        let torso_joint_id = match &spec.torso {
+            Some(name) => {
+                let id = model.links[torso_link]
+                    .parent_joint
+                    .filter(|&j| model.joints[j].kind == JointKind::Prismatic)
+                    .filter(|&j| name.is_empty() || model.joints[j].name == *name)
+                    .ok_or_else(|| {
+                        err(format!(
+                            "the arm's parent link '{}' must sit on a prismatic torso joint{}",
+                            model.links[torso_link].name,
+                            if name.is_empty() {
+                                String::new()
+                            } else {
+                                format!(" ('{name}')")
+                            }
+                        ))
+                    })?;
+                Some(id)
+            }
+            None => None,
+        };
+        if let Some(k) = torso_joint_id.and_then(|t| model.joints[t].q_index) {
             q0[k] = 0.0;
         }
         let mut poses = Vec::new();
         model.link_poses(&q0, &mut poses);
         // With the torso value at 0, the torso link pose is root → torso joint frame.
-        let torso_joint = poses[torso.parent].mul_pose(&torso.origin);
+        let (torso_joint, torso_axis, torso_limits) = match torso_joint_id {
+            Some(t) => {
+                let torso = &model.joints[t];
+                (
+                    poses[torso.parent].mul_pose(&torso.origin),
+                    torso.axis,
+                    torso.range(),
+                )
+            }
+            None => (poses[torso_link], DVec3::Z, (0.0, 0.0)),
+        };
         let torso_pose = poses[torso_link];
 
         let mut arm = [ArmJoint {
             pre: Pose::IDENTITY,
             axis: DVec3::Z,
             prismatic: false,
-        }; 7];
-        for k in 0..7 {
+            slot: 0,
+            share: 0.0,
+        }; MAX_ARM_JOINTS];
+        for k in 0..n_arm {
             let joint = &model.joints[arm_joint_ids[k]];
             let prev = if k == 0 {
                 torso_pose
@@ -237,6 +340,8 @@ impl RobotCollision {
                     .mul_pose(&joint.origin),
                 axis: joint.axis,
                 prismatic: joint.kind == JointKind::Prismatic,
+                slot: spec.joints[k].1,
+                share: spec.joints[k].2,
             };
         }
 
@@ -253,7 +358,7 @@ impl RobotCollision {
                 }
                 let in_link = poses[l].mul_pose(&shape.pose);
                 if is_descendant(l, arm_root) {
-                    let segment = (0..7)
+                    let segment = (0..n_arm)
                         .rev()
                         .find(|&k| is_descendant(l, model.joints[arm_joint_ids[k]].child))
                         .unwrap_or(0);
@@ -284,7 +389,7 @@ impl RobotCollision {
             }
         }
         if arm_shapes.is_empty() {
-            return Err(err("the left arm has no collision shapes".to_string()));
+            return Err(err("the arm has no collision shapes".to_string()));
         }
         let body_placed: Vec<Placed> = body.iter().map(|b| b.collider.placed(&b.rel)).collect();
 
@@ -307,7 +412,7 @@ impl RobotCollision {
                 lo = lo.min(p.min);
                 hi = hi.max(p.max);
             }
-            if top > 0.0 {
+            if top > 0.0 && spec.footprint {
                 let half = DVec3::new((hi.x - lo.x) / 2.0, (hi.y - lo.y) / 2.0, top / 2.0);
                 let center = DVec3::new((hi.x + lo.x) / 2.0, (hi.y + lo.y) / 2.0, top / 2.0);
                 footprint = Some((
@@ -320,9 +425,10 @@ impl RobotCollision {
         let mut rc = RobotCollision {
             link_names: model.links.iter().map(|l| l.name.clone()).collect(),
             torso_joint,
-            torso_axis: torso.axis,
-            torso_limits: torso.range(),
+            torso_axis,
+            torso_limits,
             arm,
+            n_arm,
             arm_shapes,
             body,
             body_placed,
@@ -349,17 +455,18 @@ impl RobotCollision {
             })
             .collect();
         // Drop pairs that overlap in every sampled configuration.
-        let limits: Vec<(f64, f64)> = arm_joint_ids
-            .iter()
-            .map(|&j| model.joints[j].range())
-            .collect();
+        let limits = &spec.value_limits;
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(ALWAYS_SEED);
         let mut counts: Vec<Vec<usize>> = candidates.iter().map(|c| vec![0; c.len()]).collect();
         let (tlo, thi) = rc.torso_limits;
         for _ in 0..ALWAYS_SAMPLES {
             let mut q = [0.0; 7];
-            for (k, v) in q.iter_mut().enumerate() {
-                *v = rng.random_range(limits[k].0..=limits[k].1);
+            for (k, v) in q.iter_mut().enumerate().take(limits.len()) {
+                *v = if limits[k].1 > limits[k].0 {
+                    rng.random_range(limits[k].0..=limits[k].1)
+                } else {
+                    limits[k].0
+                };
             }
             let t = if thi > tlo {
                 rng.random_range(tlo..=thi)
@@ -434,13 +541,12 @@ impl RobotCollision {
 
     /// Segment frames of the arm in the torso link frame.
     #[inline]
-    fn segments(&self, q: &[f64; 7]) -> [Pose; 7] {
-        let mut seg = [Pose::IDENTITY; 7];
+    fn segments(&self, q: &[f64; 7]) -> [Pose; MAX_ARM_JOINTS] {
+        let mut seg = [Pose::IDENTITY; MAX_ARM_JOINTS];
         let mut t = Pose::IDENTITY;
-        for k in 0..7 {
-            t = t
-                .mul_pose(&self.arm[k].pre)
-                .mul_pose(&self.arm[k].motion(q[k]));
+        for k in 0..self.n_arm {
+            let a = &self.arm[k];
+            t = t.mul_pose(&a.pre).mul_pose(&a.motion(q[a.slot] * a.share));
             seg[k] = t;
         }
         seg

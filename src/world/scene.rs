@@ -440,9 +440,20 @@ impl PersonSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RobotPlacement {
-    /// None = the shipped PR2; otherwise a URDF path relative to the scene file.
+    /// The robot's profile: a shipped one by name (`pr2`, `stretch3`, `panda_base`,
+    /// `jaco2_wheelchair`) or a `robot.ron` path relative to the scene file. None = the PR2
+    /// (or `urdf`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub profile: Option<String>,
+    /// None = the shipped PR2; otherwise a URDF path relative to the scene file (a PR2-like
+    /// left arm, planned with the PR2's profile).
     #[serde(default)]
     pub urdf: Option<String>,
+    /// For a robot fixed to an object (a `Mounted` profile): the object's name. `base_x` and
+    /// `base_y` are then the region of the mount in that object's frame, and it moves with
+    /// the object.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mount: Option<String>,
     /// base_footprint x and y bounds (m), in the region's axes (see `base_region_yaw_deg`).
     pub base_x: [f64; 2],
     pub base_y: [f64; 2],
@@ -787,11 +798,37 @@ impl Scene {
         // The region keeps its box in its own axes, turned with the room; the shift becomes a
         // shift of the box in the new axes.
         let r = &mut out.robot;
+        if r.mount.is_some() {
+            // The region is in the mount object's frame: it moved with the object.
+            return out;
+        }
         r.base_region_yaw_deg = self.robot.base_region_yaw_deg + yaw_deg;
         let (du, dv) = r.world_to_region(dx, dy);
         r.base_x = [r.base_x[0] + du, r.base_x[1] + du];
         r.base_y = [r.base_y[0] + dv, r.base_y[1] + dv];
         out
+    }
+
+    /// The same scene with a mounted robot's region (in its object's frame) written in the
+    /// world's terms: the region's axes turned with the object and the box shifted to it.
+    /// Scenes without a mount are returned as they are.
+    pub fn with_mount_resolved(&self) -> Result<Scene, String> {
+        let Some(name) = &self.robot.mount else {
+            return Ok(self.clone());
+        };
+        let object = self
+            .objects
+            .iter()
+            .find(|o| &o.name == name)
+            .ok_or_else(|| format!("robot.mount = \"{name}\": no object of that name"))?;
+        let mut out = self.clone();
+        let r = &mut out.robot;
+        r.mount = None;
+        r.base_region_yaw_deg += object.pose.yaw_deg;
+        let (ou, ov) = r.world_to_region(object.pose.x, object.pose.y);
+        r.base_x = [r.base_x[0] + ou, r.base_x[1] + ou];
+        r.base_y = [r.base_y[0] + ov, r.base_y[1] + ov];
+        Ok(out)
     }
 
     /// The same scene with its base region redrawn as the world-axis box around it (the same
@@ -1274,6 +1311,26 @@ impl Scene {
         }
 
         let r = &self.robot;
+        if let Some(p) = &r.profile {
+            if p.trim().is_empty() {
+                return Err(err(
+                    "robot.profile is empty (use None for the shipped PR2)".to_string()
+                ));
+            }
+            if r.urdf.is_some() {
+                return Err(err(
+                    "robot: give a profile or a urdf, not both (the profile names its URDF)"
+                        .to_string(),
+                ));
+            }
+        }
+        if let Some(m) = &r.mount
+            && !self.objects.iter().any(|o| &o.name == m)
+        {
+            return Err(err(format!(
+                "robot.mount = \"{m}\": no object of that name"
+            )));
+        }
         if let Some(u) = &r.urdf
             && u.trim().is_empty()
         {
@@ -1310,7 +1367,7 @@ impl Scene {
                 r.torso[0], r.torso[1]
             )));
         }
-        if r.urdf.is_none() && r.torso[1] > PR2_TORSO_RANGE[1] + 1e-12 {
+        if r.urdf.is_none() && r.profile.is_none() && r.torso[1] > PR2_TORSO_RANGE[1] + 1e-12 {
             return Err(err(format!(
                 "robot.torso = ({}, {}) is outside the PR2's torso range {}…{} m",
                 r.torso[0], r.torso[1], PR2_TORSO_RANGE[0], PR2_TORSO_RANGE[1]

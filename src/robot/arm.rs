@@ -1,0 +1,669 @@
+//! The arm of any robot profile: the values the IK solves per goal (URDF joints, groups of
+//! joints moved together, the base's own travel and turn), their forward kinematics and
+//! Jacobian, and a seeded multi-start numerical IK that returns every distinct solution it
+//! finds within the joint limits.
+//!
+//! An arm vector is `[f64; 7]`: value `k` of the profile's `arm` list, unused slots 0. The
+//! frame is the robot's root link (the frame the configuration places), at torso value `t`.
+//! Everything here is allocation-free once the caller's output buffer has capacity.
+
+// Index loops read more clearly than zipped iterators in this small linear algebra.
+#![allow(clippy::needless_range_loop)]
+
+use glam::{DQuat, DVec3};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use super::model::{JointKind, RobotModel};
+use super::numeric_ik::{cholesky_solve, pose_error};
+use super::profile::{ArmJoint, MAX_ARM_VALUES, RobotProfile};
+use super::{RobotError, wrap_angle};
+use crate::geometry::Pose;
+
+/// An arm vector: one value per entry of the profile's `arm`, unused slots 0.
+pub type ArmQ = [f64; MAX_ARM_VALUES];
+
+/// Most motion steps (URDF joints plus the base's travel and turn) on one arm chain.
+const MAX_STEPS: usize = 16;
+
+/// Where a step's value comes from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Source {
+    /// `share` × arm value `slot`.
+    Slot(usize, f64),
+    /// The configuration's torso value.
+    Torso,
+    /// A constant (parked joints on the chain).
+    Fixed(f64),
+}
+
+/// One motion on the chain: the constant transform before it, then a rotation about or a
+/// translation along `axis`.
+#[derive(Debug, Clone, Copy)]
+struct Step {
+    pre: Pose,
+    axis: DVec3,
+    prismatic: bool,
+    source: Source,
+}
+
+impl Step {
+    #[inline]
+    fn motion(&self, v: f64) -> Pose {
+        if self.prismatic {
+            Pose::from_translation(self.axis * v)
+        } else {
+            Pose::from_rotation(DQuat::from_axis_angle(self.axis, v))
+        }
+    }
+
+    #[inline]
+    fn value(&self, q: &ArmQ, torso: f64) -> f64 {
+        match self.source {
+            Source::Slot(k, share) => q[k] * share,
+            Source::Torso => torso,
+            Source::Fixed(v) => v,
+        }
+    }
+}
+
+/// What one arm value is.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ArmValue {
+    /// The URDF joint's name, the group's name, or `base_travel` / `base_turn`.
+    pub name: String,
+    pub lower: f64,
+    pub upper: f64,
+    /// Revolute without limits (wrapped into (−π, π]).
+    pub continuous: bool,
+    pub prismatic: bool,
+    /// The URDF joints it drives, with the share of the value each gets (empty for the
+    /// base's travel and turn).
+    pub joints: Vec<(String, f64)>,
+}
+
+/// Settings of the numerical IK.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ChainIkParams {
+    /// Seeded starts per solve; every distinct converged one is a solution.
+    pub restarts: usize,
+    pub max_iters: usize,
+    /// Give a start up when its error has not halved in this many iterations.
+    pub patience: usize,
+    pub damping: f64,
+    /// Largest change of one value per iteration (rad or m).
+    pub max_step: f64,
+    pub seed: u64,
+}
+
+impl Default for ChainIkParams {
+    fn default() -> Self {
+        ChainIkParams {
+            restarts: 10,
+            max_iters: 80,
+            patience: 10,
+            damping: 1e-3,
+            max_step: 0.35,
+            seed: 11,
+        }
+    }
+}
+
+/// Converged solutions are checked against the target to this (m, rad).
+pub const NUMERIC_TOLERANCE: f64 = 1e-9;
+/// Two solutions closer than this in every value are one.
+const DUPLICATE_TOL: f64 = 1e-5;
+
+/// The arm of a profile (module docs).
+#[derive(Debug, Clone)]
+pub struct ArmChain {
+    steps: [Step; MAX_STEPS],
+    n_steps: usize,
+    /// Last movable step → tool frame.
+    tail: Pose,
+    pub values: Vec<ArmValue>,
+    n: usize,
+    limits: [(f64, f64); MAX_ARM_VALUES],
+    continuous: [bool; MAX_ARM_VALUES],
+    /// The first arm value's axis point at torso 0 (root frame) and a bound on the distance
+    /// from it to the tool, for a quick "out of reach" answer and the search's heuristic.
+    shoulder: DVec3,
+    reach: f64,
+    /// Planar travel the base's own motion adds to the reach (m).
+    base_slack: f64,
+    /// Number of leading values that move the base (travel, turn).
+    base_values: usize,
+    torso_step: Option<usize>,
+    torso_limits: (f64, f64),
+    starts: Vec<ArmQ>,
+    pub params: ChainIkParams,
+}
+
+fn unsupported(model: &RobotModel, message: String) -> RobotError {
+    RobotError::Unsupported {
+        robot: model.name.clone(),
+        message,
+    }
+}
+
+impl ArmChain {
+    /// Reads the profile's arm from the model: `root` → `tip_link`, its tool offset, the
+    /// torso joint (`torso`, the configuration's value) and the parked joints.
+    pub fn new(
+        model: &RobotModel,
+        profile: &RobotProfile,
+        root: &str,
+        torso: Option<&str>,
+        tool: Pose,
+    ) -> Result<ArmChain, RobotError> {
+        let chain = model.chain(root, &profile.tip_link)?;
+        let on_path = |name: &str| {
+            chain
+                .path()
+                .iter()
+                .position(|&j| model.joints[j].name == name)
+        };
+        // Which step each URDF joint on the path is.
+        let mut sources: Vec<(usize, Source)> = Vec::new();
+        let mut values: Vec<ArmValue> = Vec::new();
+        let mut base_values = 0;
+        let mut base_slack = 0.0;
+        for (slot, a) in profile.arm.iter().enumerate() {
+            let joint_value = |name: &str| -> Result<(usize, &super::Joint), RobotError> {
+                let pos = on_path(name).ok_or_else(|| {
+                    let why = if model.joint_index(name).is_some() {
+                        format!("is not on the chain {root} → {}", profile.tip_link)
+                    } else {
+                        "does not exist".to_string()
+                    };
+                    unsupported(model, format!("arm joint '{name}' {why}"))
+                })?;
+                let joint = &model.joints[chain.path()[pos]];
+                if !joint.kind.is_movable() {
+                    return Err(unsupported(model, format!("arm joint '{name}' is fixed")));
+                }
+                Ok((pos, joint))
+            };
+            match a {
+                ArmJoint::BaseTravel(r) => {
+                    base_values += 1;
+                    base_slack += r[0].abs().max(r[1].abs());
+                    values.push(ArmValue {
+                        name: "base_travel".into(),
+                        lower: r[0],
+                        upper: r[1],
+                        continuous: false,
+                        prismatic: true,
+                        joints: vec![],
+                    });
+                }
+                ArmJoint::BaseTurn(r) => {
+                    base_values += 1;
+                    values.push(ArmValue {
+                        name: "base_turn".into(),
+                        lower: r[0].to_radians(),
+                        upper: r[1].to_radians(),
+                        continuous: false,
+                        prismatic: false,
+                        joints: vec![],
+                    });
+                }
+                ArmJoint::Joint(name) => {
+                    let (pos, joint) = joint_value(name)?;
+                    let (lo, hi) = joint.range();
+                    sources.push((pos, Source::Slot(slot, 1.0)));
+                    values.push(ArmValue {
+                        name: name.clone(),
+                        lower: lo,
+                        upper: hi,
+                        continuous: joint.kind == JointKind::Continuous,
+                        prismatic: joint.kind == JointKind::Prismatic,
+                        joints: vec![(name.clone(), 1.0)],
+                    });
+                }
+                ArmJoint::Group(group, names) => {
+                    let share = 1.0 / names.len() as f64;
+                    let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
+                    let mut prismatic = None;
+                    for name in names {
+                        let (pos, joint) = joint_value(name)?;
+                        let p = joint.kind == JointKind::Prismatic;
+                        if *prismatic.get_or_insert(p) != p || joint.kind == JointKind::Continuous {
+                            return Err(unsupported(
+                                model,
+                                format!(
+                                    "group '{group}': its joints must all be prismatic or all revolute with limits"
+                                ),
+                            ));
+                        }
+                        let (l, h) = joint.range();
+                        lo = lo.max(l / share);
+                        hi = hi.min(h / share);
+                        sources.push((pos, Source::Slot(slot, share)));
+                    }
+                    if lo > hi {
+                        return Err(unsupported(
+                            model,
+                            format!("group '{group}': its joints' limits do not overlap"),
+                        ));
+                    }
+                    values.push(ArmValue {
+                        name: group.clone(),
+                        lower: lo,
+                        upper: hi,
+                        continuous: false,
+                        prismatic: prismatic.unwrap_or(false),
+                        joints: names.iter().map(|n| (n.clone(), share)).collect(),
+                    });
+                }
+            }
+        }
+        let mut torso_limits = (0.0, 0.0);
+        if let Some(t) = torso {
+            let pos = on_path(t).ok_or_else(|| {
+                unsupported(
+                    model,
+                    format!(
+                        "torso joint '{t}' is not on the chain {root} → {}",
+                        profile.tip_link
+                    ),
+                )
+            })?;
+            let joint = &model.joints[chain.path()[pos]];
+            if joint.kind != JointKind::Prismatic {
+                return Err(unsupported(
+                    model,
+                    format!("torso joint '{t}' must be prismatic"),
+                ));
+            }
+            if sources.iter().any(|(p, _)| *p == pos) {
+                return Err(unsupported(
+                    model,
+                    format!("torso joint '{t}' is also an arm joint"),
+                ));
+            }
+            torso_limits = joint.range();
+            sources.push((pos, Source::Torso));
+        }
+        for (i, (p, _)) in sources.iter().enumerate() {
+            if sources[..i].iter().any(|(q, _)| q == p) {
+                let name = &model.joints[chain.path()[*p]].name;
+                return Err(unsupported(
+                    model,
+                    format!("joint '{name}' is listed twice"),
+                ));
+            }
+        }
+        // The steps: base travel and turn at the root, then the path with fixed transforms
+        // folded into the next movable joint and parked joints into constants.
+        let mut steps = Vec::new();
+        for v in &values[..base_values] {
+            steps.push(Step {
+                pre: Pose::IDENTITY,
+                axis: if v.prismatic { DVec3::X } else { DVec3::Z },
+                prismatic: v.prismatic,
+                source: Source::Slot(steps.len(), 1.0),
+            });
+        }
+        let mut pre = Pose::IDENTITY;
+        for (pos, &j) in chain.path().iter().enumerate() {
+            let joint = &model.joints[j];
+            pre = pre.mul_pose(&joint.origin);
+            if !joint.kind.is_movable() {
+                continue;
+            }
+            let source = match sources.iter().find(|(p, _)| *p == pos) {
+                Some((_, s)) => *s,
+                None => {
+                    let parked = profile
+                        .parked
+                        .iter()
+                        .find(|(n, _)| *n == joint.name)
+                        .map_or(0.0, |(_, v)| *v);
+                    let (lo, hi) = joint.range();
+                    Source::Fixed(parked.clamp(lo, hi))
+                }
+            };
+            steps.push(Step {
+                pre,
+                axis: joint.axis,
+                prismatic: joint.kind == JointKind::Prismatic,
+                source,
+            });
+            pre = Pose::IDENTITY;
+        }
+        if steps.len() > MAX_STEPS {
+            return Err(unsupported(
+                model,
+                format!(
+                    "the chain has {} movable joints; at most {MAX_STEPS} are supported",
+                    steps.len()
+                ),
+            ));
+        }
+        let n_steps = steps.len();
+        let torso_step = steps.iter().position(|s| s.source == Source::Torso);
+        let mut arr = [Step {
+            pre: Pose::IDENTITY,
+            axis: DVec3::Z,
+            prismatic: false,
+            source: Source::Fixed(0.0),
+        }; MAX_STEPS];
+        arr[..n_steps].copy_from_slice(&steps);
+        let n = values.len();
+        let mut limits = [(0.0, 0.0); MAX_ARM_VALUES];
+        let mut continuous = [false; MAX_ARM_VALUES];
+        for (k, v) in values.iter().enumerate() {
+            limits[k] = if v.continuous {
+                (-std::f64::consts::PI, std::f64::consts::PI)
+            } else {
+                (v.lower, v.upper)
+            };
+            continuous[k] = v.continuous;
+        }
+        let mut arm = ArmChain {
+            steps: arr,
+            n_steps,
+            tail: pre.mul_pose(&tool),
+            values,
+            n,
+            limits,
+            continuous,
+            shoulder: DVec3::ZERO,
+            reach: f64::INFINITY,
+            base_slack,
+            base_values,
+            torso_step,
+            torso_limits,
+            starts: Vec::new(),
+            params: ChainIkParams::default(),
+        };
+        arm.measure_reach();
+        arm.reseed(ChainIkParams::default());
+        Ok(arm)
+    }
+
+    /// Sets the IK settings and draws the seeded starts.
+    pub fn reseed(&mut self, params: ChainIkParams) {
+        self.params = params;
+        let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
+        self.starts = (0..params.restarts)
+            .map(|i| {
+                let mut q = [0.0; MAX_ARM_VALUES];
+                for k in 0..self.n {
+                    let (lo, hi) = self.limits[k];
+                    q[k] = if i == 0 {
+                        0.5 * (lo + hi)
+                    } else if hi > lo {
+                        rng.random_range(lo..=hi)
+                    } else {
+                        lo
+                    };
+                }
+                q
+            })
+            .collect();
+    }
+
+    /// The shoulder point and a bound on the reach from it, from sampled configurations
+    /// (the largest distance seen, with 10 % to spare) at the lowest and highest torso.
+    fn measure_reach(&mut self) {
+        let first = (0..self.n_steps)
+            .find(|&s| matches!(self.steps[s].source, Source::Slot(k, _) if k >= self.base_values))
+            .unwrap_or(0);
+        let mut t = Pose::IDENTITY;
+        let zero = [0.0; MAX_ARM_VALUES];
+        for s in &self.steps[..first] {
+            t = t
+                .mul_pose(&s.pre)
+                .mul_pose(&s.motion(s.value(&zero, self.torso_limits.0)));
+        }
+        self.shoulder = t.mul_pose(&self.steps[first].pre).translation;
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let mut far: f64 = 0.0;
+        for i in 0..2000 {
+            let mut q = [0.0; MAX_ARM_VALUES];
+            for k in self.base_values..self.n {
+                let (lo, hi) = self.limits[k];
+                q[k] = if hi > lo {
+                    rng.random_range(lo..=hi)
+                } else {
+                    lo
+                };
+            }
+            let torso = if i % 2 == 0 {
+                self.torso_limits.0
+            } else {
+                self.torso_limits.1
+            };
+            let lift = torso - self.torso_limits.0;
+            let d = (self.fk(&q, torso).translation - self.shoulder).length() - lift.abs();
+            far = far.max(d);
+        }
+        self.reach = 1.1 * far + 0.05;
+    }
+
+    /// Number of arm values.
+    pub fn dof(&self) -> usize {
+        self.n
+    }
+
+    pub fn limits(&self) -> [(f64, f64); MAX_ARM_VALUES] {
+        self.limits
+    }
+
+    pub fn is_continuous(&self) -> [bool; MAX_ARM_VALUES] {
+        self.continuous
+    }
+
+    pub fn torso_limits(&self) -> (f64, f64) {
+        self.torso_limits
+    }
+
+    /// Values that move the base (travel, turn), first in the arm vector.
+    pub fn base_values(&self) -> usize {
+        self.base_values
+    }
+
+    /// How far (m) the base's own travel may carry the arm.
+    pub fn base_slack(&self) -> f64 {
+        self.base_slack
+    }
+
+    /// The base's own motion in an arm vector: root → moved root.
+    pub fn base_motion(&self, q: &ArmQ) -> Pose {
+        let mut t = Pose::IDENTITY;
+        for s in &self.steps[..self.base_values] {
+            t = t.mul_pose(&s.motion(
+                q[match s.source {
+                    Source::Slot(k, _) => k,
+                    _ => 0,
+                }],
+            ));
+        }
+        t
+    }
+
+    /// The shoulder (first arm joint) in the root frame at this torso value, and the reach
+    /// from it (the base's own travel not included).
+    pub fn shoulder(&self, torso: f64) -> (DVec3, f64) {
+        let lift = match self.torso_step {
+            Some(s) => {
+                self.steps[s].pre.rotation * self.steps[s].axis * (torso - self.torso_limits.0)
+            }
+            None => DVec3::ZERO,
+        };
+        (self.shoulder + lift, self.reach)
+    }
+
+    /// Tool pose in the root frame.
+    pub fn fk(&self, q: &ArmQ, torso: f64) -> Pose {
+        let mut t = Pose::IDENTITY;
+        for s in &self.steps[..self.n_steps] {
+            t = t.mul_pose(&s.pre).mul_pose(&s.motion(s.value(q, torso)));
+        }
+        t.mul_pose(&self.tail)
+    }
+
+    /// Tool pose and the 6×7 geometric Jacobian in the root frame, one column per arm value
+    /// (rows vx, vy, vz, wx, wy, wz; unused columns 0).
+    pub fn fk_jacobian(&self, q: &ArmQ, torso: f64) -> (Pose, [[f64; MAX_ARM_VALUES]; 6]) {
+        let mut axes = [(DVec3::ZERO, DVec3::ZERO, false, 0usize, 0.0); MAX_STEPS];
+        let mut m = 0;
+        let mut t = Pose::IDENTITY;
+        for s in &self.steps[..self.n_steps] {
+            t = t.mul_pose(&s.pre);
+            if let Source::Slot(k, share) = s.source {
+                axes[m] = (t.translation, t.rotation * s.axis, s.prismatic, k, share);
+                m += 1;
+            }
+            t = t.mul_pose(&s.motion(s.value(q, torso)));
+        }
+        let tool = t.mul_pose(&self.tail);
+        let mut j = [[0.0; MAX_ARM_VALUES]; 6];
+        for &(p, z, prismatic, k, share) in &axes[..m] {
+            let (v, w) = if prismatic {
+                (z, DVec3::ZERO)
+            } else {
+                (z.cross(tool.translation - p), z)
+            };
+            let col = [v.x, v.y, v.z, w.x, w.y, w.z];
+            for r in 0..6 {
+                j[r][k] += share * col[r];
+            }
+        }
+        (tool, j)
+    }
+
+    /// The Jacobian alone (see [`ArmChain::fk_jacobian`]).
+    pub fn jacobian(&self, q: &ArmQ, torso: f64) -> [[f64; MAX_ARM_VALUES]; 6] {
+        self.fk_jacobian(q, torso).1
+    }
+
+    /// Is `q` within the limits (continuous values anywhere)?
+    pub fn within_limits(&self, q: &ArmQ) -> bool {
+        (0..self.n).all(|k| {
+            self.continuous[k]
+                || (q[k] >= self.limits[k].0 - 1e-12 && q[k] <= self.limits[k].1 + 1e-12)
+        })
+    }
+
+    /// Every distinct solution the seeded starts converge to, for the tool pose `target`
+    /// (root frame) at torso value `torso`: each within the limits and within
+    /// [`NUMERIC_TOLERANCE`] of the target. `out` is cleared; no allocation once it has
+    /// capacity. Returns the number of solutions.
+    pub fn solve(&self, target: &Pose, torso: f64, out: &mut Vec<ArmQ>) -> usize {
+        out.clear();
+        if !(target.translation.is_finite() && target.rotation.is_finite() && torso.is_finite()) {
+            return 0;
+        }
+        let (shoulder, reach) = self.shoulder(torso);
+        if (target.translation - shoulder).length() > reach + self.base_slack {
+            return 0;
+        }
+        for start in &self.starts {
+            let mut q = *start;
+            if self.descend(target, torso, &mut q) && !out.iter().any(|o| self.same(o, &q)) {
+                out.push(q);
+            }
+        }
+        out.len()
+    }
+
+    fn same(&self, a: &ArmQ, b: &ArmQ) -> bool {
+        (0..self.n).all(|k| {
+            let d = if self.continuous[k] {
+                wrap_angle(a[k] - b[k])
+            } else {
+                a[k] - b[k]
+            };
+            d.abs() < DUPLICATE_TOL
+        })
+    }
+
+    /// Damped least squares from `q` (in place); true when it converged within the limits.
+    fn descend(&self, target: &Pose, torso: f64, q: &mut ArmQ) -> bool {
+        let p = &self.params;
+        let mut best = f64::INFINITY;
+        let mut best_iter = 0;
+        for iter in 0..p.max_iters {
+            let (cur, jac) = self.fk_jacobian(q, torso);
+            let (ep, er) = pose_error(&cur, target);
+            let e = ep.length() + er.length();
+            if e < 1e-12 {
+                break;
+            }
+            if e < 0.5 * best {
+                best = e;
+                best_iter = iter;
+            } else if iter - best_iter > p.patience {
+                return false;
+            }
+            // dq = Jᵀ (J Jᵀ + λ² I)⁻¹ e.
+            let mut a = [[0.0; 6]; 6];
+            for r in 0..6 {
+                for c in r..6 {
+                    let mut s = 0.0;
+                    for k in 0..self.n {
+                        s += jac[r][k] * jac[c][k];
+                    }
+                    a[r][c] = s;
+                    a[c][r] = s;
+                }
+                a[r][r] += p.damping * p.damping;
+            }
+            let rhs = [ep.x, ep.y, ep.z, er.x, er.y, er.z];
+            let Some(y) = cholesky_solve(&a, &rhs) else {
+                return false;
+            };
+            let mut dq = [0.0; MAX_ARM_VALUES];
+            let mut largest: f64 = 0.0;
+            for k in 0..self.n {
+                dq[k] = (0..6).map(|r| jac[r][k] * y[r]).sum();
+                largest = largest.max(dq[k].abs());
+            }
+            let scale = if largest > p.max_step {
+                p.max_step / largest
+            } else {
+                1.0
+            };
+            for k in 0..self.n {
+                let v = q[k] + scale * dq[k];
+                q[k] = if self.continuous[k] {
+                    v
+                } else {
+                    v.clamp(self.limits[k].0, self.limits[k].1)
+                };
+            }
+        }
+        for k in 0..self.n {
+            if self.continuous[k] {
+                q[k] = wrap_angle(q[k]);
+            }
+        }
+        let (dp, dr) = super::pose_distance(&self.fk(q, torso), target);
+        dp <= NUMERIC_TOLERANCE && dr <= NUMERIC_TOLERANCE && self.within_limits(q)
+    }
+
+    /// The full URDF joint vector for this arm vector and torso (other joints from `base_q`).
+    pub fn apply(
+        &self,
+        model: &RobotModel,
+        q: &ArmQ,
+        torso: Option<(&str, f64)>,
+        base_q: &mut [f64],
+    ) {
+        for (k, v) in self.values.iter().enumerate() {
+            for (name, share) in &v.joints {
+                if let Some(i) = model.q_index(name) {
+                    base_q[i] = q[k] * share;
+                }
+            }
+        }
+        if let Some((name, t)) = torso
+            && let Some(i) = model.q_index(name)
+        {
+            base_q[i] = t;
+        }
+    }
+}
