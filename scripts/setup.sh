@@ -18,3 +18,6 @@ if [ ${#missing[@]} -gt 0 ]; then
   DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
 command -v cargo >/dev/null || { echo "setup: cargo not found; install Rust 1.95+ (rustup)" >&2; exit 1; }
+# Third-party robot files (Stretch 3, Panda, JACO2) into the robot cache; the PR2 needs none,
+# so a machine without network still has a working program (their tests then say what to run).
+"$(dirname "$0")/fetch-robots.sh" all >/dev/null || echo "setup: could not fetch the robot files; the PR2 works without them (retry: scripts/fetch-robots.sh)" >&2

@@ -21,6 +21,10 @@ use crate::robot::{ArmSide, Chain, DEFAULT_IK_STEP, NumericIk, Pr2ArmIk, RobotMo
 /// Which robot file and chain to use (default: the shipped PR2 left arm).
 #[derive(clap::Args, Debug, Clone)]
 pub struct RobotSelect {
+    /// A robot profile (pr2, stretch3, panda_base, jaco2_wheelchair, or a robot.ron path):
+    /// its arm, tool frame and solver. `bench ik --robot` runs its IK round trip.
+    #[arg(long, conflicts_with = "urdf")]
+    pub robot: Option<String>,
     /// Robot URDF file (default: the shipped PR2).
     #[arg(long)]
     pub urdf: Option<PathBuf>,
@@ -449,7 +453,39 @@ fn time_solver(
     }
 }
 
+/// `bench ik --robot NAME`: the profile's solver over seeded random configurations.
+fn bench_profile_ik(name: &str) -> anyhow::Result<()> {
+    let engine = crate::toc::Engine::from_robot(crate::robot::Robot::load(name, None)?)?;
+    let n = match engine.spec.solver {
+        crate::robot::ArmSolver::Numerical => 5_000,
+        _ => 100_000,
+    };
+    eprintln!(
+        "bench ik: {n} seeded configurations of {} ({} arm values: {}), solver: {}, single thread",
+        engine.robot_name(),
+        engine.arm_dof(),
+        engine.spec.arm_value_names().join(", "),
+        engine.spec.solver.name()
+    );
+    let r = crate::toc::ik_check::round_trip(&engine, n, BENCH_SEED, DEFAULT_IK_STEP);
+    println!(
+        "{:>10.0} poses/s, {:.1} solutions per pose, {:.2}% solved, original back {:.2}% (within {:.0e}), worst error {:.1e} m / {:.1e} rad, all within limits: {}",
+        r.poses_per_second,
+        r.mean_solutions,
+        100.0 * r.solved as f64 / r.poses as f64,
+        100.0 * r.original_found as f64 / r.poses as f64,
+        r.match_tol,
+        r.worst_position,
+        r.worst_rotation,
+        r.all_within_limits
+    );
+    Ok(())
+}
+
 pub fn bench_ik(r: &RobotSelect) -> anyhow::Result<()> {
+    if let Some(name) = &r.robot {
+        return bench_profile_ik(name);
+    }
     let sel = Selected::load(r)?;
     // Seeded reachable poses: FK of random joint vectors within the limits.
     let mut rng = ChaCha8Rng::seed_from_u64(BENCH_SEED);

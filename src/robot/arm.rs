@@ -645,6 +645,61 @@ impl ArmChain {
         dp <= NUMERIC_TOLERANCE && dr <= NUMERIC_TOLERANCE && self.within_limits(q)
     }
 
+    /// A closed-form solver for this arm when it is six revolute joints with a spherical wrist
+    /// and two parallel or intersecting shoulder axes (module [`super::geo_ik`]); None
+    /// otherwise (no base motion, no groups, a torso only below the arm).
+    pub fn closed_form(&self) -> Option<ClosedForm6> {
+        if self.n != 6 || self.base_values != 0 {
+            return None;
+        }
+        let mut t = Pose::IDENTITY;
+        let mut h = [DVec3::ZERO; 6];
+        let mut o = [DVec3::ZERO; 6];
+        let mut m = 0;
+        let mut torso_dir = DVec3::ZERO;
+        let zero = [0.0; MAX_ARM_VALUES];
+        for s in &self.steps[..self.n_steps] {
+            t = t.mul_pose(&s.pre);
+            match s.source {
+                Source::Slot(k, share) => {
+                    if s.prismatic || share != 1.0 || k != m {
+                        return None;
+                    }
+                    h[m] = t.rotation * s.axis;
+                    o[m] = t.translation;
+                    m += 1;
+                }
+                Source::Torso => {
+                    if m > 0 || !s.prismatic {
+                        return None;
+                    }
+                    torso_dir = t.rotation * s.axis;
+                }
+                Source::Fixed(_) => {}
+            }
+            t = t.mul_pose(&s.motion(s.value(&zero, 0.0)));
+        }
+        let tool = t.mul_pose(&self.tail);
+        let mut p = [DVec3::ZERO; 6];
+        p[0] = o[0];
+        for i in 1..6 {
+            p[i] = o[i] - o[i - 1];
+        }
+        let poe = super::geo_ik::Poe6 {
+            h,
+            p,
+            p_tool: tool.translation - o[5],
+            r_tool: glam::DMat3::from_quat(tool.rotation),
+        };
+        let ik = super::geo_ik::Ik6::new(&poe)?;
+        Some(ClosedForm6 {
+            ik,
+            torso_dir,
+            limits: self.limits,
+            continuous: self.continuous,
+        })
+    }
+
     /// The full URDF joint vector for this arm vector and torso (other joints from `base_q`).
     pub fn apply(
         &self,
@@ -665,5 +720,52 @@ impl ArmChain {
         {
             base_q[i] = t;
         }
+    }
+}
+
+/// The closed-form solver of a 6R arm (see [`ArmChain::closed_form`]).
+#[derive(Debug, Clone)]
+pub struct ClosedForm6 {
+    ik: super::geo_ik::Ik6,
+    /// The torso's direction (root frame): the whole arm moves along it with the torso.
+    torso_dir: DVec3,
+    limits: [(f64, f64); MAX_ARM_VALUES],
+    continuous: [bool; MAX_ARM_VALUES],
+}
+
+impl ClosedForm6 {
+    /// Every solution for the tool pose `target` (root frame) at torso value `torso`, each
+    /// angle moved by whole turns into its joint's limits (solutions that cannot be are
+    /// dropped). `out` is cleared; no allocation once it has capacity.
+    pub fn solve(&self, target: &Pose, torso: f64, out: &mut Vec<ArmQ>) -> usize {
+        out.clear();
+        if !(target.translation.is_finite() && target.rotation.is_finite() && torso.is_finite()) {
+            return 0;
+        }
+        let r = glam::DMat3::from_quat(target.rotation);
+        let mut sols = [[0.0; 6]; super::geo_ik::MAX_SOLUTIONS];
+        let n = self
+            .ik
+            .solve(r, target.translation - self.torso_dir * torso, &mut sols);
+        'next: for s in &sols[..n] {
+            let mut q = [0.0; MAX_ARM_VALUES];
+            for k in 0..6 {
+                q[k] = s[k];
+                if self.continuous[k] {
+                    continue;
+                }
+                let (lo, hi) = self.limits[k];
+                let tau = std::f64::consts::TAU;
+                match [s[k], s[k] + tau, s[k] - tau]
+                    .into_iter()
+                    .find(|v| *v >= lo - 1e-12 && *v <= hi + 1e-12)
+                {
+                    Some(v) => q[k] = v.clamp(lo, hi),
+                    None => continue 'next,
+                }
+            }
+            out.push(q);
+        }
+        out.len()
     }
 }

@@ -10,21 +10,22 @@
 //!   [`ArmChain`] (FK, Jacobian, multi-start numerical IK of any arm) and [`ArmSolver`].
 
 pub mod arm;
+pub mod geo_ik;
 pub mod mesh;
 mod model;
 mod numeric_ik;
 mod pr2_ik;
 pub mod profile;
-mod robot;
+mod loaded;
 mod urdf;
 mod xml_scan;
 
-pub use arm::{ArmChain, ArmQ, ArmValue};
+pub use arm::{ArmChain, ArmQ, ArmValue, ClosedForm6};
 pub use model::{Chain, Joint, JointKind, Link, RobotModel, Visual};
 pub use numeric_ik::{NumericIk, NumericIkParams};
 pub use pr2_ik::{ArmSide, DEFAULT_IK_STEP, PR2_ARM_JOINTS, PR2_RIGHT_ARM_TUCKED, Pr2ArmIk};
 pub use profile::{Placement, RobotProfile};
-pub use robot::{ArmSolver, PEDESTAL_LIFT, PEDESTAL_LINK, Robot};
+pub use loaded::{ArmSolver, PEDESTAL_LIFT, PEDESTAL_LINK, Robot};
 
 use crate::geometry::Pose;
 use glam::DQuat;

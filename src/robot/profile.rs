@@ -92,6 +92,8 @@ pub enum Solver {
     Auto,
     /// The PR2 arm's analytic solver (fails unless the chain is a PR2 arm).
     Pr2,
+    /// Closed-form 6R by subproblems (fails unless the arm is in a supported family).
+    ClosedForm,
     /// Seeded multi-start damped least squares with joint limits (any chain).
     Numerical,
 }

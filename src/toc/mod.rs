@@ -4,6 +4,7 @@
 
 pub mod cmaes;
 pub mod formulas;
+pub mod ik_check;
 pub mod job;
 pub mod offline;
 pub mod people;

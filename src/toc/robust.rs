@@ -594,6 +594,8 @@ pub fn optimize_robust(
     let result = OptimizeResult {
         task: problem.task.name.clone(),
         scene: problem.scene.name.clone(),
+        robot: problem.engine.robot_name().to_string(),
+        arm_joints: problem.engine.spec.arm_value_names(),
         seed: search_params.seed,
         person_offset: [problem.person_offset.x, problem.person_offset.y],
         configs: described.configs,

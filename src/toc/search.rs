@@ -95,6 +95,11 @@ pub struct SetResult {
 pub struct OptimizeResult {
     pub task: String,
     pub scene: String,
+    /// The robot's profile name and the names of its arm values (the `arm` vectors' order).
+    #[serde(default = "default_robot")]
+    pub robot: String,
+    #[serde(default)]
+    pub arm_joints: Vec<String>,
     pub seed: u64,
     pub person_offset: [f64; 2],
     /// The chosen set (its configurations that contribute).
@@ -106,6 +111,10 @@ pub struct OptimizeResult {
     pub seconds: f64,
     /// The best result of each cardinality searched.
     pub by_cardinality: Vec<SetResult>,
+}
+
+fn default_robot() -> String {
+    "pr2".to_string()
 }
 
 /// How much a set with more configurations must score above a smaller one to be chosen: far
@@ -387,6 +396,13 @@ fn run_stages(
             .take(x0.len())
             .copied()
             .collect();
+        // A start on the region's edge may sit 1 ulp outside it after the turn into the
+        // region's axes and back.
+        let x0: Vec<f64> = x0
+            .iter()
+            .zip(lower.iter().zip(&upper))
+            .map(|(v, (lo, hi))| v.clamp(*lo, *hi))
+            .collect();
         let mut cp = CmaesParams::new(x0.len())
             .and_then(|p| p.with_population(params.population))
             .and_then(|p| p.with_bounds(&lower, &upper))
@@ -467,6 +483,8 @@ fn run_stages(
     Ok(OptimizeResult {
         task: problem.task.name.clone(),
         scene: problem.scene.name.clone(),
+        robot: problem.engine.robot_name().to_string(),
+        arm_joints: problem.engine.spec.arm_value_names(),
         seed: params.seed,
         person_offset: [problem.person_offset.x, problem.person_offset.y],
         configs: best.configs.clone(),

@@ -154,14 +154,36 @@ fn coarse_poses_within(
     let yaws = ((360.0 / p.yaw_step_deg).round() as usize).max(1);
     let (s, c) = frame_yaw.sin_cos();
     let robot = &problem.scene.robot;
-    let mut out = Vec::new();
+    let mut points = Vec::new();
     for j in -half..=half {
         for i in -half..=half {
             let (u, v) = (i as f64 * p.resolution, j as f64 * p.resolution);
             let (x, y) = (cx + c * u - s * v, cy + s * u + c * v);
-            if !robot.region_contains(x, y) {
-                continue;
+            if robot.region_contains(x, y) {
+                points.push((x, y));
             }
+        }
+    }
+    if points.is_empty() {
+        // A region narrower than the grid (a mount beside a wheelchair's arm rest): a grid
+        // of its own axes, the middle of a side shorter than a step.
+        let along = |r: [f64; 2]| -> Vec<f64> {
+            let n = ((r[1] - r[0]) / p.resolution).floor() as usize;
+            if n == 0 {
+                vec![0.5 * (r[0] + r[1])]
+            } else {
+                (0..=n).map(|k| r[0] + k as f64 * p.resolution).collect()
+            }
+        };
+        for v in along(robot.base_y) {
+            for u in along(robot.base_x) {
+                points.push(robot.region_to_world(u, v));
+            }
+        }
+    }
+    let mut out = Vec::new();
+    for (x, y) in points {
+        {
             let near = goals.iter().any(|g| {
                 ((g.translation.x - x).powi(2) + (g.translation.y - y).powi(2)).sqrt() <= reach
             });

@@ -544,10 +544,9 @@ impl RobotCollision {
     fn segments(&self, q: &[f64; 7]) -> [Pose; MAX_ARM_JOINTS] {
         let mut seg = [Pose::IDENTITY; MAX_ARM_JOINTS];
         let mut t = Pose::IDENTITY;
-        for k in 0..self.n_arm {
-            let a = &self.arm[k];
+        for (a, s) in self.arm[..self.n_arm].iter().zip(seg.iter_mut()) {
             t = t.mul_pose(&a.pre).mul_pose(&a.motion(q[a.slot] * a.share));
-            seg[k] = t;
+            *s = t;
         }
         seg
     }

@@ -22,6 +22,9 @@ pub const PEDESTAL_LIFT: &str = "toc_lift";
 pub enum ArmSolver {
     /// The PR2 arm's analytic solver; it works in base_link, `frame` = root → base_link.
     Pr2 { ik: Box<Pr2ArmIk>, frame: Pose },
+    /// Closed-form 6R (spherical wrist, parallel or intersecting shoulder axes) in the root
+    /// frame.
+    ClosedForm(Box<super::arm::ClosedForm6>),
     /// [`ArmChain::solve`] in the root frame.
     Numerical,
 }
@@ -30,6 +33,7 @@ impl ArmSolver {
     pub fn name(&self) -> &'static str {
         match self {
             ArmSolver::Pr2 { .. } => "analytic PR2 (one joint sampled, six closed-form)",
+            ArmSolver::ClosedForm(_) => "closed-form 6R (subproblem decomposition)",
             ArmSolver::Numerical => "numerical (seeded multi-start damped least squares)",
         }
     }
@@ -115,10 +119,21 @@ impl Robot {
                 frame,
             })
         };
+        let closed = || {
+            arm.closed_form()
+                .map(|c| ArmSolver::ClosedForm(Box::new(c)))
+        };
         let solver = match p.solver {
             Solver::Pr2 => pr2().map_err(named)?,
             Solver::Numerical => ArmSolver::Numerical,
-            Solver::Auto => pr2().unwrap_or(ArmSolver::Numerical),
+            Solver::ClosedForm => closed().ok_or_else(|| RobotError::Urdf {
+                source_name: loaded.source.clone(),
+                message: "solver: ClosedForm needs six revolute arm joints with a spherical wrist and two parallel or intersecting shoulder axes".into(),
+            })?,
+            Solver::Auto => pr2()
+                .ok()
+                .or_else(closed)
+                .unwrap_or(ArmSolver::Numerical),
         };
         Ok(Robot {
             profile: loaded.profile.clone(),

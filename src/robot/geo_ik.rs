@@ -1,0 +1,1629 @@
+//! Closed-form inverse kinematics by subproblem decomposition.
+//!
+//! This follows the geometric approach of IK-Geo (Elias & Wen, 2022): a
+//! serial chain of revolute joints is written in product-of-exponentials
+//! (POE) form, and for kinematic families with enough intersecting or
+//! parallel axes the inverse kinematics reduces to a short sequence of
+//! canonical geometric subproblems, each solvable in closed form with a
+//! handful of dot/cross products and one or two `atan2` calls.
+//!
+//! Everything on the solving path is allocation-free: solutions are returned
+//! in small fixed arrays with a count, so the solvers can be called from a
+//! sampling loop (e.g. a 7R arm with one joint swept over a grid) at a rate of
+//! hundreds of thousands of poses per second.
+//!
+//! # Conventions
+//!
+//! A chain of `N` revolute joints in its zero configuration is described by
+//! unit axes `h[i]` and offsets, all expressed in the base frame (see
+//! [`Poe`]). Angles are radians, lengths are whatever unit the offsets use
+//! (metres in the tests). `rot(k, θ)` is the right-handed rotation about the
+//! unit vector `k` by `θ`.
+//!
+//! # Supported 6R families
+//!
+//! [`solve6`] handles chains with a spherical wrist (axes 4, 5, 6 meet at one
+//! point) and either
+//! * [`Family::Parallel23`]: axes 2 and 3 parallel (JACO2 6-DoF spherical
+//!   wrist, Puma, many industrial arms), or
+//! * [`Family::Intersect12`]: axes 1 and 2 intersect (PR2-like shoulder with
+//!   the upper-arm roll locked, Puma).
+//!
+//! Anything else makes [`classify`] return `None`, so that the caller can fall
+//! back to a numerical solver.
+//!
+//! 7R arms are handled by locking one joint ([`fold`]) and solving the
+//! resulting 6R chain ([`solve7_sampled`]); the caller samples the locked
+//! angle over a grid.
+//!
+//! # Subproblems
+//!
+//! * [`sp1`]: `rot(k,θ) p1 = p2`, one angle (least squares if unreachable),
+//! * [`sp2`]: `rot(k1,θ1) p1 = rot(k2,θ2) p2`, up to 2 pairs,
+//! * [`sp3`]: `‖rot(k,θ) p1 − p2‖ = d`, up to 2 angles,
+//! * [`sp4`]: `hᵀ rot(k,θ) p = d`, up to 2 angles,
+//! * [`sp5`]: `p0 + rot(k1,θ1) p1 = rot(k2,θ2)(p2 + rot(k3,θ3) p3)`, up to 4
+//!   triples via a quartic (not used by the 6R families here, provided for
+//!   other decompositions).
+
+use glam::{DMat2, DMat3, DVec2, DVec3};
+use std::f64::consts::{PI, TAU};
+
+/// Tolerance for geometric classification: axes are parallel when
+/// `|h_a × h_b|` is below it, and intersect when the common perpendicular is
+/// shorter than it (in the length unit of the chain).
+pub const GEOM_TOL: f64 = 1e-9;
+
+/// Maximum pose error for a candidate to be returned by the 6R solvers:
+/// position error (length unit) and rotation error (Frobenius norm of the
+/// difference of rotation matrices) must both be at most this.
+pub const POSE_TOL: f64 = 1e-9;
+
+/// Relative tolerance used only to raise the least-squares flag of a
+/// subproblem; it does not change the returned angles.
+const LS_TOL: f64 = 1e-9;
+
+/// Two candidate solutions closer than this (per joint, after wrapping) are
+/// treated as one; duplicates appear when a subproblem sits exactly on the
+/// boundary between two and zero solutions.
+const DEDUP_TOL: f64 = 1e-8;
+
+/// Maximum number of solutions the 6R solvers can return.
+pub const MAX_SOLUTIONS: usize = 16;
+
+/// Wraps an angle into `(−π, π]`.
+///
+/// Solvers return wrapped angles so that solutions are unique
+/// representatives and can be compared joint by joint.
+#[inline]
+pub fn wrap_angle(x: f64) -> f64 {
+    let y = (x + PI).rem_euclid(TAU) - PI;
+    if y <= -PI { y + TAU } else { y }
+}
+
+/// Rotation matrix about a unit axis (Rodrigues). A thin wrapper so the
+/// convention `rot(k, θ)` of the module doc reads the same in code.
+#[inline]
+pub fn rot(k: DVec3, theta: f64) -> DMat3 {
+    DMat3::from_axis_angle(k, theta)
+}
+
+/// A small fixed-capacity list of subproblem solutions.
+///
+/// Subproblems have at most two solutions (four for SP5); a fixed array with
+/// a count keeps them allocation-free. `ls` is set when the equation had no
+/// exact solution and the returned values are least-squares minimisers.
+#[derive(Clone, Copy, Debug)]
+pub struct Sols<T: Copy, const M: usize> {
+    vals: [T; M],
+    n: usize,
+    /// True when the solutions are least-squares rather than exact.
+    pub ls: bool,
+}
+
+impl<T: Copy + Default, const M: usize> Sols<T, M> {
+    fn new() -> Self {
+        Self {
+            vals: [T::default(); M],
+            n: 0,
+            ls: false,
+        }
+    }
+
+    #[inline]
+    fn push(&mut self, v: T) {
+        if self.n < M {
+            self.vals[self.n] = v;
+            self.n += 1;
+        }
+    }
+
+    /// The valid solutions.
+    #[inline]
+    pub fn as_slice(&self) -> &[T] {
+        &self.vals[..self.n]
+    }
+
+    /// Number of solutions.
+    #[inline]
+    pub fn len(&self) -> usize {
+        self.n
+    }
+
+    /// True when there are no solutions (only for degenerate inputs, such as
+    /// parallel axes in SP2).
+    #[inline]
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+}
+
+// ---------------------------------------------------------------------------
+// Subproblems
+// ---------------------------------------------------------------------------
+
+/// Subproblem 1: find `θ` with `rot(k, θ) p1 = p2`.
+///
+/// Always returns one angle: the exact solution when it exists, otherwise the
+/// least-squares minimiser of `‖rot(k, θ) p1 − p2‖` (the angle between the
+/// projections of `p1` and `p2` on the plane normal to `k`). The flag is true
+/// in the least-squares case. `k` must be a unit vector.
+#[inline]
+pub fn sp1(p1: DVec3, p2: DVec3, k: DVec3) -> (f64, bool) {
+    let kp1 = k.dot(p1);
+    let kp2 = k.dot(p2);
+    // cos-part: projections' dot product; sin-part: (k × p1) · p2.
+    let x = p1.dot(p2) - kp1 * kp2;
+    let y = k.dot(p1.cross(p2));
+    let theta = y.atan2(x);
+    let n1 = (p1.length_squared() - kp1 * kp1).max(0.0).sqrt();
+    let n2 = (p2.length_squared() - kp2 * kp2).max(0.0).sqrt();
+    let tol = LS_TOL * (1.0 + n1.max(n2).max(kp1.abs()).max(kp2.abs()));
+    let ls = (n1 - n2).abs() > tol || (kp1 - kp2).abs() > tol;
+    (theta, ls)
+}
+
+/// Subproblem 4: find `θ` with `hᵀ rot(k, θ) p = d`.
+///
+/// `rot(k, θ) p = k(kᵀp) + cos θ (p − k kᵀp) + sin θ (k × p)`, so the
+/// equation is `A cos θ + B sin θ = C`, i.e. `cos(θ − φ) = C / ρ`. Up to two
+/// solutions; when `|C| > ρ` the single least-squares angle (the extremum of
+/// the left side closest to `d`) is returned with `ls` set. `k` must be unit;
+/// `h` need not be (SP3 uses a non-unit `h`). When the left side does not
+/// depend on `θ` (`ρ = 0`) one arbitrary angle, 0, is returned.
+#[inline]
+pub fn sp4(h: DVec3, p: DVec3, k: DVec3, d: f64) -> Sols<f64, 2> {
+    let mut s = Sols::new();
+    let kp = k.dot(p);
+    let hk = h.dot(k);
+    let a = h.dot(p) - hk * kp;
+    let b = h.dot(k.cross(p));
+    let c = d - hk * kp;
+    let rho2 = a * a + b * b;
+    let scale2 = h.length_squared() * p.length_squared();
+    if rho2 <= 1e-24 * scale2 || rho2 == 0.0 {
+        s.ls = c.abs() > LS_TOL * (1.0 + scale2.sqrt());
+        s.push(0.0);
+        return s;
+    }
+    let phi = b.atan2(a);
+    let disc = rho2 - c * c;
+    if disc < 0.0 {
+        s.ls = true;
+        s.push(wrap_angle(if c >= 0.0 { phi } else { phi + PI }));
+    } else {
+        let half = disc.sqrt().atan2(c);
+        s.push(wrap_angle(phi + half));
+        if half != 0.0 && half != PI {
+            s.push(wrap_angle(phi - half));
+        }
+    }
+    s
+}
+
+/// Subproblem 3: find `θ` with `‖rot(k, θ) p1 − p2‖ = d`.
+///
+/// Squaring gives `p2ᵀ rot(k, θ) p1 = (‖p1‖² + ‖p2‖² − d²)/2`, which is
+/// subproblem 4 with `h = p2`. Up to two solutions; when unreachable, the
+/// least-squares angle (distance closest to `d`) is returned with `ls` set.
+#[inline]
+pub fn sp3(p1: DVec3, p2: DVec3, k: DVec3, d: f64) -> Sols<f64, 2> {
+    let dd = 0.5 * (p1.length_squared() + p2.length_squared() - d * d);
+    sp4(p2, p1, k, dd)
+}
+
+/// Subproblem 2: find `(θ1, θ2)` with `rot(k1, θ1) p1 = rot(k2, θ2) p2`.
+///
+/// The common image `x` satisfies `k1ᵀx = k1ᵀp1`, `k2ᵀx = k2ᵀp2` and
+/// `‖x‖ = ‖p1‖`: two planes and a sphere, so `x = α k1 + β k2 ± γ (k1 × k2)`.
+/// Up to two solutions; each angle then follows from subproblem 1. When the
+/// planes' line misses the sphere (or `‖p1‖ ≠ ‖p2‖`), the least-squares
+/// solution uses the point of the line closest to the sphere and the radius
+/// `sqrt((‖p1‖² + ‖p2‖²)/2)`, and `ls` is set. Parallel axes (a continuum or
+/// no solution) return an empty list. `k1`, `k2` must be unit.
+#[inline]
+pub fn sp2(p1: DVec3, p2: DVec3, k1: DVec3, k2: DVec3) -> Sols<(f64, f64), 2> {
+    let mut s = Sols::new();
+    let c = k1.dot(k2);
+    let kx = k1.cross(k2);
+    let s2 = kx.length_squared();
+    if s2 < GEOM_TOL * GEOM_TOL {
+        s.ls = true;
+        return s;
+    }
+    let a1 = k1.dot(p1);
+    let a2 = k2.dot(p2);
+    let alpha = (a1 - c * a2) / s2;
+    let beta = (a2 - c * a1) / s2;
+    let x0 = alpha * k1 + beta * k2;
+    let l1 = p1.length_squared();
+    let l2 = p2.length_squared();
+    let r2 = 0.5 * (l1 + l2);
+    let g2 = (r2 - x0.length_squared()) / s2;
+    s.ls = (l1 - l2).abs() > LS_TOL * (1.0 + r2);
+    let mut add = |x: DVec3| {
+        let (t1, _) = sp1(p1, x, k1);
+        let (t2, _) = sp1(p2, x, k2);
+        s.push((wrap_angle(t1), wrap_angle(t2)));
+    };
+    if g2 < 0.0 {
+        add(x0);
+        s.ls = true;
+    } else {
+        let g = g2.sqrt();
+        add(x0 + g * kx);
+        if g > 0.0 {
+            add(x0 - g * kx);
+        }
+    }
+    s
+}
+
+/// Largest real root of the monic cubic `m³ + a2 m² + a1 m + a0`.
+fn cubic_max_root(a2: f64, a1: f64, a0: f64) -> f64 {
+    let p = a1 - a2 * a2 / 3.0;
+    let q = 2.0 * a2 * a2 * a2 / 27.0 - a2 * a1 / 3.0 + a0;
+    let disc = 0.25 * q * q + p * p * p / 27.0;
+    let z = if disc > 0.0 {
+        let sd = disc.sqrt();
+        (-0.5 * q + sd).cbrt() + (-0.5 * q - sd).cbrt()
+    } else if p < 0.0 {
+        let r = (-p / 3.0).sqrt();
+        let arg = (-0.5 * q / (r * r * r)).clamp(-1.0, 1.0);
+        2.0 * r * (arg.acos() / 3.0).cos()
+    } else {
+        0.0
+    };
+    let mut m = z - a2 / 3.0;
+    // Newton polish: the closed forms lose digits near multiple roots.
+    for _ in 0..2 {
+        let f = ((m + a2) * m + a1) * m + a0;
+        let df = (3.0 * m + 2.0 * a2) * m + a1;
+        if df.abs() > 1e-300 {
+            m -= f / df;
+        }
+    }
+    m
+}
+
+/// Real roots of `y² + b y + c`; a slightly negative discriminant (round-off
+/// at a double root) is treated as zero so tangent solutions are not lost.
+fn quadratic_roots(b: f64, c: f64, out: &mut Sols<f64, 4>) {
+    let disc = b * b - 4.0 * c;
+    let scale = b * b + c.abs() + 1e-300;
+    if disc >= 0.0 {
+        let sd = disc.sqrt();
+        // numerically stable pair
+        let qq = -0.5 * (b + b.signum() * sd);
+        if qq != 0.0 {
+            out.push(qq);
+            out.push(c / qq);
+        } else {
+            out.push(0.0);
+            out.push(0.0);
+        }
+    } else if disc > -1e-10 * scale {
+        out.push(-0.5 * b);
+    }
+}
+
+/// Real roots of the monic quartic `t⁴ + a t³ + b t² + c t + d` (Ferrari
+/// with the resolvent cubic), before polishing.
+fn quartic_roots(a: f64, b: f64, c: f64, d: f64) -> Sols<f64, 4> {
+    let mut ys = Sols::new();
+    // depressed: y⁴ + p y² + q y + r, t = y − a/4
+    let a2 = a * a;
+    let p = b - 3.0 * a2 / 8.0;
+    let q = c - a * b / 2.0 + a2 * a / 8.0;
+    let r = d - a * c / 4.0 + a2 * b / 16.0 - 3.0 * a2 * a2 / 256.0;
+    let m = cubic_max_root(p, 0.25 * p * p - r, -q * q / 8.0);
+    if m <= 1e-14 * (1.0 + p.abs()) {
+        // biquadratic: y² = z with z² + p z + r = 0
+        let mut zs = Sols::new();
+        quadratic_roots(p, r, &mut zs);
+        for &z in zs.as_slice() {
+            if z >= 0.0 {
+                ys.push(z.sqrt());
+                ys.push(-z.sqrt());
+            } else if z > -1e-12 * (1.0 + p.abs()) {
+                ys.push(0.0);
+            }
+        }
+    } else {
+        let sm = (2.0 * m).sqrt();
+        let k = q / (2.0 * sm);
+        quadratic_roots(-sm, 0.5 * p + m + k, &mut ys);
+        quadratic_roots(sm, 0.5 * p + m - k, &mut ys);
+    }
+    let mut ts = Sols::new();
+    for &y in ys.as_slice() {
+        ts.push(y - a / 4.0);
+    }
+    ts
+}
+
+/// Roots in `(−π, π]` of `α0 + α1 cos θ + β1 sin θ + α2 cos 2θ + β2 sin 2θ`.
+///
+/// Solved as a quartic in `t = tan(ψ/2)` with `θ = φ0 + ψ`; the offset `φ0`
+/// is chosen so that `θ = φ0 + π` (t = ∞, a vanishing leading coefficient)
+/// is far from a root. Roots are polished by Newton on the trigonometric
+/// form and kept only if the residual is small.
+fn trig2_roots(c: [f64; 5]) -> Sols<f64, 4> {
+    let g = |th: f64| {
+        c[0] + c[1] * th.cos() + c[2] * th.sin() + c[3] * (2.0 * th).cos() + c[4] * (2.0 * th).sin()
+    };
+    let dg = |th: f64| {
+        -c[1] * th.sin() + c[2] * th.cos() - 2.0 * c[3] * (2.0 * th).sin()
+            + 2.0 * c[4] * (2.0 * th).cos()
+    };
+    let scale = c.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let mut out = Sols::new();
+    if scale == 0.0 || !scale.is_finite() {
+        return out;
+    }
+    let mut phi0 = 0.0;
+    let mut best = -1.0;
+    for i in 0..8 {
+        let ph = i as f64 * PI / 8.0;
+        let v = g(ph + PI).abs();
+        if v > best {
+            best = v;
+            phi0 = ph;
+        }
+    }
+    // coefficients of g(φ0 + ψ)
+    let (s1, c1) = phi0.sin_cos();
+    let (s2, c2) = (2.0 * phi0).sin_cos();
+    let a0 = c[0];
+    let a1 = c[1] * c1 + c[2] * s1;
+    let b1 = -c[1] * s1 + c[2] * c1;
+    let a2 = c[3] * c2 + c[4] * s2;
+    let b2 = -c[3] * s2 + c[4] * c2;
+    let e4 = a0 - a1 + a2;
+    if e4.abs() <= 1e-14 * scale {
+        return out;
+    }
+    let ts = quartic_roots(
+        (2.0 * b1 - 4.0 * b2) / e4,
+        (2.0 * a0 - 6.0 * a2) / e4,
+        (2.0 * b1 + 4.0 * b2) / e4,
+        (a0 + a1 + a2) / e4,
+    );
+    for &t in ts.as_slice() {
+        let mut th = phi0 + 2.0 * t.atan();
+        for _ in 0..3 {
+            let d = dg(th);
+            if d.abs() > 1e-14 * scale {
+                th -= g(th) / d;
+            }
+        }
+        let th = wrap_angle(th);
+        if g(th).abs() > 1e-8 * scale {
+            continue;
+        }
+        if out
+            .as_slice()
+            .iter()
+            .all(|&o| wrap_angle(o - th).abs() > 1e-9)
+        {
+            out.push(th);
+        }
+    }
+    out
+}
+
+/// Coefficients of `R(θ) p` for the two scalar invariants used by SP5:
+/// returns `(M, n)` with `[k2ᵀ(o + R p), |o + R p|²] = M [cos θ, sin θ] + n`.
+fn sp5_invariants(o: DVec3, p: DVec3, k: DVec3, k2: DVec3) -> (DMat2, DVec2) {
+    let par = k * k.dot(p);
+    let perp = p - par;
+    let kxp = k.cross(p);
+    let m = DMat2::from_cols(
+        DVec2::new(k2.dot(perp), 2.0 * o.dot(perp)),
+        DVec2::new(k2.dot(kxp), 2.0 * o.dot(kxp)),
+    );
+    let n = DVec2::new(
+        k2.dot(o + par),
+        o.length_squared() + p.length_squared() + 2.0 * o.dot(par),
+    );
+    (m, n)
+}
+
+/// Subproblem 5: find `(θ1, θ2, θ3)` with
+/// `p0 + rot(k1,θ1) p1 = rot(k2,θ2) (p2 + rot(k3,θ3) p3)`.
+///
+/// A rotation about `k2` (through the origin) maps `y` to `x` iff they have
+/// the same `k2` component and the same norm. Both invariants are affine in
+/// `(cos θ1, sin θ1)` for `x = p0 + rot(k1,θ1)p1` and in `(cos θ3, sin θ3)`
+/// for `y = p2 + rot(k3,θ3)p3`, giving `M1 u1 + n1 = M3 u3 + n3`. Solving
+/// for the better-conditioned unit vector and imposing `‖u‖ = 1` leaves a
+/// degree-2 trigonometric polynomial (a quartic), so up to 4 solutions;
+/// `θ2` then follows from SP1. Only exact solutions are returned (no
+/// least-squares variant); degenerate geometry returns none.
+pub fn sp5(
+    p0: DVec3,
+    p1: DVec3,
+    p2: DVec3,
+    p3: DVec3,
+    k1: DVec3,
+    k2: DVec3,
+    k3: DVec3,
+) -> Sols<(f64, f64, f64), 4> {
+    let mut out = Sols::new();
+    let (m1, n1) = sp5_invariants(p0, p1, k1, k2);
+    let (m3, n3) = sp5_invariants(p2, p3, k3, k2);
+    let rel = |m: &DMat2| {
+        m.determinant().abs() / (m.x_axis.length_squared() + m.y_axis.length_squared() + 1e-300)
+    };
+    // Eliminate the unit vector whose matrix is better conditioned.
+    let swap = rel(&m1) > rel(&m3);
+    let (ma, na, mb, nb) = if swap {
+        (m3, n3, m1, n1)
+    } else {
+        (m1, n1, m3, n3)
+    };
+    if rel(&mb) < 1e-14 {
+        return out;
+    }
+    let mbi = mb.inverse();
+    let a = mbi * ma;
+    let b = mbi * (na - nb);
+    // |A u + b|² − 1 = uᵀSu + 2(Aᵀb)ᵀu + |b|² − 1
+    let sm = a.transpose() * a;
+    let atb = a.transpose() * b;
+    let (s11, s12, s22) = (sm.x_axis.x, sm.y_axis.x, sm.y_axis.y);
+    let coef = [
+        0.5 * (s11 + s22) + b.length_squared() - 1.0,
+        2.0 * atb.x,
+        2.0 * atb.y,
+        0.5 * (s11 - s22),
+        s12,
+    ];
+    let scale = 1.0 + p0.length() + p1.length() + p2.length() + p3.length();
+    for &ta in trig2_roots(coef).as_slice() {
+        let (sa, ca) = ta.sin_cos();
+        let w = a * DVec2::new(ca, sa) + b;
+        let tb = w.y.atan2(w.x);
+        let (t1, t3) = if swap { (tb, ta) } else { (ta, tb) };
+        let x = p0 + rot(k1, t1) * p1;
+        let y = p2 + rot(k3, t3) * p3;
+        let (t2, _) = sp1(y, x, k2);
+        if (x - rot(k2, t2) * y).length() <= 1e-9 * scale {
+            out.push((wrap_angle(t1), wrap_angle(t2), wrap_angle(t3)));
+        }
+    }
+    out
+}
+
+// ---------------------------------------------------------------------------
+// POE chains
+// ---------------------------------------------------------------------------
+
+/// A serial chain of `N` revolute joints in product-of-exponentials form.
+///
+/// All vectors are in the base frame with the chain at its zero
+/// configuration:
+/// * `h[i]`: unit axis of joint `i + 1`,
+/// * `p[0]`: base origin → a point on axis 1,
+/// * `p[i]` (`1 ≤ i < N`): a point on axis `i` → a point on axis `i + 1`,
+/// * `p_tool`: the point on axis `N` → tool origin (IK-Geo's `p[N]`; kept
+///   as a separate field because `[DVec3; N + 1]` is not expressible with
+///   stable const generics),
+/// * `r_tool`: tool orientation at the zero configuration.
+///
+/// The points on the axes can slide along their axes without changing the
+/// kinematics; the solvers exploit this to make wrist and shoulder offsets
+/// exactly zero.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Poe<const N: usize> {
+    /// Unit joint axes, base frame.
+    pub h: [DVec3; N],
+    /// Offsets between consecutive axis points (see the type doc).
+    pub p: [DVec3; N],
+    /// Offset from the point on the last axis to the tool origin.
+    pub p_tool: DVec3,
+    /// Tool rotation at the zero configuration.
+    pub r_tool: DMat3,
+}
+
+/// A 6R chain.
+pub type Poe6 = Poe<6>;
+/// A 7R chain.
+pub type Poe7 = Poe<7>;
+
+/// A joint in URDF style: origin relative to the parent joint's frame
+/// (`xyz`, then roll-pitch-yaw `rpy` with `R = Rz(yaw) Ry(pitch) Rx(roll)`)
+/// and the joint axis in the child frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct UrdfJoint {
+    /// Translation of the joint frame relative to the previous joint frame.
+    pub xyz: [f64; 3],
+    /// Roll, pitch, yaw of the joint frame relative to the previous one.
+    pub rpy: [f64; 3],
+    /// Joint axis in the joint (child) frame.
+    pub axis: [f64; 3],
+}
+
+/// URDF roll-pitch-yaw to a rotation matrix (`Rz(y) Ry(p) Rx(r)`).
+pub fn rpy_to_mat(rpy: [f64; 3]) -> DMat3 {
+    DMat3::from_rotation_z(rpy[2]) * DMat3::from_rotation_y(rpy[1]) * DMat3::from_rotation_x(rpy[0])
+}
+
+impl<const N: usize> Poe<N> {
+    /// Forward kinematics: `R = rot(h1,q1)…rot(hN,qN)·r_tool`,
+    /// `t = p0 + rot(h1,q1)(p1 + rot(h2,q2)(p2 + …))`.
+    ///
+    /// Uses the first `N` entries of `q`; missing entries count as zero
+    /// (so the function cannot panic on a short slice).
+    pub fn fk(&self, q: &[f64]) -> (DMat3, DVec3) {
+        debug_assert!(q.len() >= N, "fk: need {N} joint values");
+        let mut r = DMat3::IDENTITY;
+        let mut t = if N > 0 { self.p[0] } else { self.p_tool };
+        for i in 0..N {
+            let qi = q.get(i).copied().unwrap_or(0.0);
+            r *= rot(self.h[i], qi);
+            let next = if i + 1 < N {
+                self.p[i + 1]
+            } else {
+                self.p_tool
+            };
+            t += r * next;
+        }
+        (r * self.r_tool, t)
+    }
+
+    /// Builds a POE chain from URDF-style joints by forward kinematics at
+    /// `q = 0`: each joint frame's origin is a point on its axis, and its
+    /// axis in world coordinates is the POE axis. `tool_xyz`/`tool_rpy` give
+    /// the tool frame relative to the last joint frame.
+    pub fn from_urdf(joints: &[UrdfJoint; N], tool_xyz: [f64; 3], tool_rpy: [f64; 3]) -> Self {
+        let mut h = [DVec3::ZERO; N];
+        let mut p = [DVec3::ZERO; N];
+        let mut r = DMat3::IDENTITY;
+        let mut pos = DVec3::ZERO;
+        let mut prev = DVec3::ZERO;
+        for (i, j) in joints.iter().enumerate() {
+            pos += r * DVec3::from(j.xyz);
+            r *= rpy_to_mat(j.rpy);
+            h[i] = (r * DVec3::from(j.axis)).normalize_or_zero();
+            p[i] = pos - prev;
+            prev = pos;
+        }
+        let tool_pos = pos + r * DVec3::from(tool_xyz);
+        Self {
+            h,
+            p,
+            p_tool: tool_pos - prev,
+            r_tool: r * rpy_to_mat(tool_rpy),
+        }
+    }
+
+    /// Absolute points on the axes (`a[i]` lies on axis `i + 1`) and the
+    /// tool point, all at the zero configuration.
+    fn points(&self) -> ([DVec3; N], DVec3) {
+        let mut a = [DVec3::ZERO; N];
+        let mut acc = DVec3::ZERO;
+        for (ai, pi) in a.iter_mut().zip(&self.p) {
+            acc += *pi;
+            *ai = acc;
+        }
+        (a, acc + self.p_tool)
+    }
+
+    /// Inverse of [`Poe::points`]: rebuilds the offsets from absolute points.
+    fn set_points(&mut self, a: &[DVec3; N], tool: DVec3) {
+        let mut prev = DVec3::ZERO;
+        for (pi, ai) in self.p.iter_mut().zip(a) {
+            *pi = *ai - prev;
+            prev = *ai;
+        }
+        self.p_tool = tool - prev;
+    }
+}
+
+/// Closest point on line `(a, h)` to line `(b, g)` and the length of the
+/// common perpendicular; `None` when the lines are parallel (no unique
+/// closest point). `h`, `g` unit.
+fn line_closest(a: DVec3, h: DVec3, b: DVec3, g: DVec3) -> Option<(DVec3, f64)> {
+    let c = h.dot(g);
+    let den = h.cross(g).length_squared();
+    if den < GEOM_TOL * GEOM_TOL {
+        return None;
+    }
+    let d = b - a;
+    let hd = h.dot(d);
+    let gd = g.dot(d);
+    let s = (hd - c * gd) / den;
+    let u = (c * hd - gd) / den;
+    let pa = a + s * h;
+    let pb = b + u * g;
+    Some((pa, (pa - pb).length()))
+}
+
+/// Distance from point `x` to the line `(a, h)`, `h` unit.
+fn point_line_dist(x: DVec3, a: DVec3, h: DVec3) -> f64 {
+    let d = x - a;
+    (d - h * h.dot(d)).length()
+}
+
+fn parallel(a: DVec3, b: DVec3) -> bool {
+    a.cross(b).length() < GEOM_TOL
+}
+
+// ---------------------------------------------------------------------------
+// 6R solvers
+// ---------------------------------------------------------------------------
+
+/// Kinematic family of a 6R chain with a spherical wrist.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Family {
+    /// Axes 2 and 3 parallel: q1 from SP4, q3 from SP3, q2 from SP1.
+    Parallel23,
+    /// Axes 1 and 2 intersect: q3 from SP3, (q1, q2) from SP2.
+    Intersect12,
+}
+
+/// A 6R chain normalised for one family, ready for repeated solving.
+///
+/// Construction does the classification and the offset normalisation once;
+/// [`Ik6::solve`] is then the pure hot path.
+#[derive(Clone, Copy, Debug)]
+pub struct Ik6 {
+    /// The normalised chain: wrist points at the wrist centre (`p[4]`,
+    /// `p[5]` exactly zero) and, for [`Family::Intersect12`], the first two
+    /// axis points at the shoulder point (`p[1]` exactly zero). Same
+    /// kinematics as the input chain.
+    pub poe: Poe6,
+    /// The family used to solve.
+    pub family: Family,
+    /// A unit vector normal to axis 6, used to recover q6 with SP1.
+    u6: DVec3,
+    /// `h2ᵀ(p1 + p2 + p3)`, the constant of the q1 equation (family a).
+    d1: f64,
+}
+
+/// Decides which closed-form family a 6R chain belongs to.
+///
+/// `h` are the axes and `p` the first six offsets of a [`Poe6`] (the tool
+/// offset does not matter). Requires a spherical wrist (axes 4 and 5 not
+/// parallel and meeting at a point, axis 6 through that point and not
+/// parallel to axis 5), then prefers [`Family::Parallel23`] (axes 2 ∥ 3, axis
+/// 1 not parallel to them) over [`Family::Intersect12`] (axes 1 and 2 meet
+/// and are not parallel). Tolerance [`GEOM_TOL`]. Returns `None` otherwise.
+pub fn classify(h: &[DVec3; 6], p: &[DVec3; 6]) -> Option<Family> {
+    let poe = Poe6 {
+        h: *h,
+        p: *p,
+        p_tool: DVec3::ZERO,
+        r_tool: DMat3::IDENTITY,
+    };
+    [Family::Parallel23, Family::Intersect12]
+        .into_iter()
+        .find(|&f| Ik6::with_family(&poe, f).is_some())
+}
+
+impl Ik6 {
+    /// Classifies (see [`classify`]) and normalises the chain; `None` when
+    /// it is in neither family.
+    pub fn new(poe: &Poe6) -> Option<Self> {
+        Self::with_family(poe, Family::Parallel23)
+            .or_else(|| Self::with_family(poe, Family::Intersect12))
+    }
+
+    /// Normalises the chain for a given family, `None` if it does not
+    /// belong to it. Useful to force [`Family::Intersect12`] on a chain that
+    /// is in both families (e.g. Puma), mainly for testing.
+    pub fn with_family(poe: &Poe6, family: Family) -> Option<Self> {
+        let mut poe = *poe;
+        for h in &mut poe.h {
+            let l = h.length();
+            if !(l.is_finite() && l > 0.5) {
+                return None;
+            }
+            *h /= l;
+        }
+        let h = poe.h;
+        let (mut a, tool) = poe.points();
+
+        // Spherical wrist: axes 4, 5 meet at c, axis 6 passes through c.
+        let (c, d45) = line_closest(a[3], h[3], a[4], h[4])?;
+        if d45 >= GEOM_TOL || parallel(h[4], h[5]) || point_line_dist(c, a[5], h[5]) >= GEOM_TOL {
+            return None;
+        }
+        a[3] = c;
+        a[4] = c;
+        a[5] = c;
+
+        match family {
+            Family::Parallel23 => {
+                if !parallel(h[1], h[2]) || parallel(h[0], h[1]) {
+                    return None;
+                }
+            }
+            Family::Intersect12 => {
+                let (s, d12) = line_closest(a[0], h[0], a[1], h[1])?;
+                if d12 >= GEOM_TOL {
+                    return None;
+                }
+                a[0] = s;
+                a[1] = s;
+            }
+        }
+        poe.set_points(&a, tool);
+        let d1 = h[1].dot(poe.p[1] + poe.p[2] + poe.p[3]);
+        Some(Self {
+            poe,
+            family,
+            u6: h[5].any_orthonormal_vector(),
+            d1,
+        })
+    }
+
+    /// All IK solutions for the tool pose `(r, t)`, wrapped into `(−π, π]`,
+    /// written to `out`; returns their count (at most 16, generically ≤ 8).
+    ///
+    /// Every returned solution reproduces the pose within [`POSE_TOL`]
+    /// (checked by forward kinematics), so least-squares branches of the
+    /// subproblems never leak out as fake solutions. Unreachable poses give
+    /// zero solutions.
+    pub fn solve(&self, r: DMat3, t: DVec3, out: &mut [[f64; 6]; MAX_SOLUTIONS]) -> usize {
+        let poe = &self.poe;
+        let h = &poe.h;
+        let p = &poe.p;
+        // R1…R6 = R r_toolᵀ; the wrist centre is the tool origin minus the
+        // rotated tool offset.
+        let r06 = r * poe.r_tool.transpose();
+        let w = t - r06 * poe.p_tool;
+        let x = w - p[0];
+
+        let mut arm = [[0.0f64; 3]; 4];
+        let mut na = 0;
+        match self.family {
+            Family::Parallel23 => {
+                // h2ᵀ R1ᵀ (w − p0) = h2ᵀ (p1 + R2(p2 + R3 p3)) = h2ᵀ(p1+p2+p3)
+                // because R2, R3 rotate about (anti)parallel axes.
+                let q1s = sp4(h[1], x, -h[0], self.d1);
+                for &q1 in q1s.as_slice() {
+                    let v = rot(h[0], -q1) * x - p[1];
+                    // ‖p2 + R3 p3‖ = ‖v‖
+                    let q3s = sp3(p[3], -p[2], h[2], v.length());
+                    for &q3 in q3s.as_slice() {
+                        let y = p[2] + rot(h[2], q3) * p[3];
+                        let (q2, _) = sp1(y, v, h[1]);
+                        if na < arm.len() {
+                            arm[na] = [q1, wrap_angle(q2), q3];
+                            na += 1;
+                        }
+                    }
+                }
+            }
+            Family::Intersect12 => {
+                // p1 = 0: w − p0 = R1 R2 (p2 + R3 p3), so the distance fixes q3.
+                let q3s = sp3(p[3], -p[2], h[2], x.length());
+                for &q3 in q3s.as_slice() {
+                    let y = p[2] + rot(h[2], q3) * p[3];
+                    // R1ᵀ x = R2 y
+                    let q12 = sp2(x, y, -h[0], h[1]);
+                    for &(q1, q2) in q12.as_slice() {
+                        if na < arm.len() {
+                            arm[na] = [q1, q2, q3];
+                            na += 1;
+                        }
+                    }
+                }
+            }
+        }
+
+        let mut n = 0;
+        for qa in &arm[..na] {
+            let r1 = rot(h[0], qa[0]);
+            let r2 = rot(h[1], qa[1]);
+            let r3 = rot(h[2], qa[2]);
+            let r03 = r1 * r2 * r3;
+            // Wrist centre actually reached by this arm solution (exactly
+            // the FK position chain up to joint 4, with p4 = p5 = 0).
+            let w_arm = p[0] + r1 * (p[1] + r2 * (p[2] + r3 * p[3]));
+            let rw = r03.transpose() * r06; // = R4 R5 R6
+            // R4 R5 h6 = rw h6  ⇔  rot(−h4, q4) rw h6 = rot(h5, q5) h6
+            let q45 = sp2(rw * h[5], h[5], -h[3], h[4]);
+            for &(q4, q5) in q45.as_slice() {
+                let r45 = rot(h[3], q4) * rot(h[4], q5);
+                let (q6, _) = sp1(self.u6, r45.transpose() * rw * self.u6, h[5]);
+                let q6 = wrap_angle(q6);
+                let q = [qa[0], qa[1], qa[2], q4, q5, q6];
+                // Forward kinematics of the candidate, reusing the
+                // rotations already built (same products as `Poe::fk`).
+                let r06f = r03 * r45 * rot(h[5], q6);
+                let rf = r06f * poe.r_tool;
+                let tf = w_arm + r06f * poe.p_tool;
+                let ep = (tf - t).length();
+                let er = frobenius(rf - r);
+                if !(ep <= POSE_TOL && er <= POSE_TOL) {
+                    continue;
+                }
+                let dup = out[..n].iter().any(|s| {
+                    s.iter()
+                        .zip(&q)
+                        .all(|(a, b)| wrap_angle(a - b).abs() < DEDUP_TOL)
+                });
+                if !dup && n < out.len() {
+                    out[n] = q;
+                    n += 1;
+                }
+            }
+        }
+        n
+    }
+}
+
+/// Frobenius norm of a 3×3 matrix.
+#[inline]
+pub fn frobenius(m: DMat3) -> f64 {
+    (m.x_axis.length_squared() + m.y_axis.length_squared() + m.z_axis.length_squared()).sqrt()
+}
+
+/// Pose error between two poses: (position distance, rotation Frobenius
+/// distance). The 6R solvers accept a solution when both are ≤ [`POSE_TOL`].
+pub fn pose_error(a: (DMat3, DVec3), b: (DMat3, DVec3)) -> (f64, f64) {
+    ((a.1 - b.1).length(), frobenius(a.0 - b.0))
+}
+
+/// Solves a 6R chain with a spherical wrist and family (a) or (b) (see
+/// [`classify`]) for the tool pose `(r, t)`.
+///
+/// Convenience entry point that classifies and normalises `poe` on every call
+/// (a few dozen flops); prefer [`Ik6::new`] + [`Ik6::solve`] in a loop over
+/// poses of a fixed chain. Returns 0 when the chain is in neither family or
+/// the pose is unreachable.
+pub fn solve6(poe: &Poe6, r: DMat3, t: DVec3, out: &mut [[f64; 6]; MAX_SOLUTIONS]) -> usize {
+    match Ik6::new(poe) {
+        Some(ik) => ik.solve(r, t, out),
+        None => 0,
+    }
+}
+
+// ---------------------------------------------------------------------------
+// 7R by locking one joint
+// ---------------------------------------------------------------------------
+
+/// Locks joint `locked` (0-based) of a 7R chain at angle `q` and returns the
+/// equivalent 6R chain: the axes and offsets after the locked joint are
+/// rotated by `rot(h_locked, q)`, and the offsets on either side of it merge.
+/// `None` when `locked > 6`.
+pub fn fold(poe7: &Poe7, locked: usize, q: f64) -> Option<Poe6> {
+    if locked >= 7 {
+        return None;
+    }
+    let rl = rot(poe7.h[locked], q);
+    // offsets p[0..7] plus the tool offset as p[7]
+    let mut p8 = [DVec3::ZERO; 8];
+    p8[..7].copy_from_slice(&poe7.p);
+    p8[7] = poe7.p_tool;
+    let mut h = [DVec3::ZERO; 6];
+    let mut p7 = [DVec3::ZERO; 7];
+    for i in 0..7 {
+        if i < locked {
+            h[i] = poe7.h[i];
+        } else if i > locked {
+            h[i - 1] = rl * poe7.h[i];
+        }
+    }
+    for i in 0..8 {
+        match i.cmp(&locked) {
+            std::cmp::Ordering::Less => p7[i] = p8[i],
+            std::cmp::Ordering::Equal => p7[i] = p8[i] + rl * p8[i + 1],
+            std::cmp::Ordering::Greater => {
+                if i > locked + 1 {
+                    p7[i - 1] = rl * p8[i];
+                }
+            }
+        }
+    }
+    let mut p = [DVec3::ZERO; 6];
+    p.copy_from_slice(&p7[..6]);
+    Some(Poe6 {
+        h,
+        p,
+        p_tool: p7[6],
+        r_tool: rl * poe7.r_tool,
+    })
+}
+
+/// Solves a 7R chain with joint `locked` (0-based) held at `q_locked`.
+///
+/// Folds the locked joint into a 6R chain ([`fold`]) and, if that chain is
+/// in a closed-form family, solves it with the 6R solver; the locked value is
+/// inserted back at its index. The caller sweeps `q_locked` over a grid to
+/// explore the self-motion. Returns 0 when the folded chain is not in a
+/// family, `locked > 6`, or the pose is unreachable for this `q_locked`.
+pub fn solve7_sampled(
+    poe7: &Poe7,
+    locked: usize,
+    q_locked: f64,
+    r: DMat3,
+    t: DVec3,
+    out: &mut [[f64; 7]; MAX_SOLUTIONS],
+) -> usize {
+    let Some(poe6) = fold(poe7, locked, q_locked) else {
+        return 0;
+    };
+    let Some(ik) = Ik6::new(&poe6) else {
+        return 0;
+    };
+    let mut s6 = [[0.0; 6]; MAX_SOLUTIONS];
+    let n = ik.solve(r, t, &mut s6);
+    let ql = wrap_angle(q_locked);
+    for (o, s) in out.iter_mut().zip(&s6[..n]) {
+        let mut k = 0;
+        for (j, oj) in o.iter_mut().enumerate() {
+            if j == locked {
+                *oj = ql;
+            } else {
+                *oj = s[k];
+                k += 1;
+            }
+        }
+    }
+    n
+}
+
+// ---------------------------------------------------------------------------
+// Benchmark
+// ---------------------------------------------------------------------------
+
+/// SplitMix64 step, so the benchmark needs no RNG crate.
+fn splitmix(state: &mut u64) -> f64 {
+    *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    let mut z = *state;
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^= z >> 31;
+    (z >> 11) as f64 / (1u64 << 53) as f64
+}
+
+/// Throughput of [`solve6`] in poses per second on one thread, over `n`
+/// random reachable poses of `poe` (generated by FK from uniform random
+/// joint angles before timing starts). Includes the per-call classification
+/// of `solve6`; set `prepared` to time [`Ik6::solve`] alone.
+pub fn bench_solve6(poe: &Poe6, n: usize, prepared: bool) -> f64 {
+    let mut state = 0x5EED_1234_ABCD_0001u64;
+    let poses: Vec<(DMat3, DVec3)> = (0..n)
+        .map(|_| {
+            let mut q = [0.0; 6];
+            for qi in &mut q {
+                *qi = (2.0 * splitmix(&mut state) - 1.0) * PI;
+            }
+            poe.fk(&q)
+        })
+        .collect();
+    let ik = Ik6::new(poe);
+    let mut out = [[0.0; 6]; MAX_SOLUTIONS];
+    let mut total = 0usize;
+    let start = std::time::Instant::now();
+    for &(r, t) in &poses {
+        total += match (&ik, prepared) {
+            (Some(ik), true) => ik.solve(r, t, &mut out),
+            _ => solve6(poe, r, t, &mut out),
+        };
+    }
+    let el = start.elapsed().as_secs_f64();
+    std::hint::black_box(total);
+    if el > 0.0 {
+        n as f64 / el
+    } else {
+        f64::INFINITY
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    fn rng(seed: u64) -> ChaCha8Rng {
+        ChaCha8Rng::seed_from_u64(seed)
+    }
+
+    fn rand_vec(g: &mut ChaCha8Rng) -> DVec3 {
+        DVec3::new(
+            g.random_range(-1.0..1.0),
+            g.random_range(-1.0..1.0),
+            g.random_range(-1.0..1.0),
+        )
+    }
+
+    fn rand_unit(g: &mut ChaCha8Rng) -> DVec3 {
+        loop {
+            let v = rand_vec(g);
+            let l = v.length();
+            if l > 0.1 && l <= 1.0 {
+                return v / l;
+            }
+        }
+    }
+
+    fn rand_angle(g: &mut ChaCha8Rng) -> f64 {
+        g.random_range(-PI..PI)
+    }
+
+    fn ang_close(a: f64, b: f64, tol: f64) -> bool {
+        wrap_angle(a - b).abs() < tol
+    }
+
+    // ----- subproblems: known values -----
+
+    #[test]
+    fn wrap_range() {
+        for x in [-7.0, -PI, -3.0, 0.0, 3.0, PI, 7.0, 100.0] {
+            let y = wrap_angle(x);
+            assert!(y > -PI && y <= PI, "{x} -> {y}");
+            assert!(ang_close(x, y, 1e-12));
+        }
+        assert_eq!(wrap_angle(-PI), PI);
+    }
+
+    #[test]
+    fn sp1_known() {
+        let (t, ls) = sp1(DVec3::X, DVec3::Y, DVec3::Z);
+        assert!((t - PI / 2.0).abs() < 1e-15 && !ls);
+        let (t, ls) = sp1(DVec3::X, -DVec3::Y * 2.0, DVec3::Z);
+        assert!((t + PI / 2.0).abs() < 1e-15 && ls);
+        let (_, ls) = sp1(DVec3::X, DVec3::new(0.0, 1.0, 0.5), DVec3::Z);
+        assert!(ls);
+    }
+
+    #[test]
+    fn sp2_known() {
+        let s = sp2(DVec3::Z, DVec3::X, DVec3::X, DVec3::Z);
+        assert_eq!(s.len(), 2);
+        assert!(!s.ls);
+        let has = |a: f64, b: f64| {
+            s.as_slice()
+                .iter()
+                .any(|&(t1, t2)| ang_close(t1, a, 1e-12) && ang_close(t2, b, 1e-12))
+        };
+        assert!(has(-PI / 2.0, PI / 2.0));
+        assert!(has(PI / 2.0, -PI / 2.0));
+        // parallel axes: unsupported, empty
+        assert!(sp2(DVec3::X, DVec3::Y, DVec3::Z, DVec3::Z).is_empty());
+        // unreachable: one least-squares solution
+        let s = sp2(DVec3::X, DVec3::Z, DVec3::X, DVec3::Z);
+        assert_eq!(s.len(), 1);
+        assert!(s.ls);
+    }
+
+    #[test]
+    fn sp3_known() {
+        let s = sp3(DVec3::X, DVec3::X, DVec3::Z, 2f64.sqrt());
+        assert_eq!(s.len(), 2);
+        assert!(!s.ls);
+        let mut v: Vec<f64> = s.as_slice().to_vec();
+        v.sort_by(f64::total_cmp);
+        assert!((v[0] + PI / 2.0).abs() < 1e-12 && (v[1] - PI / 2.0).abs() < 1e-12);
+        // farther than possible: LS picks θ = π (distance 2, closest to 3)
+        let s = sp3(DVec3::X, DVec3::X, DVec3::Z, 3.0);
+        assert_eq!(s.len(), 1);
+        assert!(s.ls && ang_close(s.as_slice()[0], PI, 1e-12));
+    }
+
+    #[test]
+    fn sp4_known() {
+        let s = sp4(DVec3::X, DVec3::X, DVec3::Z, 0.5);
+        assert_eq!(s.len(), 2);
+        assert!(!s.ls);
+        let mut v: Vec<f64> = s.as_slice().to_vec();
+        v.sort_by(f64::total_cmp);
+        assert!((v[0] + PI / 3.0).abs() < 1e-12 && (v[1] - PI / 3.0).abs() < 1e-12);
+        let s = sp4(DVec3::X, DVec3::X, DVec3::Z, 2.0);
+        assert_eq!(s.len(), 1);
+        assert!(s.ls && s.as_slice()[0].abs() < 1e-15);
+    }
+
+    // ----- subproblems: random -----
+
+    #[test]
+    fn sp1_random() {
+        let mut g = rng(1);
+        for _ in 0..2000 {
+            let k = rand_unit(&mut g);
+            let p1 = rand_vec(&mut g);
+            let th = rand_angle(&mut g);
+            let p2 = rot(k, th) * p1;
+            let (t, ls) = sp1(p1, p2, k);
+            assert!(!ls);
+            assert!((rot(k, t) * p1 - p2).length() < 1e-12);
+            assert!(ang_close(t, th, 1e-9), "{t} vs {th}");
+        }
+    }
+
+    #[test]
+    fn sp2_random() {
+        let mut g = rng(2);
+        let mut worst = 0.0f64;
+        for _ in 0..2000 {
+            let k1 = rand_unit(&mut g);
+            let k2 = rand_unit(&mut g);
+            let p1 = rand_vec(&mut g);
+            let (t1, t2) = (rand_angle(&mut g), rand_angle(&mut g));
+            let p2 = rot(k2, -t2) * (rot(k1, t1) * p1);
+            let s = sp2(p1, p2, k1, k2);
+            assert!(!s.is_empty());
+            assert!(!s.ls);
+            for &(a, b) in s.as_slice() {
+                let e = (rot(k1, a) * p1 - rot(k2, b) * p2).length();
+                worst = worst.max(e);
+                assert!(e < 1e-12, "residual {e}");
+            }
+            assert!(
+                s.as_slice()
+                    .iter()
+                    .any(|&(a, b)| ang_close(a, t1, 1e-6) && ang_close(b, t2, 1e-6))
+            );
+        }
+        eprintln!("sp2 worst residual {worst:e}");
+    }
+
+    #[test]
+    fn sp3_random() {
+        let mut g = rng(3);
+        for _ in 0..2000 {
+            let k = rand_unit(&mut g);
+            let p1 = rand_vec(&mut g);
+            let p2 = rand_vec(&mut g);
+            let th = rand_angle(&mut g);
+            let d = (rot(k, th) * p1 - p2).length();
+            let s = sp3(p1, p2, k, d);
+            assert!(!s.ls);
+            for &t in s.as_slice() {
+                let e = ((rot(k, t) * p1 - p2).length() - d).abs();
+                assert!(e < 1e-12, "residual {e}");
+            }
+            assert!(s.as_slice().iter().any(|&t| ang_close(t, th, 1e-6)));
+        }
+    }
+
+    #[test]
+    fn sp4_random() {
+        let mut g = rng(4);
+        for _ in 0..2000 {
+            let k = rand_unit(&mut g);
+            let h = rand_unit(&mut g);
+            let p = rand_vec(&mut g);
+            let th = rand_angle(&mut g);
+            let d = h.dot(rot(k, th) * p);
+            let s = sp4(h, p, k, d);
+            assert!(!s.ls);
+            for &t in s.as_slice() {
+                let e = (h.dot(rot(k, t) * p) - d).abs();
+                assert!(e < 1e-12, "residual {e}");
+            }
+            assert!(s.as_slice().iter().any(|&t| ang_close(t, th, 1e-6)));
+        }
+    }
+    #[test]
+    fn sp5_known() {
+        let (k1, k2, k3) = (DVec3::Z, DVec3::Y, DVec3::X);
+        let p1 = DVec3::new(0.5, 0.1, 0.0);
+        let p2 = DVec3::new(0.0, 0.0, 0.4);
+        let p3 = DVec3::new(0.0, 0.3, 0.2);
+        let (t1, t2, t3) = (0.3, -1.1, 2.0);
+        let p0 = rot(k2, t2) * (p2 + rot(k3, t3) * p3) - rot(k1, t1) * p1;
+        let s = sp5(p0, p1, p2, p3, k1, k2, k3);
+        assert!(!s.is_empty() && s.len() <= 4);
+        assert!(s.as_slice().iter().any(|&(a, b, c)| {
+            ang_close(a, t1, 1e-9) && ang_close(b, t2, 1e-9) && ang_close(c, t3, 1e-9)
+        }));
+    }
+
+    #[test]
+    fn sp5_random() {
+        let mut g = rng(5);
+        let (mut worst, mut missed, mut total_sols) = (0.0f64, 0, 0);
+        let n = 2000;
+        for _ in 0..n {
+            let (k1, k2, k3) = (rand_unit(&mut g), rand_unit(&mut g), rand_unit(&mut g));
+            let (p1, p2, p3) = (rand_vec(&mut g), rand_vec(&mut g), rand_vec(&mut g));
+            let (t1, t2, t3) = (rand_angle(&mut g), rand_angle(&mut g), rand_angle(&mut g));
+            let p0 = rot(k2, t2) * (p2 + rot(k3, t3) * p3) - rot(k1, t1) * p1;
+            let s = sp5(p0, p1, p2, p3, k1, k2, k3);
+            total_sols += s.len();
+            for &(a, b, c) in s.as_slice() {
+                let e = (p0 + rot(k1, a) * p1 - rot(k2, b) * (p2 + rot(k3, c) * p3)).length();
+                worst = worst.max(e);
+            }
+            let hit = s.as_slice().iter().any(|&(a, b, c)| {
+                ang_close(a, t1, 1e-6) && ang_close(b, t2, 1e-6) && ang_close(c, t3, 1e-6)
+            });
+            missed += (!hit) as usize;
+        }
+        eprintln!(
+            "sp5: worst residual {worst:e}, missed {missed}/{n}, mean #sol {:.2}",
+            total_sols as f64 / n as f64
+        );
+        assert!(worst < 1e-12, "residual {worst}");
+        assert_eq!(missed, 0);
+    }
+
+    // ----- chains -----
+
+    fn uj(xyz: [f64; 3], rpy: [f64; 3]) -> UrdfJoint {
+        UrdfJoint {
+            xyz,
+            rpy,
+            axis: [0.0, 0.0, 1.0],
+        }
+    }
+
+    /// Kinova JACO2 j2s6s200 (6-DoF, spherical wrist) joint origins from
+    /// kinova-ros `j2s6s200.xacro`; every joint axis is its local z and the
+    /// end-effector frame is 0.16 m along the last axis.
+    fn jaco2_joints() -> [UrdfJoint; 6] {
+        [
+            uj([0.0, 0.0, 0.15675], [0.0, PI, 0.0]),
+            uj([0.0, 0.0016, -0.11875], [-PI / 2.0, 0.0, PI]),
+            uj([0.0, -0.410, 0.0], [0.0, PI, 0.0]),
+            uj([0.0, 0.2073, -0.0114], [-PI / 2.0, 0.0, PI]),
+            uj([0.0, 0.0, -0.10375], [PI / 2.0, 0.0, PI]),
+            uj([0.0, 0.10375, 0.0], [-PI / 2.0, 0.0, PI]),
+        ]
+    }
+    const JACO2_TOOL_XYZ: [f64; 3] = [0.0, 0.0, -0.16];
+    const JACO2_TOOL_RPY: [f64; 3] = [PI, 0.0, PI / 2.0];
+
+    fn jaco2() -> Poe6 {
+        Poe6::from_urdf(&jaco2_joints(), JACO2_TOOL_XYZ, JACO2_TOOL_RPY)
+    }
+
+    /// Reference URDF forward kinematics, independent of the POE code:
+    /// T = Π (T_origin_i · Rot(axis_i, q_i)) · T_tool.
+    fn urdf_fk(joints: &[UrdfJoint], txyz: [f64; 3], trpy: [f64; 3], q: &[f64]) -> (DMat3, DVec3) {
+        let mut r = DMat3::IDENTITY;
+        let mut t = DVec3::ZERO;
+        for (j, &qi) in joints.iter().zip(q) {
+            t += r * DVec3::from(j.xyz);
+            r = r * rpy_to_mat(j.rpy) * rot(DVec3::from(j.axis).normalize(), qi);
+        }
+        t += r * DVec3::from(txyz);
+        (r * rpy_to_mat(trpy), t)
+    }
+
+    /// PR2-like 7R arm: pan z, lift y, upper-arm roll x at the shoulder,
+    /// elbow flex y 0.4 m on, forearm roll x, wrist flex y and wrist roll x
+    /// 0.321 m further, tool 0.18 m beyond.
+    fn pr2() -> Poe7 {
+        let (x, y, z) = (DVec3::X, DVec3::Y, DVec3::Z);
+        Poe7 {
+            h: [z, y, x, y, x, y, x],
+            p: [
+                DVec3::new(0.05, 0.188, 0.3),
+                DVec3::ZERO,
+                DVec3::ZERO,
+                DVec3::new(0.4, 0.0, 0.0),
+                DVec3::ZERO,
+                DVec3::new(0.321, 0.0, 0.0),
+                DVec3::ZERO,
+            ],
+            p_tool: DVec3::new(0.18, 0.0, 0.0),
+            r_tool: DMat3::IDENTITY,
+        }
+    }
+
+    /// Puma-560-like: shoulder axes meet, 2 ∥ 3, lateral 0.15 m offset,
+    /// 0.02 m elbow offset, spherical wrist. In both families.
+    fn puma() -> Poe6 {
+        let (y, z) = (DVec3::Y, DVec3::Z);
+        Poe6 {
+            h: [z, y, y, z, y, z],
+            p: [
+                DVec3::new(0.0, 0.0, 0.67),
+                DVec3::ZERO,
+                DVec3::new(0.4318, 0.15, 0.0),
+                DVec3::new(0.0203, 0.0, 0.4318),
+                DVec3::ZERO,
+                DVec3::ZERO,
+            ],
+            p_tool: DVec3::new(0.0, 0.0, 0.056),
+            r_tool: DMat3::from_rotation_x(0.3),
+        }
+    }
+
+    struct Stats {
+        found: usize,
+        total: usize,
+        worst_pose: f64,
+        max_sols: usize,
+        sum_sols: usize,
+    }
+
+    /// Round trip: random q → FK of the *original* chain → IK → the original
+    /// q must be among the solutions; every solution's pose error is
+    /// measured against the original chain too.
+    fn roundtrip(poe: &Poe6, ik: &Ik6, n: usize, seed: u64) -> Stats {
+        let mut g = rng(seed);
+        let mut st = Stats {
+            found: 0,
+            total: n,
+            worst_pose: 0.0,
+            max_sols: 0,
+            sum_sols: 0,
+        };
+        let mut out = [[0.0; 6]; MAX_SOLUTIONS];
+        for _ in 0..n {
+            let q: [f64; 6] = std::array::from_fn(|_| rand_angle(&mut g));
+            let pose = poe.fk(&q);
+            let m = ik.solve(pose.0, pose.1, &mut out);
+            st.max_sols = st.max_sols.max(m);
+            st.sum_sols += m;
+            let mut hit = false;
+            for s in &out[..m] {
+                for &v in s {
+                    assert!(v > -PI && v <= PI);
+                }
+                let (ep, er) = pose_error(poe.fk(s), pose);
+                st.worst_pose = st.worst_pose.max(ep).max(er);
+                let dq = s
+                    .iter()
+                    .zip(&q)
+                    .map(|(a, b)| wrap_angle(a - b).abs())
+                    .fold(0.0, f64::max);
+                hit |= dq < 1e-6;
+            }
+            if hit {
+                st.found += 1;
+            }
+        }
+        st
+    }
+
+    fn check(name: &str, st: &Stats) {
+        eprintln!(
+            "{name}: original found {}/{} , worst pose error {:.3e}, max #sol {}, mean #sol {:.2}",
+            st.found,
+            st.total,
+            st.worst_pose,
+            st.max_sols,
+            st.sum_sols as f64 / st.total as f64
+        );
+        assert!(
+            st.found * 100 >= st.total * 99,
+            "{name}: only {}/{}",
+            st.found,
+            st.total
+        );
+        assert!(
+            st.worst_pose <= POSE_TOL,
+            "{name}: pose error {}",
+            st.worst_pose
+        );
+    }
+
+    #[test]
+    fn urdf_poe_matches_urdf_fk() {
+        let joints = jaco2_joints();
+        let poe = jaco2();
+        let mut g = rng(10);
+        for _ in 0..1000 {
+            let q: [f64; 6] = std::array::from_fn(|_| rand_angle(&mut g));
+            let a = poe.fk(&q);
+            let b = urdf_fk(&joints, JACO2_TOOL_XYZ, JACO2_TOOL_RPY, &q);
+            let (ep, er) = pose_error(a, b);
+            assert!(ep < 1e-12 && er < 1e-12, "{ep} {er}");
+        }
+    }
+
+    #[test]
+    fn jaco2_classified_and_normalised() {
+        let poe = jaco2();
+        assert_eq!(classify(&poe.h, &poe.p), Some(Family::Parallel23));
+        let ik = Ik6::new(&poe).expect("JACO2 in family");
+        assert_eq!(ik.poe.p[4], DVec3::ZERO);
+        assert_eq!(ik.poe.p[5], DVec3::ZERO);
+        // JACO2's axes 1 and 2 also intersect
+        let ikb = Ik6::with_family(&poe, Family::Intersect12).expect("1,2 intersect");
+        assert_eq!(ikb.poe.p[1], DVec3::ZERO);
+        // normalisation keeps the kinematics
+        let mut g = rng(11);
+        for _ in 0..100 {
+            let q: [f64; 6] = std::array::from_fn(|_| rand_angle(&mut g));
+            for k in [&ik, &ikb] {
+                let (ep, er) = pose_error(poe.fk(&q), k.poe.fk(&q));
+                assert!(ep < 1e-14 && er < 1e-14);
+            }
+        }
+    }
+
+    #[test]
+    fn jaco2_roundtrip_family_a() {
+        let poe = jaco2();
+        let ik = Ik6::with_family(&poe, Family::Parallel23).expect("family a");
+        check("JACO2 (a)", &roundtrip(&poe, &ik, 10_000, 100));
+    }
+
+    #[test]
+    fn jaco2_roundtrip_family_b() {
+        let poe = jaco2();
+        let ik = Ik6::with_family(&poe, Family::Intersect12).expect("family b");
+        check("JACO2 (b)", &roundtrip(&poe, &ik, 10_000, 101));
+    }
+
+    #[test]
+    fn pr2_locked_roundtrip_family_b() {
+        // upper-arm roll folded at 0.7 rad: elbow axis no longer ∥ lift axis,
+        // so only family (b) applies.
+        let poe = fold(&pr2(), 2, 0.7).expect("fold");
+        assert_eq!(classify(&poe.h, &poe.p), Some(Family::Intersect12));
+        let ik = Ik6::new(&poe).expect("family b");
+        check("PR2 locked (b)", &roundtrip(&poe, &ik, 10_000, 102));
+    }
+
+    #[test]
+    fn puma_roundtrip_both_families() {
+        let poe = puma();
+        assert_eq!(classify(&poe.h, &poe.p), Some(Family::Parallel23));
+        let ika = Ik6::with_family(&poe, Family::Parallel23).expect("a");
+        let ikb = Ik6::with_family(&poe, Family::Intersect12).expect("b");
+        check("Puma (a)", &roundtrip(&poe, &ika, 10_000, 103));
+        check("Puma (b)", &roundtrip(&poe, &ikb, 10_000, 104));
+    }
+
+    #[test]
+    fn solve6_entry_point() {
+        let poe = jaco2();
+        let q = [0.3, -1.2, 2.0, 0.4, -0.8, 1.5];
+        let (r, t) = poe.fk(&q);
+        let mut out = [[0.0; 6]; MAX_SOLUTIONS];
+        let n = solve6(&poe, r, t, &mut out);
+        assert!((1..=8).contains(&n), "{n}");
+        assert!(
+            out[..n]
+                .iter()
+                .any(|s| s.iter().zip(&q).all(|(a, b)| ang_close(*a, *b, 1e-9)))
+        );
+        // unreachable pose: nothing
+        assert_eq!(solve6(&poe, r, t + DVec3::new(5.0, 0.0, 0.0), &mut out), 0);
+    }
+
+    #[test]
+    fn arbitrary_poses_only_true_solutions() {
+        // Random poses in a box, many unreachable: the least-squares branches
+        // of the subproblems are exercised and must never leak out.
+        let mut g = rng(15);
+        for (name, poe) in [
+            ("JACO2", jaco2()),
+            ("Puma", puma()),
+            ("PR2 locked", fold(&pr2(), 2, 0.7).expect("fold")),
+        ] {
+            let ik = Ik6::new(&poe).expect("family");
+            let (mut none, mut some) = (0, 0);
+            let mut out = [[0.0; 6]; MAX_SOLUTIONS];
+            for _ in 0..5000 {
+                let r = DMat3::from_quat(
+                    glam::DQuat::from_scaled_axis(rand_vec(&mut g) * PI).normalize(),
+                );
+                let t = poe.p[0] + rand_vec(&mut g) * 1.2;
+                let m = ik.solve(r, t, &mut out);
+                if m == 0 {
+                    none += 1
+                } else {
+                    some += 1
+                }
+                for s in &out[..m] {
+                    let (ep, er) = pose_error(poe.fk(s), (r, t));
+                    assert!(ep <= POSE_TOL && er <= POSE_TOL, "{name}: {ep} {er}");
+                }
+            }
+            eprintln!("{name}: arbitrary poses with solutions {some}, without {none}");
+            assert!(none > 0 && some > 0);
+        }
+    }
+
+    #[test]
+    fn singular_configurations_still_solve() {
+        // Wrist singular (q5 = 0 aligns axes 4 and 6 on the Puma) and a
+        // straight elbow: a continuum or a double root; at least one exact
+        // solution must come back and all must verify.
+        let poe = puma();
+        let ik = Ik6::new(&poe).expect("family");
+        let mut out = [[0.0; 6]; MAX_SOLUTIONS];
+        let elbow_straight = (0.0203f64).atan2(0.4318);
+        for q in [
+            [0.4, -0.3, 0.9, 0.7, 0.0, -0.2],
+            [0.4, -0.3, elbow_straight, 0.7, 0.5, -0.2],
+            [0.0; 6],
+        ] {
+            let pose = poe.fk(&q);
+            let m = ik.solve(pose.0, pose.1, &mut out);
+            assert!(m >= 1, "no solution for {q:?}");
+            for s in &out[..m] {
+                let (ep, er) = pose_error(poe.fk(s), pose);
+                assert!(ep <= POSE_TOL && er <= POSE_TOL);
+            }
+        }
+    }
+
+    #[test]
+    fn classify_rejects_others() {
+        let mut g = rng(12);
+        // random generic chain
+        let h: [DVec3; 6] = std::array::from_fn(|_| rand_unit(&mut g));
+        let p: [DVec3; 6] = std::array::from_fn(|_| rand_vec(&mut g));
+        assert_eq!(classify(&h, &p), None);
+        // UR5-like: 2∥3∥4, no spherical wrist
+        let (y, z) = (DVec3::Y, DVec3::Z);
+        let h = [z, y, y, y, -z, y];
+        let p = [
+            DVec3::new(0.0, 0.0, 0.089),
+            DVec3::new(0.0, 0.136, 0.0),
+            DVec3::new(0.425, -0.12, 0.0),
+            DVec3::new(0.392, 0.0, 0.0),
+            DVec3::new(0.0, 0.093, 0.0),
+            DVec3::new(0.0, 0.0, -0.095),
+        ];
+        assert_eq!(classify(&h, &p), None);
+        // Puma with the wrist centre spoiled by 1 µm
+        let mut pu = puma();
+        pu.p[4] = DVec3::new(1e-6, 0.0, 0.0);
+        assert_eq!(classify(&pu.h, &pu.p), None);
+        let mut out = [[0.0; 6]; MAX_SOLUTIONS];
+        assert_eq!(solve6(&pu, DMat3::IDENTITY, DVec3::ZERO, &mut out), 0);
+        // a wrist offset *along* axis 5 is fine (point slides on its axis)
+        let mut pu = puma();
+        pu.p[4] = DVec3::new(0.0, 0.05, 0.0);
+        pu.p[5] = DVec3::new(0.0, -0.05, 0.0);
+        assert_eq!(classify(&pu.h, &pu.p), Some(Family::Parallel23));
+    }
+
+    #[test]
+    fn fold_matches_7r_fk() {
+        let poe7 = pr2();
+        let mut g = rng(13);
+        for locked in 0..7 {
+            for _ in 0..100 {
+                let q: [f64; 7] = std::array::from_fn(|_| rand_angle(&mut g));
+                let p6 = fold(&poe7, locked, q[locked]).expect("fold");
+                let q6: Vec<f64> = (0..7).filter(|&j| j != locked).map(|j| q[j]).collect();
+                let (ep, er) = pose_error(poe7.fk(&q), p6.fk(&q6));
+                assert!(ep < 1e-14 && er < 1e-14, "locked {locked}: {ep} {er}");
+            }
+        }
+        assert!(fold(&poe7, 7, 0.0).is_none());
+    }
+
+    #[test]
+    fn pr2_solve7_sampled() {
+        let poe7 = pr2();
+        let mut g = rng(14);
+        let n = 10_000;
+        let (mut found, mut worst, mut fam_b) = (0, 0.0f64, 0);
+        let mut out = [[0.0; 7]; MAX_SOLUTIONS];
+        for _ in 0..n {
+            let q: [f64; 7] = std::array::from_fn(|_| rand_angle(&mut g));
+            let pose = poe7.fk(&q);
+            let folded = fold(&poe7, 2, q[2]).expect("fold");
+            if classify(&folded.h, &folded.p) == Some(Family::Intersect12) {
+                fam_b += 1;
+            }
+            let m = solve7_sampled(&poe7, 2, q[2], pose.0, pose.1, &mut out);
+            let mut hit = false;
+            for s in &out[..m] {
+                assert_eq!(s[2], wrap_angle(q[2]));
+                let (ep, er) = pose_error(poe7.fk(s), pose);
+                worst = worst.max(ep).max(er);
+                hit |= s.iter().zip(&q).all(|(a, b)| ang_close(*a, *b, 1e-6));
+            }
+            found += hit as usize;
+        }
+        eprintln!(
+            "PR2 7R locked q3: found {found}/{n}, worst pose error {worst:.3e}, family b {fam_b}"
+        );
+        assert!(found * 100 >= n * 99);
+        assert!(worst <= POSE_TOL);
+    }
+
+    #[test]
+    fn bench_runs() {
+        let r = bench_solve6(&jaco2(), 2000, false);
+        assert!(r > 0.0);
+    }
+}

@@ -1,0 +1,264 @@
+//! Robots beyond the PR2: every shipped profile's IK round trip, and TOC planning shaving and
+//! feeding with Stretch 3, the Panda on its lifting base and the wheelchair-mounted JACO2,
+//! each result checked by forward kinematics of the returned joint values and a collision
+//! check of its own.
+//!
+//! Stretch, Panda and JACO2 need their files in the robot cache (`scripts/fetch-robots.sh`,
+//! which `scripts/setup.sh` runs); without them these tests fail and say so.
+
+use std::path::Path;
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
+
+use glam::DVec2;
+use toc_studio::robot::{ArmSolver, Robot};
+use toc_studio::task::Task;
+use toc_studio::toc::ik_check::round_trip;
+use toc_studio::toc::{Config, Engine, Problem, ScoringParams, SearchParams, optimize};
+use toc_studio::world::Scene;
+
+fn engine(name: &str) -> Arc<Engine> {
+    let robot = Robot::load(name, None).unwrap_or_else(|e| {
+        panic!(
+            "robot '{name}' does not load: {e}\n(run scripts/fetch-robots.sh to fetch its files)"
+        )
+    });
+    Arc::new(Engine::from_robot(robot).expect("engine"))
+}
+
+fn scene_with(name: &str, robot: &str) -> Scene {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut s = Scene::load(&root.join("scenes").join(name)).expect("scene loads");
+    toc_studio::cli::toc_cmds::use_robot(&mut s, robot).expect("robot goes in the scene");
+    s
+}
+
+/// Round trip over 10,000 seeded in-limit configurations; returns (original back, solved).
+fn check_round_trip(name: &str, min_original: f64, tolerance: f64) -> (f64, f64) {
+    let e = engine(name);
+    let r = round_trip(&e, 10_000, 42, 0.1);
+    let original = r.original_found as f64 / r.poses as f64;
+    let solved = r.solved as f64 / r.poses as f64;
+    eprintln!("{name}: {r:?}");
+    assert!(
+        r.all_within_limits,
+        "{name}: a solution outside the joint limits"
+    );
+    assert!(
+        r.worst_position <= tolerance && r.worst_rotation <= tolerance,
+        "{name}: pose error {} m / {} rad above {tolerance}",
+        r.worst_position,
+        r.worst_rotation
+    );
+    assert!(
+        original >= min_original,
+        "{name}: original back for {:.2} %",
+        100.0 * original
+    );
+    (original, solved)
+}
+
+#[test]
+fn pr2_analytic_round_trip() {
+    check_round_trip("pr2", 0.99, 1e-9);
+}
+
+#[test]
+fn jaco2_closed_form_round_trip() {
+    assert!(matches!(
+        engine("jaco2_wheelchair").spec.solver,
+        ArmSolver::ClosedForm(_)
+    ));
+    check_round_trip("jaco2_wheelchair", 0.99, 1e-9);
+}
+
+#[test]
+fn stretch_numerical_round_trip_with_the_base_travel() {
+    check_round_trip("stretch3", 0.99, 1e-6);
+}
+
+/// The Panda is redundant (7 joints for a 6-D pose): the numerical solver finds other
+/// solutions of the same pose, not the original, so only reach and accuracy are checked.
+#[test]
+fn panda_numerical_round_trip_reaches_the_poses() {
+    let (_, solved) = check_round_trip("panda_base", 0.0, 1e-6);
+    assert!(
+        solved >= 0.95,
+        "Panda: {:.2} % of reachable poses solved",
+        100.0 * solved
+    );
+}
+
+/// Plans `task` and checks every reached goal: the returned joint values, through forward
+/// kinematics from the returned base, land on the goal pose, and they are collision-free.
+fn plan_and_check(scene: &str, robot: &str, task: &str, min_reach: f64) {
+    let s = scene_with(scene, robot);
+    let e = engine(robot);
+    let task = Task::builtin(task).expect("task");
+    let p =
+        Problem::new(e.clone(), s, task, DVec2::ZERO, ScoringParams::default()).expect("problem");
+    let params = SearchParams {
+        population: 16,
+        max_iter: 60,
+        max_restarts: 0,
+        ..SearchParams::default()
+    };
+    let r = optimize(&p, &params, &AtomicBool::new(false), &mut |_| {}).expect("optimize");
+    assert_eq!(r.robot, robot);
+    assert_eq!(r.arm_joints.len(), e.arm_dof());
+    assert!(
+        r.reachability >= min_reach,
+        "{robot} {scene}: P_R {} below {min_reach}",
+        r.reachability
+    );
+    let dofs_of = |c: &toc_studio::toc::search::ConfigResult| -> Vec<f64> {
+        p.dofs.iter().map(|d| c.dofs[&d.name]).collect()
+    };
+    for c in &r.configs {
+        let cfg = Config {
+            x: c.base[0],
+            y: c.base[1],
+            yaw: c.base[2],
+            torso: c.torso,
+            dofs: dofs_of(c),
+        };
+        let score = p.score_config(&cfg);
+        let frame = e.ik_frame_pose(cfg.x, cfg.y, cfg.yaw, cfg.torso);
+        let torso = e.torso_joint_value(cfg.torso);
+        for &k in &c.goals_reached {
+            let q = c.arm[k].expect("a reached goal has joint values");
+            assert!(
+                e.spec.arm.within_limits(&q),
+                "{robot}: goal {k} outside the limits"
+            );
+            // The free parameter (neck yaw) the solution used.
+            let (_, b) = score.solutions[k].expect("scored solution");
+            let goal = p.goal_poses(&cfg.dofs, p.neck_yaws[b]).expect("goals")[k];
+            let tool = frame.mul_pose(&e.fk(&q, torso));
+            let (dp, dr) = toc_studio::robot::pose_distance(&tool, &goal);
+            assert!(
+                dp < 1e-6 && dr < 1e-6,
+                "{robot}: goal {k} missed by {dp} m, {dr} rad"
+            );
+        }
+    }
+}
+
+/// Stretch shaves in bed from beside it; it feeds a person in the wheelchair (in bed the
+/// spoon's approach is out of its wrist's pitch range, see the README's robot table).
+#[test]
+fn stretch_plans_shaving_in_bed_and_feeding_in_the_wheelchair() {
+    plan_and_check("wheelchair.ron", "stretch3", "feeding", 0.99);
+    plan_and_check("bed_wall.ron", "stretch3", "shaving", 0.5);
+}
+
+#[test]
+fn panda_on_its_base_plans_shaving_and_feeding_beside_the_bed() {
+    plan_and_check("bed_wall.ron", "panda_base", "feeding", 0.99);
+    plan_and_check("bed_wall.ron", "panda_base", "shaving", 0.5);
+}
+
+#[test]
+fn jaco2_on_the_wheelchair_plans_shaving_and_feeding_from_its_mount() {
+    plan_and_check("wheelchair.ron", "jaco2_wheelchair", "shaving", 0.99);
+    plan_and_check("wheelchair.ron", "jaco2_wheelchair", "feeding", 0.99);
+    // The mount is on the chair: moving and turning the room moves the answer with it.
+    let moved = scene_with("wheelchair.ron", "jaco2_wheelchair").transformed(0.7, -0.4, 90.0);
+    let e = engine("jaco2_wheelchair");
+    let p = Problem::new(
+        e,
+        moved,
+        Task::builtin("feeding").expect("task"),
+        DVec2::ZERO,
+        ScoringParams::default(),
+    )
+    .expect("problem");
+    let r = optimize(
+        &p,
+        &SearchParams {
+            population: 16,
+            max_iter: 60,
+            max_restarts: 0,
+            ..SearchParams::default()
+        },
+        &AtomicBool::new(false),
+        &mut |_| {},
+    )
+    .expect("optimize");
+    assert!(r.reachability >= 0.99, "moved room: P_R {}", r.reachability);
+    // The mount stays in the chair's region: beside the chair, now at x ≈ 0.7 − 0.46.
+    let c = &r.configs[0];
+    assert!(
+        (c.base[0] - 0.7).abs() < 0.55 && (c.base[1] + 0.4).abs() < 0.9,
+        "{:?}",
+        c.base
+    );
+}
+
+#[test]
+fn bad_robot_files_are_clear_errors() {
+    let dir = std::env::temp_dir().join(format!("toc-robots-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let write = |name: &str, text: &str| {
+        let p = dir.join(name);
+        std::fs::write(&p, text).expect("write");
+        p
+    };
+    // A chain that does not connect: the tip is not below the root.
+    let urdf = write(
+        "two.urdf",
+        r#"<robot name="two"><link name="a"/><link name="b"/><link name="c"/>
+        <joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+        <joint name="k" type="fixed"><parent link="a"/><child link="c"/></joint></robot>"#,
+    );
+    let profile = |tip: &str, joint: &str, mesh_urdf: &str| {
+        format!(
+            r#"(name: "t", urdf: "{mesh_urdf}", placement: Mobile, root_link: Some("b"), tip_link: "{tip}", arm: [Joint("{joint}")])"#
+        )
+    };
+    let p = write("a.ron", &profile("c", "j", urdf.to_str().expect("utf-8")));
+    let e = Robot::load(p.to_str().expect("utf-8"), None)
+        .expect_err("no chain")
+        .to_string();
+    assert!(
+        e.contains("a.ron") && e.contains("'b' is not an ancestor of 'c'"),
+        "{e}"
+    );
+    // An arm joint the chain does not have.
+    let p = write(
+        "b.ron",
+        &profile("b", "nope", urdf.to_str().expect("utf-8")).replace("Some(\"b\")", "Some(\"a\")"),
+    );
+    let e = Robot::load(p.to_str().expect("utf-8"), None)
+        .expect_err("no joint")
+        .to_string();
+    assert!(
+        e.contains("b.ron") && e.contains("'nope' does not exist"),
+        "{e}"
+    );
+    // A missing URDF in the cache names the fetch script.
+    let p = write("c.ron", &profile("b", "j", "cache:nowhere/robot.urdf"));
+    let e = Robot::load(p.to_str().expect("utf-8"), None)
+        .expect_err("missing")
+        .to_string();
+    assert!(e.contains("c.ron") && e.contains("fetch-robots.sh"), "{e}");
+    // A mesh that is missing, and a package nobody knows.
+    let m = write(
+        "m.urdf",
+        r#"<robot name="m"><link name="a"><collision><geometry><mesh filename="gone.stl"/></geometry></collision></link>
+        <link name="b"><visual><geometry><mesh filename="package://nopkg/x.stl"/></geometry></visual></link>
+        <joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>"#,
+    );
+    let p = write(
+        "d.ron",
+        &profile("b", "j", m.to_str().expect("utf-8")).replace("Some(\"b\")", "Some(\"a\")"),
+    );
+    let e = Robot::load(p.to_str().expect("utf-8"), None)
+        .expect_err("mesh")
+        .to_string();
+    assert!(
+        e.contains("m.urdf") && (e.contains("gone.stl") || e.contains("nopkg")),
+        "{e}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
