@@ -95,6 +95,9 @@ pub struct ResultConfig {
 pub struct ResultFile {
     #[serde(default)]
     pub task: Option<String>,
+    /// The robot's profile name (results before profiles: the PR2).
+    #[serde(default)]
+    pub robot: Option<String>,
     #[serde(default)]
     pub person_offset: Option<[f64; 2]>,
     pub configs: Vec<ResultConfig>,
@@ -393,26 +396,65 @@ pub fn scene_drawing_of(
     let world = scene
         .instantiate(&state)
         .with_context(|| format!("{scene_name}: building the world"))?;
-    let model = match scene.urdf_path(scene_path) {
-        Some(p) => RobotModel::from_urdf_file(&p)?,
-        None => RobotModel::pr2()?,
+    // The result's robot, else the scene's: a profile, a URDF, or the shipped PR2.
+    let profile = result
+        .as_ref()
+        .and_then(|r| r.robot.clone())
+        .filter(|r| r != "pr2")
+        .or_else(|| scene.robot.profile.clone());
+    let robot = match &profile {
+        Some(name) => Some(crate::robot::Robot::load(name, scene_path.parent())?),
+        None => None,
+    };
+    let model = match (&robot, scene.urdf_path(scene_path)) {
+        (Some(r), _) => r.model.clone(),
+        (None, Some(p)) => RobotModel::from_urdf_file(&p)?,
+        (None, None) => RobotModel::pr2()?,
+    };
+    let pose_of = |base: [f64; 3], torso: f64, arm: Option<&[f64; 7]>| match &robot {
+        Some(r) => {
+            let z = if r.is_mounted() { torso } else { 0.0 };
+            let joint_torso = if r.is_mounted() { 0.0 } else { torso };
+            // A robot that drives per goal is drawn where it drove to.
+            let travel = arm.map_or(Pose::IDENTITY, |a| r.arm.base_motion(a));
+            RobotPose {
+                base: Pose::planar(base[0], base[1], z, base[2]).mul_pose(&travel),
+                q: r.display_q(joint_torso, arm),
+            }
+        }
+        None => RobotPose {
+            base: Pose::planar(base[0], base[1], 0.0, base[2]),
+            q: display_q(&model, torso, arm),
+        },
     };
     let configs: Vec<RobotPose> = if inputs.no_robot {
         Vec::new()
     } else if let Some(r) = &result {
         r.configs
             .iter()
-            .map(|c| RobotPose {
-                base: Pose::planar(c.base[0], c.base[1], 0.0, c.base[2]),
-                q: display_q(&model, c.torso, c.arm.iter().flatten().next()),
-            })
+            .map(|c| pose_of(c.base, c.torso, c.arm.iter().flatten().next()))
             .collect()
     } else {
         match default_robot_base(scene, &world) {
-            Some(base) => vec![RobotPose {
-                base,
-                q: display_q(&model, scene.robot.torso[1].min(0.2), None),
-            }],
+            Some(base) => {
+                let torso = scene.robot.torso[1].min(0.2);
+                vec![match &robot {
+                    Some(r) => {
+                        let yaw = (base.rotation * glam::DVec3::X).truncate();
+                        let mut p = pose_of(
+                            [base.translation.x, base.translation.y, yaw.y.atan2(yaw.x)],
+                            torso.max(scene.robot.torso[0]),
+                            None,
+                        );
+                        p.q = r.display_q(if r.is_mounted() { 0.0 } else { torso }, None);
+                        p
+                    }
+                    None => RobotPose {
+                        base,
+                        q: display_q(&model, torso, None),
+                    },
+                }]
+            }
             None => {
                 eprintln!("note: no free spot beside the person for the robot; drawing none");
                 Vec::new()

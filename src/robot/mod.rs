@@ -11,21 +11,21 @@
 
 pub mod arm;
 pub mod geo_ik;
+mod loaded;
 pub mod mesh;
 mod model;
 mod numeric_ik;
 mod pr2_ik;
 pub mod profile;
-mod loaded;
 mod urdf;
 mod xml_scan;
 
 pub use arm::{ArmChain, ArmQ, ArmValue, ClosedForm6};
+pub use loaded::{ArmSolver, PEDESTAL_LIFT, PEDESTAL_LINK, Robot};
 pub use model::{Chain, Joint, JointKind, Link, RobotModel, Visual};
 pub use numeric_ik::{NumericIk, NumericIkParams};
 pub use pr2_ik::{ArmSide, DEFAULT_IK_STEP, PR2_ARM_JOINTS, PR2_RIGHT_ARM_TUCKED, Pr2ArmIk};
 pub use profile::{Placement, RobotProfile};
-pub use loaded::{ArmSolver, PEDESTAL_LIFT, PEDESTAL_LINK, Robot};
 
 use crate::geometry::Pose;
 use glam::DQuat;
