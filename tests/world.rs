@@ -1221,7 +1221,7 @@ fn parked_overrides_are_checked() {
     let e = RobotCollision::new(&m, &[("no_such_joint", 0.0)]).unwrap_err();
     has(&e.to_string(), &["no_such_joint", "does not exist"]);
     let e = RobotCollision::new(&m, &[("l_elbow_flex_joint", -1.0)]).unwrap_err();
-    has(&e.to_string(), &["searched left arm"]);
+    has(&e.to_string(), &["belongs to the searched arm"]);
     // Another parked pose for the right arm: straight out to the side.
     let rc = RobotCollision::new(
         &m,

@@ -91,7 +91,8 @@ type DesignShard = ShardFile<DesignHeader, LayoutRecord>;
 
 pub fn design_cmd(a: &DesignArgs) -> Result<()> {
     let start = std::time::Instant::now();
-    let scene = Scene::load(&a.scene)?;
+    let mut scene = Scene::load(&a.scene)?;
+    a.scoring.apply_robot(&mut scene)?;
     let tasks = task_list(&a.tasks);
     if tasks.is_empty() {
         bail!("--tasks names no task");

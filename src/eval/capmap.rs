@@ -235,10 +235,14 @@ impl CapMap {
         cache_dir: &Path,
         progress: &(dyn Fn(usize, usize) + Sync),
     ) -> Result<CapMap, String> {
-        let key = format!(
-            "{:08x}",
-            crate::toc::offline::fnv1a64(engine.robot.name.as_bytes()) as u32
-        );
+        // The PR2 keeps its key; another robot's map is keyed by its whole profile and the
+        // kinematics (joint names, origins, limits) of its model.
+        let id = if engine.robot_name() == "pr2" {
+            engine.robot.name.clone()
+        } else {
+            format!("{:?}|{:?}", engine.spec.profile, engine.robot.joints)
+        };
+        let key = format!("{:08x}", crate::toc::offline::fnv1a64(id.as_bytes()) as u32);
         let path = CapMap::cache_file(cache_dir, &spec, &key);
         if let Ok(bytes) = std::fs::read(&path)
             && let Ok(map) = CapMap::from_bytes(&bytes, &path.display().to_string())
