@@ -94,6 +94,11 @@ struct Selected {
 
 impl Selected {
     fn load(r: &RobotSelect) -> anyhow::Result<Selected> {
+        if let Some(name) = &r.robot {
+            anyhow::bail!(
+                "--robot {name}: fk and ik take a chain (--urdf, --base, --tip); a profile's IK runs in `bench ik --robot {name}`"
+            );
+        }
         let (model, label) = match &r.urdf {
             Some(p) => (
                 RobotModel::from_urdf_file_with(
