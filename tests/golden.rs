@@ -261,3 +261,39 @@ fn female5_and_male95_in_bed_and_in_the_wheelchair_match_their_goldens() {
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
+
+/// Each robot beyond the PR2, drawn from an `optimize` result with its URDF meshes (the
+/// result names the robot): the draw list holds mesh items, and the picture matches its
+/// golden. Needs the robot cache (`scripts/fetch-robots.sh`).
+#[test]
+fn every_robot_renders_with_its_meshes() {
+    let Some(mut r) = renderer() else { return };
+    let mut failures = Vec::new();
+    for (scene, robot, task) in [
+        ("wheelchair", "stretch3", "feeding"),
+        ("wheelchair", "jaco2_wheelchair", "shaving"),
+        ("bed_wall", "panda_base", "feeding"),
+    ] {
+        let result = fixture(&format!("result_{robot}_{scene}_{task}.json"));
+        let d = scene_drawing(
+            &root().join("scenes").join(format!("{scene}.ron")),
+            &SceneInputs {
+                result: Some(&result),
+                ..SceneInputs::default()
+            },
+        )
+        .unwrap_or_else(|e| panic!("{robot}: {e:#} (run scripts/fetch-robots.sh)"));
+        let triangles: usize = d.list.meshes.iter().map(|m| m.mesh.triangles.len()).sum();
+        assert!(
+            d.list.meshes.len() >= 8 && triangles > 1000,
+            "{robot}: {} meshes, {triangles} triangles drawn",
+            d.list.meshes.len()
+        );
+        let cam = scene_camera(&d, CameraPreset::Iso, W, H).unwrap();
+        let img = r.render(&d.list, &cam, W, H).unwrap();
+        if let Err(e) = golden::check_golden(&format!("{scene}__{robot}__iso"), &img) {
+            failures.push(e.to_string());
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}

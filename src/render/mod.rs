@@ -31,6 +31,8 @@ use glam::DVec3;
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct DrawList {
     pub items: Vec<DrawItem>,
+    /// Triangle meshes (a robot's URDF meshes).
+    pub meshes: Vec<MeshItem>,
     pub arrows: Vec<Arrow>,
     pub floor_heatmap: Option<FloorHeatmap>,
     /// The floor to draw (e.g. a scene's room); `None`: the items' footprint plus a margin.
@@ -49,6 +51,16 @@ pub struct FloorRect {
 pub struct DrawItem {
     pub shape: PlacedShape,
     pub color: [f32; 4],
+}
+
+/// A triangle mesh placed in the world with an sRGB colour (`color[3] < 1`: a ghost).
+/// `bounds` is a box around it (its pose included), for the camera's framing.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MeshItem {
+    pub mesh: std::sync::Arc<crate::robot::mesh::TriMesh>,
+    pub pose: crate::geometry::Pose,
+    pub color: [f32; 4],
+    pub bounds: PlacedShape,
 }
 
 /// An arrow (shaft and cone) from `from` to `to`, e.g. a goal pose's approach direction.
@@ -147,6 +159,9 @@ impl DrawList {
         for item in &self.items {
             b.include_shape(&item.shape);
         }
+        for m in &self.meshes {
+            b.include_shape(&m.bounds);
+        }
         for a in &self.arrows {
             b.include_point(a.from);
             b.include_point(a.to);
@@ -182,6 +197,13 @@ impl DrawList {
                 return Err(RenderError::InvalidDrawList(format!(
                     "item {i}: colour {:?} outside [0, 1]",
                     item.color
+                )));
+            }
+        }
+        for (i, m) in self.meshes.iter().enumerate() {
+            if !m.pose.is_finite() || !color_ok(&m.color) {
+                return Err(RenderError::InvalidDrawList(format!(
+                    "mesh {i}: non-finite pose or colour outside [0, 1]"
                 )));
             }
         }

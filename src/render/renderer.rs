@@ -75,16 +75,23 @@ struct GpuMesh {
     index_count: u32,
 }
 
+/// Which mesh a batch draws: a unit primitive or a triangle mesh of the draw list (by id).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+enum MeshRef {
+    Unit(MeshKind),
+    Custom(u64),
+}
+
 #[derive(Debug, Clone)]
 struct Batch {
-    mesh: MeshKind,
+    mesh: MeshRef,
     instances: Range<u32>,
 }
 
 /// An instance waiting for upload, with its sort keys.
 #[derive(Debug, Clone, Copy)]
 struct Pending {
-    mesh: MeshKind,
+    mesh: MeshRef,
     instance: Instance,
     translucent: bool,
     /// Squared distance from the eye (for back-to-front order).
@@ -117,6 +124,8 @@ pub struct Renderer {
     heat_texture: wgpu::Texture,
     heat_bind_group: wgpu::BindGroup,
     meshes: Vec<GpuMesh>,
+    /// GPU copies of the draw list's triangle meshes, by id (those of the last frame).
+    custom: std::collections::HashMap<u64, GpuMesh>,
     instance_buffer: wgpu::Buffer,
     instance_capacity: usize,
     shadow_view: wgpu::TextureView,
@@ -306,6 +315,7 @@ impl Renderer {
             heat_texture,
             heat_bind_group,
             meshes,
+            custom: std::collections::HashMap::new(),
             instance_buffer,
             instance_capacity,
             shadow_view,
@@ -364,6 +374,7 @@ impl Renderer {
         scene.include_point(DVec3::new(floor_rect[0], floor_rect[1], 0.0));
         scene.include_point(DVec3::new(floor_rect[2], floor_rect[3], 0.0));
 
+        self.upload_meshes(device, list);
         self.collect_instances(list, camera.eye);
         self.upload_instances(device, queue);
         self.heat_enabled = match &list.floor_heatmap {
@@ -479,7 +490,13 @@ impl Renderer {
     }
 
     fn draw_batch(&self, pass: &mut wgpu::RenderPass<'_>, b: &Batch) {
-        let m = &self.meshes[b.mesh as usize];
+        let m = match b.mesh {
+            MeshRef::Unit(k) => &self.meshes[k as usize],
+            MeshRef::Custom(id) => match self.custom.get(&id) {
+                Some(m) => m,
+                None => return,
+            },
+        };
         pass.set_vertex_buffer(0, m.vertices.slice(..));
         pass.set_index_buffer(m.indices.slice(..), wgpu::IndexFormat::Uint32);
         pass.draw_indexed(0..m.index_count, 0, b.instances.clone());
@@ -507,8 +524,24 @@ impl Renderer {
                 } => (MeshKind::Capsule, DVec3::splat(radius), half_height),
             };
             let model = item.shape.pose.to_mat4();
-            self.pending
-                .push(pending(mesh, model, scale, cap, item.color, eye));
+            self.pending.push(pending(
+                MeshRef::Unit(mesh),
+                model,
+                scale,
+                cap,
+                item.color,
+                eye,
+            ));
+        }
+        for m in &list.meshes {
+            self.pending.push(pending(
+                MeshRef::Custom(m.mesh.id),
+                m.pose.to_mat4(),
+                DVec3::ONE,
+                0.0,
+                m.color,
+                eye,
+            ));
         }
         for a in &list.arrows {
             let d = a.to - a.from;
@@ -524,7 +557,7 @@ impl Renderer {
             let shaft = len - head;
             let shaft_mid = a.from + dir * (shaft * 0.5);
             self.pending.push(pending(
-                MeshKind::Cylinder,
+                MeshRef::Unit(MeshKind::Cylinder),
                 DMat4::from_rotation_translation(rot, shaft_mid),
                 DVec3::new(shaft_r, shaft_r, shaft * 0.5),
                 0.0,
@@ -532,7 +565,7 @@ impl Renderer {
                 eye,
             ));
             self.pending.push(pending(
-                MeshKind::Cone,
+                MeshRef::Unit(MeshKind::Cone),
                 DMat4::from_rotation_translation(rot, a.from + dir * shaft),
                 DVec3::new(head_r, head_r, head),
                 0.0,
@@ -569,6 +602,53 @@ impl Renderer {
                     instances: i..i + 1,
                 }),
             }
+        }
+    }
+
+    /// Uploads the draw list's triangle meshes not yet on the GPU (flat-shaded: each
+    /// triangle its own three vertices and its normal) and drops those it no longer has.
+    fn upload_meshes(&mut self, device: &wgpu::Device, list: &DrawList) {
+        self.custom
+            .retain(|id, _| list.meshes.iter().any(|m| m.mesh.id == *id));
+        for item in &list.meshes {
+            let mesh = &item.mesh;
+            if self.custom.contains_key(&mesh.id) {
+                continue;
+            }
+            let mut vertices = Vec::with_capacity(mesh.triangles.len() * 3);
+            for t in &mesh.triangles {
+                let [a, b, c] = t.map(|i| glam::Vec3::from_array(mesh.positions[i as usize]));
+                // Degenerate triangles (zero area or non-finite) are left out.
+                let Some(n) = (b - a).cross(c - a).try_normalize() else {
+                    continue;
+                };
+                for p in [a, b, c] {
+                    vertices.push(super::mesh::Vertex {
+                        pos: [p.x, p.y, p.z, 0.0],
+                        normal: [n.x, n.y, n.z, 0.0],
+                    });
+                }
+            }
+            if vertices.is_empty() {
+                continue;
+            }
+            let indices: Vec<u32> = (0..vertices.len() as u32).collect();
+            self.custom.insert(
+                mesh.id,
+                GpuMesh {
+                    vertices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                        label: Some("URDF mesh vertices"),
+                        contents: bytemuck::cast_slice(&vertices),
+                        usage: wgpu::BufferUsages::VERTEX,
+                    }),
+                    indices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                        label: Some("URDF mesh indices"),
+                        contents: bytemuck::cast_slice(&indices),
+                        usage: wgpu::BufferUsages::INDEX,
+                    }),
+                    index_count: indices.len() as u32,
+                },
+            );
         }
     }
 
@@ -632,7 +712,7 @@ impl Renderer {
 }
 
 fn pending(
-    mesh: MeshKind,
+    mesh: MeshRef,
     model: DMat4,
     scale: DVec3,
     cap: f64,

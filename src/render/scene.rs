@@ -70,13 +70,19 @@ pub fn add_robot(
     for (link, pose) in model.links.iter().zip(poses.iter()) {
         let world = base.mul_pose(pose);
         for v in &link.visuals {
-            list.push(
-                PlacedShape {
-                    pose: world.mul_pose(&v.shape.pose),
-                    shape: v.shape.shape,
-                },
-                style.color(v.color),
-            );
+            let bounds = PlacedShape {
+                pose: world.mul_pose(&v.shape.pose),
+                shape: v.shape.shape,
+            };
+            match &v.mesh {
+                Some((mesh, at)) => list.meshes.push(super::MeshItem {
+                    mesh: mesh.clone(),
+                    pose: world.mul_pose(at),
+                    color: style.color(v.color),
+                    bounds,
+                }),
+                None => list.push(bounds, style.color(v.color)),
+            }
         }
     }
 }

@@ -118,29 +118,71 @@ impl PackagePaths {
     }
 }
 
-/// The vertices of a mesh file, scaled; errors name the file.
-pub fn load_vertices(path: &Path, scale: [f64; 3]) -> Result<Vec<DVec3>, String> {
+/// A triangle mesh read from a file (scaled, in the file's frame), for drawing. `id` is unique
+/// per load, so a renderer can keep its GPU copy.
+#[derive(Debug, PartialEq)]
+pub struct TriMesh {
+    pub id: u64,
+    pub positions: Vec<[f32; 3]>,
+    pub triangles: Vec<[u32; 3]>,
+}
+
+static NEXT_MESH_ID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
+
+/// Reads a mesh file (STL, COLLADA, OBJ), scaled; errors name the file.
+pub fn load_mesh(path: &Path, scale: [f64; 3]) -> Result<TriMesh, String> {
     let scene = mesh_loader::Loader::default()
         .merge_meshes(true)
         .load(path)
         .map_err(|e| format!("{}: cannot read the mesh: {e}", path.display()))?;
-    let s = DVec3::from_array(scale);
-    let vertices: Vec<DVec3> = scene
-        .meshes
-        .iter()
-        .flat_map(|m| m.vertices.iter())
-        .map(|v| DVec3::new(v[0] as f64, v[1] as f64, v[2] as f64) * s)
-        .collect();
-    if vertices.is_empty() {
+    let s = scale.map(|v| v as f32);
+    let mut positions = Vec::new();
+    let mut triangles = Vec::new();
+    for m in &scene.meshes {
+        let base = positions.len() as u32;
+        positions.extend(
+            m.vertices
+                .iter()
+                .map(|v| [v[0] * s[0], v[1] * s[1], v[2] * s[2]]),
+        );
+        let n = m.vertices.len() as u32;
+        for f in &m.faces {
+            if f.iter().any(|&i| i >= n) {
+                return Err(format!(
+                    "{}: a face names vertex {} of {n}",
+                    path.display(),
+                    f.iter().max().copied().unwrap_or(0)
+                ));
+            }
+            triangles.push([f[0] + base, f[1] + base, f[2] + base]);
+        }
+    }
+    if positions.is_empty() {
         return Err(format!("{}: the mesh has no vertices", path.display()));
     }
-    if vertices.iter().any(|v| !v.is_finite()) {
+    if positions.iter().flatten().any(|v| !v.is_finite()) {
         return Err(format!(
             "{}: the mesh has a vertex that is not a finite number",
             path.display()
         ));
     }
-    Ok(vertices)
+    Ok(TriMesh {
+        id: NEXT_MESH_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
+        positions,
+        triangles,
+    })
+}
+
+/// The vertices of a mesh file, scaled; errors name the file.
+pub fn load_vertices(path: &Path, scale: [f64; 3]) -> Result<Vec<DVec3>, String> {
+    Ok(vertices_of(&load_mesh(path, scale)?))
+}
+
+fn vertices_of(mesh: &TriMesh) -> Vec<DVec3> {
+    mesh.positions
+        .iter()
+        .map(|v| DVec3::new(v[0] as f64, v[1] as f64, v[2] as f64))
+        .collect()
 }
 
 /// Eigenvectors (columns) of a symmetric 3×3 matrix, by Jacobi rotations.
@@ -237,26 +279,29 @@ pub fn bounding_box(points: &[DVec3]) -> PlacedShape {
 }
 
 /// A URDF `<mesh>`: resolved, read, and reduced to its box, placed in the link frame by
-/// `origin`.
+/// `origin`; with the mesh itself (in the frame `origin` places) for drawing.
 pub fn mesh_box(
     name: &str,
     scale: [f64; 3],
     origin: &Pose,
     packages: &PackagePaths,
     urdf_dir: Option<&Path>,
-) -> Result<PlacedShape, String> {
+) -> Result<(PlacedShape, std::sync::Arc<TriMesh>), String> {
     if !scale.iter().all(|s| s.is_finite() && *s != 0.0) {
         return Err(format!(
             "mesh '{name}': scale must be finite and non-zero ({scale:?})"
         ));
     }
     let path = packages.resolve(name, urdf_dir)?;
-    let vertices = load_vertices(&path, scale)?;
-    let b = bounding_box(&vertices);
-    Ok(PlacedShape {
-        pose: origin.mul_pose(&b.pose),
-        shape: b.shape,
-    })
+    let mesh = load_mesh(&path, scale)?;
+    let b = bounding_box(&vertices_of(&mesh));
+    Ok((
+        PlacedShape {
+            pose: origin.mul_pose(&b.pose),
+            shape: b.shape,
+        },
+        std::sync::Arc::new(mesh),
+    ))
 }
 
 #[cfg(test)]

@@ -75,11 +75,14 @@ impl Joint {
     }
 }
 
-/// A visual shape with its colour (RGBA, 0..1); the pose is relative to the link frame.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// A visual shape with its colour (RGBA, 0..1); the pose is relative to the link frame. A
+/// URDF mesh keeps its triangles (`mesh`, placed in the link frame by its pose) for drawing;
+/// `shape` is then the box that bounds it.
+#[derive(Debug, Clone, PartialEq)]
 pub struct Visual {
     pub shape: PlacedShape,
     pub color: [f32; 4],
+    pub mesh: Option<(std::sync::Arc<super::mesh::TriMesh>, Pose)>,
 }
 
 #[derive(Debug, Clone, PartialEq)]

@@ -185,13 +185,14 @@ fn shape_of(g: &urdf_rs::Geometry, what: &str) -> Result<Option<Shape>, String> 
     Ok(Some(shape))
 }
 
-/// A link's `<mesh>` as its bounding box in the link frame, or None for a primitive.
+/// A link's `<mesh>` as its bounding box in the link frame and the mesh itself, or None for
+/// a primitive.
 fn mesh_of(
     g: &urdf_rs::Geometry,
     pose: &Pose,
     what: &str,
     meshes: &MeshSource,
-) -> Result<Option<PlacedShape>, String> {
+) -> Result<Option<(PlacedShape, std::sync::Arc<super::mesh::TriMesh>)>, String> {
     let urdf_rs::Geometry::Mesh { filename, scale } = g else {
         return Ok(None);
     };
@@ -243,13 +244,13 @@ fn build(robot: &urdf_rs::Robot, scan: &Scan, meshes: &MeshSource) -> Result<Rob
         for (k, v) in l.visual.iter().enumerate() {
             let what = format!("{at}: visual {}", k + 1);
             let pose = pose_of(&v.origin, &what)?;
-            let placed = match mesh_of(&v.geometry, &pose, &what, meshes)? {
-                Some(b) => {
+            let (placed, mesh) = match mesh_of(&v.geometry, &pose, &what, meshes)? {
+                Some((b, m)) => {
                     mesh_count += 1;
-                    b
+                    (b, Some((m, pose)))
                 }
                 None => match shape_of(&v.geometry, &what)? {
-                    Some(shape) => PlacedShape { pose, shape },
+                    Some(shape) => (PlacedShape { pose, shape }, None),
                     None => continue,
                 },
             };
@@ -270,6 +271,7 @@ fn build(robot: &urdf_rs::Robot, scan: &Scan, meshes: &MeshSource) -> Result<Rob
             visuals.push(Visual {
                 shape: placed,
                 color,
+                mesh,
             });
         }
         let mut collisions = Vec::new();
@@ -277,7 +279,7 @@ fn build(robot: &urdf_rs::Robot, scan: &Scan, meshes: &MeshSource) -> Result<Rob
             let what = format!("{at}: collision {}", k + 1);
             let pose = pose_of(&c.origin, &what)?;
             match mesh_of(&c.geometry, &pose, &what, meshes)? {
-                Some(b) => {
+                Some((b, _)) => {
                     mesh_count += 1;
                     collisions.push(b);
                 }
@@ -299,7 +301,7 @@ fn build(robot: &urdf_rs::Robot, scan: &Scan, meshes: &MeshSource) -> Result<Rob
 
     if mesh_count > 0 {
         warnings.push(format!(
-            "{mesh_count} mesh(es) are drawn and checked for collision as the box that bounds \
+            "{mesh_count} mesh(es): drawn as meshes, checked for collision as the box that bounds \
              each (along its own or its principal axes; conservative: a collision is never missed)"
         ));
     }
