@@ -77,16 +77,15 @@ fn stretch_numerical_round_trip_with_the_base_travel() {
     check_round_trip("stretch3", 0.99, 1e-6);
 }
 
-/// The Panda is redundant (7 joints for a 6-D pose): the numerical solver finds other
-/// solutions of the same pose, not the original, so only reach and accuracy are checked.
+/// The Panda's last joint is sampled and the other six solved in closed form: at the
+/// original's own sample the original comes back.
 #[test]
-fn panda_numerical_round_trip_reaches_the_poses() {
-    let (_, solved) = check_round_trip("panda_base", 0.0, 1e-6);
-    assert!(
-        solved >= 0.95,
-        "Panda: {:.2} % of reachable poses solved",
-        100.0 * solved
-    );
+fn panda_sampled_round_trip() {
+    assert!(matches!(
+        engine("panda_base").spec.solver,
+        ArmSolver::Sampled7(_)
+    ));
+    check_round_trip("panda_base", 0.99, 1e-9);
 }
 
 /// Plans `task` and checks every reached goal: the returned joint values, through forward

@@ -887,3 +887,28 @@ fn the_survey_window_lists_every_task_and_the_design_window_opens_a_layout_as_b(
     let e = h.state().state.analysis.error.clone().unwrap();
     assert!(e.contains("placement"), "{e}");
 }
+
+#[test]
+fn picking_stretch_in_the_robot_panel_plans_for_it() {
+    let mut h = harness(StudioApp::new(
+        Some(&PathBuf::from("scenes/wheelchair.ron")),
+        None,
+        Box::new(NoDialogs),
+    ));
+    h.get_by_role_and_label(Role::Button, "Robot").click();
+    h.run();
+    h.get_by_label("profile").click();
+    h.run();
+    h.get_by_label("stretch3").click();
+    h.run();
+    let r = &h.state().state.scene().robot;
+    assert_eq!(r.profile.as_deref(), Some("stretch3"));
+    // Stretch's lift is solved per goal: nothing is left for the configuration's torso.
+    assert_eq!(r.torso, [0.0, 0.0]);
+    h.get_by_label_contains("Hello Robot Stretch 3");
+    // Undo gives the PR2 back.
+    h.get_by_label("⟲ Undo").click();
+    h.run();
+    assert_eq!(h.state().state.scene().robot.profile, None);
+    assert_eq!(h.state().state.scene().robot.torso, [0.0, 0.3]);
+}

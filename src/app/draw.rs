@@ -9,7 +9,7 @@ use super::state::{Layout, Selection};
 use crate::geometry::{PlacedShape, Pose, Shape};
 use crate::render::scene::{RobotStyle, add_obstacle, add_person, add_robot, pr2_display_q};
 use crate::render::{Bounds, DrawList, FloorHeatmap, FloorRect};
-use crate::robot::RobotModel;
+use crate::robot::{Robot, RobotModel};
 use crate::world::{BodyFrame, Category, EnvState, WorldInstance};
 
 /// Colours (sRGB). One place to tune the look of the scene.
@@ -100,7 +100,7 @@ fn shown_config(layout: &Layout) -> Option<&ConfigResult> {
 /// Builds the draw list of a layout. `goals` are the task's goals relative to body frames.
 pub fn build(
     layout: &Layout,
-    robot: Option<&RobotModel>,
+    robot: Option<&Robot>,
     goals: &[(BodyFrame, Pose)],
     opts: &DrawOptions,
 ) -> Result<SceneView, String> {
@@ -192,7 +192,8 @@ pub fn build(
     }
 
     let mut robot_eyes = Vec::new();
-    if let (Some(model), Some(o), true) = (robot, &layout.outcome, opts.robots) {
+    if let (Some(robot), Some(o), true) = (robot, &layout.outcome, opts.robots) {
+        let model = &robot.model;
         let mut poses = Vec::new();
         let stale = layout.result_is_stale();
         let n = o.result.configs.len();
@@ -203,8 +204,7 @@ pub fn build(
             .collect();
         for (rank, &ci) in order.iter().enumerate() {
             let c = &o.result.configs[ci];
-            let q = robot_q(model, c, layout.shown_goal);
-            let base = Pose::planar(c.base[0], c.base[1], 0.0, c.base[2]);
+            let (q, base) = robot_q(robot, c, layout.shown_goal);
             let style = if rank == 0 && !stale {
                 RobotStyle::Solid
             } else {
@@ -266,15 +266,26 @@ pub fn build(
     })
 }
 
-/// The full joint vector of a result configuration: torso, parked right arm, left arm at the
-/// IK solution of goal `goal` (or the first goal the configuration reaches).
-pub fn robot_q(model: &RobotModel, c: &ConfigResult, goal: Option<usize>) -> Vec<f64> {
+/// The full joint vector of a result configuration and where its root stands: the PR2's
+/// torso, parked right arm and left arm at the IK solution of goal `goal` (or the first goal
+/// the configuration reaches); another robot's arm values the same way, a mounted robot at
+/// its height, a robot that drives per goal where it drove.
+pub fn robot_q(robot: &Robot, c: &ConfigResult, goal: Option<usize>) -> (Vec<f64>, Pose) {
     let arm = match goal {
         Some(k) => c.arm.get(k).copied().flatten(),
         None => None,
     }
     .or_else(|| c.arm.iter().flatten().next().copied());
-    pr2_display_q(model, c.torso, arm.as_ref())
+    if robot.name() == "pr2" {
+        let base = Pose::planar(c.base[0], c.base[1], 0.0, c.base[2]);
+        return (pr2_display_q(&robot.model, c.torso, arm.as_ref()), base);
+    }
+    let mounted = robot.is_mounted();
+    let z = if mounted { c.torso } else { 0.0 };
+    let travel = arm.map_or(Pose::IDENTITY, |a| robot.arm.base_motion(&a));
+    let base = Pose::planar(c.base[0], c.base[1], z, c.base[2]).mul_pose(&travel);
+    let torso = if mounted { 0.0 } else { c.torso };
+    (robot.display_q(torso, arm.as_ref()), base)
 }
 
 /// Eye and target for "view from this configuration": the robot's head, looking at the goals.

@@ -1145,13 +1145,56 @@ fn room_inspector(ui: &mut egui::Ui, state: &mut AppState) {
 fn robot_inspector(ui: &mut egui::Ui, state: &mut AppState) {
     let scene = state.scene().clone();
     ui.label(RichText::new("Robot").heading().size(17.0));
-    ui.label(
-        RichText::new(match &scene.robot.urdf {
-            None => "PR2 (shipped model)".to_string(),
-            Some(u) => format!("URDF: {u}"),
+    let current = match (&scene.robot.profile, &scene.robot.urdf) {
+        (Some(p), _) => p.clone(),
+        (None, Some(u)) => format!("URDF: {u}"),
+        (None, None) => "pr2".to_string(),
+    };
+    let mut picked = None;
+    egui::ComboBox::from_label("profile")
+        .selected_text(current.as_str())
+        .width(220.0)
+        .show_ui(ui, |ui| {
+            for name in crate::robot::RobotProfile::builtin_names() {
+                if ui.selectable_label(current == name, name).clicked() && current != name {
+                    picked = Some(name);
+                }
+            }
         })
-        .weak(),
-    );
+        .response
+        .on_hover_text(
+            "The robot TOC plans for: its profile (assets/robots/<name>/robot.ron). \
+             Stretch, Panda and JACO2 need scripts/fetch-robots.sh once.",
+        );
+    if let Some(name) = picked {
+        let mut with = scene.clone();
+        match crate::toc::scoring::put_robot(&mut with, name) {
+            Ok(_) => {
+                let robot = with.robot.clone();
+                state.edit(
+                    &format!("Pick the robot {name}"),
+                    Some("robot.profile"),
+                    move |d| d.scene.robot = robot,
+                );
+            }
+            Err(e) => state.error(format!("Cannot use the robot {name}: {e}")),
+        }
+    }
+    if let Ok(p) =
+        crate::robot::RobotProfile::resolve(scene.robot.profile.as_deref().unwrap_or("pr2"), None)
+    {
+        ui.label(RichText::new(p.profile.description).weak());
+    }
+    if scene.robot.mount.is_some() {
+        ui.label(
+            RichText::new(format!(
+                "Mounted on the {}: the region below is in its frame, and the torso range is the mount's height.",
+                scene.robot.mount.as_deref().unwrap_or_default()
+            ))
+            .small()
+            .weak(),
+        );
+    }
     section(ui, "SEARCH REGION OF THE BASE (m)");
     grid(ui, "robot", |ui| {
         for (label, which, idx) in [
@@ -1167,7 +1210,14 @@ fn robot_inspector(ui: &mut egui::Ui, state: &mut AppState) {
                 1 => scene.robot.base_y[idx],
                 _ => scene.robot.torso[idx],
             };
-            let range = if which == 2 { 0.0..=0.33 } else { -50.0..=50.0 };
+            // The PR2's torso lift is 0…0.33 m; other robots' torso (or mount height) range
+            // is checked against their profile when a run starts.
+            let top = if scene.robot.profile.is_none() {
+                0.33
+            } else {
+                2.0
+            };
+            let range = if which == 2 { 0.0..=top } else { -50.0..=50.0 };
             num_field(
                 ui,
                 state,

@@ -19,7 +19,7 @@ use super::state::{AppState, Level, Selection};
 use super::viewport::{self, ViewportState};
 use crate::geometry::Pose;
 use crate::render::{CameraPreset, DrawList, OffscreenRenderer};
-use crate::robot::RobotModel;
+use crate::robot::{Robot, RobotModel};
 use crate::world::BodyFrame;
 
 /// Native file dialogs, behind a trait so tests never open one.
@@ -160,7 +160,8 @@ pub struct StudioApp {
     pub state: AppState,
     pub ui_state: UiState,
     gpu: Option<GpuContext>,
-    robots: HashMap<Option<PathBuf>, Option<Arc<RobotModel>>>,
+    /// Loaded robots for drawing, by profile name or URDF path (None: the shipped PR2).
+    robots: HashMap<Option<String>, Option<Arc<Robot>>>,
     goals: HashMap<String, Vec<(BodyFrame, Pose)>>,
     views: [Option<CachedView>; 2],
     next_list_revision: u64,
@@ -246,24 +247,33 @@ impl StudioApp {
         self.gpu.as_ref().map(|g| g.adapter_name.as_str())
     }
 
-    fn robot_for(&mut self, i: usize) -> Option<Arc<RobotModel>> {
+    fn robot_for(&mut self, i: usize) -> Option<Arc<Robot>> {
         let layout = &self.state.layouts[i];
-        let key = layout
+        let scene = &layout.doc.scene;
+        let dir = layout
             .path
             .as_ref()
-            .and_then(|p| layout.doc.scene.urdf_path(p));
-        let key = if layout.doc.scene.robot.urdf.is_none() {
-            None
-        } else {
-            key
+            .and_then(|p| p.parent().map(PathBuf::from));
+        let urdf = layout
+            .path
+            .as_ref()
+            .and_then(|p| scene.urdf_path(p))
+            .filter(|_| scene.robot.urdf.is_some());
+        let key = match (&scene.robot.profile, &urdf) {
+            (Some(p), _) => Some(format!("profile:{p}")),
+            (None, Some(u)) => Some(format!("urdf:{}", u.display())),
+            (None, None) => None,
         };
+        let profile = scene.robot.profile.clone();
         self.robots
-            .entry(key.clone())
+            .entry(key)
             .or_insert_with(|| {
-                match &key {
-                    None => RobotModel::pr2().ok(),
-                    Some(p) => RobotModel::from_urdf_file(p).ok(),
+                match (&profile, &urdf) {
+                    (Some(p), _) => Robot::load(p, dir.as_deref()),
+                    (None, Some(u)) => RobotModel::from_urdf_file(u).and_then(Robot::pr2_like),
+                    (None, None) => Robot::pr2(),
                 }
+                .ok()
                 .map(Arc::new)
             })
             .clone()

@@ -152,33 +152,9 @@ pub fn load_engine(scene: &Scene, scene_path: &Path) -> Result<Engine> {
     Ok(Engine::for_scene(scene, Some(scene_path))?)
 }
 
-/// Puts the robot of profile `name` in the scene: the torso range becomes the robot's own,
-/// and a mounted robot goes on the person's support in its profile's region (unless the
-/// scene already mounts it).
+/// Puts the robot of profile `name` in the scene (see [`crate::toc::scoring::put_robot`]).
 pub fn use_robot(scene: &mut Scene, name: &str) -> Result<()> {
-    let robot = crate::robot::RobotProfile::resolve(name, None)?;
-    let engine = Engine::from_robot(crate::robot::Robot::from_profile(robot.clone(), None)?)?;
-    // A path is kept absolute: the scene resolves its own relative paths from its folder.
-    let name = match std::fs::canonicalize(name) {
-        Ok(p) if Path::new(name).exists() => p.display().to_string(),
-        _ => name.to_string(),
-    };
-    let r = &mut scene.robot;
-    r.profile = Some(name);
-    r.urdf = None;
-    r.torso = engine.spec.torso_range();
-    if engine.spec.is_mounted() && r.mount.is_none() {
-        let (x, y) = robot.profile.mount_region.ok_or_else(|| {
-            anyhow::anyhow!(
-                "{}: a mounted robot needs mount_region in its profile, or a scene with robot.mount",
-                robot.source
-            )
-        })?;
-        r.mount = Some(scene.person.on.clone());
-        r.base_x = x;
-        r.base_y = y;
-        r.base_region_yaw_deg = 0.0;
-    }
+    crate::toc::scoring::put_robot(scene, name)?;
     Ok(())
 }
 

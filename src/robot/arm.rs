@@ -22,6 +22,7 @@ use crate::geometry::Pose;
 
 /// An arm vector: one value per entry of the profile's `arm`, unused slots 0.
 pub type ArmQ = [f64; MAX_ARM_VALUES];
+const _: () = assert!(MAX_ARM_VALUES == 7);
 
 /// Most motion steps (URDF joints plus the base's travel and turn) on one arm chain.
 const MAX_STEPS: usize = 16;
@@ -645,16 +646,16 @@ impl ArmChain {
         dp <= NUMERIC_TOLERANCE && dr <= NUMERIC_TOLERANCE && self.within_limits(q)
     }
 
-    /// A closed-form solver for this arm when it is six revolute joints with a spherical wrist
-    /// and two parallel or intersecting shoulder axes (module [`super::geo_ik`]); None
-    /// otherwise (no base motion, no groups, a torso only below the arm).
-    pub fn closed_form(&self) -> Option<ClosedForm6> {
-        if self.n != 6 || self.base_values != 0 {
+    /// The chain's revolute axes and axis points at zero (root frame, torso 0), the tool pose
+    /// at zero and the torso's direction, for a chain of `n` single revolute values with no
+    /// base motion and a torso (if any) below the arm; None otherwise.
+    fn zero_geometry<const N: usize>(&self) -> Option<([DVec3; N], [DVec3; N], Pose, DVec3)> {
+        if self.n != N || self.base_values != 0 {
             return None;
         }
         let mut t = Pose::IDENTITY;
-        let mut h = [DVec3::ZERO; 6];
-        let mut o = [DVec3::ZERO; 6];
+        let mut h = [DVec3::ZERO; N];
+        let mut o = [DVec3::ZERO; N];
         let mut m = 0;
         let mut torso_dir = DVec3::ZERO;
         let zero = [0.0; MAX_ARM_VALUES];
@@ -662,7 +663,7 @@ impl ArmChain {
             t = t.mul_pose(&s.pre);
             match s.source {
                 Source::Slot(k, share) => {
-                    if s.prismatic || share != 1.0 || k != m {
+                    if s.prismatic || share != 1.0 || k != m || m >= N {
                         return None;
                     }
                     h[m] = t.rotation * s.axis;
@@ -679,7 +680,14 @@ impl ArmChain {
             }
             t = t.mul_pose(&s.motion(s.value(&zero, 0.0)));
         }
-        let tool = t.mul_pose(&self.tail);
+        (m == N).then(|| (h, o, t.mul_pose(&self.tail), torso_dir))
+    }
+
+    /// A closed-form solver for this arm when it is six revolute joints with a spherical wrist
+    /// and two parallel or intersecting shoulder axes (module [`super::geo_ik`]); None
+    /// otherwise (no base motion, no groups, a torso only below the arm).
+    pub fn closed_form(&self) -> Option<ClosedForm6> {
+        let (h, o, tool, torso_dir) = self.zero_geometry::<6>()?;
         let mut p = [DVec3::ZERO; 6];
         p[0] = o[0];
         for i in 1..6 {
@@ -697,6 +705,30 @@ impl ArmChain {
             torso_dir,
             limits: self.limits,
             continuous: self.continuous,
+        })
+    }
+
+    /// A solver for a 7R arm whose first three axes meet (a spherical shoulder) and whose
+    /// joints 1–6 reversed are a closed-form family (the Panda): the last joint sampled, the
+    /// other six in closed form for each sample. None when the structure does not apply.
+    pub fn sampled_7r(&self) -> Option<Sampled7> {
+        let (h, o, tool, torso_dir) = self.zero_geometry::<7>()?;
+        let mut p = [DVec3::ZERO; 7];
+        p[0] = o[0];
+        for i in 1..7 {
+            p[i] = o[i] - o[i - 1];
+        }
+        let poe = super::geo_ik::Poe7 {
+            h,
+            p,
+            p_tool: tool.translation - o[6],
+            r_tool: glam::DMat3::from_quat(tool.rotation),
+        };
+        let ik = super::geo_ik::Ik7LastLocked::new(&poe)?;
+        Some(Sampled7 {
+            ik,
+            torso_dir,
+            limits: self.limits,
         })
     }
 
@@ -766,6 +798,53 @@ impl ClosedForm6 {
             }
             out.push(q);
         }
+        out.len()
+    }
+}
+
+/// The sampled solver of a 7R arm (see [`ArmChain::sampled_7r`]).
+#[derive(Debug, Clone)]
+pub struct Sampled7 {
+    ik: super::geo_ik::Ik7LastLocked,
+    torso_dir: DVec3,
+    limits: [(f64, f64); MAX_ARM_VALUES],
+}
+
+impl Sampled7 {
+    /// Every solution with the last joint sampled at `step` over its limits (both ends
+    /// included), the six others in closed form; each within the limits. `out` is cleared.
+    pub fn solve(&self, target: &Pose, torso: f64, step: f64, out: &mut Vec<ArmQ>) -> usize {
+        out.clear();
+        if !(target.translation.is_finite() && target.rotation.is_finite() && torso.is_finite()) {
+            return 0;
+        }
+        let r = glam::DMat3::from_quat(target.rotation);
+        let (lo, hi) = self.limits[6];
+        self.ik.solve_sampled(
+            r,
+            target.translation - self.torso_dir * torso,
+            lo,
+            hi,
+            step,
+            &self.limits,
+            &mut |q| out.push(q),
+        );
+        out.len()
+    }
+
+    /// The solutions with the last joint at `q7` (for the round trip at a configuration's own
+    /// sample).
+    pub fn solve_at(&self, target: &Pose, torso: f64, q7: f64, out: &mut Vec<ArmQ>) -> usize {
+        out.clear();
+        let r = glam::DMat3::from_quat(target.rotation);
+        let mut sols = [[0.0; 7]; super::geo_ik::MAX_SOLUTIONS];
+        let n = self.ik.solve_at(
+            r,
+            target.translation - self.torso_dir * torso,
+            q7,
+            &mut sols,
+        );
+        out.extend_from_slice(&sols[..n]);
         out.len()
     }
 }

@@ -34,7 +34,11 @@
 //!
 //! 7R arms are handled by locking one joint ([`fold`]) and solving the
 //! resulting 6R chain ([`solve7_sampled`]); the caller samples the locked
-//! angle over a grid.
+//! angle over a grid. Arms whose spherical group is at the *shoulder*
+//! (Franka Panda: axes 1–3 meet, 5 and 6 intersect, 7 offset) are solved
+//! with the last joint locked by reading joints 6…1 backwards ([`reverse`],
+//! [`Ik7LastLocked`]), prepared once and swept over q7 with
+//! [`Ik7LastLocked::solve_sampled`].
 //!
 //! # Subproblems
 //!
@@ -577,6 +581,16 @@ impl<const N: usize> Poe<N> {
     /// axis in world coordinates is the POE axis. `tool_xyz`/`tool_rpy` give
     /// the tool frame relative to the last joint frame.
     pub fn from_urdf(joints: &[UrdfJoint; N], tool_xyz: [f64; 3], tool_rpy: [f64; 3]) -> Self {
+        Self::from_urdf_with_tool(joints, rpy_to_mat(tool_rpy), DVec3::from(tool_xyz))
+    }
+
+    /// As [`Poe::from_urdf`], with the tool given as an arbitrary transform
+    /// `(tool_r, tool_t)` relative to the last joint frame.
+    ///
+    /// Real tools are often a stack of fixed URDF joints plus an extra
+    /// rotation whose roll-pitch-yaw is gimbal-locked (e.g. pitch −90°), so
+    /// taking the composed matrix avoids a lossy round trip through RPY.
+    pub fn from_urdf_with_tool(joints: &[UrdfJoint; N], tool_r: DMat3, tool_t: DVec3) -> Self {
         let mut h = [DVec3::ZERO; N];
         let mut p = [DVec3::ZERO; N];
         let mut r = DMat3::IDENTITY;
@@ -589,12 +603,12 @@ impl<const N: usize> Poe<N> {
             p[i] = pos - prev;
             prev = pos;
         }
-        let tool_pos = pos + r * DVec3::from(tool_xyz);
+        let tool_pos = pos + r * tool_t;
         Self {
             h,
             p,
             p_tool: tool_pos - prev,
-            r_tool: r * rpy_to_mat(tool_rpy),
+            r_tool: r * tool_r,
         }
     }
 
@@ -767,6 +781,40 @@ impl Ik6 {
     /// subproblems never leak out as fake solutions. Unreachable poses give
     /// zero solutions.
     pub fn solve(&self, r: DMat3, t: DVec3, out: &mut [[f64; 6]; MAX_SOLUTIONS]) -> usize {
+        self.solve_impl(r, t, None, out)
+    }
+
+    /// As [`Ik6::solve`], but only solutions with every joint inside
+    /// `limits` (after moving it by 0 or ±2π, the first of `x, x + 2π,
+    /// x − 2π` that fits), returned with the shifted values.
+    ///
+    /// Why: each joint is tested as soon as its subproblem yields it, so a
+    /// branch with, say, the elbow out of range is dropped before the wrist
+    /// is solved. For arms with limited joints (Panda: q4 spans less than
+    /// half a turn) this removes most of the work of a sampled 7R solve.
+    pub fn solve_limited(
+        &self,
+        r: DMat3,
+        t: DVec3,
+        limits: &[(f64, f64); 6],
+        out: &mut [[f64; 6]; MAX_SOLUTIONS],
+    ) -> usize {
+        self.solve_impl(r, t, Some(limits), out)
+    }
+
+    #[inline(always)]
+    fn solve_impl(
+        &self,
+        r: DMat3,
+        t: DVec3,
+        limits: Option<&[(f64, f64); 6]>,
+        out: &mut [[f64; 6]; MAX_SOLUTIONS],
+    ) -> usize {
+        // joint `j` value `x` (already wrapped) → kept value, or None
+        let fit = |j: usize, x: f64| match limits {
+            None => Some(x),
+            Some(l) => fit_limits(x, l[j]),
+        };
         let poe = &self.poe;
         let h = &poe.h;
         let p = &poe.p;
@@ -784,14 +832,19 @@ impl Ik6 {
                 // because R2, R3 rotate about (anti)parallel axes.
                 let q1s = sp4(h[1], x, -h[0], self.d1);
                 for &q1 in q1s.as_slice() {
+                    let Some(q1) = fit(0, q1) else { continue };
                     let v = rot(h[0], -q1) * x - p[1];
                     // ‖p2 + R3 p3‖ = ‖v‖
                     let q3s = sp3(p[3], -p[2], h[2], v.length());
                     for &q3 in q3s.as_slice() {
+                        let Some(q3) = fit(2, q3) else { continue };
                         let y = p[2] + rot(h[2], q3) * p[3];
                         let (q2, _) = sp1(y, v, h[1]);
+                        let Some(q2) = fit(1, wrap_angle(q2)) else {
+                            continue;
+                        };
                         if na < arm.len() {
-                            arm[na] = [q1, wrap_angle(q2), q3];
+                            arm[na] = [q1, q2, q3];
                             na += 1;
                         }
                     }
@@ -801,10 +854,14 @@ impl Ik6 {
                 // p1 = 0: w − p0 = R1 R2 (p2 + R3 p3), so the distance fixes q3.
                 let q3s = sp3(p[3], -p[2], h[2], x.length());
                 for &q3 in q3s.as_slice() {
+                    let Some(q3) = fit(2, q3) else { continue };
                     let y = p[2] + rot(h[2], q3) * p[3];
                     // R1ᵀ x = R2 y
                     let q12 = sp2(x, y, -h[0], h[1]);
                     for &(q1, q2) in q12.as_slice() {
+                        let (Some(q1), Some(q2)) = (fit(0, q1), fit(1, q2)) else {
+                            continue;
+                        };
                         if na < arm.len() {
                             arm[na] = [q1, q2, q3];
                             na += 1;
@@ -827,9 +884,14 @@ impl Ik6 {
             // R4 R5 h6 = rw h6  ⇔  rot(−h4, q4) rw h6 = rot(h5, q5) h6
             let q45 = sp2(rw * h[5], h[5], -h[3], h[4]);
             for &(q4, q5) in q45.as_slice() {
+                let (Some(q4), Some(q5)) = (fit(3, q4), fit(4, q5)) else {
+                    continue;
+                };
                 let r45 = rot(h[3], q4) * rot(h[4], q5);
                 let (q6, _) = sp1(self.u6, r45.transpose() * rw * self.u6, h[5]);
-                let q6 = wrap_angle(q6);
+                let Some(q6) = fit(5, wrap_angle(q6)) else {
+                    continue;
+                };
                 let q = [qa[0], qa[1], qa[2], q4, q5, q6];
                 // Forward kinematics of the candidate, reusing the
                 // rotations already built (same products as `Poe::fk`).
@@ -968,6 +1030,429 @@ pub fn solve7_sampled(
 }
 
 // ---------------------------------------------------------------------------
+// Chain reversal and 7R with the last joint locked
+// ---------------------------------------------------------------------------
+
+/// Reverses a chain: the tool frame at the zero configuration becomes the
+/// base, the base becomes the tool, and the joints are taken in the order
+/// `N, N−1, …, 1`.
+///
+/// Why: a 7R arm such as the Franka Panda has its spherical group at the
+/// *shoulder* (axes 1, 2, 3) and only an intersecting pair at the wrist
+/// (axes 5, 6). Read backwards, that is exactly a 6R chain with a spherical
+/// wrist and intersecting first axes ([`Family::Intersect12`]), which
+/// [`Ik6`] solves in closed form.
+///
+/// # Mapping
+///
+/// With `M` the tool transform at `q = 0` (rotation `R_M = r_tool`, origin
+/// `t_M`), `T(q)⁻¹ = M⁻¹ e^{−ξ_N q_N} ⋯ e^{−ξ_1 q_1} = e^{−ξ'_1 q_N} ⋯
+/// e^{−ξ'_N q_1} M⁻¹` where `ξ'_i` is `ξ_{N+1−i}` expressed in the tool
+/// frame. Negating the axes absorbs the minus signs, so the reversed chain
+/// has
+/// * axis `h'_i = −R_Mᵀ h_{N+1−i}` through the point `R_Mᵀ (a_{N+1−i} − t_M)`,
+/// * tool rotation `R_Mᵀ` and tool origin `−R_Mᵀ t_M` (the old base),
+///
+/// and the joint angles are simply reversed, **not negated**:
+/// `fk_reversed([q_N, …, q_1]) = fk([q_1, …, q_N])⁻¹`.
+pub fn reverse<const N: usize>(poe: &Poe<N>) -> Poe<N> {
+    let (a, tool) = poe.points();
+    let rt = poe.r_tool.transpose();
+    let mut h = [DVec3::ZERO; N];
+    let mut b = [DVec3::ZERO; N];
+    for ((hi, bi), (hs, as_)) in h
+        .iter_mut()
+        .zip(b.iter_mut())
+        .zip(poe.h.iter().zip(a.iter()).rev())
+    {
+        *hi = -(rt * *hs);
+        *bi = rt * (*as_ - tool);
+    }
+    let mut out = Poe {
+        h,
+        p: [DVec3::ZERO; N],
+        p_tool: DVec3::ZERO,
+        r_tool: rt,
+    };
+    out.set_points(&b, -(rt * tool));
+    out
+}
+
+/// Rotation `rot(k, θ)` from a precomputed `(sin θ, cos θ)` (Rodrigues).
+///
+/// The sampled solver already needs `sin q7, cos q7` for its reachability
+/// test, so building the matrix from them saves a second `sin_cos`.
+#[inline]
+fn rot_sc(k: DVec3, s: f64, c: f64) -> DMat3 {
+    let v = 1.0 - c;
+    let (x, y, z) = (k.x, k.y, k.z);
+    DMat3::from_cols(
+        DVec3::new(c + v * x * x, v * x * y + s * z, v * x * z - s * y),
+        DVec3::new(v * x * y - s * z, c + v * y * y, v * y * z + s * x),
+        DVec3::new(v * x * z + s * y, v * y * z - s * x, c + v * z * z),
+    )
+}
+
+/// Range of `a cos q + b sin q` for `q` in `[lo, hi]` (any real interval;
+/// the function is 2π-periodic, so shifting a joint by ±2π into its limits
+/// is accounted for).
+fn trig_range(a: f64, b: f64, lo: f64, hi: f64) -> (f64, f64) {
+    let rho = a.hypot(b);
+    let width = hi - lo;
+    if width.is_nan() || width >= TAU {
+        return (-rho, rho);
+    }
+    let f = |q: f64| a * q.cos() + b * q.sin();
+    let (fl, fh) = (f(lo), f(hi));
+    let (mut mn, mut mx) = (fl.min(fh), fl.max(fh));
+    let phi = b.atan2(a); // maximum at phi, minimum at phi + π
+    let contains = |x: f64| (x - lo).rem_euclid(TAU) <= hi - lo;
+    if contains(phi) {
+        mx = rho;
+    }
+    if contains(phi + PI) {
+        mn = -rho;
+    }
+    (mn, mx)
+}
+
+/// Moves `x` by 0 or ±2π into `[lo, hi]`, if possible.
+#[inline]
+fn fit_limits(x: f64, (lo, hi): (f64, f64)) -> Option<f64> {
+    [x, x + TAU, x - TAU]
+        .into_iter()
+        .find(|v| *v >= lo && *v <= hi)
+}
+
+/// The samples `lo, lo + step, …` up to `hi`, plus `hi` itself unless the
+/// regular grid already lands on it (within 1e-9 step); empty for a
+/// non-positive step or `lo > hi`. Computed as `lo + k·step` rather than by
+/// accumulation so the samples do not drift.
+fn q7_grid(lo: f64, hi: f64, step: f64) -> impl Iterator<Item = f64> {
+    let ok = step > 0.0 && lo <= hi && lo.is_finite() && hi.is_finite();
+    let n_int = if ok { ((hi - lo) / step).floor() } else { -1.0 };
+    let extra = ok && hi - (lo + n_int * step) > 1e-9 * step;
+    let n = (n_int + 1.0) as usize + extra as usize;
+    (0..n).map(move |k| {
+        if k as f64 > n_int {
+            hi
+        } else {
+            lo + k as f64 * step
+        }
+    })
+}
+
+/// Relative slack of the reachability test: candidates are rejected only
+/// when the squared shoulder–wrist distance misses the elbow's range by more
+/// than this times `1 + d²_max`. A miss of δ in d² is a position error of
+/// about δ / 2d, so any rejected sample would have failed [`POSE_TOL`] by
+/// orders of magnitude; near-tangent solutions survive.
+const REACH_SLACK: f64 = 1e-8;
+
+/// Constant geometry of the shoulder–wrist distance test (see
+/// [`Ik7LastLocked`]).
+#[derive(Clone, Copy, Debug)]
+struct Reach {
+    /// Shoulder point (axes 1, 2, 3 meet), base frame; fixed by joints 1–3.
+    shoulder: DVec3,
+    /// Wrist point (axes 5, 6 meet) relative to the axis-7 point, in the
+    /// axes of frame 6 (equal to the base axes at `q = 0`).
+    wrist_f: DVec3,
+    /// `d²(q4) = e0 + ec cos q4 + es sin q4`: squared shoulder–wrist distance
+    /// as a function of the elbow angle, the only joint that changes it.
+    e0: f64,
+    ec: f64,
+    es: f64,
+}
+
+/// Per-pose constants of [`Ik7LastLocked`], computed once per target pose and
+/// shared by all q7 samples.
+#[derive(Clone, Copy, Debug)]
+struct PoseCtx {
+    /// `R · r_toolᵀ`: frame-6 rotation is `rp · rot(h7, q7)ᵀ`.
+    rp: DMat3,
+    /// Origin of frame 6 (the point on axis 7); independent of q7 because
+    /// that point lies on axis 7.
+    t6: DVec3,
+    /// `d²(q7) = f0 + fc cos q7 + fs sin q7`: squared shoulder–wrist distance
+    /// demanded by the target at this q7.
+    f0: f64,
+    fc: f64,
+    fs: f64,
+}
+
+/// Closed-form IK of a 7R arm with the last joint locked, prepared once.
+///
+/// Structure required (checked by [`Ik7LastLocked::new`]): axes 1, 2, 3
+/// meet at one point (spherical shoulder), and joints 6…1 read backwards
+/// form a chain [`Ik6`] can solve — for the Franka Panda, axes 6 and 5
+/// intersect ([`Family::Intersect12`] of the reversed chain). Axis 7 may be
+/// offset arbitrarily.
+///
+/// Frame 6 is the frame after joint 6's motion with its origin at the
+/// point on axis 7 and, at `q = 0`, the base's axes. For a target `(R, t)`
+/// and a locked `q7`, it is `T6 = (R r_toolᵀ rot(h7, q7)ᵀ, t − R r_toolᵀ
+/// p_tool)`. The reversed 6R chain (base = frame 6, tool = base of the arm)
+/// is solved for `T6⁻¹`, and its angles `[q6, q5, q4, q3, q2, q1]` are
+/// reversed back (see [`reverse`]).
+///
+/// Per q7 sample this costs one `sin_cos`, one scalar reachability test
+/// (the shoulder–wrist distance depends only on q4; SP3 would fail anyway
+/// outside its range), one 3×3 product and [`Ik6::solve`]; classification,
+/// reversal and normalisation are done once in the constructor.
+#[derive(Clone, Copy, Debug)]
+pub struct Ik7LastLocked {
+    /// The prepared solver of the reversed chain of joints 1…6.
+    pub ik: Ik6,
+    /// The arm as given; used for the final 7R verification.
+    pub poe7: Poe7,
+    /// Whether every solution is re-checked by the full 7R forward
+    /// kinematics against [`POSE_TOL`] (default `true`). [`Ik6::solve`]
+    /// already verifies the reversed 6R pose to the same tolerance, so
+    /// turning this off trades a redundant check (in a different frame) for
+    /// speed.
+    pub verify_7r: bool,
+    h7: DVec3,
+    r_tool_t: DMat3,
+    p_tool: DVec3,
+    reach: Option<Reach>,
+}
+
+impl Ik7LastLocked {
+    /// Classifies and prepares `poe7`; `None` if axes 1–3 do not meet at one
+    /// point, or joints 6…1 reversed are in no [`Ik6`] family, within
+    /// [`GEOM_TOL`].
+    pub fn new(poe7: &Poe7) -> Option<Self> {
+        let l7 = poe7.h[6].length();
+        if !(l7.is_finite() && l7 > 0.5) {
+            return None;
+        }
+        let h7 = poe7.h[6] / l7;
+        let mut h = [DVec3::ZERO; 6];
+        let mut p = [DVec3::ZERO; 6];
+        h.copy_from_slice(&poe7.h[..6]);
+        p.copy_from_slice(&poe7.p[..6]);
+        // Joints 1…6 with frame 6 as tool: origin on axis 7, base axes.
+        let arm6 = Poe6 {
+            h,
+            p,
+            p_tool: poe7.p[6],
+            r_tool: DMat3::IDENTITY,
+        };
+        let ik = Ik6::new(&reverse(&arm6))?;
+        let reach = Self::reach(&ik.poe, poe7);
+        Some(Self {
+            ik,
+            poe7: *poe7,
+            verify_7r: true,
+            h7,
+            r_tool_t: poe7.r_tool.transpose(),
+            p_tool: poe7.p_tool,
+            reach,
+        })
+    }
+
+    /// Builds the arm from URDF joints (see [`Poe::from_urdf_with_tool`])
+    /// and prepares it.
+    pub fn from_urdf(joints: &[UrdfJoint; 7], tool_r: DMat3, tool_t: DVec3) -> Option<Self> {
+        Self::new(&Poe7::from_urdf_with_tool(joints, tool_r, tool_t))
+    }
+
+    /// Shoulder–wrist distance data, when axes 5 and 6 meet (otherwise the
+    /// test is skipped and every sample goes to the full solve).
+    fn reach(rev: &Poe6, poe7: &Poe7) -> Option<Reach> {
+        let mut hn = poe7.h;
+        for v in &mut hn {
+            *v = v.normalize_or_zero();
+        }
+        let (a, _) = poe7.points();
+        // The reversed chain is normalised: its spherical wrist point is the
+        // arm's shoulder, found from axes 1 and 2.
+        let (shoulder, d12) = line_closest(a[0], hn[0], a[1], hn[1])?;
+        let (wrist, d56) = line_closest(a[4], hn[4], a[5], hn[5])?;
+        if d12 >= GEOM_TOL || d56 >= GEOM_TOL || !rev.p[0].is_finite() {
+            return None;
+        }
+        // |S − (A4 + rot(h4,q4)(W − A4))|² = e0 + ec cos q4 + es sin q4
+        let (h4, a4) = (hn[3], a[3]);
+        let (s, w) = (shoulder - a4, wrist - a4);
+        let (sa, wa) = (h4.dot(s), h4.dot(w));
+        Some(Reach {
+            shoulder,
+            wrist_f: wrist - a[6],
+            e0: s.length_squared() + w.length_squared() - 2.0 * sa * wa,
+            ec: -2.0 * (s.dot(w) - sa * wa),
+            es: -2.0 * s.dot(h4.cross(w)),
+        })
+    }
+
+    /// Per-pose constants: frame-6 origin, and the shoulder–wrist distance
+    /// as a trigonometric function of q7 (the wrist point circles axis 7).
+    fn pose_ctx(&self, r: DMat3, t: DVec3) -> PoseCtx {
+        let rp = r * self.r_tool_t;
+        let t6 = t - rp * self.p_tool;
+        let (mut f0, mut fc, mut fs) = (0.0, 0.0, 0.0);
+        if let Some(re) = &self.reach {
+            // W(q7) = t6 + rp rot(h7,−q7) w,
+            // rot(h,−q) w = h(hᵀw) + cos q · w⊥ − sin q · (h × w)
+            let h = self.h7;
+            let w = re.wrist_f;
+            let hw = h.dot(w);
+            let u = t6 - re.shoulder + rp * (h * hw);
+            let ec = rp * (w - h * hw);
+            let es = -(rp * h.cross(w));
+            f0 = u.length_squared() + (w - h * hw).length_squared();
+            fc = 2.0 * u.dot(ec);
+            fs = 2.0 * u.dot(es);
+        }
+        PoseCtx { rp, t6, f0, fc, fs }
+    }
+
+    /// Squared-distance window `[lo, hi]` the elbow can produce with q4 in
+    /// `q4_lim`, widened by [`REACH_SLACK`]; `None` when there is no test.
+    fn reach_window(&self, q4_lim: (f64, f64)) -> Option<(f64, f64)> {
+        let re = self.reach.as_ref()?;
+        let (mn, mx) = trig_range(re.ec, re.es, q4_lim.0, q4_lim.1);
+        let (lo, hi) = (re.e0 + mn, re.e0 + mx);
+        let slack = REACH_SLACK * (1.0 + hi.abs());
+        Some((lo - slack, hi + slack))
+    }
+
+    /// All solutions with joint 7 held at `q7`, written to `out`; returns
+    /// their count. `q1…q6` are wrapped to `(−π, π]`, `q7` is returned as
+    /// given. Each solution reproduces `(r, t)` within [`POSE_TOL`] by the
+    /// full 7R forward kinematics (unless [`Self::verify_7r`] is off).
+    pub fn solve_at(
+        &self,
+        r: DMat3,
+        t: DVec3,
+        q7: f64,
+        out: &mut [[f64; 7]; MAX_SOLUTIONS],
+    ) -> usize {
+        self.solve_at_impl(r, t, q7, true, out)
+    }
+
+    fn solve_at_impl(
+        &self,
+        r: DMat3,
+        t: DVec3,
+        q7: f64,
+        check_reach: bool,
+        out: &mut [[f64; 7]; MAX_SOLUTIONS],
+    ) -> usize {
+        let ctx = self.pose_ctx(r, t);
+        let (s, c) = q7.sin_cos();
+        if check_reach && let Some(win) = self.reach_window((-PI, PI)) {
+            let d2 = ctx.f0 + ctx.fc * c + ctx.fs * s;
+            if d2 < win.0 || d2 > win.1 {
+                return 0;
+            }
+        }
+        let mut n = 0;
+        self.sample(&ctx, r, t, (q7, s, c), None, |q| {
+            out[n] = q;
+            n += 1;
+        });
+        n
+    }
+
+    /// Solves one q7 sample (after the reachability test) and passes each
+    /// verified solution to `emit`; at most [`MAX_SOLUTIONS`] calls.
+    /// With `rev_limits` (limits of joints 6…1, in that order) only
+    /// in-limit solutions are produced, already shifted into the limits.
+    #[inline]
+    fn sample(
+        &self,
+        ctx: &PoseCtx,
+        r: DMat3,
+        t: DVec3,
+        (q7, s, c): (f64, f64, f64),
+        rev_limits: Option<&[(f64, f64); 6]>,
+        mut emit: impl FnMut([f64; 7]),
+    ) {
+        // T6 = (rp rot(h7,q7)ᵀ, t6); the reversed chain wants T6⁻¹.
+        let r6t = rot_sc(self.h7, -s, c).transpose() * ctx.rp.transpose();
+        let t_in = -(r6t * ctx.t6);
+        let mut s6 = [[0.0; 6]; MAX_SOLUTIONS];
+        let m = match rev_limits {
+            None => self.ik.solve(r6t, t_in, &mut s6),
+            Some(l) => self.ik.solve_limited(r6t, t_in, l, &mut s6),
+        };
+        for v in &s6[..m] {
+            let q = [v[5], v[4], v[3], v[2], v[1], v[0], q7];
+            if self.verify_7r {
+                let (ep, er) = pose_error(self.poe7.fk(&q), (r, t));
+                if !(ep <= POSE_TOL && er <= POSE_TOL) {
+                    continue;
+                }
+            }
+            emit(q);
+        }
+    }
+
+    /// Sweeps q7 over `[lo, hi]` at `step` (both ends included; the last
+    /// interval may be shorter) and calls `out` for every solution whose
+    /// joints all lie within `limits` after moving each angle by 0 or ±2π
+    /// into its interval (the first of `x, x + 2π, x − 2π` that fits).
+    /// Returns the number of reported solutions; 0 for an empty range or a
+    /// non-positive step.
+    ///
+    /// The reported angles are the shifted ones; each solution is verified
+    /// like in [`Self::solve_at`]. Samples whose shoulder–wrist distance
+    /// cannot be produced by any q4 within `limits[3]` are skipped before
+    /// the 6R solve, and the 6R solve drops a branch as soon as one of its
+    /// joints is out of limits ([`Ik6::solve_limited`]); no allocation.
+    ///
+    /// Near the folds of the q7 parametrisation (Panda: q5 ≈ ±π/2, q2 ≈ 0)
+    /// joints 1…6 are singular and the self-motion turns back in q7, so a
+    /// grid sample next to a valid configuration may have no solution near
+    /// it; a finer step, not this solver, is the remedy.
+    #[allow(clippy::too_many_arguments)]
+    pub fn solve_sampled(
+        &self,
+        r: DMat3,
+        t: DVec3,
+        lo: f64,
+        hi: f64,
+        step: f64,
+        limits: &[(f64, f64); 7],
+        out: &mut impl FnMut([f64; 7]),
+    ) -> usize {
+        if !(step > 0.0 && lo <= hi && lo.is_finite() && hi.is_finite()) {
+            return 0;
+        }
+        let ctx = self.pose_ctx(r, t);
+        let win = self.reach_window(limits[3]);
+        let rev: [(f64, f64); 6] = std::array::from_fn(|i| limits[5 - i]);
+        let mut count = 0;
+        for q7 in q7_grid(lo, hi, step) {
+            if fit_limits(q7, limits[6]).is_none() {
+                continue;
+            }
+            let (s, c) = q7.sin_cos();
+            if let Some(w) = win {
+                let d2 = ctx.f0 + ctx.fc * c + ctx.fs * s;
+                if d2 < w.0 || d2 > w.1 {
+                    continue;
+                }
+            }
+            self.sample(&ctx, r, t, (q7, s, c), Some(&rev), |q| {
+                let mut qf = [0.0; 7];
+                for ((o, &x), &lim) in qf.iter_mut().zip(&q).zip(limits) {
+                    match fit_limits(x, lim) {
+                        Some(v) => *o = v,
+                        None => return,
+                    }
+                }
+                count += 1;
+                out(qf);
+            });
+        }
+        count
+    }
+}
+
+// ---------------------------------------------------------------------------
 // Benchmark
 // ---------------------------------------------------------------------------
 
@@ -1013,6 +1498,63 @@ pub fn bench_solve6(poe: &Poe6, n: usize, prepared: bool) -> f64 {
     } else {
         f64::INFINITY
     }
+}
+
+/// What [`bench_ik7`] times per pose.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Bench7 {
+    /// [`Ik7LastLocked::solve_at`] at the q7 that generated the pose (always
+    /// reachable, so this is the cost of a sample that has solutions).
+    SolveAtOwnQ7,
+    /// [`Ik7LastLocked::solve_at`] at one fixed q7 for every pose.
+    SolveAtFixed(f64),
+    /// [`Ik7LastLocked::solve_sampled`] over the q7 limits at this step.
+    Sampled(f64),
+}
+
+/// Throughput of the q7-locked 7R solver in poses per second on one thread
+/// and the mean number of solutions per pose, over `n` reachable poses (FK
+/// of uniform random configurations within `limits`, generated before
+/// timing starts).
+pub fn bench_ik7(
+    ik: &Ik7LastLocked,
+    limits: &[(f64, f64); 7],
+    n: usize,
+    mode: Bench7,
+) -> (f64, f64) {
+    let mut state = 0x5EED_7777_ABCD_0002u64;
+    let poses: Vec<(DMat3, DVec3, f64)> = (0..n)
+        .map(|_| {
+            let mut q = [0.0; 7];
+            for (qi, l) in q.iter_mut().zip(limits) {
+                *qi = l.0 + (l.1 - l.0) * splitmix(&mut state);
+            }
+            let (r, t) = ik.poe7.fk(&q);
+            (r, t, q[6])
+        })
+        .collect();
+    let mut out = [[0.0; 7]; MAX_SOLUTIONS];
+    let mut total = 0usize;
+    let mut acc = 0.0f64;
+    let mut sink = |q: [f64; 7]| acc += q[0];
+    let start = std::time::Instant::now();
+    for &(r, t, q7) in &poses {
+        total += match mode {
+            Bench7::SolveAtOwnQ7 => ik.solve_at(r, t, q7, &mut out),
+            Bench7::SolveAtFixed(q) => ik.solve_at(r, t, q, &mut out),
+            Bench7::Sampled(step) => {
+                ik.solve_sampled(r, t, limits[6].0, limits[6].1, step, limits, &mut sink)
+            }
+        };
+    }
+    let el = start.elapsed().as_secs_f64();
+    std::hint::black_box((total, acc));
+    let rate = if el > 0.0 {
+        n as f64 / el
+    } else {
+        f64::INFINITY
+    };
+    (rate, total as f64 / n as f64)
 }
 
 #[cfg(test)]
@@ -1621,9 +2163,511 @@ mod tests {
         assert!(worst <= POSE_TOL);
     }
 
+    // ----- Franka Panda: reversal and q7-locked 7R -----
+
+    /// Franka Emika Panda joint origins from example-robot-data
+    /// `panda_description/urdf/panda.urdf`; every axis is the local z.
+    fn panda_joints() -> [UrdfJoint; 7] {
+        let h = PI / 2.0;
+        [
+            uj([0.0, 0.0, 0.333], [0.0, 0.0, 0.0]),
+            uj([0.0, 0.0, 0.0], [-h, 0.0, 0.0]),
+            uj([0.0, -0.316, 0.0], [h, 0.0, 0.0]),
+            uj([0.0825, 0.0, 0.0], [h, 0.0, 0.0]),
+            uj([-0.0825, 0.384, 0.0], [-h, 0.0, 0.0]),
+            uj([0.0, 0.0, 0.0], [h, 0.0, 0.0]),
+            uj([0.088, 0.0, 0.0], [h, 0.0, 0.0]),
+        ]
+    }
+
+    /// Tool relative to the joint-7 frame: panda_joint8 (z 0.107), then
+    /// panda_hand_joint (yaw −π/4), panda_hand_tcp_joint (z 0.1034), then
+    /// rpy (0, −π/2, 0) so that the tool x axis is the approach axis.
+    fn panda_tool() -> (DMat3, DVec3) {
+        let fixed = [
+            ([0.0, 0.0, 0.107], [0.0, 0.0, 0.0]),
+            ([0.0, 0.0, 0.0], [0.0, 0.0, -PI / 4.0]),
+            ([0.0, 0.0, 0.1034], [0.0, 0.0, 0.0]),
+            ([0.0, 0.0, 0.0], [0.0, -PI / 2.0, 0.0]),
+        ];
+        let (mut r, mut t) = (DMat3::IDENTITY, DVec3::ZERO);
+        for (xyz, rpy) in fixed {
+            t += r * DVec3::from(xyz);
+            r *= rpy_to_mat(rpy);
+        }
+        (r, t)
+    }
+
+    const PANDA_LIMITS: [(f64, f64); 7] = [
+        (-2.8973, 2.8973),
+        (-1.7628, 1.7628),
+        (-2.8973, 2.8973),
+        (-3.0718, -0.0698),
+        (-2.8973, 2.8973),
+        (-0.0175, 3.7525),
+        (-2.8973, 2.8973),
+    ];
+
+    fn panda() -> Poe7 {
+        let (tr, tt) = panda_tool();
+        Poe7::from_urdf_with_tool(&panda_joints(), tr, tt)
+    }
+
+    fn rand_in_limits(g: &mut ChaCha8Rng, lim: &[(f64, f64); 7]) -> [f64; 7] {
+        std::array::from_fn(|i| g.random_range(lim[i].0..lim[i].1))
+    }
+
+    /// Joints 1…6 of a 7R chain with frame 6 (origin on axis 7, base axes)
+    /// as tool, as used inside `Ik7LastLocked`.
+    fn arm6(poe7: &Poe7) -> Poe6 {
+        let mut h = [DVec3::ZERO; 6];
+        let mut p = [DVec3::ZERO; 6];
+        h.copy_from_slice(&poe7.h[..6]);
+        p.copy_from_slice(&poe7.p[..6]);
+        Poe6 {
+            h,
+            p,
+            p_tool: poe7.p[6],
+            r_tool: DMat3::IDENTITY,
+        }
+    }
+
+    fn inverse(x: (DMat3, DVec3)) -> (DMat3, DVec3) {
+        let rt = x.0.transpose();
+        (rt, -(rt * x.1))
+    }
+
+    #[test]
+    fn panda_poe_matches_urdf_fk() {
+        let poe = panda();
+        let (tr, tt) = panda_tool();
+        let mut g = rng(20);
+        for _ in 0..1000 {
+            let q = rand_in_limits(&mut g, &PANDA_LIMITS);
+            let (r0, t0) = urdf_fk(&panda_joints(), [0.0; 3], [0.0; 3], &q);
+            let b = (r0 * tr, t0 + r0 * tt);
+            let (ep, er) = pose_error(poe.fk(&q), b);
+            assert!(ep < 1e-12 && er < 1e-12, "{ep} {er}");
+        }
+        // tool x axis = hand approach (z) axis
+        let (r, _) = poe.fk(&[0.0; 7]);
+        let (r0, _) = urdf_fk(&panda_joints(), [0.0; 3], [0.0; 3], &[0.0; 7]);
+        assert!((r.x_axis - r0.z_axis).length() < 1e-12);
+    }
+
+    #[test]
+    fn reverse_fk_is_inverse() {
+        let mut g = rng(21);
+        let random_chain = |g: &mut ChaCha8Rng| Poe6 {
+            h: std::array::from_fn(|_| rand_unit(g)),
+            p: std::array::from_fn(|_| rand_vec(g)),
+            p_tool: rand_vec(g),
+            r_tool: DMat3::from_quat(glam::DQuat::from_scaled_axis(rand_vec(g) * PI).normalize()),
+        };
+        let mut chains = vec![arm6(&panda()), jaco2(), puma()];
+        for _ in 0..20 {
+            chains.push(random_chain(&mut g));
+        }
+        let mut worst = 0.0f64;
+        for poe in &chains {
+            let rev = reverse(poe);
+            for _ in 0..500 {
+                let q: [f64; 6] = std::array::from_fn(|_| rand_angle(&mut g));
+                let mut qr = q;
+                qr.reverse();
+                let (ep, er) = pose_error(rev.fk(&qr), inverse(poe.fk(&q)));
+                worst = worst.max(ep).max(er);
+            }
+            // reversing twice gives the same kinematics
+            let rr = reverse(&rev);
+            let q: [f64; 6] = std::array::from_fn(|_| rand_angle(&mut g));
+            let (ep, er) = pose_error(rr.fk(&q), poe.fk(&q));
+            worst = worst.max(ep).max(er);
+        }
+        // 7R too (the function is generic)
+        let p7 = panda();
+        let r7 = reverse(&p7);
+        for _ in 0..500 {
+            let q = rand_in_limits(&mut g, &PANDA_LIMITS);
+            let mut qr = q;
+            qr.reverse();
+            let (ep, er) = pose_error(r7.fk(&qr), inverse(p7.fk(&q)));
+            worst = worst.max(ep).max(er);
+        }
+        eprintln!("reverse: worst FK mismatch {worst:.3e}");
+        assert!(worst < 1e-12, "{worst}");
+    }
+
+    #[test]
+    fn panda_classified_spoiled_rejected() {
+        let ik = Ik7LastLocked::new(&panda()).expect("Panda structure");
+        assert_eq!(ik.ik.family, Family::Intersect12);
+        assert!(ik.reach.is_some());
+        let (tr, tt) = panda_tool();
+        assert!(Ik7LastLocked::from_urdf(&panda_joints(), tr, tt).is_some());
+        // axis 3 moved 1 µm sideways (later axes stay put): no spherical
+        // shoulder, so the reversed chain has no spherical wrist.
+        let mut bad = panda();
+        bad.p[2].x += 1e-6;
+        bad.p[3].x -= 1e-6;
+        assert!(Ik7LastLocked::new(&bad).is_none());
+        // axis 6 moved 1 µm off axis 5: reversed axes 1, 2 do not meet.
+        let mut bad = panda();
+        bad.p[5].x += 1e-6;
+        bad.p[6].x -= 1e-6;
+        assert!(Ik7LastLocked::new(&bad).is_none());
+        // sliding a point along its own axis changes nothing
+        let mut ok = panda();
+        ok.p[2].z += 0.05;
+        ok.p[3].z -= 0.05;
+        assert!(Ik7LastLocked::new(&ok).is_some());
+    }
+
+    #[test]
+    fn trig_range_matches_brute_force() {
+        let mut g = rng(22);
+        for _ in 0..500 {
+            let (a, b) = (g.random_range(-2.0..2.0), g.random_range(-2.0..2.0));
+            let lo = g.random_range(-7.0..7.0);
+            let hi = lo + g.random_range(0.0..7.0);
+            let (mn, mx) = trig_range(a, b, lo, hi);
+            let (mut bmn, mut bmx) = (f64::INFINITY, f64::NEG_INFINITY);
+            for k in 0..=20_000 {
+                let q = lo + (hi - lo) * k as f64 / 20_000.0;
+                let v = a * q.cos() + b * q.sin();
+                bmn = bmn.min(v);
+                bmx = bmx.max(v);
+            }
+            assert!(mn <= bmn + 1e-12 && mx >= bmx - 1e-12);
+            assert!(bmn - mn < 1e-6 && mx - bmx < 1e-6, "{a} {b} {lo} {hi}");
+        }
+    }
+
+    #[test]
+    fn panda_solve_at_roundtrip() {
+        let poe = panda();
+        let ik = Ik7LastLocked::new(&poe).expect("Panda");
+        let mut g = rng(23);
+        let n = 10_000;
+        let (mut found, mut worst_p, mut worst_r, mut sum, mut maxn) = (0, 0.0f64, 0.0f64, 0, 0);
+        let mut worst_dq_found = 0.0f64;
+        let mut out = [[0.0; 7]; MAX_SOLUTIONS];
+        for _ in 0..n {
+            let q = rand_in_limits(&mut g, &PANDA_LIMITS);
+            let pose = poe.fk(&q);
+            let m = ik.solve_at(pose.0, pose.1, q[6], &mut out);
+            sum += m;
+            maxn = maxn.max(m);
+            let mut best = f64::INFINITY;
+            for s in &out[..m] {
+                assert_eq!(s[6], q[6]);
+                for &v in &s[..6] {
+                    assert!(v > -PI && v <= PI);
+                }
+                let (ep, er) = pose_error(poe.fk(s), pose);
+                worst_p = worst_p.max(ep);
+                worst_r = worst_r.max(er);
+                let dq = s
+                    .iter()
+                    .zip(&q)
+                    .map(|(a, b)| wrap_angle(a - b).abs())
+                    .fold(0.0, f64::max);
+                best = best.min(dq);
+            }
+            if best < 1e-6 {
+                found += 1;
+                worst_dq_found = worst_dq_found.max(best);
+            }
+        }
+        eprintln!(
+            "Panda solve_at: original found {found}/{n} (worst joint diff {worst_dq_found:.2e}), \
+             worst pose error pos {worst_p:.3e} m rot {worst_r:.3e}, mean #sol {:.2}, max {maxn}",
+            sum as f64 / n as f64
+        );
+        assert!(found * 100 >= n * 99, "{found}/{n}");
+        assert!(worst_p <= POSE_TOL && worst_r <= POSE_TOL);
+    }
+
+    #[test]
+    fn panda_reach_test_loses_nothing() {
+        // The shoulder–wrist rejection must only drop samples the full solve
+        // would find nothing for: compare with it switched off, at random q7
+        // (mostly not the generating one) on reachable and random poses.
+        let poe = panda();
+        let ik = Ik7LastLocked::new(&poe).expect("Panda");
+        let mut g = rng(24);
+        let (mut a, mut b) = ([[0.0; 7]; MAX_SOLUTIONS], [[0.0; 7]; MAX_SOLUTIONS]);
+        let (mut rejected, mut total) = (0, 0);
+        for i in 0..20_000 {
+            let (r, t) = if i % 2 == 0 {
+                poe.fk(&rand_in_limits(&mut g, &PANDA_LIMITS))
+            } else {
+                let r = DMat3::from_quat(
+                    glam::DQuat::from_scaled_axis(rand_vec(&mut g) * PI).normalize(),
+                );
+                (r, rand_vec(&mut g))
+            };
+            let q7 = g.random_range(-PI..PI);
+            let na = ik.solve_at_impl(r, t, q7, true, &mut a);
+            let nb = ik.solve_at_impl(r, t, q7, false, &mut b);
+            assert_eq!(na, nb, "pose {i}");
+            total += nb;
+            let ctx = ik.pose_ctx(r, t);
+            let w = ik.reach_window((-PI, PI)).expect("window");
+            let d2 = ctx.f0 + ctx.fc * q7.cos() + ctx.fs * q7.sin();
+            rejected += (d2 < w.0 || d2 > w.1) as usize;
+        }
+        eprintln!("reach test: {rejected}/20000 samples rejected early, {total} solutions");
+        assert!(rejected > 1000 && total > 1000);
+    }
+
+    /// Damped-free Newton on joints 1…6 with q7 held, using the geometric
+    /// Jacobian; an independent numerical reference for the sampled test.
+    /// Returns false if it does not converge to 1e-13.
+    fn newton6(poe: &Poe7, q: &mut [f64; 7], target: (DMat3, DVec3)) -> bool {
+        for _ in 0..40 {
+            let (rc, tc) = poe.fk(q);
+            let rot_err = glam::DQuat::from_mat3(&(target.0 * rc.transpose())).to_scaled_axis();
+            let e = [target.1 - tc, rot_err];
+            if e[0].length() + e[1].length() < 1e-13 {
+                return true;
+            }
+            // columns [ω × (t − a); ω] for joints 1…6
+            let mut a = [[0.0f64; 7]; 6];
+            let (mut r, mut pt) = (DMat3::IDENTITY, poe.p[0]);
+            for i in 0..6 {
+                let w = r * poe.h[i];
+                let v = w.cross(tc - pt);
+                for k in 0..3 {
+                    a[k][i] = v[k];
+                    a[k + 3][i] = w[k];
+                }
+                r *= rot(poe.h[i], q[i]);
+                pt += r * poe.p[i + 1];
+            }
+            for k in 0..3 {
+                a[k][6] = e[0][k];
+                a[k + 3][6] = e[1][k];
+            }
+            for c in 0..6 {
+                let piv = (c..6)
+                    .max_by(|&x, &y| a[x][c].abs().total_cmp(&a[y][c].abs()))
+                    .expect("rows");
+                a.swap(piv, c);
+                if a[c][c].abs() < 1e-12 {
+                    return false;
+                }
+                let pivot = a[c];
+                for row in &mut a[c + 1..] {
+                    let f = row[c] / pivot[c];
+                    for (x, pv) in row[c..].iter_mut().zip(&pivot[c..]) {
+                        *x -= f * pv;
+                    }
+                }
+            }
+            let mut dx = [0.0; 6];
+            for c in (0..6).rev() {
+                let s: f64 = (c + 1..6).map(|k| a[c][k] * dx[k]).sum();
+                dx[c] = (a[c][6] - s) / a[c][c];
+            }
+            for (qi, d) in q.iter_mut().zip(dx) {
+                *qi += d;
+            }
+        }
+        false
+    }
+
+    /// Follows the self-motion from `q` to joint-7 value `q7` in small steps
+    /// with Newton; `None` if the branch ends (a fold of the q7
+    /// parametrisation) or a step jumps (ambiguous branch).
+    fn continue_to(poe: &Poe7, q: [f64; 7], q7: f64) -> Option<[f64; 7]> {
+        let target = poe.fk(&q);
+        let n = ((q7 - q[6]).abs() / 0.002).ceil().max(1.0) as usize;
+        let mut x = q;
+        for k in 1..=n {
+            let prev = x;
+            x[6] = q[6] + (q7 - q[6]) * k as f64 / n as f64;
+            if !newton6(poe, &mut x, target) {
+                return None;
+            }
+            if x.iter().zip(&prev).any(|(a, b)| (a - b).abs() > 0.05) {
+                return None;
+            }
+        }
+        Some(x)
+    }
+
+    #[test]
+    fn panda_solve_sampled() {
+        // Two criteria, both at the grid sample nearest to the original q7:
+        // * literal: some solution within 0.05 rad in q7 and 0.2 rad in every
+        //   joint of the original. This cannot hold near the folds of the q7
+        //   parametrisation (q5 ≈ ±π/2 puts the shoulder–wrist line in the
+        //   plane of axes 5 and 6; q2 ≈ 0 aligns axes 1 and 3): there joints
+        //   1…6 are singular, the self-motion turns back in q7 and nearby
+        //   samples have no nearby solution (checked by Newton). Its rate is
+        //   only asserted against a regression floor.
+        // * completeness: whenever the self-motion through the original can
+        //   be continued (Newton, small steps) to that sample within limits,
+        //   the continued solution must be among the returned ones (1e-5 per
+        //   joint: near the folds a 1e-13 pose residual leaves ~1e-6 in the
+        //   joints of either solver).
+        let poe = panda();
+        let ik = Ik7LastLocked::new(&poe).expect("Panda");
+        let lim = PANDA_LIMITS;
+        let (lo, hi, step) = (lim[6].0, lim[6].1, 0.1);
+        let grid: Vec<f64> = q7_grid(lo, hi, step).collect();
+        let mut g = rng(25);
+        let n = 10_000;
+        let (mut near, mut worst_p, mut worst_r, mut total) = (0, 0.0f64, 0.0f64, 0);
+        let (mut cont, mut cont_found) = (0, 0);
+        let mut sols = Vec::with_capacity(256);
+        for _ in 0..n {
+            let q = rand_in_limits(&mut g, &lim);
+            let pose = poe.fk(&q);
+            sols.clear();
+            let m = ik.solve_sampled(pose.0, pose.1, lo, hi, step, &lim, &mut |s| sols.push(s));
+            assert_eq!(m, sols.len());
+            total += m;
+            let mut hit = false;
+            for s in &sols {
+                for (v, l) in s.iter().zip(&lim) {
+                    assert!(*v >= l.0 && *v <= l.1, "{s:?}");
+                }
+                let (ep, er) = pose_error(poe.fk(s), pose);
+                worst_p = worst_p.max(ep);
+                worst_r = worst_r.max(er);
+                hit |= (s[6] - q[6]).abs() <= 0.5 * step + 1e-12
+                    && s.iter().zip(&q).all(|(a, b)| wrap_angle(a - b).abs() < 0.2);
+            }
+            near += hit as usize;
+            let q7s = grid
+                .iter()
+                .copied()
+                .min_by(|a, b| (a - q[6]).abs().total_cmp(&(b - q[6]).abs()))
+                .expect("grid");
+            if let Some(c) = continue_to(&poe, q, q7s)
+                && c.iter()
+                    .zip(&lim)
+                    .all(|(v, l)| fit_limits(*v, *l).is_some())
+            {
+                cont += 1;
+                cont_found += sols.iter().any(|s| {
+                    s.iter()
+                        .zip(&c)
+                        .all(|(a, b)| wrap_angle(a - b).abs() < 1e-5)
+                }) as usize;
+            }
+        }
+        eprintln!(
+            "Panda solve_sampled step {step}: literal criterion {near}/{n}; continuation to the \
+             nearest sample exists (in limits) for {cont}, found {cont_found}/{cont}; \
+             worst pose error pos {worst_p:.3e} m rot {worst_r:.3e}; mean #sol/pose {:.1}",
+            total as f64 / n as f64
+        );
+        assert!(worst_p <= POSE_TOL && worst_r <= POSE_TOL);
+        assert!(cont * 10 >= n * 8, "continuation only {cont}");
+        assert!(cont_found * 100 >= cont * 99, "{cont_found}/{cont}");
+        assert!(near * 100 >= n * 70, "literal criterion {near}/{n}");
+    }
+
+    #[test]
+    fn solve_sampled_grid_and_limits() {
+        let v: Vec<f64> = q7_grid(-1.0, 1.05, 0.5).collect();
+        assert_eq!(v, [-1.0, -0.5, 0.0, 0.5, 1.0, 1.05]);
+        let v: Vec<f64> = q7_grid(-1.0, 1.0, 0.5).collect();
+        assert_eq!(v, [-1.0, -0.5, 0.0, 0.5, 1.0]);
+        assert_eq!(q7_grid(0.7, 0.7, 0.1).collect::<Vec<_>>(), [0.7]);
+        assert_eq!(q7_grid(1.0, 0.0, 0.1).count(), 0);
+        assert_eq!(q7_grid(0.0, 1.0, 0.0).count(), 0);
+        assert_eq!(q7_grid(0.0, 1.0, f64::NAN).count(), 0);
+        let lim = PANDA_LIMITS[6];
+        assert_eq!(q7_grid(lim.0, lim.1, 0.1).count(), 59);
+        assert_eq!(q7_grid(lim.0, lim.1, 0.25).count(), 25);
+
+        let poe = panda();
+        let ik = Ik7LastLocked::new(&poe).expect("Panda");
+        let wide = [(-10.0, 10.0); 7];
+        let (r, t) = poe.fk(&[0.3, -0.5, 0.4, -2.0, 0.2, 1.8, 0.7]);
+        let mut never = |_s: [f64; 7]| panic!("no call expected");
+        assert_eq!(ik.solve_sampled(r, t, 1.0, 0.0, 0.1, &wide, &mut never), 0);
+        assert_eq!(ik.solve_sampled(r, t, 0.0, 1.0, 0.0, &wide, &mut never), 0);
+        // Single sample when lo == hi. q6 = 3.5 > π is returned as 3.5 − 2π
+        // by the solver and must be shifted back into the Panda's limits.
+        let q = [0.3, -0.5, 0.4, -2.0, 0.2, 3.5, 0.7];
+        let (r, t) = poe.fk(&q);
+        let mut got = Vec::new();
+        ik.solve_sampled(r, t, 0.7, 0.7, 0.1, &PANDA_LIMITS, &mut |s| got.push(s));
+        assert!(
+            got.iter()
+                .any(|s| s.iter().zip(&q).all(|(a, b)| (a - b).abs() < 1e-6))
+        );
+        // the same pose with q6 limited to (−π, π] loses that solution
+        let mut lim2 = PANDA_LIMITS;
+        lim2[5] = (-0.0175, PI);
+        let mut got2 = Vec::new();
+        ik.solve_sampled(r, t, 0.7, 0.7, 0.1, &lim2, &mut |s| got2.push(s));
+        assert!(got2.len() < got.len());
+    }
+
+    #[test]
+    fn solve_limited_equals_filtered_solve() {
+        // Early pruning must give exactly the in-limit subset of `solve`.
+        let mut g = rng(26);
+        let panda_rev = Ik7LastLocked::new(&panda()).expect("Panda").ik;
+        let (mut kept, mut all) = (0, 0);
+        for (poe, ik) in [
+            (jaco2(), Ik6::new(&jaco2()).expect("jaco2")),
+            (panda_rev.poe, panda_rev),
+        ] {
+            let (mut a, mut b) = ([[0.0; 6]; MAX_SOLUTIONS], [[0.0; 6]; MAX_SOLUTIONS]);
+            for _ in 0..3000 {
+                let q: [f64; 6] = std::array::from_fn(|_| rand_angle(&mut g));
+                let (r, t) = poe.fk(&q);
+                let lim: [(f64, f64); 6] = std::array::from_fn(|_| {
+                    let lo = g.random_range(-4.0..1.0);
+                    (lo, lo + g.random_range(1.0..5.0))
+                });
+                let na = ik.solve(r, t, &mut a);
+                let nb = ik.solve_limited(r, t, &lim, &mut b);
+                let filtered: Vec<[f64; 6]> = a[..na]
+                    .iter()
+                    .filter_map(|s| {
+                        let mut f = [0.0; 6];
+                        for j in 0..6 {
+                            f[j] = fit_limits(s[j], lim[j])?;
+                        }
+                        Some(f)
+                    })
+                    .collect();
+                assert_eq!(filtered.len(), nb);
+                for f in &filtered {
+                    assert!(
+                        b[..nb]
+                            .iter()
+                            .any(|s| s.iter().zip(f).all(|(x, y)| (x - y).abs() < 1e-12))
+                    );
+                }
+                kept += nb;
+                all += na;
+            }
+        }
+        eprintln!("solve_limited: kept {kept} of {all} solutions");
+        assert!(kept > 0 && kept < all);
+    }
+
     #[test]
     fn bench_runs() {
         let r = bench_solve6(&jaco2(), 2000, false);
         assert!(r > 0.0);
+        let ik = Ik7LastLocked::new(&panda()).expect("Panda");
+        for mode in [
+            Bench7::SolveAtOwnQ7,
+            Bench7::SolveAtFixed(0.0),
+            Bench7::Sampled(0.25),
+        ] {
+            let (rate, sols) = bench_ik7(&ik, &PANDA_LIMITS, 200, mode);
+            assert!(rate > 0.0 && sols > 0.0, "{mode:?}");
+        }
     }
 }

@@ -25,6 +25,8 @@ pub enum ArmSolver {
     /// Closed-form 6R (spherical wrist, parallel or intersecting shoulder axes) in the root
     /// frame.
     ClosedForm(Box<super::arm::ClosedForm6>),
+    /// 7R with the last joint sampled and six closed-form (spherical shoulder), root frame.
+    Sampled7(Box<super::arm::Sampled7>),
     /// [`ArmChain::solve`] in the root frame.
     Numerical,
 }
@@ -34,6 +36,7 @@ impl ArmSolver {
         match self {
             ArmSolver::Pr2 { .. } => "analytic PR2 (one joint sampled, six closed-form)",
             ArmSolver::ClosedForm(_) => "closed-form 6R (subproblem decomposition)",
+            ArmSolver::Sampled7(_) => "sampled 7R (last joint sampled, six closed-form)",
             ArmSolver::Numerical => "numerical (seeded multi-start damped least squares)",
         }
     }
@@ -122,13 +125,14 @@ impl Robot {
         let closed = || {
             arm.closed_form()
                 .map(|c| ArmSolver::ClosedForm(Box::new(c)))
+                .or_else(|| arm.sampled_7r().map(|c| ArmSolver::Sampled7(Box::new(c))))
         };
         let solver = match p.solver {
             Solver::Pr2 => pr2().map_err(named)?,
             Solver::Numerical => ArmSolver::Numerical,
             Solver::ClosedForm => closed().ok_or_else(|| RobotError::Urdf {
                 source_name: loaded.source.clone(),
-                message: "solver: ClosedForm needs six revolute arm joints with a spherical wrist and two parallel or intersecting shoulder axes".into(),
+                message: "solver: ClosedForm needs six revolute arm joints with a spherical wrist and two parallel or intersecting shoulder axes, or seven with a spherical shoulder and joints 5 and 6 intersecting".into(),
             })?,
             Solver::Auto => pr2()
                 .ok()

@@ -35,7 +35,7 @@ pub struct RoundTrip {
 /// (the PR2's with its sampled pan at the original's value), 1e-4 for the numerical one.
 pub fn match_tolerance(engine: &Engine) -> f64 {
     match engine.spec.solver {
-        ArmSolver::Pr2 { .. } | ArmSolver::ClosedForm(_) => 1e-6,
+        ArmSolver::Pr2 { .. } | ArmSolver::ClosedForm(_) | ArmSolver::Sampled7(_) => 1e-6,
         ArmSolver::Numerical => 1e-4,
     }
 }
@@ -110,12 +110,17 @@ pub fn round_trip(engine: &Engine, n: usize, seed: u64, step: f64) -> RoundTrip 
                 wr = wr.max(dr);
                 inside &= engine.spec.arm.within_limits(s);
             }
-            // The PR2's sampled pan: the original comes back when its own pan is solved (the
-            // sampling step decides only which pans are tried).
+            // Sampled solvers (the PR2's pan, a 7R arm's last joint): the original comes back
+            // when its own sample is solved (the step decides only which samples are tried).
             let found = match &engine.spec.solver {
                 ArmSolver::Pr2 { ik, .. } => {
                     let mut at = Vec::new();
                     ik.solve_with_free(target, *t, q[0], &mut at);
+                    !sols.is_empty() && at.iter().any(|s| same(s, q))
+                }
+                ArmSolver::Sampled7(ik) => {
+                    let mut at = Vec::new();
+                    ik.solve_at(target, *t, q[6], &mut at);
                     !sols.is_empty() && at.iter().any(|s| same(s, q))
                 }
                 _ => sols.iter().any(|s| same(s, q)),

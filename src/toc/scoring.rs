@@ -121,7 +121,7 @@ impl Engine {
             RobotCollision::for_arm(&spec.model, &collision_spec(&spec)).map_err(world_err)?;
         let (ik_offset, limits, continuous, reach) = match &spec.solver {
             ArmSolver::Pr2 { ik, frame } => (*frame, ik.limits(), ik.is_continuous(), 1.0),
-            ArmSolver::ClosedForm(_) | ArmSolver::Numerical => {
+            ArmSolver::ClosedForm(_) | ArmSolver::Sampled7(_) | ArmSolver::Numerical => {
                 let (_, reach) = spec.arm.shoulder(0.0);
                 let reach = reach + spec.arm.base_slack();
                 (
@@ -193,6 +193,7 @@ impl Engine {
         match &self.spec.solver {
             ArmSolver::Pr2 { ik, .. } => ik.solve(target, torso, step, out),
             ArmSolver::ClosedForm(ik) => ik.solve(target, torso, out),
+            ArmSolver::Sampled7(ik) => ik.solve(target, torso, step, out),
             ArmSolver::Numerical => self.spec.arm.solve(target, torso, out),
         }
     }
@@ -201,7 +202,9 @@ impl Engine {
     pub fn fk(&self, q: &[f64; 7], torso: f64) -> Pose {
         match &self.spec.solver {
             ArmSolver::Pr2 { ik, .. } => ik.fk(q, torso),
-            ArmSolver::ClosedForm(_) | ArmSolver::Numerical => self.spec.arm.fk(q, torso),
+            ArmSolver::ClosedForm(_) | ArmSolver::Sampled7(_) | ArmSolver::Numerical => {
+                self.spec.arm.fk(q, torso)
+            }
         }
     }
 
@@ -249,7 +252,7 @@ impl Engine {
             ArmSolver::Pr2 { .. } => self
                 .base_link_pose(c.x, c.y, c.yaw)
                 .transform_point(DVec3::new(-0.05, 0.188, 0.74 + c.torso)),
-            ArmSolver::ClosedForm(_) | ArmSolver::Numerical => {
+            ArmSolver::ClosedForm(_) | ArmSolver::Sampled7(_) | ArmSolver::Numerical => {
                 let (p, _) = self.spec.arm.shoulder(self.torso_joint_value(c.torso));
                 self.root_pose(c.x, c.y, c.yaw, c.torso).transform_point(p)
             }
@@ -271,7 +274,7 @@ impl Engine {
         match &self.spec.solver {
             // ≈1 m from the PR2's pan axis.
             ArmSolver::Pr2 { .. } => (DVec3::new(-1.0, -0.85, -1.05), DVec3::new(1.1, 1.25, 1.0)),
-            ArmSolver::ClosedForm(_) | ArmSolver::Numerical => {
+            ArmSolver::ClosedForm(_) | ArmSolver::Sampled7(_) | ArmSolver::Numerical => {
                 let (p, reach) = self.spec.arm.shoulder(0.0);
                 let frame = self.ik_offset.mul_pose(&self.torso_offset).inverse();
                 let c = frame.transform_point(p);
@@ -297,10 +300,53 @@ impl Engine {
     pub fn jlwki(&self, f: &FormulaParams, q: &[f64; 7], torso: f64) -> f64 {
         let j = match &self.spec.solver {
             ArmSolver::Pr2 { ik, .. } => ik.jacobian(q, torso),
-            ArmSolver::ClosedForm(_) | ArmSolver::Numerical => self.spec.arm.jacobian(q, torso),
+            ArmSolver::ClosedForm(_) | ArmSolver::Sampled7(_) | ArmSolver::Numerical => {
+                self.spec.arm.jacobian(q, torso)
+            }
         };
         f.jlwki(&j, &self.weights(f, q))
     }
+}
+
+/// Puts the robot of profile `name` (a shipped name or a `robot.ron` path, kept absolute) in
+/// the scene: the torso range becomes the robot's own, and a mounted robot goes on the
+/// person's support in its profile's `mount_region` (unless the scene already mounts it).
+/// Returns the robot's engine.
+pub fn put_robot(scene: &mut Scene, name: &str) -> Result<Engine, TocError> {
+    let loaded = crate::robot::RobotProfile::resolve(name, None)?;
+    let engine = Engine::from_robot(Robot::from_profile(loaded.clone(), None)?)?;
+    // A path is kept absolute: the scene resolves its own relative paths from its folder.
+    let name = match std::fs::canonicalize(name) {
+        Ok(p) if std::path::Path::new(name).exists() => p.display().to_string(),
+        _ => name.to_string(),
+    };
+    let r = &mut scene.robot;
+    r.profile = (name != "pr2").then_some(name);
+    r.urdf = None;
+    r.torso = engine.spec.torso_range();
+    if engine.spec.is_mounted() {
+        if r.mount.is_none() {
+            let (x, y) = loaded.profile.mount_region.ok_or_else(|| {
+                TocError::Invalid(format!(
+                    "{}: a mounted robot needs mount_region in its profile, or a scene with robot.mount",
+                    loaded.source
+                ))
+            })?;
+            r.mount = Some(scene.person.on.clone());
+            r.base_x = x;
+            r.base_y = y;
+            r.base_region_yaw_deg = 0.0;
+        }
+    } else if r.mount.take().is_some() {
+        // Off the object it was mounted on: the search box around the support again.
+        if let Some(o) = scene.objects.iter().find(|o| o.name == scene.person.on) {
+            let (x, y) = (o.pose.x, o.pose.y);
+            r.base_x = [x - 2.0, x + 2.0];
+            r.base_y = [y - 2.0, y + 2.0];
+            r.base_region_yaw_deg = 0.0;
+        }
+    }
+    Ok(engine)
 }
 
 /// The collision model's view of a robot: its arm joints by arm value, the torso, the
