@@ -261,3 +261,69 @@ fn bad_robot_files_are_clear_errors() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `fk --robot` then `ik --robot` on its pose gives the joint values back, and a wrong
+/// number of values is an error naming the arm values.
+#[test]
+fn fk_and_ik_work_for_a_profile() {
+    let bin = env!("CARGO_BIN_EXE_toc-studio");
+    let run = |args: &[&str]| {
+        std::process::Command::new(bin)
+            .args(args)
+            .output()
+            .expect("runs")
+    };
+    let q = [0.3, 3.5, 2.0, 0.4, 2.0, 0.1];
+    let joints = q.map(|v| v.to_string()).join(",");
+    let fk = run(&["fk", "--robot", "jaco2_wheelchair", "--joints", &joints]);
+    assert!(
+        fk.status.success(),
+        "{}",
+        String::from_utf8_lossy(&fk.stderr)
+    );
+    let pose: serde_json::Value = serde_json::from_slice(&fk.stdout).expect("json");
+    let mut p: Vec<f64> = pose["position"]
+        .as_array()
+        .expect("position")
+        .iter()
+        .map(|v| v.as_f64().expect("number"))
+        .collect();
+    p.extend(
+        pose["quaternion"]
+            .as_array()
+            .expect("quaternion")
+            .iter()
+            .map(|v| v.as_f64().expect("number")),
+    );
+    let p = p
+        .iter()
+        .map(|v| v.to_string())
+        .collect::<Vec<_>>()
+        .join(",");
+    let ik = run(&["ik", "--robot", "jaco2_wheelchair", "--pose", &p]);
+    assert!(
+        ik.status.success(),
+        "{}",
+        String::from_utf8_lossy(&ik.stderr)
+    );
+    let sols: serde_json::Value = serde_json::from_slice(&ik.stdout).expect("json");
+    let found = sols["solutions"]
+        .as_array()
+        .expect("solutions")
+        .iter()
+        .any(|s| {
+            s.as_array()
+                .expect("values")
+                .iter()
+                .zip(q)
+                .all(|(a, b)| (a.as_f64().expect("number") - b).abs() < 1e-6)
+        });
+    assert!(found, "{sols}");
+    let bad = run(&["fk", "--robot", "stretch3", "--joints", "1,2"]);
+    assert!(!bad.status.success());
+    let e = String::from_utf8_lossy(&bad.stderr);
+    assert!(
+        e.contains("expected 6 values") && e.contains("base_travel"),
+        "{e}"
+    );
+}

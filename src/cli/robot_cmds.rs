@@ -22,7 +22,8 @@ use crate::robot::{ArmSide, Chain, DEFAULT_IK_STEP, NumericIk, Pr2ArmIk, RobotMo
 #[derive(clap::Args, Debug, Clone)]
 pub struct RobotSelect {
     /// A robot profile (pr2, stretch3, panda_base, jaco2_wheelchair, or a robot.ron path):
-    /// its arm, tool frame and solver. `bench ik --robot` runs its IK round trip.
+    /// its arm values, tool frame and solver; poses are in the frame the configuration places
+    /// (the profile's root link). `bench ik --robot` runs its IK round trip.
     #[arg(long, conflicts_with = "urdf")]
     pub robot: Option<String>,
     /// Robot URDF file (default: the shipped PR2).
@@ -94,11 +95,6 @@ struct Selected {
 
 impl Selected {
     fn load(r: &RobotSelect) -> anyhow::Result<Selected> {
-        if let Some(name) = &r.robot {
-            anyhow::bail!(
-                "--robot {name}: fk and ik take a chain (--urdf, --base, --tip); a profile's IK runs in `bench ik --robot {name}`"
-            );
-        }
         let (model, label) = match &r.urdf {
             Some(p) => (
                 RobotModel::from_urdf_file_with(
@@ -270,7 +266,120 @@ struct PoseLine {
     torso: Option<f64>,
 }
 
+/// A profile's robot for `fk`/`ik --robot`, with its torso check.
+struct ProfileArm {
+    engine: crate::toc::Engine,
+}
+
+impl ProfileArm {
+    fn load(name: &str) -> anyhow::Result<ProfileArm> {
+        let engine = crate::toc::Engine::from_robot(crate::robot::Robot::load(name, None)?)?;
+        eprintln!(
+            "{}: arm values {} (solver: {}); poses in the frame of {}",
+            engine.robot_name(),
+            engine.spec.arm_value_names().join(", "),
+            engine.spec.solver.name(),
+            engine.spec.root
+        );
+        Ok(ProfileArm { engine })
+    }
+
+    fn torso_value(&self, t: Option<f64>, what: &str) -> anyhow::Result<f64> {
+        let (lo, hi) = self.engine.spec.arm.torso_limits();
+        let h = t.unwrap_or(lo);
+        if !(h.is_finite() && h >= lo - 1e-12 && h <= hi + 1e-12) {
+            bail!(
+                "{what}: torso value {h} is outside {}'s range [{lo}, {hi}]",
+                self.engine.robot_name()
+            );
+        }
+        Ok(h)
+    }
+}
+
+fn fk_profile(a: &FkArgs, name: &str) -> anyhow::Result<()> {
+    let p = ProfileArm::load(name)?;
+    let n = p.engine.arm_dof();
+    if a.joints.len() != n {
+        bail!(
+            "--joints: expected {n} values for {} ({}), got {}",
+            name,
+            p.engine.spec.arm_value_names().join(", "),
+            a.joints.len()
+        );
+    }
+    if let Some(i) = a.joints.iter().position(|v| !v.is_finite()) {
+        bail!("--joints: value {} is not finite", i + 1);
+    }
+    let mut q = [0.0; 7];
+    q[..n].copy_from_slice(&a.joints);
+    if !p.engine.spec.arm.within_limits(&q) {
+        eprintln!("warning: a joint value is outside its limits");
+    }
+    let torso = p.torso_value(a.torso, "--torso")?;
+    let t = p.engine.spec.arm.fk(&q, torso);
+    let r = if t.rotation.w < 0.0 {
+        -t.rotation
+    } else {
+        t.rotation
+    };
+    println!(
+        "{}",
+        serde_json::to_string(&FkOut {
+            position: t.translation.to_array(),
+            quaternion: [r.x, r.y, r.z, r.w],
+        })?
+    );
+    Ok(())
+}
+
+fn ik_profile(a: &IkArgs, name: &str) -> anyhow::Result<()> {
+    let p = ProfileArm::load(name)?;
+    let step = check_step(a.step, true)?;
+    let jobs: Vec<(Pose, f64)> = match (&a.pose, &a.poses) {
+        (Some(pose), _) => vec![(
+            pose_from(pose, "--pose")?,
+            p.torso_value(a.torso, "--torso")?,
+        )],
+        (None, Some(file)) => read_pose_lines(file, a.torso, &|t, w| p.torso_value(t, w))?,
+        (None, None) => bail!("give --pose or --poses"),
+    };
+    use rayon::prelude::*;
+    use std::io::Write;
+    let n = p.engine.arm_dof();
+    let to_ik = p.engine.ik_offset().inverse();
+    let mut stdout = std::io::BufWriter::with_capacity(1 << 20, std::io::stdout().lock());
+    for batch in jobs.chunks(1 << 16) {
+        let parts: Vec<Vec<u8>> = batch
+            .par_chunks(256)
+            .map(|chunk| -> anyhow::Result<Vec<u8>> {
+                let mut buf = Vec::with_capacity(64);
+                let mut out = Vec::with_capacity(chunk.len() * 256);
+                for (target, torso) in chunk {
+                    p.engine
+                        .solve(&to_ik.mul_pose(target), *torso, step, &mut buf);
+                    let solutions: Vec<&[f64]> = buf.iter().map(|q| &q[..n]).collect();
+                    serde_json::to_writer(
+                        &mut out,
+                        &serde_json::json!({ "solutions": solutions }),
+                    )?;
+                    out.push(b'\n');
+                }
+                Ok(out)
+            })
+            .collect::<anyhow::Result<_>>()?;
+        for part in parts {
+            stdout.write_all(&part)?;
+        }
+    }
+    stdout.flush()?;
+    Ok(())
+}
+
 pub fn fk(a: &FkArgs) -> anyhow::Result<()> {
+    if let Some(name) = &a.robot.robot {
+        return fk_profile(a, name);
+    }
     let sel = Selected::load(&a.robot)?;
     let n = sel.n_free();
     if a.joints.len() != n {
@@ -335,6 +444,9 @@ fn check_step(step: Option<f64>, analytic: bool) -> anyhow::Result<f64> {
 }
 
 pub fn ik(a: &IkArgs) -> anyhow::Result<()> {
+    if let Some(name) = &a.robot.robot {
+        return ik_profile(a, name);
+    }
     let sel = Selected::load(&a.robot)?;
     let step = check_step(a.step, sel.analytic.is_some())?;
     let jobs: Vec<(Pose, f64)> = match (&a.pose, &a.poses) {
@@ -342,7 +454,7 @@ pub fn ik(a: &IkArgs) -> anyhow::Result<()> {
             pose_from(p, "--pose")?,
             sel.torso_value(a.torso, "--torso")?,
         )],
-        (None, Some(file)) => read_pose_lines(&sel, file, a.torso)?,
+        (None, Some(file)) => read_pose_lines(file, a.torso, &|t, w| sel.torso_value(t, w))?,
         (None, None) => bail!("give --pose or --poses"),
     };
     // Solved in parallel, in batches written in input order through one buffer.
@@ -373,9 +485,9 @@ pub fn ik(a: &IkArgs) -> anyhow::Result<()> {
 
 /// Parses every line first, so a bad line stops the command before any output.
 fn read_pose_lines(
-    sel: &Selected,
     file: &Path,
     torso: Option<f64>,
+    torso_value: &(dyn Fn(Option<f64>, &str) -> anyhow::Result<f64> + Sync),
 ) -> anyhow::Result<Vec<(Pose, f64)>> {
     use rayon::prelude::*;
     let text = std::fs::read_to_string(file)
@@ -397,7 +509,7 @@ fn read_pose_lines(
                 )
             })?;
             let pose = pose_from(&parsed.pose, &format!("{}: \"pose\"", at()))?;
-            let h = sel.torso_value(parsed.torso.or(torso), &format!("{}: \"torso\"", at()))?;
+            let h = torso_value(parsed.torso.or(torso), &format!("{}: \"torso\"", at()))?;
             Ok((pose, h))
         })
         .collect();
