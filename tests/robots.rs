@@ -72,9 +72,15 @@ fn jaco2_closed_form_round_trip() {
     check_round_trip("jaco2_wheelchair", 0.99, 1e-9);
 }
 
+/// Stretch: the base's travel, the lift and the telescoping arm are three translations, then
+/// a 3R wrist: closed form.
 #[test]
-fn stretch_numerical_round_trip_with_the_base_travel() {
-    check_round_trip("stretch3", 0.99, 1e-6);
+fn stretch_closed_form_round_trip_with_the_base_travel() {
+    assert!(matches!(
+        engine("stretch3").spec.solver,
+        ArmSolver::CartesianWrist(_)
+    ));
+    check_round_trip("stretch3", 0.99, 1e-9);
 }
 
 /// The Panda's last joint is sampled and the other six solved in closed form: at the

@@ -732,6 +732,80 @@ impl ArmChain {
         })
     }
 
+    /// A closed-form solver when the arm is three prismatic values (any directions, linearly
+    /// independent; a base's own travel counts) followed by three revolute ones whose axes
+    /// are pairwise not parallel (Stretch: travel, lift, telescoping arm, then its wrist):
+    /// the wrist alone sets the orientation (subproblems 2 and 1), then the three
+    /// translations are one 3×3 linear solve. None otherwise.
+    pub fn cartesian_wrist(&self) -> Option<CartesianWrist> {
+        if self.n != 6 {
+            return None;
+        }
+        if !(0..3).all(|k| self.values[k].prismatic)
+            || !(3..6).all(|k| !self.values[k].prismatic && self.values[k].joints.len() <= 1)
+            || self.base_values > 1
+        {
+            return None;
+        }
+        let zero = [0.0; MAX_ARM_VALUES];
+        let mut t = Pose::IDENTITY;
+        let mut dirs = [DVec3::ZERO; 3];
+        let mut h = [DVec3::ZERO; 3];
+        let mut o = [DVec3::ZERO; 3];
+        let mut torso_dir = DVec3::ZERO;
+        let mut revolute_seen = 0;
+        for s in &self.steps[..self.n_steps] {
+            t = t.mul_pose(&s.pre);
+            match s.source {
+                Source::Slot(k, share) if k < 3 => {
+                    if revolute_seen > 0 || !s.prismatic {
+                        return None;
+                    }
+                    dirs[k] += share * (t.rotation * s.axis);
+                }
+                Source::Slot(k, share) => {
+                    if s.prismatic || share != 1.0 || k != 3 + revolute_seen {
+                        return None;
+                    }
+                    h[revolute_seen] = t.rotation * s.axis;
+                    o[revolute_seen] = t.translation;
+                    revolute_seen += 1;
+                }
+                Source::Torso => {
+                    if revolute_seen > 0 || !s.prismatic {
+                        return None;
+                    }
+                    torso_dir = t.rotation * s.axis;
+                }
+                // A parked joint among the translations would turn what follows: only
+                // after the wrist, or as a constant before it, is it harmless; a parked
+                // joint is a constant either way (evaluated at its value).
+                Source::Fixed(_) => {}
+            }
+            t = t.mul_pose(&s.motion(s.value(&zero, 0.0)));
+        }
+        let a = glam::DMat3::from_cols(dirs[0], dirs[1], dirs[2]);
+        let parallel = |x: DVec3, y: DVec3| x.cross(y).length() < 1e-6;
+        if revolute_seen != 3
+            || a.determinant().abs() < 1e-9
+            || parallel(h[0], h[1])
+            || parallel(h[1], h[2])
+        {
+            return None;
+        }
+        let tool = t.mul_pose(&self.tail);
+        Some(CartesianWrist {
+            a_inv: a.inverse(),
+            h,
+            o,
+            torso_dir,
+            tool_t: tool.translation,
+            tool_r_t: glam::DMat3::from_quat(tool.rotation).transpose(),
+            limits: self.limits,
+            continuous: self.continuous,
+        })
+    }
+
     /// The full URDF joint vector for this arm vector and torso (other joints from `base_q`).
     pub fn apply(
         &self,
@@ -845,6 +919,79 @@ impl Sampled7 {
             &mut sols,
         );
         out.extend_from_slice(&sols[..n]);
+        out.len()
+    }
+}
+
+/// The closed-form solver of a Cartesian arm with a 3R wrist (see
+/// [`ArmChain::cartesian_wrist`]).
+#[derive(Debug, Clone)]
+pub struct CartesianWrist {
+    /// Inverse of the matrix whose columns are the three translation directions.
+    a_inv: glam::DMat3,
+    /// The wrist's axes and axis points at zero (root frame).
+    h: [DVec3; 3],
+    o: [DVec3; 3],
+    torso_dir: DVec3,
+    /// Tool position and the transpose of its rotation at zero.
+    tool_t: DVec3,
+    tool_r_t: glam::DMat3,
+    limits: [(f64, f64); MAX_ARM_VALUES],
+    continuous: [bool; MAX_ARM_VALUES],
+}
+
+impl CartesianWrist {
+    /// Every solution (at most two) for `target` in the root frame at torso value `torso`,
+    /// within the limits (angles moved by whole turns into them). `out` is cleared.
+    pub fn solve(&self, target: &Pose, torso: f64, out: &mut Vec<ArmQ>) -> usize {
+        use super::geo_ik::{rot, sp1, sp2};
+        out.clear();
+        if !(target.translation.is_finite() && target.rotation.is_finite() && torso.is_finite()) {
+            return 0;
+        }
+        let [h4, h5, h6] = self.h;
+        let r_d = glam::DMat3::from_quat(target.rotation) * self.tool_r_t;
+        let pair = sp2(r_d * h6, h6, -h4, h5);
+        if pair.ls {
+            return 0;
+        }
+        // A vector normal to h6 for q6.
+        let n6 = if h6.x.abs() < 0.9 { DVec3::X } else { DVec3::Y };
+        let n6 = (n6 - h6 * h6.dot(n6)).normalize();
+        'next: for &(q4, q5) in pair.as_slice() {
+            let r45 = rot(h4, q4) * rot(h5, q5);
+            let (q6, ls) = sp1(n6, r45.transpose() * r_d * n6, h6);
+            if ls {
+                continue;
+            }
+            let r6 = rot(h6, q6);
+            let [o4, o5, o6] = self.o;
+            let w = o4
+                + rot(h4, q4) * ((o5 - o4) + rot(h5, q5) * ((o6 - o5) + r6 * (self.tool_t - o6)));
+            let d = self.a_inv * (target.translation - w - self.torso_dir * torso);
+            let mut q = [0.0; MAX_ARM_VALUES];
+            for (k, v) in d.to_array().into_iter().chain([q4, q5, q6]).enumerate() {
+                let (lo, hi) = self.limits[k];
+                q[k] = if k < 3 {
+                    if v < lo - 1e-12 || v > hi + 1e-12 {
+                        continue 'next;
+                    }
+                    v.clamp(lo, hi)
+                } else if self.continuous[k] {
+                    super::wrap_angle(v)
+                } else {
+                    let tau = std::f64::consts::TAU;
+                    match [v, v + tau, v - tau]
+                        .into_iter()
+                        .find(|x| *x >= lo - 1e-12 && *x <= hi + 1e-12)
+                    {
+                        Some(x) => x.clamp(lo, hi),
+                        None => continue 'next,
+                    }
+                };
+            }
+            out.push(q);
+        }
         out.len()
     }
 }

@@ -27,6 +27,8 @@ pub enum ArmSolver {
     ClosedForm(Box<super::arm::ClosedForm6>),
     /// 7R with the last joint sampled and six closed-form (spherical shoulder), root frame.
     Sampled7(Box<super::arm::Sampled7>),
+    /// Three translations and a 3R wrist, closed form (Stretch), root frame.
+    CartesianWrist(Box<super::arm::CartesianWrist>),
     /// [`ArmChain::solve`] in the root frame.
     Numerical,
 }
@@ -37,6 +39,7 @@ impl ArmSolver {
             ArmSolver::Pr2 { .. } => "analytic PR2 (one joint sampled, six closed-form)",
             ArmSolver::ClosedForm(_) => "closed-form 6R (subproblem decomposition)",
             ArmSolver::Sampled7(_) => "sampled 7R (last joint sampled, six closed-form)",
+            ArmSolver::CartesianWrist(_) => "closed-form: three translations and a 3R wrist",
             ArmSolver::Numerical => "numerical (seeded multi-start damped least squares)",
         }
     }
@@ -126,6 +129,10 @@ impl Robot {
             arm.closed_form()
                 .map(|c| ArmSolver::ClosedForm(Box::new(c)))
                 .or_else(|| arm.sampled_7r().map(|c| ArmSolver::Sampled7(Box::new(c))))
+                .or_else(|| {
+                    arm.cartesian_wrist()
+                        .map(|c| ArmSolver::CartesianWrist(Box::new(c)))
+                })
         };
         let solver = match p.solver {
             Solver::Pr2 => pr2().map_err(named)?,

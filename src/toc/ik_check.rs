@@ -35,7 +35,10 @@ pub struct RoundTrip {
 /// (the PR2's with its sampled pan at the original's value), 1e-4 for the numerical one.
 pub fn match_tolerance(engine: &Engine) -> f64 {
     match engine.spec.solver {
-        ArmSolver::Pr2 { .. } | ArmSolver::ClosedForm(_) | ArmSolver::Sampled7(_) => 1e-6,
+        ArmSolver::Pr2 { .. }
+        | ArmSolver::ClosedForm(_)
+        | ArmSolver::Sampled7(_)
+        | ArmSolver::CartesianWrist(_) => 1e-6,
         ArmSolver::Numerical => 1e-4,
     }
 }
