@@ -137,6 +137,12 @@ pub enum Shape {
         radius: f64,
         half_height: f64,
     },
+    /// The convex hull of a mesh, registered in [`hulls`] under `id`; its vertices lie in the
+    /// box of `half_extents` about the origin (the mesh's bounding box).
+    Hull {
+        id: u32,
+        half_extents: DVec3,
+    },
 }
 
 impl Shape {
@@ -169,6 +175,11 @@ impl Shape {
                 radius: radius + margin,
                 half_height,
             },
+            // Grown as its bounding box (conservative).
+            Shape::Hull { half_extents, .. } if margin > 0.0 => Shape::Cuboid {
+                half_extents: half_extents + DVec3::splat(margin),
+            },
+            Shape::Hull { .. } => *self,
         }
     }
 
@@ -185,6 +196,9 @@ impl Shape {
                 radius,
                 half_height,
             } => radius + half_height,
+            Shape::Hull { id, half_extents } => {
+                hulls::get(id).map_or(half_extents.length(), |h| h.radius)
+            }
         }
     }
 
@@ -201,6 +215,7 @@ impl Shape {
                 radius,
                 half_height,
             } => DVec3::new(radius, radius, half_height + radius),
+            Shape::Hull { half_extents, .. } => half_extents,
         }
     }
 
@@ -220,7 +235,61 @@ impl Shape {
                 radius,
                 half_height,
             } => pos(radius) && half_height.is_finite() && half_height >= 0.0,
+            Shape::Hull { id, half_extents } => {
+                hulls::get(id).is_some()
+                    && pos(half_extents.x)
+                    && pos(half_extents.y)
+                    && pos(half_extents.z)
+            }
         }
+    }
+}
+
+/// Convex hulls of meshes, built once per mesh and kept for the process, so that a
+/// [`Shape::Hull`] stays a small `Copy` value and collision tests reach the hull without a
+/// lock. Hulls are keyed (by mesh file, scale and frame), so loading a robot again reuses
+/// them.
+pub mod hulls {
+    use std::collections::HashMap;
+    use std::sync::{Mutex, OnceLock};
+
+    use glam::DVec3;
+    use parry3d_f64::shape::ConvexPolyhedron;
+
+    /// A registered hull.
+    #[derive(Debug)]
+    pub struct Hull {
+        pub poly: ConvexPolyhedron,
+        /// Largest distance of a vertex from the origin.
+        pub radius: f64,
+    }
+
+    type Registry = (Vec<&'static Hull>, HashMap<String, u32>);
+
+    fn registry() -> &'static Mutex<Registry> {
+        static REG: OnceLock<Mutex<Registry>> = OnceLock::new();
+        REG.get_or_init(|| Mutex::new((Vec::new(), HashMap::new())))
+    }
+
+    /// The hull of `points` under `key` (built on first use); None when the points span no
+    /// volume (a flat mesh).
+    pub fn register(key: &str, points: &[DVec3]) -> Option<u32> {
+        let mut reg = registry().lock().unwrap_or_else(|p| p.into_inner());
+        if let Some(&id) = reg.1.get(key) {
+            return Some(id);
+        }
+        let poly = ConvexPolyhedron::from_convex_hull(points)?;
+        let radius = poly.points().iter().map(|p| p.length()).fold(0.0, f64::max);
+        let id = u32::try_from(reg.0.len()).ok()?;
+        reg.0.push(Box::leak(Box::new(Hull { poly, radius })));
+        reg.1.insert(key.to_string(), id);
+        Some(id)
+    }
+
+    /// The hull of `id`, if registered.
+    pub fn get(id: u32) -> Option<&'static Hull> {
+        let reg = registry().lock().unwrap_or_else(|p| p.into_inner());
+        reg.0.get(id as usize).copied()
     }
 }
 

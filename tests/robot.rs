@@ -805,7 +805,10 @@ fn distant_overlaps(m: &RobotModel, q: &[f64]) -> Vec<(String, String)> {
     };
     // parry cylinders run along y; ours along z.
     let shape = |s: &Shape| match *s {
-        Shape::Cuboid { half_extents: h } => (
+        Shape::Cuboid { half_extents: h }
+        | Shape::Hull {
+            half_extents: h, ..
+        } => (
             SharedShape::new(Cuboid::new(Vector::new(h.x, h.y, h.z))),
             Pose::IDENTITY,
         ),
@@ -996,9 +999,15 @@ fn urdf_with_meshes(visual: &str, collision: &str) -> String {
     )
 }
 
+/// Half extents of a box, or of a hull's box, sorted.
 fn half_extents(s: &toc_studio::geometry::PlacedShape) -> [f64; 3] {
-    let toc_studio::geometry::Shape::Cuboid { half_extents: h } = s.shape else {
-        panic!("not a box: {s:?}")
+    use toc_studio::geometry::Shape;
+    let (Shape::Cuboid { half_extents: h }
+    | Shape::Hull {
+        half_extents: h, ..
+    }) = s.shape
+    else {
+        panic!("not a box or hull: {s:?}")
     };
     let mut v = [h.x, h.y, h.z];
     v.sort_by(f64::total_cmp);
@@ -1006,7 +1015,7 @@ fn half_extents(s: &toc_studio::geometry::PlacedShape) -> [f64; 3] {
 }
 
 #[test]
-fn urdf_meshes_load_as_their_bounding_boxes_from_stl_obj_and_collada() {
+fn urdf_meshes_load_from_stl_obj_and_collada_drawn_as_meshes_checked_as_hulls() {
     use toc_studio::robot::mesh::PackagePaths;
     let dir = tempfile::tempdir().unwrap();
     let pkg = dir.path().join("arm_description");
@@ -1046,7 +1055,15 @@ fn urdf_meshes_load_as_their_bounding_boxes_from_stl_obj_and_collada() {
             (t - DVec3::new(0.0, 0.1, 0.5)).length() < 1e-6,
             "{ext}: {t}"
         );
-        // The collision is scaled ×2 along x: 0.1 half size.
+        // The collision is the mesh's convex hull, scaled ×2 along x: 0.1 half size.
+        assert!(
+            matches!(
+                link.collisions[0].shape,
+                toc_studio::geometry::Shape::Hull { .. }
+            ),
+            "{ext}: {:?}",
+            link.collisions[0]
+        );
         let c = half_extents(&link.collisions[0]);
         assert!(
             (c[1] - 0.1).abs() < 1e-6 || (c[0] - 0.1).abs() < 1e-6,

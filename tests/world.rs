@@ -839,7 +839,7 @@ fn lowest_point(p: &PlacedShape) -> f64 {
             radius,
             half_height,
         } => c - (m.z_axis.z * half_height).abs() - radius,
-        Shape::Cuboid { half_extents } => {
+        Shape::Cuboid { half_extents } | Shape::Hull { half_extents, .. } => {
             c - (m.x_axis.z.abs() * half_extents.x
                 + m.y_axis.z.abs() * half_extents.y
                 + m.z_axis.z.abs() * half_extents.z)

@@ -22,7 +22,10 @@ fn footprint_points(p: &PlacedShape, out: &mut Vec<(f64, f64)>) {
         out.push((w.x, w.y));
     };
     match p.shape {
-        Shape::Cuboid { half_extents: h } => {
+        Shape::Cuboid { half_extents: h }
+        | Shape::Hull {
+            half_extents: h, ..
+        } => {
             for sx in [-1.0, 1.0] {
                 for sy in [-1.0, 1.0] {
                     for sz in [-1.0, 1.0] {

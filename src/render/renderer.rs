@@ -522,6 +522,8 @@ impl Renderer {
                     radius,
                     half_height,
                 } => (MeshKind::Capsule, DVec3::splat(radius), half_height),
+                // Hulls are collision shapes; drawn (if ever) as their box.
+                Shape::Hull { half_extents, .. } => (MeshKind::Cube, half_extents, 0.0),
             };
             let model = item.shape.pose.to_mat4();
             self.pending.push(pending(

@@ -304,6 +304,40 @@ pub fn mesh_box(
     ))
 }
 
+/// A URDF collision `<mesh>` as its convex hull, placed in the link frame by `origin`: a
+/// [`Shape::Hull`] in the frame of the mesh's bounding box (so its box is that box). A flat
+/// mesh (no volume) gets its box, at least [`MIN_THICKNESS`] thick.
+pub fn mesh_hull(
+    name: &str,
+    scale: [f64; 3],
+    origin: &Pose,
+    packages: &PackagePaths,
+    urdf_dir: Option<&Path>,
+) -> Result<PlacedShape, String> {
+    let (b, mesh) = mesh_box(name, scale, &Pose::IDENTITY, packages, urdf_dir)?;
+    let Shape::Cuboid { half_extents } = b.shape else {
+        return Ok(PlacedShape {
+            pose: origin.mul_pose(&b.pose),
+            shape: b.shape,
+        });
+    };
+    let to_box = b.pose.inverse();
+    let local: Vec<DVec3> = vertices_of(&mesh)
+        .into_iter()
+        .map(|v| to_box.transform_point(v))
+        .collect();
+    let path = packages.resolve(name, urdf_dir)?;
+    let key = format!("{}|{scale:?}", path.display());
+    let shape = match crate::geometry::hulls::register(&key, &local) {
+        Some(id) => Shape::Hull { id, half_extents },
+        None => b.shape,
+    };
+    Ok(PlacedShape {
+        pose: origin.mul_pose(&b.pose),
+        shape,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -208,6 +208,28 @@ fn mesh_of(
     .map_err(|e| format!("{what}: {e}"))
 }
 
+/// A link's collision `<mesh>` as its convex hull in the link frame, or None for a primitive.
+fn hull_of(
+    g: &urdf_rs::Geometry,
+    pose: &Pose,
+    what: &str,
+    meshes: &MeshSource,
+) -> Result<Option<PlacedShape>, String> {
+    let urdf_rs::Geometry::Mesh { filename, scale } = g else {
+        return Ok(None);
+    };
+    let scale = scale.map(|s| s.0).unwrap_or([1.0; 3]);
+    super::mesh::mesh_hull(
+        filename,
+        scale,
+        pose,
+        &meshes.packages,
+        meshes.urdf_dir.as_deref(),
+    )
+    .map(Some)
+    .map_err(|e| format!("{what}: {e}"))
+}
+
 fn build(robot: &urdf_rs::Robot, scan: &Scan, meshes: &MeshSource) -> Result<RobotModel, String> {
     // urdf-rs keeps the file order of links and of joints, so the i-th <link> tag is links[i].
     let link_lines: Vec<usize> = scan.top_level("link").map(|(_, e)| e.line).collect();
@@ -278,8 +300,8 @@ fn build(robot: &urdf_rs::Robot, scan: &Scan, meshes: &MeshSource) -> Result<Rob
         for (k, c) in l.collision.iter().enumerate() {
             let what = format!("{at}: collision {}", k + 1);
             let pose = pose_of(&c.origin, &what)?;
-            match mesh_of(&c.geometry, &pose, &what, meshes)? {
-                Some((b, _)) => {
+            match hull_of(&c.geometry, &pose, &what, meshes)? {
+                Some(b) => {
                     mesh_count += 1;
                     collisions.push(b);
                 }
@@ -301,8 +323,8 @@ fn build(robot: &urdf_rs::Robot, scan: &Scan, meshes: &MeshSource) -> Result<Rob
 
     if mesh_count > 0 {
         warnings.push(format!(
-            "{mesh_count} mesh(es): drawn as meshes, checked for collision as the box that bounds \
-             each (along its own or its principal axes; conservative: a collision is never missed)"
+            "{mesh_count} mesh(es): visuals drawn as meshes, collisions checked against each \
+             mesh's convex hull (conservative: a collision is never missed)"
         ));
     }
     let mut joint_names: HashMap<&str, usize> = HashMap::new();

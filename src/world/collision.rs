@@ -38,6 +38,9 @@ enum Prim {
     Cuboid(pshape::Cuboid),
     /// parry's cylinders run along y; ours along z.
     Cylinder(pshape::Cylinder),
+    /// A mesh's convex hull (registered once, see [`crate::geometry::hulls`]): its id and
+    /// the half extents of its box.
+    Hull(&'static crate::geometry::hulls::Hull, u32, DVec3),
 }
 
 /// Turns parry's y-axis cylinder into our z-axis one.
@@ -74,6 +77,15 @@ impl Collider {
                 local_half: DVec3::new(radius, radius, half_height),
                 radius: (radius * radius + half_height * half_height).sqrt(),
             },
+            Shape::Hull { id, half_extents } => match crate::geometry::hulls::get(id) {
+                Some(h) => Collider {
+                    prim: Prim::Hull(h, id, half_extents),
+                    local_half: half_extents,
+                    radius: h.radius.min(half_extents.length()),
+                },
+                // Not registered (cannot happen for loaded robots): its box, conservative.
+                None => Collider::new(&Shape::Cuboid { half_extents }),
+            },
         }
     }
 
@@ -92,6 +104,7 @@ impl Collider {
                 radius: c.radius,
                 half_height: c.half_height,
             },
+            Prim::Hull(_, id, half_extents) => Shape::Hull { id, half_extents },
         }
     }
 
@@ -210,12 +223,14 @@ impl Placed {
         // except for cylinders.
         let (xo, xi) = self.cores();
         let (yo, yi) = o.cores();
+        let hull = self.is_hull() || o.is_hull();
         match cores_overlap(xo, yo) {
             Some(false) => return false,
-            Some(true) if !self.is_cylinder() && !o.is_cylinder() => return true,
+            Some(true) if !self.is_cylinder() && !o.is_cylinder() && !hull => return true,
             _ => {}
         }
-        if cores_overlap(xi, yi) == Some(true) {
+        // A hull's core is its box, which is not inside it: only parry decides.
+        if !hull && cores_overlap(xi, yi) == Some(true) {
             return true;
         }
         query::intersection_test(&self.iso, self.parry(), &o.iso, o.parry())
@@ -226,6 +241,10 @@ impl Placed {
 
     fn is_cylinder(&self) -> bool {
         matches!(self.prim, Prim::Cylinder(_))
+    }
+
+    fn is_hull(&self) -> bool {
+        matches!(self.prim, Prim::Hull(..))
     }
 
     /// (outer, inner) closed-form stand-ins for the shape.
@@ -256,6 +275,14 @@ impl Placed {
                 };
                 (c, c)
             }
+            Prim::Hull(_, _, half) => {
+                let c = Core::Box {
+                    center: self.center,
+                    rot_t: &self.rot_t,
+                    half,
+                };
+                (c, c)
+            }
             Prim::Cylinder(cy) => {
                 let (r, hh) = (cy.radius, cy.half_height);
                 let outer = Core::Round {
@@ -282,6 +309,7 @@ impl Placed {
             Prim::Capsule(c, _) => c,
             Prim::Cuboid(c) => c,
             Prim::Cylinder(c) => c,
+            Prim::Hull(h, ..) => &h.poly,
         }
     }
 }
@@ -572,6 +600,47 @@ impl CollisionWorld {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A hull is tested as itself, not as its box: an octahedron's hull holds its centre and
+    /// the inside of its faces, but not the corners of its bounding box.
+    #[test]
+    fn a_hull_collides_as_the_hull_not_its_box() {
+        let pts: Vec<DVec3> = [
+            DVec3::X,
+            -DVec3::X,
+            DVec3::Y,
+            -DVec3::Y,
+            DVec3::Z,
+            -DVec3::Z,
+        ]
+        .map(|v| v * 0.2)
+        .to_vec();
+        let id = crate::geometry::hulls::register("test octahedron 0.2", &pts).unwrap();
+        let hull = Collider::new(&Shape::Hull {
+            id,
+            half_extents: DVec3::splat(0.2),
+        });
+        let pose = Pose::from_xyz_rpy([0.5, -0.3, 1.0], [0.3, -0.2, 0.7]);
+        let h = hull.placed(&pose);
+        let probe = Collider::new(&Shape::Sphere { radius: 0.01 });
+        let at = |local: DVec3| probe.placed(&Pose::from_translation(pose.transform_point(local)));
+        assert!(h.overlaps(&at(DVec3::ZERO)), "centre");
+        assert!(
+            h.overlaps(&at(DVec3::new(0.06, 0.06, 0.06))),
+            "inside a face"
+        );
+        // A box corner: inside the bounding box, 0.1 m from the hull.
+        assert!(!h.overlaps(&at(DVec3::splat(0.18))), "box corner");
+        assert!(
+            !h.overlaps(&at(DVec3::new(0.1, 0.1, 0.1) * 1.2)),
+            "just outside a face"
+        );
+        // The same key gives the same hull.
+        assert_eq!(
+            crate::geometry::hulls::register("test octahedron 0.2", &pts),
+            Some(id)
+        );
+    }
 
     /// Deepest penetration (m, ≥ 0) of any body part into any of `parts`.
     fn deepest(

@@ -231,7 +231,7 @@ mod tests {
     /// World-frame AABB of a part (conservative for rotated shapes: uses the box corners).
     fn aabb(p: &PlacedShape) -> (DVec3, DVec3) {
         let h = match p.shape {
-            Shape::Cuboid { half_extents } => half_extents,
+            Shape::Cuboid { half_extents } | Shape::Hull { half_extents, .. } => half_extents,
             Shape::Cylinder {
                 radius,
                 half_height,
