@@ -6,7 +6,9 @@
 //!  scenes/*.ron ──► world::Scene ──instantiate(EnvState)──► world::WorldInstance
 //!                                                          (obstacles, person + body frames)
 //!  assets/tasks/*.ron ──► task::Task (goals relative to body frames)
-//!  assets/robots/pr2/pr2.urdf ──► robot::RobotModel ──► robot::Pr2ArmIk, world::RobotCollision
+//!  assets/robots/<name>/robot.ron ──► robot::Robot (profile, RobotModel from its URDF and
+//!      meshes, ArmChain, ArmSolver: PR2 analytic | closed-form 6R | sampled 7R |
+//!      translations + 3R wrist | numerical) ──► toc::Engine, world::RobotCollision
 //!                                  │
 //!  toc::Problem (scene + task + h) ─┴─► toc::scoring: per configuration, IK set → JLWKI →
 //!      collision check in JLWKI order → W, F per goal → P_R, P_M, objective
@@ -21,9 +23,11 @@
 //! ```
 //!
 //! Each layer imports only those above it:
-//! - [`geometry`]: poses and primitive shapes shared by everyone; [`colormap`]: viridis;
+//! - [`geometry`]: poses, primitive shapes and mesh hulls shared by everyone; [`colormap`]: viridis;
 //!   [`util`]: atomic writes and the shard files of split sweeps.
-//! - [`robot`]: URDF model, forward kinematics, Jacobians, analytic (PR2) and numerical IK.
+//! - [`robot`]: robot profiles, URDF model with its meshes, forward kinematics, Jacobians,
+//!   the arm of any profile, and its IK: the PR2's analytic solver, closed-form subproblem
+//!   solvers (`geo_ik`), the seeded multi-start numerical solver.
 //! - [`world`]: scene files, the bed, the wheelchair, the person and its body dimensions
 //!   (presets from ANSUR II, measurements), collision checking (parry).
 //! - [`task`]: task goal poses relative to the person's body frames.
