@@ -646,10 +646,10 @@ impl ArmChain {
         dp <= NUMERIC_TOLERANCE && dr <= NUMERIC_TOLERANCE && self.within_limits(q)
     }
 
-    /// The chain's revolute axes and axis points at zero (root frame, torso 0), the tool pose
-    /// at zero and the torso's direction, for a chain of `n` single revolute values with no
-    /// base motion and a torso (if any) below the arm; None otherwise.
-    fn zero_geometry<const N: usize>(&self) -> Option<([DVec3; N], [DVec3; N], Pose, DVec3)> {
+    /// The chain in product-of-exponentials form (axes and offsets at zero, root frame, torso
+    /// 0) and the torso's direction, for a chain of `N` single revolute values with no base
+    /// motion and a torso (if any) below the arm; None otherwise.
+    fn zero_poe<const N: usize>(&self) -> Option<(super::geo_ik::Poe<N>, DVec3)> {
         if self.n != N || self.base_values != 0 {
             return None;
         }
@@ -680,25 +680,29 @@ impl ArmChain {
             }
             t = t.mul_pose(&s.motion(s.value(&zero, 0.0)));
         }
-        (m == N).then(|| (h, o, t.mul_pose(&self.tail), torso_dir))
+        if m != N {
+            return None;
+        }
+        let tool = t.mul_pose(&self.tail);
+        let mut p = [DVec3::ZERO; N];
+        p[0] = o[0];
+        for i in 1..N {
+            p[i] = o[i] - o[i - 1];
+        }
+        let poe = super::geo_ik::Poe {
+            h,
+            p,
+            p_tool: tool.translation - o[N - 1],
+            r_tool: glam::DMat3::from_quat(tool.rotation),
+        };
+        Some((poe, torso_dir))
     }
 
     /// A closed-form solver for this arm when it is six revolute joints with a spherical wrist
     /// and two parallel or intersecting shoulder axes (module [`super::geo_ik`]); None
     /// otherwise (no base motion, no groups, a torso only below the arm).
     pub fn closed_form(&self) -> Option<ClosedForm6> {
-        let (h, o, tool, torso_dir) = self.zero_geometry::<6>()?;
-        let mut p = [DVec3::ZERO; 6];
-        p[0] = o[0];
-        for i in 1..6 {
-            p[i] = o[i] - o[i - 1];
-        }
-        let poe = super::geo_ik::Poe6 {
-            h,
-            p,
-            p_tool: tool.translation - o[5],
-            r_tool: glam::DMat3::from_quat(tool.rotation),
-        };
+        let (poe, torso_dir) = self.zero_poe::<6>()?;
         let ik = super::geo_ik::Ik6::new(&poe)?;
         Some(ClosedForm6 {
             ik,
@@ -712,18 +716,7 @@ impl ArmChain {
     /// joints 1–6 reversed are a closed-form family (the Panda): the last joint sampled, the
     /// other six in closed form for each sample. None when the structure does not apply.
     pub fn sampled_7r(&self) -> Option<Sampled7> {
-        let (h, o, tool, torso_dir) = self.zero_geometry::<7>()?;
-        let mut p = [DVec3::ZERO; 7];
-        p[0] = o[0];
-        for i in 1..7 {
-            p[i] = o[i] - o[i - 1];
-        }
-        let poe = super::geo_ik::Poe7 {
-            h,
-            p,
-            p_tool: tool.translation - o[6],
-            r_tool: glam::DMat3::from_quat(tool.rotation),
-        };
+        let (poe, torso_dir) = self.zero_poe::<7>()?;
         let ik = super::geo_ik::Ik7LastLocked::new(&poe)?;
         Some(Sampled7 {
             ik,

@@ -185,49 +185,20 @@ fn shape_of(g: &urdf_rs::Geometry, what: &str) -> Result<Option<Shape>, String> 
     Ok(Some(shape))
 }
 
-/// A link's `<mesh>` as its bounding box in the link frame and the mesh itself, or None for
-/// a primitive.
-fn mesh_of(
+/// `read` applied to a `<mesh>`'s file name and scale (None for a primitive), its error
+/// prefixed with `what`.
+fn with_mesh<T>(
     g: &urdf_rs::Geometry,
-    pose: &Pose,
     what: &str,
-    meshes: &MeshSource,
-) -> Result<Option<(PlacedShape, std::sync::Arc<super::mesh::TriMesh>)>, String> {
+    read: impl FnOnce(&str, [f64; 3]) -> Result<T, String>,
+) -> Result<Option<T>, String> {
     let urdf_rs::Geometry::Mesh { filename, scale } = g else {
         return Ok(None);
     };
     let scale = scale.map(|s| s.0).unwrap_or([1.0; 3]);
-    super::mesh::mesh_box(
-        filename,
-        scale,
-        pose,
-        &meshes.packages,
-        meshes.urdf_dir.as_deref(),
-    )
-    .map(Some)
-    .map_err(|e| format!("{what}: {e}"))
-}
-
-/// A link's collision `<mesh>` as its convex hull in the link frame, or None for a primitive.
-fn hull_of(
-    g: &urdf_rs::Geometry,
-    pose: &Pose,
-    what: &str,
-    meshes: &MeshSource,
-) -> Result<Option<PlacedShape>, String> {
-    let urdf_rs::Geometry::Mesh { filename, scale } = g else {
-        return Ok(None);
-    };
-    let scale = scale.map(|s| s.0).unwrap_or([1.0; 3]);
-    super::mesh::mesh_hull(
-        filename,
-        scale,
-        pose,
-        &meshes.packages,
-        meshes.urdf_dir.as_deref(),
-    )
-    .map(Some)
-    .map_err(|e| format!("{what}: {e}"))
+    read(filename, scale)
+        .map(Some)
+        .map_err(|e| format!("{what}: {e}"))
 }
 
 fn build(robot: &urdf_rs::Robot, scan: &Scan, meshes: &MeshSource) -> Result<RobotModel, String> {
@@ -266,7 +237,11 @@ fn build(robot: &urdf_rs::Robot, scan: &Scan, meshes: &MeshSource) -> Result<Rob
         for (k, v) in l.visual.iter().enumerate() {
             let what = format!("{at}: visual {}", k + 1);
             let pose = pose_of(&v.origin, &what)?;
-            let (placed, mesh) = match mesh_of(&v.geometry, &pose, &what, meshes)? {
+            let read = |name: &str, scale| {
+                let dir = meshes.urdf_dir.as_deref();
+                super::mesh::mesh_box(name, scale, &pose, &meshes.packages, dir)
+            };
+            let (placed, mesh) = match with_mesh(&v.geometry, &what, read)? {
                 Some((b, m)) => {
                     mesh_count += 1;
                     (b, Some((m, pose)))
@@ -300,7 +275,11 @@ fn build(robot: &urdf_rs::Robot, scan: &Scan, meshes: &MeshSource) -> Result<Rob
         for (k, c) in l.collision.iter().enumerate() {
             let what = format!("{at}: collision {}", k + 1);
             let pose = pose_of(&c.origin, &what)?;
-            match hull_of(&c.geometry, &pose, &what, meshes)? {
+            let read = |name: &str, scale| {
+                let dir = meshes.urdf_dir.as_deref();
+                super::mesh::mesh_hull(name, scale, &pose, &meshes.packages, dir)
+            };
+            match with_mesh(&c.geometry, &what, read)? {
                 Some(b) => {
                     mesh_count += 1;
                     collisions.push(b);
