@@ -333,3 +333,29 @@ fn fk_and_ik_work_for_a_profile() {
         "{e}"
     );
 }
+
+/// A 7R arm that fits no other family gets one joint sampled and the folded 6R chain solved
+/// in closed form: the PR2's arm with its profile's solver set to `ClosedForm`.
+#[test]
+fn a_7r_arm_with_one_joint_locked_is_solved_in_closed_form_per_sample() {
+    let mut loaded = toc_studio::robot::RobotProfile::resolve("pr2", None).expect("profile");
+    loaded.profile.solver = toc_studio::robot::profile::Solver::ClosedForm;
+    let robot = Robot::from_profile(loaded, None).expect("PR2 with ClosedForm");
+    let ArmSolver::Sampled7Any(s) = &robot.solver else {
+        panic!("expected a sampled 7R solver, got {}", robot.solver.name())
+    };
+    // The shoulder pan: with it locked, the shoulder lift and the upper-arm roll meet and the
+    // wrist is spherical (the pan is what the PR2's analytic solver samples, too).
+    assert_eq!(s.locked, 0);
+    let e = Engine::from_robot(robot).expect("engine");
+    let r = round_trip(&e, 2_000, 9, 0.1);
+    assert!(r.all_within_limits);
+    assert!(
+        r.worst_position <= 1e-9 && r.worst_rotation <= 1e-9,
+        "{r:?}"
+    );
+    assert!(r.original_found as f64 >= 0.99 * r.poses as f64, "{r:?}");
+    // A fixed grid of the locked joint misses poses whose feasible interval of it is
+    // narrower than the step (the PR2's own solver samples the ends of each interval).
+    assert!(r.solved as f64 >= 0.95 * r.poses as f64, "{r:?}");
+}

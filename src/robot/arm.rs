@@ -725,6 +725,25 @@ impl ArmChain {
         })
     }
 
+    /// A solver for a 7R arm in which locking one joint leaves a closed-form 6R chain (PR2,
+    /// Fetch, TIAGo-like arms: lock the upper-arm roll): that joint sampled over its limits,
+    /// the six others in closed form per sample. The first joint that works is locked.
+    pub fn sampled_7r_any(&self) -> Option<Sampled7Any> {
+        let (poe, torso_dir) = self.zero_poe::<7>()?;
+        let locked = (0..7).find(|&k| {
+            super::geo_ik::fold(&poe, k, 0.3)
+                .and_then(|c| super::geo_ik::Ik6::new(&c))
+                .is_some()
+        })?;
+        Some(Sampled7Any {
+            poe,
+            locked,
+            torso_dir,
+            limits: self.limits,
+            continuous: self.continuous,
+        })
+    }
+
     /// A closed-form solver when the arm is three prismatic values (any directions, linearly
     /// independent; a base's own travel counts) followed by three revolute ones whose axes
     /// are pairwise not parallel (Stretch: travel, lift, telescoping arm, then its wrist):
@@ -985,6 +1004,77 @@ impl CartesianWrist {
             }
             out.push(q);
         }
+        out.len()
+    }
+}
+
+/// The sampled solver of a 7R arm with one joint locked (see [`ArmChain::sampled_7r_any`]).
+#[derive(Debug, Clone)]
+pub struct Sampled7Any {
+    poe: super::geo_ik::Poe7,
+    /// The sampled joint.
+    pub locked: usize,
+    torso_dir: DVec3,
+    limits: [(f64, f64); MAX_ARM_VALUES],
+    continuous: [bool; MAX_ARM_VALUES],
+}
+
+impl Sampled7Any {
+    /// The solutions with the locked joint at `q` (angles moved into the limits; others
+    /// dropped), appended to `out`.
+    fn solve_at_into(&self, target: &Pose, torso: f64, q: f64, out: &mut Vec<ArmQ>) {
+        let r = glam::DMat3::from_quat(target.rotation);
+        let mut sols = [[0.0; 7]; super::geo_ik::MAX_SOLUTIONS];
+        let t = target.translation - self.torso_dir * torso;
+        let n = super::geo_ik::solve7_sampled(&self.poe, self.locked, q, r, t, &mut sols);
+        'next: for s in &sols[..n] {
+            let mut v = [0.0; MAX_ARM_VALUES];
+            for k in 0..7 {
+                let x = if k == self.locked { q } else { s[k] };
+                if self.continuous[k] {
+                    v[k] = super::wrap_angle(x);
+                    continue;
+                }
+                let (lo, hi) = self.limits[k];
+                let tau = std::f64::consts::TAU;
+                match [x, x + tau, x - tau]
+                    .into_iter()
+                    .find(|y| *y >= lo - 1e-12 && *y <= hi + 1e-12)
+                {
+                    Some(y) => v[k] = y.clamp(lo, hi),
+                    None => continue 'next,
+                }
+            }
+            out.push(v);
+        }
+    }
+
+    /// Every solution with the locked joint sampled at `step` over its limits (both ends
+    /// included). `out` is cleared.
+    pub fn solve(&self, target: &Pose, torso: f64, step: f64, out: &mut Vec<ArmQ>) -> usize {
+        out.clear();
+        if !(target.translation.is_finite()
+            && target.rotation.is_finite()
+            && torso.is_finite()
+            && step > 0.0)
+        {
+            return 0;
+        }
+        let (lo, hi) = self.limits[self.locked];
+        let n = ((hi - lo) / step).floor() as usize;
+        for i in 0..=n {
+            self.solve_at_into(target, torso, lo + i as f64 * step, out);
+        }
+        if lo + n as f64 * step < hi - 1e-12 {
+            self.solve_at_into(target, torso, hi, out);
+        }
+        out.len()
+    }
+
+    /// The solutions with the locked joint at `q` (the round trip at a pose's own sample).
+    pub fn solve_at(&self, target: &Pose, torso: f64, q: f64, out: &mut Vec<ArmQ>) -> usize {
+        out.clear();
+        self.solve_at_into(target, torso, q, out);
         out.len()
     }
 }

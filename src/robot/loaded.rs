@@ -29,6 +29,8 @@ pub enum ArmSolver {
     Sampled7(Box<super::arm::Sampled7>),
     /// Three translations and a 3R wrist, closed form (Stretch), root frame.
     CartesianWrist(Box<super::arm::CartesianWrist>),
+    /// 7R with one joint sampled and the folded 6R chain in closed form, root frame.
+    Sampled7Any(Box<super::arm::Sampled7Any>),
     /// [`ArmChain::solve`] in the root frame.
     Numerical,
 }
@@ -40,6 +42,9 @@ impl ArmSolver {
             ArmSolver::ClosedForm(_) => "closed-form 6R (subproblem decomposition)",
             ArmSolver::Sampled7(_) => "sampled 7R (last joint sampled, six closed-form)",
             ArmSolver::CartesianWrist(_) => "closed-form: three translations and a 3R wrist",
+            ArmSolver::Sampled7Any(_) => {
+                "sampled 7R (one joint sampled, the folded six closed-form)"
+            }
             ArmSolver::Numerical => "numerical (seeded multi-start damped least squares)",
         }
     }
@@ -132,6 +137,10 @@ impl Robot {
                 .or_else(|| {
                     arm.cartesian_wrist()
                         .map(|c| ArmSolver::CartesianWrist(Box::new(c)))
+                })
+                .or_else(|| {
+                    arm.sampled_7r_any()
+                        .map(|c| ArmSolver::Sampled7Any(Box::new(c)))
                 })
         };
         let solver = match p.solver {

@@ -20,7 +20,7 @@ pub mod profile;
 mod urdf;
 mod xml_scan;
 
-pub use arm::{ArmChain, ArmQ, ArmValue, CartesianWrist, ClosedForm6, Sampled7};
+pub use arm::{ArmChain, ArmQ, ArmValue, CartesianWrist, ClosedForm6, Sampled7, Sampled7Any};
 pub use loaded::{ArmSolver, PEDESTAL_LIFT, PEDESTAL_LINK, Robot};
 pub use model::{Chain, Joint, JointKind, Link, RobotModel, Visual};
 pub use numeric_ik::{NumericIk, NumericIkParams};

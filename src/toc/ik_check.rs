@@ -18,7 +18,8 @@ pub struct RoundTrip {
     pub poses: usize,
     /// Poses with at least one solution.
     pub solved: usize,
-    /// Poses whose original arm vector is among the solutions (within `match_tol`).
+    /// Poses whose original arm vector is among the solutions (within `match_tol`); for
+    /// sampled solvers, among the solutions at the original's own sample.
     pub original_found: usize,
     pub match_tol: f64,
     /// Worst position (m) and rotation (rad) error of any returned solution.
@@ -38,7 +39,8 @@ pub fn match_tolerance(engine: &Engine) -> f64 {
         ArmSolver::Pr2 { .. }
         | ArmSolver::ClosedForm(_)
         | ArmSolver::Sampled7(_)
-        | ArmSolver::CartesianWrist(_) => 1e-6,
+        | ArmSolver::CartesianWrist(_)
+        | ArmSolver::Sampled7Any(_) => 1e-6,
         ArmSolver::Numerical => 1e-4,
     }
 }
@@ -119,12 +121,17 @@ pub fn round_trip(engine: &Engine, n: usize, seed: u64, step: f64) -> RoundTrip 
                 ArmSolver::Pr2 { ik, .. } => {
                     let mut at = Vec::new();
                     ik.solve_with_free(target, *t, q[0], &mut at);
-                    !sols.is_empty() && at.iter().any(|s| same(s, q))
+                    at.iter().any(|s| same(s, q))
                 }
                 ArmSolver::Sampled7(ik) => {
                     let mut at = Vec::new();
                     ik.solve_at(target, *t, q[6], &mut at);
-                    !sols.is_empty() && at.iter().any(|s| same(s, q))
+                    at.iter().any(|s| same(s, q))
+                }
+                ArmSolver::Sampled7Any(ik) => {
+                    let mut at = Vec::new();
+                    ik.solve_at(target, *t, q[ik.locked], &mut at);
+                    at.iter().any(|s| same(s, q))
                 }
                 _ => sols.iter().any(|s| same(s, q)),
             };

@@ -124,6 +124,7 @@ impl Engine {
             ArmSolver::ClosedForm(_)
             | ArmSolver::Sampled7(_)
             | ArmSolver::CartesianWrist(_)
+            | ArmSolver::Sampled7Any(_)
             | ArmSolver::Numerical => {
                 let (_, reach) = spec.arm.shoulder(0.0);
                 let reach = reach + spec.arm.base_slack();
@@ -198,6 +199,7 @@ impl Engine {
             ArmSolver::ClosedForm(ik) => ik.solve(target, torso, out),
             ArmSolver::Sampled7(ik) => ik.solve(target, torso, step, out),
             ArmSolver::CartesianWrist(ik) => ik.solve(target, torso, out),
+            ArmSolver::Sampled7Any(ik) => ik.solve(target, torso, step, out),
             ArmSolver::Numerical => self.spec.arm.solve(target, torso, out),
         }
     }
@@ -209,6 +211,7 @@ impl Engine {
             ArmSolver::ClosedForm(_)
             | ArmSolver::Sampled7(_)
             | ArmSolver::CartesianWrist(_)
+            | ArmSolver::Sampled7Any(_)
             | ArmSolver::Numerical => self.spec.arm.fk(q, torso),
         }
     }
@@ -260,6 +263,7 @@ impl Engine {
             ArmSolver::ClosedForm(_)
             | ArmSolver::Sampled7(_)
             | ArmSolver::CartesianWrist(_)
+            | ArmSolver::Sampled7Any(_)
             | ArmSolver::Numerical => {
                 let (p, _) = self.spec.arm.shoulder(self.torso_joint_value(c.torso));
                 self.root_pose(c.x, c.y, c.yaw, c.torso).transform_point(p)
@@ -285,6 +289,7 @@ impl Engine {
             ArmSolver::ClosedForm(_)
             | ArmSolver::Sampled7(_)
             | ArmSolver::CartesianWrist(_)
+            | ArmSolver::Sampled7Any(_)
             | ArmSolver::Numerical => {
                 let (p, reach) = self.spec.arm.shoulder(0.0);
                 let frame = self.ik_offset.mul_pose(&self.torso_offset).inverse();
@@ -314,6 +319,7 @@ impl Engine {
             ArmSolver::ClosedForm(_)
             | ArmSolver::Sampled7(_)
             | ArmSolver::CartesianWrist(_)
+            | ArmSolver::Sampled7Any(_)
             | ArmSolver::Numerical => self.spec.arm.jacobian(q, torso),
         };
         f.jlwki(&j, &self.weights(f, q))
