@@ -584,7 +584,10 @@ fn bench_profile_ik(name: &str) -> anyhow::Result<()> {
         engine.spec.arm_value_names().join(", "),
         engine.spec.solver.name()
     );
-    let r = crate::toc::ik_check::round_trip(&engine, n, BENCH_SEED, DEFAULT_IK_STEP);
+    // The step TOC scores with: what a planning run asks of a sampled solver.
+    let step = crate::toc::scoring::SCORING_IK_STEP;
+    eprintln!("sampled joints at the scoring step {step} rad");
+    let r = crate::toc::ik_check::round_trip(&engine, n, BENCH_SEED, step);
     println!(
         "{:>10.0} poses/s, {:.1} solutions per pose, {:.2}% solved, original back {:.2}% (within {:.0e}), worst error {:.1e} m / {:.1e} rad, all within limits: {}",
         r.poses_per_second,
