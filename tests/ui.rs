@@ -900,6 +900,19 @@ fn picking_stretch_in_the_robot_panel_plans_for_it() {
     h.get_by_label("profile").click();
     h.run();
     h.get_by_label("stretch3").click();
+    // The robot loads on a thread (the panel shows a spinner), then the scene has it.
+    h.step();
+    for _ in 0..500 {
+        if h.state().state.robot_pick.is_none() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(10));
+        h.step();
+    }
+    assert!(
+        h.state().state.robot_pick.is_none(),
+        "the robot never loaded"
+    );
     h.run();
     let r = &h.state().state.scene().robot;
     assert_eq!(r.profile.as_deref(), Some("stretch3"));

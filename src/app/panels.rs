@@ -1153,7 +1153,7 @@ fn robot_inspector(ui: &mut egui::Ui, state: &mut AppState) {
     let mut picked = None;
     egui::ComboBox::from_label("profile")
         .selected_text(current.as_str())
-        .width(220.0)
+        .width(170.0)
         .show_ui(ui, |ui| {
             for name in crate::robot::RobotProfile::builtin_names() {
                 if ui.selectable_label(current == name, name).clicked() && current != name {
@@ -1167,18 +1167,13 @@ fn robot_inspector(ui: &mut egui::Ui, state: &mut AppState) {
              Stretch, Panda and JACO2 need scripts/fetch-robots.sh once.",
         );
     if let Some(name) = picked {
-        let mut with = scene.clone();
-        match crate::toc::scoring::put_robot(&mut with, name) {
-            Ok(_) => {
-                let robot = with.robot.clone();
-                state.edit(
-                    &format!("Pick the robot {name}"),
-                    Some("robot.profile"),
-                    move |d| d.scene.robot = robot,
-                );
-            }
-            Err(e) => state.error(format!("Cannot use the robot {name}: {e}")),
-        }
+        state.pick_robot(name);
+    }
+    if let Some((name, _)) = &state.robot_pick {
+        ui.horizontal(|ui| {
+            ui.spinner();
+            ui.label(RichText::new(format!("loading {name}…")).weak());
+        });
     }
     if let Ok(p) =
         crate::robot::RobotProfile::resolve(scene.robot.profile.as_deref().unwrap_or("pr2"), None)

@@ -318,6 +318,12 @@ pub struct AppState {
     pub recovery: Option<super::autosave::Recovery>,
     /// The survey and design windows and their background jobs.
     pub analysis: super::analysis::Analysis,
+    /// A robot picked in the Robot panel, being loaded on a thread: its name and the scene's
+    /// robot entry it gives (or why it cannot be used).
+    pub robot_pick: Option<(
+        String,
+        std::sync::mpsc::Receiver<Result<crate::world::RobotPlacement, String>>,
+    )>,
 }
 
 impl AppState {
@@ -339,7 +345,52 @@ impl AppState {
             recovery: None,
             live: true,
             analysis: Default::default(),
+            robot_pick: None,
         }
+    }
+
+    /// Loads the robot of profile `name` on a thread; [`AppState::poll`] puts it in the
+    /// scene (one undoable edit) when it is ready, so the UI never waits for its meshes.
+    pub fn pick_robot(&mut self, name: &str) {
+        let mut scene = self.scene().clone();
+        let (tx, rx) = std::sync::mpsc::channel();
+        let wake = self.wake.clone();
+        let n = name.to_string();
+        std::thread::spawn(move || {
+            let r = crate::toc::scoring::put_robot(&mut scene, &n)
+                .map(|_| scene.robot)
+                .map_err(|e| e.to_string());
+            let _ = tx.send(r);
+            wake();
+        });
+        self.robot_pick = Some((name.to_string(), rx));
+    }
+
+    /// The picked robot once loaded: applied to the scene, or the reason it cannot be.
+    fn poll_robot_pick(&mut self) -> bool {
+        let Some((name, rx)) = &self.robot_pick else {
+            return false;
+        };
+        let result = match rx.try_recv() {
+            Ok(r) => r,
+            Err(std::sync::mpsc::TryRecvError::Empty) => return false,
+            Err(std::sync::mpsc::TryRecvError::Disconnected) => {
+                Err("the loading thread stopped".to_string())
+            }
+        };
+        let name = name.clone();
+        self.robot_pick = None;
+        match result {
+            Ok(robot) => {
+                self.edit(
+                    &format!("Pick the robot {name}"),
+                    Some("robot.profile"),
+                    move |d| d.scene.robot = robot,
+                );
+            }
+            Err(e) => self.error(format!("Cannot use the robot {name}: {e}")),
+        }
+        true
     }
 
     /// The repaint request background jobs call.
@@ -840,7 +891,7 @@ impl AppState {
     /// Drains the background jobs' channels without waiting (call once per frame).
     /// Returns true when something changed.
     pub fn poll(&mut self) -> bool {
-        let mut changed = false;
+        let mut changed = self.poll_robot_pick();
         let mut finished_any = false;
         let mut notes: Vec<(Level, String)> = Vec::new();
         for l in &mut self.layouts {

@@ -144,6 +144,15 @@ struct ViewKey {
     output_revision: u64,
     options: DrawOptions,
     task: String,
+    /// Bumped when a robot finishes loading, so views drawn without it are drawn again.
+    robots_loaded: u64,
+}
+
+/// A robot for drawing: loading on a thread (a mesh-heavy URDF takes a moment), or loaded
+/// (None when it cannot be loaded; the run that needs it reports why).
+enum RobotSlot {
+    Loading(std::sync::mpsc::Receiver<Option<Arc<Robot>>>),
+    Ready(Option<Arc<Robot>>),
 }
 
 /// Frame-time statistics, printed to stderr when TOC_STUDIO_FRAME_LOG is set.
@@ -160,8 +169,9 @@ pub struct StudioApp {
     pub state: AppState,
     pub ui_state: UiState,
     gpu: Option<GpuContext>,
-    /// Loaded robots for drawing, by profile name or URDF path (None: the shipped PR2).
-    robots: HashMap<Option<String>, Option<Arc<Robot>>>,
+    /// Robots for drawing, by profile name or URDF path (None: the shipped PR2).
+    robots: HashMap<Option<String>, RobotSlot>,
+    robots_loaded: u64,
     goals: HashMap<String, Vec<(BodyFrame, Pose)>>,
     views: [Option<CachedView>; 2],
     next_list_revision: u64,
@@ -193,6 +203,7 @@ impl StudioApp {
             ui_state: UiState::default(),
             gpu,
             robots: HashMap::new(),
+            robots_loaded: 0,
             goals: HashMap::new(),
             views: [None, None],
             next_list_revision: 1,
@@ -247,6 +258,24 @@ impl StudioApp {
         self.gpu.as_ref().map(|g| g.adapter_name.as_str())
     }
 
+    /// Moves robots that finished loading into place (and marks the views to redraw).
+    fn poll_robots(&mut self) {
+        for slot in self.robots.values_mut() {
+            if let RobotSlot::Loading(rx) = slot {
+                match rx.try_recv() {
+                    Ok(r) => *slot = RobotSlot::Ready(r),
+                    Err(std::sync::mpsc::TryRecvError::Disconnected) => {
+                        *slot = RobotSlot::Ready(None)
+                    }
+                    Err(std::sync::mpsc::TryRecvError::Empty) => continue,
+                }
+                self.robots_loaded += 1;
+            }
+        }
+    }
+
+    /// The robot layout `i` draws: the PR2 at once; another profile or URDF is loaded on a
+    /// thread (the UI never waits for its meshes) and drawn from the frame it arrives.
     fn robot_for(&mut self, i: usize) -> Option<Arc<Robot>> {
         let layout = &self.state.layouts[i];
         let scene = &layout.doc.scene;
@@ -265,18 +294,34 @@ impl StudioApp {
             (None, None) => None,
         };
         let profile = scene.robot.profile.clone();
-        self.robots
-            .entry(key)
-            .or_insert_with(|| {
-                match (&profile, &urdf) {
-                    (Some(p), _) => Robot::load(p, dir.as_deref()),
-                    (None, Some(u)) => RobotModel::from_urdf_file(u).and_then(Robot::pr2_like),
-                    (None, None) => Robot::pr2(),
-                }
-                .ok()
-                .map(Arc::new)
-            })
-            .clone()
+        let load = move || {
+            match (&profile, &urdf) {
+                (Some(p), _) => Robot::load(p, dir.as_deref()),
+                (None, Some(u)) => RobotModel::from_urdf_file(u).and_then(Robot::pr2_like),
+                (None, None) => Robot::pr2(),
+            }
+            .ok()
+            .map(Arc::new)
+        };
+        let slot = self.robots.entry(key.clone()).or_insert_with(|| {
+            if key.is_none() {
+                RobotSlot::Ready(load())
+            } else {
+                let (tx, rx) = std::sync::mpsc::channel();
+                let repaint = self.repaint.clone();
+                std::thread::spawn(move || {
+                    let _ = tx.send(load());
+                    if let Some(ctx) = repaint.get() {
+                        ctx.request_repaint();
+                    }
+                });
+                RobotSlot::Loading(rx)
+            }
+        });
+        match slot {
+            RobotSlot::Ready(r) => r.clone(),
+            RobotSlot::Loading(_) => None,
+        }
     }
 
     fn task_goals(&mut self) -> Vec<(BodyFrame, Pose)> {
@@ -289,6 +334,7 @@ impl StudioApp {
 
     /// The (cached) scene view of layout `i`.
     fn view(&mut self, i: usize) -> Option<(Arc<SceneView>, Arc<DrawList>, u64)> {
+        self.poll_robots();
         let mut options = self.ui_state.options.clone();
         options.highlight = if i == self.state.active {
             self.state.layouts[i].selection
@@ -301,6 +347,7 @@ impl StudioApp {
             output_revision: self.state.layouts[i].output_revision,
             options: options.clone(),
             task: self.state.task.clone(),
+            robots_loaded: self.robots_loaded,
         };
         if let Some(c) = &self.views[i]
             && c.key == key
