@@ -1114,3 +1114,75 @@ fn urdf_meshes_load_from_stl_obj_and_collada_drawn_as_meshes_checked_as_hulls() 
         .to_string();
     assert!(e.contains("broken.stl"), "{e}");
 }
+
+/// Real robot meshes are often not manifold (33 of the 117 meshes of the shipped Stretch,
+/// Panda and JACO2 have edges shared by more than two triangles), and neither drawing nor a
+/// convex hull needs them to be: such a mesh loads, draws and gets a hull; a flat one (no
+/// volume) gets its box; a file that is not a mesh is an error naming it.
+#[test]
+fn non_manifold_and_flat_meshes_load_and_a_bad_file_is_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let stl = |name: &str, tris: &[[[f64; 3]; 3]]| {
+        let mut s = String::from("solid m\n");
+        for t in tris {
+            s.push_str("facet normal 0 0 0\nouter loop\n");
+            for v in t {
+                s.push_str(&format!("vertex {} {} {}\n", v[0], v[1], v[2]));
+            }
+            s.push_str("endloop\nendfacet\n");
+        }
+        s.push_str("endsolid m\n");
+        std::fs::write(dir.path().join(name), s).unwrap();
+    };
+    // A tetrahedron with a fin: the edge (0,0,0)–(1,0,0) belongs to three triangles.
+    let (o, x, y, z) = (
+        [0.0, 0.0, 0.0],
+        [0.1, 0.0, 0.0],
+        [0.0, 0.1, 0.0],
+        [0.0, 0.0, 0.1],
+    );
+    stl(
+        "fin.stl",
+        &[
+            [o, y, x],
+            [o, x, z],
+            [o, z, y],
+            [x, y, z],
+            [o, x, [0.05, -0.1, 0.05]],
+        ],
+    );
+    stl("flat.stl", &[[o, x, y], [x, [0.1, 0.1, 0.0], y]]);
+    std::fs::write(dir.path().join("junk.stl"), b"\x00\x01 not a mesh").unwrap();
+    let urdf = |mesh: &str| {
+        let p = dir.path().join(format!("{mesh}.urdf"));
+        std::fs::write(
+            &p,
+            urdf_with_meshes(mesh, mesh).replace(" scale=\"2 1 1\"", ""),
+        )
+        .unwrap();
+        p
+    };
+    let m = RobotModel::from_urdf_file(&urdf("fin.stl")).expect("a non-manifold mesh loads");
+    let link = &m.links[m.link_index("arm").unwrap()];
+    assert!(
+        link.visuals[0]
+            .mesh
+            .as_ref()
+            .is_some_and(|(t, _)| t.triangles.len() == 5)
+    );
+    assert!(matches!(
+        link.collisions[0].shape,
+        toc_studio::geometry::Shape::Hull { .. }
+    ));
+    assert!(link.collisions[0].shape.is_valid());
+    let m = RobotModel::from_urdf_file(&urdf("flat.stl")).expect("a flat mesh loads");
+    let link = &m.links[m.link_index("arm").unwrap()];
+    assert!(matches!(
+        link.collisions[0].shape,
+        toc_studio::geometry::Shape::Cuboid { .. }
+    ));
+    let e = RobotModel::from_urdf_file(&urdf("junk.stl"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("junk.stl") && e.contains("link 'arm'"), "{e}");
+}

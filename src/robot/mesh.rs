@@ -321,6 +321,13 @@ pub fn mesh_hull(
             shape: b.shape,
         });
     };
+    // A flat mesh has no volume to hull: its box (given the minimum thickness) instead.
+    if half_extents.min_element() <= 0.5 * MIN_THICKNESS * (1.0 + 1e-9) {
+        return Ok(PlacedShape {
+            pose: origin.mul_pose(&b.pose),
+            shape: b.shape,
+        });
+    }
     let to_box = b.pose.inverse();
     let local: Vec<DVec3> = vertices_of(&mesh)
         .into_iter()
