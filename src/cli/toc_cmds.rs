@@ -154,7 +154,15 @@ pub fn load_engine(scene: &Scene, scene_path: &Path) -> Result<Engine> {
 
 /// Puts the robot of profile `name` in the scene (see [`crate::toc::scoring::put_robot`]).
 pub fn use_robot(scene: &mut Scene, name: &str) -> Result<()> {
+    let was_mounted = scene.robot.mount.is_some();
     crate::toc::scoring::put_robot(scene, name)?;
+    let r = &scene.robot;
+    if let (Some(on), false) = (&r.mount, was_mounted) {
+        eprintln!(
+            "note: {name} is mounted on \"{on}\" (the person's support), in x {:?}, y {:?} m of its frame, at a height of {:?} m",
+            r.base_x, r.base_y, r.torso
+        );
+    }
     Ok(())
 }
 
