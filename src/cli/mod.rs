@@ -20,9 +20,11 @@ pub mod world_cmds;
     name = "toc-studio",
     version,
     about = "Where should an assistive robot stand? Task-centric optimization of robot configurations (TOC).",
-    long_about = "TOC Studio finds one or two robot configurations (PR2 base x, y, yaw and torso height, plus \
-the bed's height and head-rest angle) from which the robot's left arm reaches every goal pose of a care \
-task without collision, with dexterity to spare.\n\nWith no command, the desktop app opens on \
+    long_about = "TOC Studio finds one or two robot configurations (base x, y, yaw and torso height, or a \
+mounted arm's place and height, plus the bed's height and head-rest angle) from which the robot's arm \
+reaches every goal pose of a care task without collision, with dexterity to spare. The robot is the \
+PR2 unless a scene's robot.profile or --robot names another: stretch3, panda_base, jaco2_wheelchair \
+(their files: scripts/fetch-robots.sh) or any robot.ron.\n\nWith no command, the desktop app opens on \
 scenes/bed_wall.ron (when built with the `gui` feature)."
 )]
 pub struct Cli {
@@ -32,9 +34,9 @@ pub struct Cli {
 
 #[derive(Subcommand, Debug)]
 pub enum Command {
-    /// Forward kinematics of the left arm: joint values → tool pose in base_link.
+    /// Forward kinematics: joint values → tool pose (the PR2's left arm in base_link, a URDF chain, or a profile's arm with --robot).
     Fk(robot_cmds::FkArgs),
-    /// Inverse kinematics of the left arm: tool pose → every joint solution.
+    /// Inverse kinematics: tool pose → every joint solution (the PR2's left arm, a URDF chain, or a profile's arm with --robot).
     Ik(robot_cmds::IkArgs),
     /// Benchmarks: `bench ik`, `bench collision`, `bench toc`, `bench render`, `bench grid`, `bench frames`, `bench fuzz`, `bench live`.
     Bench(BenchArgs),
