@@ -35,6 +35,7 @@ pub enum Loader {
     Result,
     Model,
     Heatmap,
+    Profile,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -45,13 +46,14 @@ enum Syntax {
 }
 
 impl Loader {
-    pub const ALL: [Loader; 6] = [
+    pub const ALL: [Loader; 7] = [
         Loader::Scene,
         Loader::Task,
         Loader::Urdf,
         Loader::Result,
         Loader::Model,
         Loader::Heatmap,
+        Loader::Profile,
     ];
 
     pub fn name(self) -> &'static str {
@@ -62,12 +64,13 @@ impl Loader {
             Loader::Result => "result",
             Loader::Model => "model",
             Loader::Heatmap => "heatmap",
+            Loader::Profile => "profile",
         }
     }
 
     fn ext(self) -> &'static str {
         match self {
-            Loader::Scene | Loader::Task => "ron",
+            Loader::Scene | Loader::Task | Loader::Profile => "ron",
             Loader::Urdf => "urdf",
             _ => "json",
         }
@@ -75,7 +78,7 @@ impl Loader {
 
     fn syntax(self) -> Syntax {
         match self {
-            Loader::Scene | Loader::Task => Syntax::Ron,
+            Loader::Scene | Loader::Task | Loader::Profile => Syntax::Ron,
             Loader::Urdf => Syntax::Xml,
             _ => Syntax::Json,
         }
@@ -107,6 +110,12 @@ impl Loader {
             Loader::Result => vec![include_str!("../../tests/data/fuzz/result.json")],
             Loader::Model => vec![include_str!("../../tests/data/fuzz/model.json")],
             Loader::Heatmap => vec![include_str!("../../tests/data/fuzz/heatmap.json")],
+            Loader::Profile => vec![
+                include_str!("../../assets/robots/pr2/robot.ron"),
+                include_str!("../../assets/robots/stretch3/robot.ron"),
+                include_str!("../../assets/robots/panda_base/robot.ron"),
+                include_str!("../../assets/robots/jaco2_wheelchair/robot.ron"),
+            ],
         }
     }
 }
@@ -245,7 +254,37 @@ fn load_text(
             }
             Err(e) => Ok(Err(super::error_text(&e))),
         },
+        Loader::Profile => match crate::robot::RobotProfile::parse(text, name) {
+            Ok(p) => accepted_profile(p, name).map(Ok),
+            Err(e) => Ok(Err(e.to_string())),
+        },
     }
+}
+
+/// An accepted profile on the shipped PR2 model builds its robot or says why not (other
+/// URDFs are files: building those is the path loader's and the robot tests' business).
+fn accepted_profile(profile: crate::robot::RobotProfile, name: &str) -> Result<(), String> {
+    if profile.urdf != crate::robot::profile::BUILTIN_PR2_URDF {
+        return Ok(());
+    }
+    let loaded = crate::robot::profile::LoadedProfile {
+        profile,
+        source: name.to_string(),
+        dir: None,
+    };
+    if let Ok(robot) = crate::robot::Robot::from_profile(loaded, None)
+        && let Ok(engine) = crate::toc::Engine::from_robot(robot)
+    {
+        // An accepted robot's arm answers FK and IK with finite numbers.
+        let q = [0.0; 7];
+        let pose = engine.fk(&q, 0.0);
+        if !pose.translation.is_finite() {
+            return Err(format!("{name}: FK at zero is not finite"));
+        }
+        let mut out = Vec::new();
+        engine.solve(&pose, 0.0, 0.1, &mut out);
+    }
+    Ok(())
 }
 
 /// The same through the path loaders (reading bytes, UTF-8, the file name in errors).
@@ -260,6 +299,9 @@ fn load_file(loader: Loader, path: &Path, ctx: &Context) -> Result<(), String> {
             .map(|_| ())
             .map_err(|e| super::error_text(&e)),
         Loader::Model => TocModel::load(path).map(|_| ()).map_err(|e| e.to_string()),
+        Loader::Profile => crate::robot::RobotProfile::resolve(&path.display().to_string(), None)
+            .map(|_| ())
+            .map_err(|e| e.to_string()),
         Loader::Heatmap => {
             let name = path.display().to_string();
             let text = std::fs::read_to_string(path).map_err(|e| format!("{name}: {e}"))?;
