@@ -1078,7 +1078,7 @@ pub struct BenchFuzzArgs {
     /// Cases per loader (`bench fuzz`).
     #[arg(long, default_value_t = 100_000)]
     pub cases: u64,
-    /// Loaders to fuzz (default: all six).
+    /// Loaders to fuzz (default: all seven).
     #[arg(long, value_enum, value_delimiter = ',')]
     pub loaders: Vec<Loader>,
     /// Seed of the generated cases.
