@@ -8,6 +8,9 @@
 # ~/.cache/toc-studio/robots (the same rule as the program's). Nothing is fetched twice; the
 # files are never copied into the repository. Without them the PR2 still works offline.
 set -euo pipefail
+case "${1:-}" in
+  -h|--help) sed -n '2,9p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+esac
 cache="${TOC_ROBOT_CACHE:-${XDG_CACHE_HOME:-$HOME/.cache}/toc-studio/robots}"
 mkdir -p "$cache"
 py=$(command -v python3 || true)
