@@ -101,6 +101,8 @@ pub fn scene_summary(scene: &Scene, path: &Path) -> Result<Value> {
             "frames": frames,
         },
         "robot": {
+            "profile": scene.robot.profile.as_deref().unwrap_or("pr2"),
+            "mount": scene.robot.mount,
             "urdf": scene.robot.urdf,
             "urdf_path": scene.urdf_path(path).map(|u| u.display().to_string()),
             "base_x": scene.robot.base_x,
