@@ -317,52 +317,58 @@ fn fk_profile(a: &FkArgs, name: &str) -> anyhow::Result<()> {
         eprintln!("warning: a joint value is outside its limits");
     }
     let torso = p.torso_value(a.torso, "--torso")?;
-    let t = p.engine.spec.arm.fk(&q, torso);
+    print_pose(&p.engine.spec.arm.fk(&q, torso))
+}
+
+/// Prints a tool pose as `fk` does: position and quaternion (w ≥ 0).
+fn print_pose(t: &Pose) -> anyhow::Result<()> {
     let r = if t.rotation.w < 0.0 {
         -t.rotation
     } else {
         t.rotation
     };
-    println!(
-        "{}",
-        serde_json::to_string(&FkOut {
-            position: t.translation.to_array(),
-            quaternion: [r.x, r.y, r.z, r.w],
-        })?
-    );
+    let out = FkOut {
+        position: t.translation.to_array(),
+        quaternion: [r.x, r.y, r.z, r.w],
+    };
+    println!("{}", serde_json::to_string(&out)?);
     Ok(())
 }
 
-fn ik_profile(a: &IkArgs, name: &str) -> anyhow::Result<()> {
-    let p = ProfileArm::load(name)?;
-    let step = check_step(a.step, true)?;
-    let jobs: Vec<(Pose, f64)> = match (&a.pose, &a.poses) {
-        (Some(pose), _) => vec![(
-            pose_from(pose, "--pose")?,
-            p.torso_value(a.torso, "--torso")?,
-        )],
-        (None, Some(file)) => read_pose_lines(file, a.torso, &|t, w| p.torso_value(t, w))?,
+/// The targets of `ik`: `--pose` with `--torso`, or every line of `--poses`.
+fn ik_jobs(
+    a: &IkArgs,
+    torso_value: &(dyn Fn(Option<f64>, &str) -> anyhow::Result<f64> + Sync),
+) -> anyhow::Result<Vec<(Pose, f64)>> {
+    match (&a.pose, &a.poses) {
+        (Some(p), _) => Ok(vec![(
+            pose_from(p, "--pose")?,
+            torso_value(a.torso, "--torso")?,
+        )]),
+        (None, Some(file)) => read_pose_lines(file, a.torso, torso_value),
         (None, None) => bail!("give --pose or --poses"),
-    };
+    }
+}
+
+/// Solves `jobs` in parallel (chunks of `chunk`, each with its own `init()` scratch) and writes
+/// one line per job to stdout in input order, through one buffer.
+fn write_in_order<S>(
+    jobs: &[(Pose, f64)],
+    chunk: usize,
+    init: impl Fn() -> S + Sync,
+    write: impl Fn(&mut S, &Pose, f64, &mut Vec<u8>) -> anyhow::Result<()> + Sync,
+) -> anyhow::Result<()> {
     use rayon::prelude::*;
     use std::io::Write;
-    let n = p.engine.arm_dof();
-    let to_ik = p.engine.ik_offset().inverse();
     let mut stdout = std::io::BufWriter::with_capacity(1 << 20, std::io::stdout().lock());
     for batch in jobs.chunks(1 << 16) {
         let parts: Vec<Vec<u8>> = batch
-            .par_chunks(256)
-            .map(|chunk| -> anyhow::Result<Vec<u8>> {
-                let mut buf = Vec::with_capacity(64);
-                let mut out = Vec::with_capacity(chunk.len() * 256);
-                for (target, torso) in chunk {
-                    p.engine
-                        .solve(&to_ik.mul_pose(target), *torso, step, &mut buf);
-                    let solutions: Vec<&[f64]> = buf.iter().map(|q| &q[..n]).collect();
-                    serde_json::to_writer(
-                        &mut out,
-                        &serde_json::json!({ "solutions": solutions }),
-                    )?;
+            .par_chunks(chunk)
+            .map(|c| -> anyhow::Result<Vec<u8>> {
+                let mut scratch = init();
+                let mut out = Vec::with_capacity(c.len() * 256);
+                for (target, torso) in c {
+                    write(&mut scratch, target, *torso, &mut out)?;
                     out.push(b'\n');
                 }
                 Ok(out)
@@ -374,6 +380,25 @@ fn ik_profile(a: &IkArgs, name: &str) -> anyhow::Result<()> {
     }
     stdout.flush()?;
     Ok(())
+}
+
+fn ik_profile(a: &IkArgs, name: &str) -> anyhow::Result<()> {
+    let p = ProfileArm::load(name)?;
+    let step = check_step(a.step, true)?;
+    let jobs = ik_jobs(a, &|t, w| p.torso_value(t, w))?;
+    let n = p.engine.arm_dof();
+    let to_ik = p.engine.ik_offset().inverse();
+    write_in_order(
+        &jobs,
+        256,
+        || Vec::with_capacity(64),
+        |buf, target, torso, out| {
+            p.engine.solve(&to_ik.mul_pose(target), torso, step, buf);
+            let solutions: Vec<&[f64]> = buf.iter().map(|q| &q[..n]).collect();
+            serde_json::to_writer(out, &serde_json::json!({ "solutions": solutions }))?;
+            Ok(())
+        },
+    )
 }
 
 pub fn fk(a: &FkArgs) -> anyhow::Result<()> {
@@ -404,18 +429,7 @@ pub fn fk(a: &FkArgs) -> anyhow::Result<()> {
             );
         }
     }
-    let t = sel.chain.fk(&sel.model, &q);
-    let r = if t.rotation.w < 0.0 {
-        -t.rotation
-    } else {
-        t.rotation
-    };
-    let out = FkOut {
-        position: t.translation.to_array(),
-        quaternion: [r.x, r.y, r.z, r.w],
-    };
-    println!("{}", serde_json::to_string(&out)?);
-    Ok(())
+    print_pose(&sel.chain.fk(&sel.model, &q))
 }
 
 fn pose_from(values: &[f64], what: &str) -> anyhow::Result<Pose> {
@@ -449,38 +463,16 @@ pub fn ik(a: &IkArgs) -> anyhow::Result<()> {
     }
     let sel = Selected::load(&a.robot)?;
     let step = check_step(a.step, sel.analytic.is_some())?;
-    let jobs: Vec<(Pose, f64)> = match (&a.pose, &a.poses) {
-        (Some(p), _) => vec![(
-            pose_from(p, "--pose")?,
-            sel.torso_value(a.torso, "--torso")?,
-        )],
-        (None, Some(file)) => read_pose_lines(file, a.torso, &|t, w| sel.torso_value(t, w))?,
-        (None, None) => bail!("give --pose or --poses"),
-    };
+    let jobs = ik_jobs(a, &|t, w| sel.torso_value(t, w))?;
     // Solved in parallel, in batches written in input order through one buffer.
-    use rayon::prelude::*;
-    use std::io::Write;
-    let mut stdout = std::io::BufWriter::with_capacity(1 << 20, std::io::stdout().lock());
-    for batch in jobs.chunks(1 << 16) {
-        let parts: Vec<Vec<u8>> = batch
-            .par_chunks(1024)
-            .map(|chunk| -> anyhow::Result<Vec<u8>> {
-                let numeric = sel.numeric();
-                let mut buf = Vec::with_capacity(64);
-                let mut out = Vec::with_capacity(chunk.len() * 256);
-                for (target, torso) in chunk {
-                    sel.write_solutions(&numeric, target, *torso, step, &mut buf, &mut out)?;
-                    out.push(b'\n');
-                }
-                Ok(out)
-            })
-            .collect::<anyhow::Result<_>>()?;
-        for p in parts {
-            stdout.write_all(&p)?;
-        }
-    }
-    stdout.flush()?;
-    Ok(())
+    write_in_order(
+        &jobs,
+        1024,
+        || (sel.numeric(), Vec::with_capacity(64)),
+        |(numeric, buf), target, torso, out| {
+            sel.write_solutions(numeric, target, torso, step, buf, out)
+        },
+    )
 }
 
 /// Parses every line first, so a bad line stops the command before any output.
