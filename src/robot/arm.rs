@@ -646,6 +646,22 @@ impl ArmChain {
         dp <= NUMERIC_TOLERANCE && dr <= NUMERIC_TOLERANCE && self.within_limits(q)
     }
 
+    /// Walks the chain with every arm value and the torso at 0: `visit` sees each step with
+    /// the frame its axis is in (root frame) and stops the walk by returning false. The tool
+    /// pose there, or None when stopped.
+    fn walk_at_zero(&self, mut visit: impl FnMut(&Step, &Pose) -> bool) -> Option<Pose> {
+        let zero = [0.0; MAX_ARM_VALUES];
+        let mut t = Pose::IDENTITY;
+        for s in &self.steps[..self.n_steps] {
+            t = t.mul_pose(&s.pre);
+            if !visit(s, &t) {
+                return None;
+            }
+            t = t.mul_pose(&s.motion(s.value(&zero, 0.0)));
+        }
+        Some(t.mul_pose(&self.tail))
+    }
+
     /// The chain in product-of-exponentials form (axes and offsets at zero, root frame, torso
     /// 0) and the torso's direction, for a chain of `N` single revolute values with no base
     /// motion and a torso (if any) below the arm; None otherwise.
@@ -653,18 +669,15 @@ impl ArmChain {
         if self.n != N || self.base_values != 0 {
             return None;
         }
-        let mut t = Pose::IDENTITY;
         let mut h = [DVec3::ZERO; N];
         let mut o = [DVec3::ZERO; N];
         let mut m = 0;
         let mut torso_dir = DVec3::ZERO;
-        let zero = [0.0; MAX_ARM_VALUES];
-        for s in &self.steps[..self.n_steps] {
-            t = t.mul_pose(&s.pre);
+        let tool = self.walk_at_zero(|s, t| {
             match s.source {
                 Source::Slot(k, share) => {
                     if s.prismatic || share != 1.0 || k != m || m >= N {
-                        return None;
+                        return false;
                     }
                     h[m] = t.rotation * s.axis;
                     o[m] = t.translation;
@@ -672,18 +685,17 @@ impl ArmChain {
                 }
                 Source::Torso => {
                     if m > 0 || !s.prismatic {
-                        return None;
+                        return false;
                     }
                     torso_dir = t.rotation * s.axis;
                 }
                 Source::Fixed(_) => {}
             }
-            t = t.mul_pose(&s.motion(s.value(&zero, 0.0)));
-        }
+            true
+        })?;
         if m != N {
             return None;
         }
-        let tool = t.mul_pose(&self.tail);
         let mut p = [DVec3::ZERO; N];
         p[0] = o[0];
         for i in 1..N {
@@ -759,25 +771,22 @@ impl ArmChain {
         {
             return None;
         }
-        let zero = [0.0; MAX_ARM_VALUES];
-        let mut t = Pose::IDENTITY;
         let mut dirs = [DVec3::ZERO; 3];
         let mut h = [DVec3::ZERO; 3];
         let mut o = [DVec3::ZERO; 3];
         let mut torso_dir = DVec3::ZERO;
         let mut revolute_seen = 0;
-        for s in &self.steps[..self.n_steps] {
-            t = t.mul_pose(&s.pre);
+        let tool = self.walk_at_zero(|s, t| {
             match s.source {
                 Source::Slot(k, share) if k < 3 => {
                     if revolute_seen > 0 || !s.prismatic {
-                        return None;
+                        return false;
                     }
                     dirs[k] += share * (t.rotation * s.axis);
                 }
                 Source::Slot(k, share) => {
                     if s.prismatic || share != 1.0 || k != 3 + revolute_seen {
-                        return None;
+                        return false;
                     }
                     h[revolute_seen] = t.rotation * s.axis;
                     o[revolute_seen] = t.translation;
@@ -785,17 +794,16 @@ impl ArmChain {
                 }
                 Source::Torso => {
                     if revolute_seen > 0 || !s.prismatic {
-                        return None;
+                        return false;
                     }
                     torso_dir = t.rotation * s.axis;
                 }
-                // A parked joint among the translations would turn what follows: only
-                // after the wrist, or as a constant before it, is it harmless; a parked
-                // joint is a constant either way (evaluated at its value).
+                // A parked joint is a constant transform (at its value): the directions and
+                // axes after it stay constant too.
                 Source::Fixed(_) => {}
             }
-            t = t.mul_pose(&s.motion(s.value(&zero, 0.0)));
-        }
+            true
+        })?;
         let a = glam::DMat3::from_cols(dirs[0], dirs[1], dirs[2]);
         let parallel = |x: DVec3, y: DVec3| x.cross(y).length() < 1e-6;
         if revolute_seen != 3
@@ -805,7 +813,6 @@ impl ArmChain {
         {
             return None;
         }
-        let tool = t.mul_pose(&self.tail);
         Some(CartesianWrist {
             a_inv: a.inverse(),
             h,
