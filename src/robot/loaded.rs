@@ -17,7 +17,8 @@ use crate::geometry::Pose;
 pub const PEDESTAL_LINK: &str = "toc_base";
 pub const PEDESTAL_LIFT: &str = "toc_lift";
 
-/// The IK solver of a robot.
+/// The IK solver of a robot. All but `Pr2` work in the root frame, on the profile's
+/// [`ArmChain`] (its FK and Jacobian are theirs too).
 #[derive(Debug, Clone)]
 pub enum ArmSolver {
     /// The PR2 arm's analytic solver; it works in base_link, `frame` = root → base_link.

@@ -121,11 +121,7 @@ impl Engine {
             RobotCollision::for_arm(&spec.model, &collision_spec(&spec)).map_err(world_err)?;
         let (ik_offset, limits, continuous, reach) = match &spec.solver {
             ArmSolver::Pr2 { ik, frame } => (*frame, ik.limits(), ik.is_continuous(), 1.0),
-            ArmSolver::ClosedForm(_)
-            | ArmSolver::Sampled7(_)
-            | ArmSolver::CartesianWrist(_)
-            | ArmSolver::Sampled7Any(_)
-            | ArmSolver::Numerical => {
+            _ => {
                 let (_, reach) = spec.arm.shoulder(0.0);
                 let reach = reach + spec.arm.base_slack();
                 (
@@ -208,11 +204,7 @@ impl Engine {
     pub fn fk(&self, q: &[f64; 7], torso: f64) -> Pose {
         match &self.spec.solver {
             ArmSolver::Pr2 { ik, .. } => ik.fk(q, torso),
-            ArmSolver::ClosedForm(_)
-            | ArmSolver::Sampled7(_)
-            | ArmSolver::CartesianWrist(_)
-            | ArmSolver::Sampled7Any(_)
-            | ArmSolver::Numerical => self.spec.arm.fk(q, torso),
+            _ => self.spec.arm.fk(q, torso),
         }
     }
 
@@ -260,11 +252,7 @@ impl Engine {
             ArmSolver::Pr2 { .. } => self
                 .base_link_pose(c.x, c.y, c.yaw)
                 .transform_point(DVec3::new(-0.05, 0.188, 0.74 + c.torso)),
-            ArmSolver::ClosedForm(_)
-            | ArmSolver::Sampled7(_)
-            | ArmSolver::CartesianWrist(_)
-            | ArmSolver::Sampled7Any(_)
-            | ArmSolver::Numerical => {
+            _ => {
                 let (p, _) = self.spec.arm.shoulder(self.torso_joint_value(c.torso));
                 self.root_pose(c.x, c.y, c.yaw, c.torso).transform_point(p)
             }
@@ -286,11 +274,7 @@ impl Engine {
         match &self.spec.solver {
             // ≈1 m from the PR2's pan axis.
             ArmSolver::Pr2 { .. } => (DVec3::new(-1.0, -0.85, -1.05), DVec3::new(1.1, 1.25, 1.0)),
-            ArmSolver::ClosedForm(_)
-            | ArmSolver::Sampled7(_)
-            | ArmSolver::CartesianWrist(_)
-            | ArmSolver::Sampled7Any(_)
-            | ArmSolver::Numerical => {
+            _ => {
                 let (p, reach) = self.spec.arm.shoulder(0.0);
                 let frame = self.ik_offset.mul_pose(&self.torso_offset).inverse();
                 let c = frame.transform_point(p);
@@ -316,11 +300,7 @@ impl Engine {
     pub fn jlwki(&self, f: &FormulaParams, q: &[f64; 7], torso: f64) -> f64 {
         let j = match &self.spec.solver {
             ArmSolver::Pr2 { ik, .. } => ik.jacobian(q, torso),
-            ArmSolver::ClosedForm(_)
-            | ArmSolver::Sampled7(_)
-            | ArmSolver::CartesianWrist(_)
-            | ArmSolver::Sampled7Any(_)
-            | ArmSolver::Numerical => self.spec.arm.jacobian(q, torso),
+            _ => self.spec.arm.jacobian(q, torso),
         };
         f.jlwki(&j, &self.weights(f, q))
     }
