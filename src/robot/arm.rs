@@ -10,7 +10,7 @@
 // Index loops read more clearly than zipped iterators in this small linear algebra.
 #![allow(clippy::needless_range_loop)]
 
-use glam::{DQuat, DVec3};
+use glam::DVec3;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -51,11 +51,7 @@ struct Step {
 impl Step {
     #[inline]
     fn motion(&self, v: f64) -> Pose {
-        if self.prismatic {
-            Pose::from_translation(self.axis * v)
-        } else {
-            Pose::from_rotation(DQuat::from_axis_angle(self.axis, v))
-        }
+        super::axis_motion(self.axis, self.prismatic, v)
     }
 
     #[inline]

@@ -22,7 +22,7 @@ mod xml_scan;
 
 pub use arm::{ArmChain, ArmQ, ArmValue, CartesianWrist, ClosedForm6, Sampled7, Sampled7Any};
 pub use loaded::{ArmSolver, PEDESTAL_LIFT, PEDESTAL_LINK, Robot};
-pub use model::{Chain, Joint, JointKind, Link, RobotModel, Visual};
+pub use model::{Chain, Joint, JointKind, Link, RobotModel, Visual, axis_motion};
 pub use numeric_ik::{NumericIk, NumericIkParams};
 pub use pr2_ik::{ArmSide, DEFAULT_IK_STEP, PR2_ARM_JOINTS, PR2_RIGHT_ARM_TUCKED, Pr2ArmIk};
 pub use profile::{Placement, RobotProfile};

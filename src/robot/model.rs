@@ -45,15 +45,22 @@ pub struct Joint {
     pub q_index: Option<usize>,
 }
 
+/// A rotation by `q` about `axis`, or a translation by `q` along it when `prismatic`.
+#[inline]
+pub fn axis_motion(axis: DVec3, prismatic: bool, q: f64) -> Pose {
+    if prismatic {
+        Pose::from_translation(axis * q)
+    } else {
+        Pose::from_rotation(DQuat::from_axis_angle(axis, q))
+    }
+}
+
 impl Joint {
     /// The joint's own motion at value `q` (rotation about or translation along the axis).
     pub fn motion(&self, q: f64) -> Pose {
         match self.kind {
             JointKind::Fixed => Pose::IDENTITY,
-            JointKind::Revolute | JointKind::Continuous => {
-                Pose::from_rotation(DQuat::from_axis_angle(self.axis, q))
-            }
-            JointKind::Prismatic => Pose::from_translation(self.axis * q),
+            kind => axis_motion(self.axis, kind == JointKind::Prismatic, q),
         }
     }
 

@@ -14,7 +14,7 @@
 //! and wrist and would reject poses the real arm reaches. For the same reason
 //! [`RobotCollision::with_allowed_pairs`] takes link pairs that may touch.
 
-use glam::{DQuat, DVec3};
+use glam::DVec3;
 use rand::{Rng, SeedableRng};
 
 use super::WorldError;
@@ -53,11 +53,7 @@ struct ArmJoint {
 impl ArmJoint {
     #[inline]
     fn motion(&self, q: f64) -> Pose {
-        if self.prismatic {
-            Pose::from_translation(self.axis * q)
-        } else {
-            Pose::from_rotation(DQuat::from_axis_angle(self.axis, q))
-        }
+        crate::robot::axis_motion(self.axis, self.prismatic, q)
     }
 }
 
