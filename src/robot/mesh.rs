@@ -278,6 +278,25 @@ pub fn bounding_box(points: &[DVec3]) -> PlacedShape {
     }
 }
 
+/// A URDF `<mesh>` resolved and read, with its bounding box in the mesh's frame and the
+/// file it came from.
+fn read_mesh(
+    name: &str,
+    scale: [f64; 3],
+    packages: &PackagePaths,
+    urdf_dir: Option<&Path>,
+) -> Result<(PathBuf, TriMesh, PlacedShape), String> {
+    if !scale.iter().all(|s| s.is_finite() && *s != 0.0) {
+        return Err(format!(
+            "mesh '{name}': scale must be finite and non-zero ({scale:?})"
+        ));
+    }
+    let path = packages.resolve(name, urdf_dir)?;
+    let mesh = load_mesh(&path, scale)?;
+    let b = bounding_box(&vertices_of(&mesh));
+    Ok((path, mesh, b))
+}
+
 /// A URDF `<mesh>`: resolved, read, and reduced to its box, placed in the link frame by
 /// `origin`; with the mesh itself (in the frame `origin` places) for drawing.
 pub fn mesh_box(
@@ -287,14 +306,7 @@ pub fn mesh_box(
     packages: &PackagePaths,
     urdf_dir: Option<&Path>,
 ) -> Result<(PlacedShape, std::sync::Arc<TriMesh>), String> {
-    if !scale.iter().all(|s| s.is_finite() && *s != 0.0) {
-        return Err(format!(
-            "mesh '{name}': scale must be finite and non-zero ({scale:?})"
-        ));
-    }
-    let path = packages.resolve(name, urdf_dir)?;
-    let mesh = load_mesh(&path, scale)?;
-    let b = bounding_box(&vertices_of(&mesh));
+    let (_, mesh, b) = read_mesh(name, scale, packages, urdf_dir)?;
     Ok((
         PlacedShape {
             pose: origin.mul_pose(&b.pose),
@@ -314,35 +326,30 @@ pub fn mesh_hull(
     packages: &PackagePaths,
     urdf_dir: Option<&Path>,
 ) -> Result<PlacedShape, String> {
-    let (b, mesh) = mesh_box(name, scale, &Pose::IDENTITY, packages, urdf_dir)?;
+    let (path, mesh, b) = read_mesh(name, scale, packages, urdf_dir)?;
+    let placed = |shape| PlacedShape {
+        pose: origin.mul_pose(&b.pose),
+        shape,
+    };
     let Shape::Cuboid { half_extents } = b.shape else {
-        return Ok(PlacedShape {
-            pose: origin.mul_pose(&b.pose),
-            shape: b.shape,
-        });
+        return Ok(placed(b.shape));
     };
     // A flat mesh has no volume to hull: its box (given the minimum thickness) instead.
     if half_extents.min_element() <= 0.5 * MIN_THICKNESS * (1.0 + 1e-9) {
-        return Ok(PlacedShape {
-            pose: origin.mul_pose(&b.pose),
-            shape: b.shape,
-        });
+        return Ok(placed(b.shape));
     }
     let to_box = b.pose.inverse();
     let local: Vec<DVec3> = vertices_of(&mesh)
         .into_iter()
         .map(|v| to_box.transform_point(v))
         .collect();
-    let path = packages.resolve(name, urdf_dir)?;
     let key = format!("{}|{scale:?}", path.display());
-    let shape = match crate::geometry::hulls::register(&key, &local) {
-        Some(id) => Shape::Hull { id, half_extents },
-        None => b.shape,
-    };
-    Ok(PlacedShape {
-        pose: origin.mul_pose(&b.pose),
-        shape,
-    })
+    Ok(placed(
+        match crate::geometry::hulls::register(&key, &local) {
+            Some(id) => Shape::Hull { id, half_extents },
+            None => b.shape,
+        },
+    ))
 }
 
 #[cfg(test)]
