@@ -92,7 +92,7 @@ type DesignShard = ShardFile<DesignHeader, LayoutRecord>;
 pub fn design_cmd(a: &DesignArgs) -> Result<()> {
     let start = std::time::Instant::now();
     let mut scene = Scene::load(&a.scene)?;
-    a.scoring.apply_robot(&mut scene)?;
+    let flagged = a.scoring.apply_robot(&mut scene)?;
     let tasks = task_list(&a.tasks);
     if tasks.is_empty() {
         bail!("--tasks names no task");
@@ -108,7 +108,10 @@ pub fn design_cmd(a: &DesignArgs) -> Result<()> {
         Some(s) => parse_shard(s).map_err(anyhow::Error::msg)?,
         None => (1, 1),
     };
-    let engine = Arc::new(load_engine(&scene, &a.scene)?);
+    let engine = Arc::new(match flagged {
+        Some(engine) => engine,
+        None => load_engine(&scene, &a.scene)?,
+    });
     let mc = a.mc.clone();
     let mc_of = move |p: &crate::toc::Problem| mc.params(p);
     let setup = DesignSetup {

@@ -48,11 +48,13 @@ pub struct ScoringOpts {
 
 impl ScoringOpts {
     /// The scene with `--robot`'s robot in it (unchanged without the flag).
-    pub fn apply_robot(&self, scene: &mut Scene) -> Result<()> {
-        if let Some(name) = &self.robot {
-            use_robot(scene, name)?;
-        }
-        Ok(())
+    /// Returns the robot's engine when the flag gave one (loaded once: its meshes are read
+    /// here, not again by [`load_engine`]).
+    pub fn apply_robot(&self, scene: &mut Scene) -> Result<Option<Engine>> {
+        self.robot
+            .as_ref()
+            .map(|name| use_robot(scene, name))
+            .transpose()
     }
 
     /// The scoring settings these flags give.
@@ -153,9 +155,9 @@ pub fn load_engine(scene: &Scene, scene_path: &Path) -> Result<Engine> {
 }
 
 /// Puts the robot of profile `name` in the scene (see [`crate::toc::scoring::put_robot`]).
-pub fn use_robot(scene: &mut Scene, name: &str) -> Result<()> {
+pub fn use_robot(scene: &mut Scene, name: &str) -> Result<Engine> {
     let was_mounted = scene.robot.mount.is_some();
-    crate::toc::scoring::put_robot(scene, name)?;
+    let engine = crate::toc::scoring::put_robot(scene, name)?;
     let r = &scene.robot;
     if let (Some(on), false) = (&r.mount, was_mounted) {
         eprintln!(
@@ -163,15 +165,18 @@ pub fn use_robot(scene: &mut Scene, name: &str) -> Result<()> {
             r.base_x, r.base_y, r.torso
         );
     }
-    Ok(())
+    Ok(engine)
 }
 
 /// Loads a scene and a task into a scoring problem.
 pub fn load_problem(scene_path: &Path, task: &str, opts: &ScoringOpts) -> Result<Problem> {
     let mut scene = Scene::load(scene_path)?;
-    opts.apply_robot(&mut scene)?;
+    let flagged = opts.apply_robot(&mut scene)?;
     let task = Task::resolve(task)?;
-    let engine = Arc::new(load_engine(&scene, scene_path)?);
+    let engine = Arc::new(match flagged {
+        Some(engine) => engine,
+        None => load_engine(&scene, scene_path)?,
+    });
     let params = opts.params();
     let offset = opts
         .offset
