@@ -34,10 +34,16 @@ fn scene_with(name: &str, robot: &str) -> Scene {
 }
 
 /// Round trip over 10,000 seeded in-limit configurations; returns (original back, solved).
-fn check_round_trip(name: &str, min_original: f64, tolerance: f64) -> (f64, f64) {
+fn check_round_trip(
+    name: &str,
+    min_original: f64,
+    min_within_step: f64,
+    tolerance: f64,
+) -> (f64, f64) {
     let e = engine(name);
     let r = round_trip(&e, 10_000, 42, 0.1);
     let original = r.original_found as f64 / r.poses as f64;
+    let within_step = r.original_within_step as f64 / r.poses as f64;
     let solved = r.solved as f64 / r.poses as f64;
     eprintln!("{name}: {r:?}");
     assert!(
@@ -55,12 +61,19 @@ fn check_round_trip(name: &str, min_original: f64, tolerance: f64) -> (f64, f64)
         "{name}: original back for {:.2} %",
         100.0 * original
     );
+    // Sampled joints: the original, moved along its self-motion by at most one sampling step,
+    // is one of the returned solutions.
+    assert!(
+        within_step >= min_within_step,
+        "{name}: original back within the sampling step for {:.2} %",
+        100.0 * within_step
+    );
     (original, solved)
 }
 
 #[test]
 fn pr2_analytic_round_trip() {
-    check_round_trip("pr2", 0.99, 1e-9);
+    check_round_trip("pr2", 0.99, 0.95, 1e-9);
 }
 
 #[test]
@@ -69,7 +82,7 @@ fn jaco2_closed_form_round_trip() {
         engine("jaco2_wheelchair").spec.solver,
         ArmSolver::ClosedForm(_)
     ));
-    check_round_trip("jaco2_wheelchair", 0.99, 1e-9);
+    check_round_trip("jaco2_wheelchair", 0.99, 0.99, 1e-9);
 }
 
 /// Stretch: the base's travel, the lift and the telescoping arm are three translations, then
@@ -80,18 +93,21 @@ fn stretch_closed_form_round_trip_with_the_base_travel() {
         engine("stretch3").spec.solver,
         ArmSolver::CartesianWrist(_)
     ));
-    check_round_trip("stretch3", 0.99, 1e-9);
+    check_round_trip("stretch3", 0.99, 0.99, 1e-9);
 }
 
 /// The Panda's last joint is sampled and the other six solved in closed form: at the
-/// original's own sample the original comes back.
+/// original's own sample the original comes back. On the 0.1 rad grid, the original's
+/// self-motion reaches a returned solution within one step for 96.5 % of poses; the rest lie on
+/// in-limit stretches of the self-motion shorter than a step (near the joint limits and the
+/// folds at q5 ≈ ±π/2), which a grid in q7 cannot hold.
 #[test]
 fn panda_sampled_round_trip() {
     assert!(matches!(
         engine("panda_base").spec.solver,
         ArmSolver::Sampled7(_)
     ));
-    check_round_trip("panda_base", 0.99, 1e-9);
+    check_round_trip("panda_base", 0.99, 0.95, 1e-9);
 }
 
 /// Plans `task` and checks every reached goal: the returned joint values, through forward

@@ -581,12 +581,13 @@ fn bench_profile_ik(name: &str) -> anyhow::Result<()> {
     eprintln!("sampled joints at the scoring step {step} rad");
     let r = crate::toc::ik_check::round_trip(&engine, n, BENCH_SEED, step);
     println!(
-        "{:>10.0} poses/s, {:.1} solutions per pose, {:.2}% solved, original back {:.2}% (within {:.0e}), worst error {:.1e} m / {:.1e} rad, all within limits: {}",
+        "{:>10.0} poses/s, {:.1} solutions per pose, {:.2}% solved, original back {:.2}% (within {:.0e}; {:.2}% carried by its self-motion onto a returned solution within one step of the sampled joint), worst error {:.1e} m / {:.1e} rad, all within limits: {}",
         r.poses_per_second,
         r.mean_solutions,
         100.0 * r.solved as f64 / r.poses as f64,
         100.0 * r.original_found as f64 / r.poses as f64,
         r.match_tol,
+        100.0 * r.original_within_step as f64 / r.poses as f64,
         r.worst_position,
         r.worst_rotation,
         r.all_within_limits

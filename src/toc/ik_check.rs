@@ -21,6 +21,11 @@ pub struct RoundTrip {
     /// Poses whose original arm vector is among the solutions (within `match_tol`); for
     /// sampled solvers, among the solutions at the original's own sample.
     pub original_found: usize,
+    /// Sampled solvers: poses whose original, carried by its self-motion (the pose held, the
+    /// sampled joint moved by at most one step), lands on a returned solution. What "the
+    /// original back within the sampling step" means; for exact solvers it equals
+    /// `original_found`.
+    pub original_within_step: usize,
     pub match_tol: f64,
     /// Worst position (m) and rotation (rad) error of any returned solution.
     pub worst_position: f64,
@@ -100,7 +105,7 @@ pub fn round_trip(engine: &Engine, n: usize, seed: u64, step: f64) -> RoundTrip 
             d.abs() <= tol
         })
     };
-    let per_case: Vec<(bool, bool, f64, f64, bool)> = cases
+    let per_case: Vec<(bool, bool, bool, f64, f64, bool)> = cases
         .par_iter()
         .zip(&targets)
         .map(|((q, t), (target, _))| {
@@ -116,37 +121,149 @@ pub fn round_trip(engine: &Engine, n: usize, seed: u64, step: f64) -> RoundTrip 
                 inside &= engine.spec.arm.within_limits(s);
             }
             // Sampled solvers (the PR2's pan, a 7R arm's last joint): the original comes back
-            // when its own sample is solved (the step decides only which samples are tried).
-            let found = match &engine.spec.solver {
-                ArmSolver::Pr2 { ik, .. } => {
-                    let mut at = Vec::new();
-                    ik.solve_with_free(target, *t, q[0], &mut at);
-                    at.iter().any(|s| same(s, q))
+            // when its own sample is solved (the step decides only which samples are tried),
+            // and, within the step, when its self-motion reaches a returned solution.
+            let sampled: Option<(usize, Box<dyn Fn(f64, &mut Vec<[f64; 7]>) + '_>)> =
+                match &engine.spec.solver {
+                    ArmSolver::Pr2 { ik, .. } => Some((
+                        0,
+                        Box::new(move |v, out| {
+                            ik.solve_with_free(target, *t, v, out);
+                        }),
+                    )),
+                    ArmSolver::Sampled7(ik) => Some((
+                        6,
+                        Box::new(move |v, out| {
+                            ik.solve_at(target, *t, v, out);
+                        }),
+                    )),
+                    ArmSolver::Sampled7Any(ik) => Some((
+                        ik.locked,
+                        Box::new(move |v, out| {
+                            ik.solve_at(target, *t, v, out);
+                        }),
+                    )),
+                    _ => None,
+                };
+            let (found, within_step) = match &sampled {
+                Some((j, at)) => {
+                    let mut own = Vec::new();
+                    at(q[*j], &mut own);
+                    let found = own.iter().any(|s| same(s, q));
+                    let within =
+                        found && carried_onto_a_solution(q, *j, step, &sols, at.as_ref(), &same);
+                    (found, within)
                 }
-                ArmSolver::Sampled7(ik) => {
-                    let mut at = Vec::new();
-                    ik.solve_at(target, *t, q[6], &mut at);
-                    at.iter().any(|s| same(s, q))
+                None => {
+                    let found = sols.iter().any(|s| same(s, q));
+                    (found, found)
                 }
-                ArmSolver::Sampled7Any(ik) => {
-                    let mut at = Vec::new();
-                    ik.solve_at(target, *t, q[ik.locked], &mut at);
-                    at.iter().any(|s| same(s, q))
-                }
-                _ => sols.iter().any(|s| same(s, q)),
             };
-            (!sols.is_empty(), found, wp, wr, inside)
+            (!sols.is_empty(), found, within_step, wp, wr, inside)
         })
         .collect();
     RoundTrip {
         poses: n,
         solved: per_case.iter().filter(|c| c.0).count(),
         original_found: per_case.iter().filter(|c| c.1).count(),
+        original_within_step: per_case.iter().filter(|c| c.2).count(),
         match_tol: tol,
-        worst_position: per_case.iter().map(|c| c.2).fold(0.0, f64::max),
-        worst_rotation: per_case.iter().map(|c| c.3).fold(0.0, f64::max),
-        all_within_limits: per_case.iter().all(|c| c.4),
+        worst_position: per_case.iter().map(|c| c.3).fold(0.0, f64::max),
+        worst_rotation: per_case.iter().map(|c| c.4).fold(0.0, f64::max),
+        all_within_limits: per_case.iter().all(|c| c.5),
         mean_solutions: total as f64 / n.max(1) as f64,
         poses_per_second: n as f64 / seconds,
     }
+}
+
+/// Whether the self-motion of `q` (the pose held, joint `j` moved by at most `step` either
+/// way) passes through one of `sols`: tracks it from `q` in small substeps, each solved at the
+/// substep's value by `at` and matched to the nearest solution, through the sampled values of
+/// `sols` in order of distance, on each side until the branch ends.
+fn carried_onto_a_solution(
+    q: &[f64; 7],
+    j: usize,
+    step: f64,
+    sols: &[[f64; 7]],
+    at: &dyn Fn(f64, &mut Vec<[f64; 7]>),
+    same: &dyn Fn(&[f64; 7], &[f64; 7]) -> bool,
+) -> bool {
+    let mut buf = Vec::new();
+    for side in [1.0, -1.0] {
+        let mut values: Vec<f64> = sols
+            .iter()
+            .map(|s| s[j])
+            .filter(|v| {
+                let d = (v - q[j]) * side;
+                d >= 0.0 && d <= step + 1e-12
+            })
+            .collect();
+        values.sort_by(|a, b| ((a - q[j]) * side).total_cmp(&((b - q[j]) * side)));
+        values.dedup();
+        let mut cur = *q;
+        for v in values {
+            match carry(&cur, j, v, at, &mut buf) {
+                Some(c) => cur = c,
+                None => break,
+            }
+            if sols.iter().any(|s| same(s, &cur)) {
+                return true;
+            }
+        }
+    }
+    false
+}
+
+/// Longest substep (rad) of the self-motion tracking in [`carry`].
+const TRACK_MAX_SUBSTEP: f64 = 0.004;
+
+/// Shortest substep: where the branch still jumps at this resolution it has turned back (a fold
+/// of the sampled joint's parametrisation) or ended.
+const TRACK_MIN_SUBSTEP: f64 = 1e-9;
+
+/// Largest change of any joint (rad or m) accepted between two tracked substeps.
+const TRACK_MAX_JUMP: f64 = 0.02;
+
+/// The configuration `q` becomes when joint `j` moves to `to` while the pose is held: follows
+/// the branch in substeps, halved where the nearest solution jumps and doubled again where it
+/// does not; `None` when the branch ends first.
+fn carry(
+    q: &[f64; 7],
+    j: usize,
+    to: f64,
+    at: &dyn Fn(f64, &mut Vec<[f64; 7]>),
+    sols: &mut Vec<[f64; 7]>,
+) -> Option<[f64; 7]> {
+    let dir = (to - q[j]).signum();
+    let mut cur = *q;
+    let mut v = q[j];
+    let mut h = TRACK_MAX_SUBSTEP;
+    while (to - v) * dir > 0.0 {
+        let next_v = if (to - v) * dir <= h { to } else { v + dir * h };
+        at(next_v, sols);
+        let jump = |s: &[f64; 7]| {
+            s.iter()
+                .zip(&cur)
+                .map(|(a, b)| wrap_angle(a - b).abs())
+                .fold(0.0, f64::max)
+        };
+        let best = sols
+            .iter()
+            .map(|s| (jump(s), *s))
+            .min_by(|a, b| a.0.total_cmp(&b.0));
+        match best {
+            Some((d, s)) if d <= TRACK_MAX_JUMP => {
+                cur = s;
+                v = next_v;
+                h = (h * 2.0).min(TRACK_MAX_SUBSTEP);
+            }
+            _ => {
+                h *= 0.5;
+                if h < TRACK_MIN_SUBSTEP {
+                    return None;
+                }
+            }
+        }
+    }
+    Some(cur)
 }
