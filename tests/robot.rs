@@ -1115,12 +1115,12 @@ fn urdf_meshes_load_from_stl_obj_and_collada_drawn_as_meshes_checked_as_hulls() 
     assert!(e.contains("broken.stl"), "{e}");
 }
 
-/// Real robot meshes are often not manifold (33 of the 117 meshes of the shipped Stretch,
-/// Panda and JACO2 have edges shared by more than two triangles), and neither drawing nor a
-/// convex hull needs them to be: such a mesh loads, draws and gets a hull; a flat one (no
-/// volume) gets its box; a file that is not a mesh is an error naming it.
+/// A non-manifold collision mesh (an edge shared by three triangles) is an error naming the
+/// file and the link, unless the profile accepts the file; a triangle soup with repeated
+/// vertices and triangles (as STL stores it) is manifold; a flat mesh (no volume) gets its box;
+/// a file that is not a mesh is an error naming it.
 #[test]
-fn non_manifold_and_flat_meshes_load_and_a_bad_file_is_named() {
+fn non_manifold_meshes_are_errors_unless_accepted_and_a_bad_file_is_named() {
     let dir = tempfile::tempdir().unwrap();
     let stl = |name: &str, tris: &[[[f64; 3]; 3]]| {
         let mut s = String::from("solid m\n");
@@ -1151,6 +1151,11 @@ fn non_manifold_and_flat_meshes_load_and_a_bad_file_is_named() {
             [o, x, [0.05, -0.1, 0.05]],
         ],
     );
+    // The same tetrahedron without the fin, one face repeated.
+    stl(
+        "tet.stl",
+        &[[o, y, x], [o, x, z], [o, z, y], [x, y, z], [x, y, z]],
+    );
     stl("flat.stl", &[[o, x, y], [x, [0.1, 0.1, 0.0], y]]);
     std::fs::write(dir.path().join("junk.stl"), b"\x00\x01 not a mesh").unwrap();
     let urdf = |mesh: &str| {
@@ -1162,7 +1167,20 @@ fn non_manifold_and_flat_meshes_load_and_a_bad_file_is_named() {
         .unwrap();
         p
     };
-    let m = RobotModel::from_urdf_file(&urdf("fin.stl")).expect("a non-manifold mesh loads");
+    let fin = urdf("fin.stl");
+    let e = RobotModel::from_urdf_file(&fin).unwrap_err().to_string();
+    assert!(
+        e.contains("fin.stl")
+            && e.contains("link 'arm'")
+            && e.contains("not a manifold mesh")
+            && e.contains("1 edge(s)")
+            && e.contains("non_manifold_ok"),
+        "{e}"
+    );
+    let text = std::fs::read_to_string(&fin).unwrap();
+    let packages = toc_studio::robot::mesh::PackagePaths::default();
+    let m = RobotModel::from_urdf_text(&text, "fin", Some(&fin), &packages, &["fin.stl".into()])
+        .expect("an accepted non-manifold mesh loads");
     let link = &m.links[m.link_index("arm").unwrap()];
     assert!(
         link.visuals[0]
@@ -1175,6 +1193,12 @@ fn non_manifold_and_flat_meshes_load_and_a_bad_file_is_named() {
         toc_studio::geometry::Shape::Hull { .. }
     ));
     assert!(link.collisions[0].shape.is_valid());
+    let m = RobotModel::from_urdf_file(&urdf("tet.stl")).expect("a repeated triangle is no fault");
+    let link = &m.links[m.link_index("arm").unwrap()];
+    assert!(matches!(
+        link.collisions[0].shape,
+        toc_studio::geometry::Shape::Hull { .. }
+    ));
     let m = RobotModel::from_urdf_file(&urdf("flat.stl")).expect("a flat mesh loads");
     let link = &m.links[m.link_index("arm").unwrap()];
     assert!(matches!(

@@ -428,29 +428,37 @@ pub fn evaluate_cmd(a: &EvaluateArgs) -> Result<()> {
                         &mc_small,
                         a.search.seed,
                     )?;
-                    let file = format!("score_vs_accuracy__{stem}.png");
-                    plots::scatter_png(
-                        &a.out.join(&file),
-                        &plots::Scatter {
-                            title: format!(
-                                "{label}: TOC score vs accuracy (Spearman ρ = {})",
-                                sa.rho_mean.map_or("n/a".into(), |r| format!("{r:.2}"))
-                            ),
-                            x_label: "TOC score".into(),
-                            y_label: "mean accuracy over trials".into(),
-                            points: sa.points.iter().map(|p| (p.0, p.1)).collect(),
-                            y_err: Some(sa.points.iter().map(|p| p.2).collect()),
-                        },
-                        (900, 600),
-                    )?;
-                    crate::util::write_atomic(
-                        &a.out.join(format!("score_vs_accuracy__{stem}.json")),
-                        serde_json::to_string_pretty(&sa)?.as_bytes(),
-                    )?;
-                    figures.score_vs_accuracy = Some((
-                        format!("{label} ({} configurations)", sa.points.len()),
-                        file,
-                    ));
+                    if sa.points.is_empty() {
+                        // Nothing to plot (no sampled configuration reaches every goal): say so,
+                        // and keep the rest of the report.
+                        eprintln!(
+                            "note: {label}: no configuration sampled near the result reaches every goal, so there is no score-vs-accuracy figure"
+                        );
+                    } else {
+                        let file = format!("score_vs_accuracy__{stem}.png");
+                        plots::scatter_png(
+                            &a.out.join(&file),
+                            &plots::Scatter {
+                                title: format!(
+                                    "{label}: TOC score vs accuracy (Spearman ρ = {})",
+                                    sa.rho_mean.map_or("n/a".into(), |r| format!("{r:.2}"))
+                                ),
+                                x_label: "TOC score".into(),
+                                y_label: "mean accuracy over trials".into(),
+                                points: sa.points.iter().map(|p| (p.0, p.1)).collect(),
+                                y_err: Some(sa.points.iter().map(|p| p.2).collect()),
+                            },
+                            (900, 600),
+                        )?;
+                        crate::util::write_atomic(
+                            &a.out.join(format!("score_vs_accuracy__{stem}.json")),
+                            serde_json::to_string_pretty(&sa)?.as_bytes(),
+                        )?;
+                        figures.score_vs_accuracy = Some((
+                            format!("{label} ({} configurations)", sa.points.len()),
+                            file,
+                        ));
+                    }
                     fig9_done = true;
                 }
             }

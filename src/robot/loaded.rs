@@ -244,7 +244,15 @@ fn load_model(loaded: &LoadedProfile) -> Result<RobotModel, RobotError> {
         || "assets/robots/pr2/pr2.urdf (built in)".to_string(),
         |p| p.display().to_string(),
     );
-    let load = |t: &str| RobotModel::from_urdf_text(t, &source_name, path.as_deref(), &packages);
+    let load = |t: &str| {
+        RobotModel::from_urdf_text(
+            t,
+            &source_name,
+            path.as_deref(),
+            &packages,
+            &p.non_manifold_ok,
+        )
+    };
     let model = load(&text)?;
     match &p.placement {
         Placement::Pedestal {

@@ -173,6 +173,58 @@ pub fn load_mesh(path: &Path, scale: [f64; 3]) -> Result<TriMesh, String> {
     })
 }
 
+/// Edges shared by more than two triangles, and the midpoint of one of them. Vertices at the
+/// same position are merged first, and degenerate and repeated triangles dropped (CAD exports
+/// repeat them freely), so only a real fin, T-junction or pinched edge counts. Open edges
+/// (one triangle) are allowed: a hull does not need a closed surface.
+pub fn non_manifold_edges(mesh: &TriMesh) -> (usize, Option<[f32; 3]>) {
+    use std::collections::{HashMap, HashSet};
+    let mut ids: HashMap<[u32; 3], u32> = HashMap::new();
+    let weld: Vec<u32> = mesh
+        .positions
+        .iter()
+        .map(|v| {
+            let key = v.map(|x| (x + 0.0).to_bits());
+            let next = ids.len() as u32;
+            *ids.entry(key).or_insert(next)
+        })
+        .collect();
+    let mut seen = HashSet::new();
+    let mut edges: HashMap<(u32, u32), (u32, u32, u8)> = HashMap::new();
+    for t in &mesh.triangles {
+        let w = t.map(|i| weld[i as usize]);
+        if w[0] == w[1] || w[1] == w[2] || w[0] == w[2] {
+            continue;
+        }
+        let mut sorted = w;
+        sorted.sort_unstable();
+        if !seen.insert(sorted) {
+            continue;
+        }
+        for k in 0..3 {
+            let (a, b) = (w[k], w[(k + 1) % 3]);
+            let e = edges
+                .entry((a.min(b), a.max(b)))
+                .or_insert((t[k], t[(k + 1) % 3], 0));
+            e.2 = e.2.saturating_add(1);
+        }
+    }
+    let mut count = 0;
+    let mut at = None;
+    for &(a, b, n) in edges.values() {
+        if n > 2 {
+            count += 1;
+            let (pa, pb) = (mesh.positions[a as usize], mesh.positions[b as usize]);
+            let mid = [0, 1, 2].map(|i| 0.5 * (pa[i] + pb[i]));
+            // The lowest midpoint, so the message does not depend on hash order.
+            if at.is_none_or(|m: [f32; 3]| mid < m) {
+                at = Some(mid);
+            }
+        }
+    }
+    (count, at)
+}
+
 /// The vertices of a mesh file, scaled; errors name the file.
 pub fn load_vertices(path: &Path, scale: [f64; 3]) -> Result<Vec<DVec3>, String> {
     Ok(vertices_of(&load_mesh(path, scale)?))
@@ -319,14 +371,34 @@ pub fn mesh_box(
 /// A URDF collision `<mesh>` as its convex hull, placed in the link frame by `origin`: a
 /// [`Shape::Hull`] in the frame of the mesh's bounding box (so its box is that box). A flat
 /// mesh (no volume) gets its box, at least [`MIN_THICKNESS`] thick.
+///
+/// A collision mesh must be manifold (see [`non_manifold_edges`]) unless its file is in
+/// `non_manifold_ok` (file names or trailing paths): an edge shared by three or more triangles
+/// is a broken export far more often than a design, and the hull would hide it.
 pub fn mesh_hull(
     name: &str,
     scale: [f64; 3],
     origin: &Pose,
     packages: &PackagePaths,
     urdf_dir: Option<&Path>,
+    non_manifold_ok: &[String],
 ) -> Result<PlacedShape, String> {
     let (path, mesh, b) = read_mesh(name, scale, packages, urdf_dir)?;
+    if !non_manifold_ok.iter().any(|ok| path.ends_with(ok)) {
+        let (count, at) = non_manifold_edges(&mesh);
+        if let Some(at) = at {
+            return Err(format!(
+                "{}: not a manifold mesh: {count} edge(s) shared by more than two triangles \
+                 (one at {:.4} {:.4} {:.4} in the mesh's frame, after merging repeated vertices \
+                 and triangles). Repair the mesh, or, when its convex hull is a fair collision \
+                 shape, list the file in the robot profile's non_manifold_ok",
+                path.display(),
+                at[0],
+                at[1],
+                at[2]
+            ));
+        }
+    }
     let placed = |shape| PlacedShape {
         pose: origin.mul_pose(&b.pose),
         shape,

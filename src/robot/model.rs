@@ -146,20 +146,24 @@ impl RobotModel {
         let meshes = super::urdf::MeshSource {
             packages: packages.clone(),
             urdf_dir: path.parent().map(Path::to_path_buf),
+            non_manifold_ok: Vec::new(),
         };
         super::urdf::load(&text, &path.display().to_string(), &meshes)
     }
 
-    /// URDF text read from `path` (its meshes resolved from there), `source_name` naming it.
+    /// URDF text read from `path` (its meshes resolved from there), `source_name` naming it;
+    /// the collision meshes in `non_manifold_ok` may be non-manifold.
     pub fn from_urdf_text(
         text: &str,
         source_name: &str,
         path: Option<&Path>,
         packages: &PackagePaths,
+        non_manifold_ok: &[String],
     ) -> Result<RobotModel, RobotError> {
         let meshes = super::urdf::MeshSource {
             packages: packages.clone(),
             urdf_dir: path.and_then(Path::parent).map(Path::to_path_buf),
+            non_manifold_ok: non_manifold_ok.to_vec(),
         };
         super::urdf::load(text, source_name, &meshes)
     }
@@ -170,6 +174,7 @@ impl RobotModel {
         let meshes = super::urdf::MeshSource {
             packages: PackagePaths::new(Vec::new()),
             urdf_dir: None,
+            non_manifold_ok: Vec::new(),
         };
         super::urdf::load(text, source_name, &meshes)
     }

@@ -147,6 +147,10 @@ pub struct RobotProfile {
     /// Link pairs that may touch (skipped in self-collision).
     #[serde(default)]
     pub skip_pairs: Vec<(String, String)>,
+    /// Collision mesh files (names or trailing paths) that may be non-manifold: each is
+    /// otherwise an error, as a fault of the export that its convex hull would hide.
+    #[serde(default)]
+    pub non_manifold_ok: Vec<String>,
     #[serde(default)]
     pub solver: Solver,
     /// Torso or mount-height range (m) a scene gets by default.

@@ -22,6 +22,8 @@ pub(crate) struct MeshSource {
     pub packages: super::mesh::PackagePaths,
     /// The URDF file's folder (None for a URDF given as text).
     pub urdf_dir: Option<std::path::PathBuf>,
+    /// Collision mesh files accepted although not manifold (see [`super::mesh::mesh_hull`]).
+    pub non_manifold_ok: Vec<String>,
 }
 
 pub(crate) fn load(
@@ -277,7 +279,14 @@ fn build(robot: &urdf_rs::Robot, scan: &Scan, meshes: &MeshSource) -> Result<Rob
             let pose = pose_of(&c.origin, &what)?;
             let read = |name: &str, scale| {
                 let dir = meshes.urdf_dir.as_deref();
-                super::mesh::mesh_hull(name, scale, &pose, &meshes.packages, dir)
+                super::mesh::mesh_hull(
+                    name,
+                    scale,
+                    &pose,
+                    &meshes.packages,
+                    dir,
+                    &meshes.non_manifold_ok,
+                )
             };
             match with_mesh(&c.geometry, &what, read)? {
                 Some(b) => {
