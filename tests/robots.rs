@@ -113,11 +113,15 @@ fn panda_sampled_round_trip() {
 /// Plans `task` and checks every reached goal: the returned joint values, through forward
 /// kinematics from the returned base, land on the goal pose, and they are collision-free.
 fn plan_and_check(scene: &str, robot: &str, task: &str, min_reach: f64) {
+    plan_and_check_at(scene, robot, task, min_reach, DVec2::ZERO);
+}
+
+/// [`plan_and_check`] with the person at `offset` on their support.
+fn plan_and_check_at(scene: &str, robot: &str, task: &str, min_reach: f64, offset: DVec2) {
     let s = scene_with(scene, robot);
     let e = engine(robot);
     let task = Task::builtin(task).expect("task");
-    let p =
-        Problem::new(e.clone(), s, task, DVec2::ZERO, ScoringParams::default()).expect("problem");
+    let p = Problem::new(e.clone(), s, task, offset, ScoringParams::default()).expect("problem");
     let params = SearchParams {
         population: 16,
         max_iter: 60,
@@ -165,12 +169,67 @@ fn plan_and_check(scene: &str, robot: &str, task: &str, min_reach: f64) {
     }
 }
 
-/// Stretch shaves in bed from beside it; it feeds a person in the wheelchair (in bed the
-/// spoon's approach is out of its wrist's pitch range, see the README's robot table).
+/// Stretch shaves in bed from beside it and feeds a person in the wheelchair. It feeds in bed
+/// when the person lies 15 cm off the middle toward it, on either side.
 #[test]
 fn stretch_plans_shaving_in_bed_and_feeding_in_the_wheelchair() {
     plan_and_check("wheelchair.ron", "stretch3", "feeding", 0.99);
     plan_and_check("bed_wall.ron", "stretch3", "shaving", 0.5);
+    for side in [-1.0, 1.0] {
+        let offset = DVec2::new(0.0, 0.15 * side);
+        plan_and_check_at("bed_wall.ron", "stretch3", "feeding", 0.6, offset);
+    }
+}
+
+/// Why Stretch does not feed a person in the middle of the bed: its arm does not reach the
+/// middle from beside the bed's base. Over the strips beside the bed (2 cm, 5°) at the head
+/// rest where the spoon is level (60°), no base pose reaches a feeding goal without a
+/// collision; with the person 15 cm off the middle toward it, the same grid does.
+#[test]
+fn stretch_cannot_reach_the_middle_of_the_bed_to_feed() {
+    let count = |offset_y: f64| {
+        let p = Problem::new(
+            engine("stretch3"),
+            scene_with("bed_wall.ron", "stretch3"),
+            Task::builtin("feeding").expect("task"),
+            DVec2::new(0.0, offset_y),
+            ScoringParams::default(),
+        )
+        .expect("problem");
+        let dofs: Vec<f64> = p
+            .dofs
+            .iter()
+            .map(|d| match d.name.as_str() {
+                "bed.headrest" => 60f64.to_radians(),
+                _ => d.min,
+            })
+            .collect();
+        let mut reached = vec![false; p.goal_count()];
+        let mut n = 0;
+        for ix in 0..=65 {
+            for iy in 0..=15 {
+                for side in [-1.0, 1.0] {
+                    for k in 0..72 {
+                        let c = Config {
+                            x: 0.3 + 0.02 * ix as f64,
+                            y: side * (0.6 + 0.02 * iy as f64),
+                            yaw: (5.0 * k as f64).to_radians(),
+                            torso: 0.0,
+                            dofs: dofs.clone(),
+                        };
+                        p.reached_goals(&c, false, &mut reached);
+                        n += reached.iter().any(|r| *r) as usize;
+                    }
+                }
+            }
+        }
+        n
+    };
+    assert_eq!(count(0.0), 0, "a base pose reaches the middle of the bed");
+    assert!(
+        count(-0.15) > 0,
+        "no base pose reaches the person 15 cm off the middle"
+    );
 }
 
 #[test]
@@ -374,4 +433,32 @@ fn a_7r_arm_with_one_joint_locked_is_solved_in_closed_form_per_sample() {
     // A fixed grid of the locked joint misses poses whose feasible interval of it is
     // narrower than the step (the PR2's own solver samples the ends of each interval).
     assert!(r.solved as f64 >= 0.95 * r.poses as f64, "{r:?}");
+}
+
+/// `evaluate` with a result that reaches nothing still writes its report (the score-vs-accuracy
+/// figure, which needs configurations reaching every goal, is left out with a note).
+#[test]
+fn evaluate_reports_a_task_the_robot_cannot_do() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_toc-studio"))
+        .arg("evaluate")
+        .arg(root.join("scenes/bed_wall.ron"))
+        .args([
+            "--tasks",
+            "feeding",
+            "--methods",
+            "toc",
+            "--robot",
+            "stretch3",
+        ])
+        .args(["--trials", "20", "--out"])
+        .arg(dir.path())
+        .output()
+        .expect("runs");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(stderr.contains("no score-vs-accuracy figure"), "{stderr}");
+    let csv = std::fs::read_to_string(dir.path().join("results.csv")).expect("results.csv");
+    assert!(csv.contains("bed_wall,feeding,toc,"), "{csv}");
 }
