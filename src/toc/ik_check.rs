@@ -12,6 +12,9 @@ use rayon::prelude::*;
 use super::scoring::Engine;
 use crate::robot::{ArmSolver, pose_distance, wrap_angle};
 
+/// Solves a pose with the sampled joint at a given value.
+type SolveAt<'a> = dyn Fn(f64, &mut Vec<[f64; 7]>) + 'a;
+
 /// What a round trip measured.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RoundTrip {
@@ -123,28 +126,27 @@ pub fn round_trip(engine: &Engine, n: usize, seed: u64, step: f64) -> RoundTrip 
             // Sampled solvers (the PR2's pan, a 7R arm's last joint): the original comes back
             // when its own sample is solved (the step decides only which samples are tried),
             // and, within the step, when its self-motion reaches a returned solution.
-            let sampled: Option<(usize, Box<dyn Fn(f64, &mut Vec<[f64; 7]>) + '_>)> =
-                match &engine.spec.solver {
-                    ArmSolver::Pr2 { ik, .. } => Some((
-                        0,
-                        Box::new(move |v, out| {
-                            ik.solve_with_free(target, *t, v, out);
-                        }),
-                    )),
-                    ArmSolver::Sampled7(ik) => Some((
-                        6,
-                        Box::new(move |v, out| {
-                            ik.solve_at(target, *t, v, out);
-                        }),
-                    )),
-                    ArmSolver::Sampled7Any(ik) => Some((
-                        ik.locked,
-                        Box::new(move |v, out| {
-                            ik.solve_at(target, *t, v, out);
-                        }),
-                    )),
-                    _ => None,
-                };
+            let sampled: Option<(usize, Box<SolveAt<'_>>)> = match &engine.spec.solver {
+                ArmSolver::Pr2 { ik, .. } => Some((
+                    0,
+                    Box::new(move |v, out| {
+                        ik.solve_with_free(target, *t, v, out);
+                    }),
+                )),
+                ArmSolver::Sampled7(ik) => Some((
+                    6,
+                    Box::new(move |v, out| {
+                        ik.solve_at(target, *t, v, out);
+                    }),
+                )),
+                ArmSolver::Sampled7Any(ik) => Some((
+                    ik.locked,
+                    Box::new(move |v, out| {
+                        ik.solve_at(target, *t, v, out);
+                    }),
+                )),
+                _ => None,
+            };
             let (found, within_step) = match &sampled {
                 Some((j, at)) => {
                     let mut own = Vec::new();
@@ -185,7 +187,7 @@ fn carried_onto_a_solution(
     j: usize,
     step: f64,
     sols: &[[f64; 7]],
-    at: &dyn Fn(f64, &mut Vec<[f64; 7]>),
+    at: &SolveAt<'_>,
     same: &dyn Fn(&[f64; 7], &[f64; 7]) -> bool,
 ) -> bool {
     let mut buf = Vec::new();
@@ -231,7 +233,7 @@ fn carry(
     q: &[f64; 7],
     j: usize,
     to: f64,
-    at: &dyn Fn(f64, &mut Vec<[f64; 7]>),
+    at: &SolveAt<'_>,
     sols: &mut Vec<[f64; 7]>,
 ) -> Option<[f64; 7]> {
     let dir = (to - q[j]).signum();
