@@ -725,7 +725,11 @@ impl ArmChain {
     /// other six in closed form for each sample. None when the structure does not apply.
     pub fn sampled_7r(&self) -> Option<Sampled7> {
         let (poe, torso_dir) = self.zero_poe::<7>()?;
-        let ik = super::geo_ik::Ik7LastLocked::new(&poe)?;
+        let mut ik = super::geo_ik::Ik7LastLocked::new(&poe)?;
+        // The reversed 6R solve already checks each solution's pose by its forward kinematics
+        // (the same pose, from the other end); a second check by the 7R chain costs a quarter
+        // of the solve. The round-trip tests check every solution by the 7R chain.
+        ik.verify_7r = false;
         Some(Sampled7 {
             ik,
             torso_dir,
@@ -737,12 +741,17 @@ impl ArmChain {
     /// Fetch, TIAGo-like arms: lock the upper-arm roll): that joint sampled over its limits,
     /// the six others in closed form per sample. The first joint that works is locked.
     pub fn sampled_7r_any(&self) -> Option<Sampled7Any> {
+        (0..7).find_map(|k| self.sampled_7r_locked(k))
+    }
+
+    /// [`ArmChain::sampled_7r_any`] with joint `locked` sampled; None when locking it does not
+    /// leave a closed-form 6R chain.
+    pub fn sampled_7r_locked(&self, locked: usize) -> Option<Sampled7Any> {
         let (poe, torso_dir) = self.zero_poe::<7>()?;
-        let locked = (0..7).find(|&k| {
-            super::geo_ik::fold(&poe, k, 0.3)
-                .and_then(|c| super::geo_ik::Ik6::new(&c))
-                .is_some()
-        })?;
+        if locked >= 7 {
+            return None;
+        }
+        super::geo_ik::fold(&poe, locked, 0.3).and_then(|c| super::geo_ik::Ik6::new(&c))?;
         Some(Sampled7Any {
             poe,
             locked,
