@@ -741,17 +741,12 @@ impl ArmChain {
     /// Fetch, TIAGo-like arms: lock the upper-arm roll): that joint sampled over its limits,
     /// the six others in closed form per sample. The first joint that works is locked.
     pub fn sampled_7r_any(&self) -> Option<Sampled7Any> {
-        (0..7).find_map(|k| self.sampled_7r_locked(k))
-    }
-
-    /// [`ArmChain::sampled_7r_any`] with joint `locked` sampled; None when locking it does not
-    /// leave a closed-form 6R chain.
-    pub fn sampled_7r_locked(&self, locked: usize) -> Option<Sampled7Any> {
         let (poe, torso_dir) = self.zero_poe::<7>()?;
-        if locked >= 7 {
-            return None;
-        }
-        super::geo_ik::fold(&poe, locked, 0.3).and_then(|c| super::geo_ik::Ik6::new(&c))?;
+        let locked = (0..7).find(|&k| {
+            super::geo_ik::fold(&poe, k, 0.3)
+                .and_then(|c| super::geo_ik::Ik6::new(&c))
+                .is_some()
+        })?;
         Some(Sampled7Any {
             poe,
             locked,
