@@ -15,6 +15,19 @@ use crate::robot::{ArmSolver, pose_distance, wrap_angle};
 /// Solves a pose with the sampled joint at a given value.
 type SolveAt<'a> = dyn Fn(f64, &mut Vec<[f64; 7]>) + 'a;
 
+/// One configuration's round trip.
+struct Case {
+    solved: bool,
+    found: bool,
+    within_step: bool,
+    worst_position: f64,
+    worst_rotation: f64,
+    inside: bool,
+}
+
+/// Largest difference of any arm value between two solutions.
+type Distance<'a> = dyn Fn(&[f64; 7], &[f64; 7]) -> f64 + 'a;
+
 /// What a round trip measured.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RoundTrip {
@@ -97,18 +110,21 @@ pub fn round_trip(engine: &Engine, n: usize, seed: u64, step: f64) -> RoundTrip 
     }
     let seconds = start.elapsed().as_secs_f64().max(1e-9);
     let tol = match_tolerance(engine);
-    let same = |a: &[f64; 7], b: &[f64; 7]| {
-        (0..dof).all(|k| {
-            let d = a[k] - b[k];
-            let d = if continuous[k] || !engine.spec.arm.values[k].prismatic {
-                wrap_angle(d)
-            } else {
-                d
-            };
-            d.abs() <= tol
-        })
+    // Largest difference of any arm value (angles wrapped).
+    let distance = |a: &[f64; 7], b: &[f64; 7]| {
+        (0..dof)
+            .map(|k| {
+                let d = a[k] - b[k];
+                if continuous[k] || !engine.spec.arm.values[k].prismatic {
+                    wrap_angle(d).abs()
+                } else {
+                    d.abs()
+                }
+            })
+            .fold(0.0, f64::max)
     };
-    let per_case: Vec<(bool, bool, bool, f64, f64, bool)> = cases
+    let same = |a: &[f64; 7], b: &[f64; 7]| distance(a, b) <= tol;
+    let per_case: Vec<Case> = cases
         .par_iter()
         .zip(&targets)
         .map(|((q, t), (target, _))| {
@@ -152,8 +168,8 @@ pub fn round_trip(engine: &Engine, n: usize, seed: u64, step: f64) -> RoundTrip 
                     let mut own = Vec::new();
                     at(q[*j], &mut own);
                     let found = own.iter().any(|s| same(s, q));
-                    let within =
-                        found && carried_onto_a_solution(q, *j, step, &sols, at.as_ref(), &same);
+                    let within = found
+                        && carried_onto_a_solution(q, *j, step, &sols, at.as_ref(), &distance, tol);
                     (found, within)
                 }
                 None => {
@@ -161,18 +177,31 @@ pub fn round_trip(engine: &Engine, n: usize, seed: u64, step: f64) -> RoundTrip 
                     (found, found)
                 }
             };
-            (!sols.is_empty(), found, within_step, wp, wr, inside)
+            Case {
+                solved: !sols.is_empty(),
+                found,
+                within_step,
+                worst_position: wp,
+                worst_rotation: wr,
+                inside,
+            }
         })
         .collect();
     RoundTrip {
         poses: n,
-        solved: per_case.iter().filter(|c| c.0).count(),
-        original_found: per_case.iter().filter(|c| c.1).count(),
-        original_within_step: per_case.iter().filter(|c| c.2).count(),
+        solved: per_case.iter().filter(|c| c.solved).count(),
+        original_found: per_case.iter().filter(|c| c.found).count(),
+        original_within_step: per_case.iter().filter(|c| c.within_step).count(),
         match_tol: tol,
-        worst_position: per_case.iter().map(|c| c.3).fold(0.0, f64::max),
-        worst_rotation: per_case.iter().map(|c| c.4).fold(0.0, f64::max),
-        all_within_limits: per_case.iter().all(|c| c.5),
+        worst_position: per_case
+            .iter()
+            .map(|c| c.worst_position)
+            .fold(0.0, f64::max),
+        worst_rotation: per_case
+            .iter()
+            .map(|c| c.worst_rotation)
+            .fold(0.0, f64::max),
+        all_within_limits: per_case.iter().all(|c| c.inside),
         mean_solutions: total as f64 / n.max(1) as f64,
         poses_per_second: n as f64 / seconds,
     }
@@ -181,14 +210,16 @@ pub fn round_trip(engine: &Engine, n: usize, seed: u64, step: f64) -> RoundTrip 
 /// Whether the self-motion of `q` (the pose held, joint `j` moved by at most `step` either
 /// way) passes through one of `sols`: tracks it from `q` in small substeps, each solved at the
 /// substep's value by `at` and matched to the nearest solution, through the sampled values of
-/// `sols` in order of distance, on each side until the branch ends.
+/// `sols` in order of distance, on each side until the branch ends; "through" means within
+/// `tol` by `distance`.
 fn carried_onto_a_solution(
     q: &[f64; 7],
     j: usize,
     step: f64,
     sols: &[[f64; 7]],
     at: &SolveAt<'_>,
-    same: &dyn Fn(&[f64; 7], &[f64; 7]) -> bool,
+    distance: &Distance<'_>,
+    tol: f64,
 ) -> bool {
     let mut buf = Vec::new();
     for side in [1.0, -1.0] {
@@ -204,11 +235,11 @@ fn carried_onto_a_solution(
         values.dedup();
         let mut cur = *q;
         for v in values {
-            match carry(&cur, j, v, at, &mut buf) {
+            match carry(&cur, j, v, at, distance, &mut buf) {
                 Some(c) => cur = c,
                 None => break,
             }
-            if sols.iter().any(|s| same(s, &cur)) {
+            if sols.iter().any(|s| distance(s, &cur) <= tol) {
                 return true;
             }
         }
@@ -234,6 +265,7 @@ fn carry(
     j: usize,
     to: f64,
     at: &SolveAt<'_>,
+    distance: &Distance<'_>,
     sols: &mut Vec<[f64; 7]>,
 ) -> Option<[f64; 7]> {
     let dir = (to - q[j]).signum();
@@ -243,15 +275,9 @@ fn carry(
     while (to - v) * dir > 0.0 {
         let next_v = if (to - v) * dir <= h { to } else { v + dir * h };
         at(next_v, sols);
-        let jump = |s: &[f64; 7]| {
-            s.iter()
-                .zip(&cur)
-                .map(|(a, b)| wrap_angle(a - b).abs())
-                .fold(0.0, f64::max)
-        };
         let best = sols
             .iter()
-            .map(|s| (jump(s), *s))
+            .map(|s| (distance(s, &cur), *s))
             .min_by(|a, b| a.0.total_cmp(&b.0));
         match best {
             Some((d, s)) if d <= TRACK_MAX_JUMP => {
