@@ -73,7 +73,7 @@ fn check_round_trip(
 
 #[test]
 fn pr2_analytic_round_trip() {
-    check_round_trip("pr2", 0.99, 0.95, 1e-9);
+    check_round_trip("pr2", 0.99, 0.99, 1e-9);
 }
 
 #[test]
