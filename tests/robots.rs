@@ -97,17 +97,18 @@ fn stretch_closed_form_round_trip_with_the_base_travel() {
 }
 
 /// The Panda's last joint is sampled and the other six solved in closed form: at the
-/// original's own sample the original comes back. On the 0.1 rad grid, the original's
+/// original's own sample the original comes back. On the 0.1 rad grid alone, the original's
 /// self-motion reaches a returned solution within one step for 96.5 % of poses; the rest lie on
-/// in-limit stretches of the self-motion shorter than a step (near the joint limits and the
-/// folds at q5 ≈ ±π/2), which a grid in q7 cannot hold.
+/// in-limit stretches of the self-motion shorter than a step (between a joint limit and a fold
+/// at q5 ≈ ±π/2, or two folds), which the complete sets hold by the branch ends found between
+/// samples.
 #[test]
 fn panda_sampled_round_trip() {
     assert!(matches!(
         engine("panda_base").spec.solver,
         ArmSolver::Sampled7(_)
     ));
-    check_round_trip("panda_base", 0.99, 0.95, 1e-9);
+    check_round_trip("panda_base", 0.99, 0.99, 1e-9);
 }
 
 /// Plans `task` and checks every reached goal: the returned joint values, through forward

@@ -78,7 +78,9 @@ pub struct IkArgs {
     /// Torso lift height (m); default 0 (in --poses, the default for lines without "torso").
     #[arg(long, allow_hyphen_values = true)]
     pub torso: Option<f64>,
-    /// Sampling step of the free joint (rad), analytic solver only.
+    /// Sampling step of the free joint (rad), analytic solvers only. A sampled 7R arm (the
+    /// Panda) also gets the ends of branches that lie between two samples, so a branch within
+    /// the limits for less than a step is not lost.
     #[arg(long)]
     pub step: Option<f64>,
 }
@@ -393,7 +395,8 @@ fn ik_profile(a: &IkArgs, name: &str) -> anyhow::Result<()> {
         256,
         || Vec::with_capacity(64),
         |buf, target, torso, out| {
-            p.engine.solve(&to_ik.mul_pose(target), torso, step, buf);
+            p.engine
+                .solve_complete(&to_ik.mul_pose(target), torso, step, buf);
             let solutions: Vec<&[f64]> = buf.iter().map(|q| &q[..n]).collect();
             serde_json::to_writer(out, &serde_json::json!({ "solutions": solutions }))?;
             Ok(())
@@ -591,6 +594,16 @@ fn bench_profile_ik(name: &str) -> anyhow::Result<()> {
         r.worst_position,
         r.worst_rotation,
         r.all_within_limits
+    );
+    println!(
+        "{:>10.0} poses/s, {:.1} solutions per pose: the sets scoring uses{}",
+        r.scoring_poses_per_second,
+        r.scoring_mean_solutions,
+        if r.scoring_mean_solutions == r.mean_solutions {
+            " (the same sets)"
+        } else {
+            " (the grid samples without the branch ends)"
+        }
     );
     Ok(())
 }

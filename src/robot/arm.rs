@@ -905,8 +905,19 @@ pub struct Sampled7 {
 
 impl Sampled7 {
     /// Every solution with the last joint sampled at `step` over its limits (both ends
-    /// included), the six others in closed form; each within the limits. `out` is cleared.
-    pub fn solve(&self, target: &Pose, torso: f64, step: f64, out: &mut Vec<ArmQ>) -> usize {
+    /// included), the six others in closed form; each within the limits. With `ends`, also
+    /// the ends of branches found by bisecting between samples ([`geo_ik::EDGE_LEVELS`]),
+    /// so a branch within the limits for less than a step is not lost. `out` is cleared.
+    ///
+    /// [`geo_ik::EDGE_LEVELS`]: super::geo_ik::EDGE_LEVELS
+    pub fn solve(
+        &self,
+        target: &Pose,
+        torso: f64,
+        step: f64,
+        ends: bool,
+        out: &mut Vec<ArmQ>,
+    ) -> usize {
         out.clear();
         if !(target.translation.is_finite() && target.rotation.is_finite() && torso.is_finite()) {
             return 0;
@@ -920,6 +931,7 @@ impl Sampled7 {
             hi,
             step,
             &self.limits,
+            if ends { super::geo_ik::EDGE_LEVELS } else { 0 },
             &mut |q| out.push(q),
         );
         out.len()

@@ -1397,16 +1397,22 @@ impl Ik7LastLocked {
     /// Returns the number of reported solutions; 0 for an empty range or a
     /// non-positive step.
     ///
+    /// With `edge_levels > 0`, the ends of branches are added: between two
+    /// grid samples whose in-limit solution counts differ, a branch enters
+    /// or leaves the limits, or two branches meet at a fold of the q7
+    /// parametrisation (Panda: q5 ≈ ±π/2, q2 ≈ 0). Such an interval is
+    /// bisected `edge_levels` times, and at the finest level the solutions
+    /// of the richer side that the other side lacks are reported too. So a
+    /// branch that is within the limits for less than a step, between two
+    /// samples, is still represented (see [`EDGE_LEVELS`]). Events whose
+    /// counts cancel within one interval stay unseen; a finer step is the
+    /// remedy.
+    ///
     /// The reported angles are the shifted ones; each solution is verified
     /// like in [`Self::solve_at`]. Samples whose shoulder–wrist distance
     /// cannot be produced by any q4 within `limits[3]` are skipped before
     /// the 6R solve, and the 6R solve drops a branch as soon as one of its
     /// joints is out of limits ([`Ik6::solve_limited`]); no allocation.
-    ///
-    /// Near the folds of the q7 parametrisation (Panda: q5 ≈ ±π/2, q2 ≈ 0)
-    /// joints 1…6 are singular and the self-motion turns back in q7, so a
-    /// grid sample next to a valid configuration may have no solution near
-    /// it; a finer step, not this solver, is the remedy.
     #[allow(clippy::too_many_arguments)]
     pub fn solve_sampled(
         &self,
@@ -1416,39 +1422,151 @@ impl Ik7LastLocked {
         hi: f64,
         step: f64,
         limits: &[(f64, f64); 7],
+        edge_levels: u32,
         out: &mut impl FnMut([f64; 7]),
     ) -> usize {
         if !(step > 0.0 && lo <= hi && lo.is_finite() && hi.is_finite()) {
             return 0;
         }
-        let ctx = self.pose_ctx(r, t);
-        let win = self.reach_window(limits[3]);
-        let rev: [(f64, f64); 6] = std::array::from_fn(|i| limits[5 - i]);
+        let sweep = Sweep {
+            ik: self,
+            ctx: self.pose_ctx(r, t),
+            r,
+            t,
+            win: self.reach_window(limits[3]),
+            rev: std::array::from_fn(|i| limits[5 - i]),
+            limits,
+            min_gap: step * 0.5f64.powi(edge_levels.min(30) as i32),
+        };
         let mut count = 0;
+        let mut emit = |q: [f64; 7]| {
+            count += 1;
+            out(q);
+        };
+        let mut prev: Option<InLimit> = None;
         for q7 in q7_grid(lo, hi, step) {
-            if fit_limits(q7, limits[6]).is_none() {
-                continue;
+            let cur = sweep.at(q7);
+            for q in cur.as_slice() {
+                emit(*q);
             }
-            let (s, c) = q7.sin_cos();
-            if let Some(w) = win {
-                let d2 = ctx.f0 + ctx.fc * c + ctx.fs * s;
-                if d2 < w.0 || d2 > w.1 {
-                    continue;
-                }
+            cur.reported.set(u32::MAX);
+            if let Some(p) = prev.as_ref().filter(|_| edge_levels > 0) {
+                sweep.refine(p, &cur, &mut emit);
             }
-            self.sample(&ctx, r, t, (q7, s, c), Some(&rev), |q| {
+            prev = Some(cur);
+        }
+        count
+    }
+}
+
+/// Bisections of [`Ik7LastLocked::solve_sampled`] for complete sets: down to
+/// 1/16 of the step. On the Panda at 0.1 rad it adds 30 % solutions and
+/// halves the set rate; 96.3 % of poses get their original back within a
+/// step on the grid alone, 99.3 % with the ends (`bench ik --robot
+/// panda_base`).
+pub const EDGE_LEVELS: u32 = 4;
+
+/// Two reported solutions of neighbouring q7 values (at most the bisection
+/// floor apart) are the same branch when no joint differs by more than this.
+const SAME_BRANCH: f64 = 0.05;
+
+/// The in-limit solutions at one q7 value, and which of them were reported
+/// (bit k for solution k): all at grid samples, only a new branch's at a
+/// bisection point, so none is reported twice.
+struct InLimit {
+    q7: f64,
+    sols: Sols<[f64; 7], MAX_SOLUTIONS>,
+    reported: std::cell::Cell<u32>,
+}
+
+impl InLimit {
+    fn new(q7: f64, sols: Sols<[f64; 7], MAX_SOLUTIONS>) -> Self {
+        Self {
+            q7,
+            sols,
+            reported: std::cell::Cell::new(0),
+        }
+    }
+
+    fn as_slice(&self) -> &[[f64; 7]] {
+        self.sols.as_slice()
+    }
+}
+
+/// One pose's sweep of q7 in [`Ik7LastLocked::solve_sampled`].
+struct Sweep<'a> {
+    ik: &'a Ik7LastLocked,
+    ctx: PoseCtx,
+    r: DMat3,
+    t: DVec3,
+    win: Option<(f64, f64)>,
+    rev: [(f64, f64); 6],
+    limits: &'a [(f64, f64); 7],
+    min_gap: f64,
+}
+
+impl Sweep<'_> {
+    /// The in-limit solutions at `q7` (none when the elbow cannot produce
+    /// the shoulder–wrist distance), angles shifted into the limits.
+    fn at(&self, q7: f64) -> InLimit {
+        let mut sols = Sols::new();
+        let (s, c) = q7.sin_cos();
+        if fit_limits(q7, self.limits[6]).is_none()
+            || self.win.is_some_and(|w| {
+                let d2 = self.ctx.f0 + self.ctx.fc * c + self.ctx.fs * s;
+                d2 < w.0 || d2 > w.1
+            })
+        {
+            return InLimit::new(q7, sols);
+        }
+        self.ik.sample(
+            &self.ctx,
+            self.r,
+            self.t,
+            (q7, s, c),
+            Some(&self.rev),
+            |q| {
                 let mut qf = [0.0; 7];
-                for ((o, &x), &lim) in qf.iter_mut().zip(&q).zip(limits) {
+                for ((o, &x), &lim) in qf.iter_mut().zip(&q).zip(self.limits) {
                     match fit_limits(x, lim) {
                         Some(v) => *o = v,
                         None => return,
                     }
                 }
-                count += 1;
-                out(qf);
-            });
+                sols.push(qf);
+            },
+        );
+        InLimit::new(q7, sols)
+    }
+
+    /// Bisects `[a, b]` while the two ends' counts differ; at the floor,
+    /// reports the richer end's solutions that the other end lacks.
+    fn refine(&self, a: &InLimit, b: &InLimit, emit: &mut impl FnMut([f64; 7])) {
+        if a.sols.len() == b.sols.len() {
+            return;
         }
-        count
+        if (b.q7 - a.q7).abs() <= self.min_gap {
+            let (rich, poor) = if a.sols.len() > b.sols.len() {
+                (a, b)
+            } else {
+                (b, a)
+            };
+            for (k, q) in rich.as_slice().iter().enumerate() {
+                let bit = 1u32 << k;
+                let known = poor
+                    .as_slice()
+                    .iter()
+                    .any(|p| q.iter().zip(p).all(|(x, y)| (x - y).abs() <= SAME_BRANCH));
+                if !known && rich.reported.get() & bit == 0 {
+                    rich.reported.set(rich.reported.get() | bit);
+                    emit(*q);
+                }
+            }
+            return;
+        }
+        let mid = self.at(0.5 * (a.q7 + b.q7));
+        self.refine(a, &mid, emit);
+        self.refine(&mid, b, emit);
     }
 }
 
@@ -1543,7 +1661,7 @@ pub fn bench_ik7(
             Bench7::SolveAtOwnQ7 => ik.solve_at(r, t, q7, &mut out),
             Bench7::SolveAtFixed(q) => ik.solve_at(r, t, q, &mut out),
             Bench7::Sampled(step) => {
-                ik.solve_sampled(r, t, limits[6].0, limits[6].1, step, limits, &mut sink)
+                ik.solve_sampled(r, t, limits[6].0, limits[6].1, step, limits, 0, &mut sink)
             }
         };
     }
@@ -2526,7 +2644,7 @@ mod tests {
             let q = rand_in_limits(&mut g, &lim);
             let pose = poe.fk(&q);
             sols.clear();
-            let m = ik.solve_sampled(pose.0, pose.1, lo, hi, step, &lim, &mut |s| sols.push(s));
+            let m = ik.solve_sampled(pose.0, pose.1, lo, hi, step, &lim, 0, &mut |s| sols.push(s));
             assert_eq!(m, sols.len());
             total += m;
             let mut hit = false;
@@ -2572,6 +2690,69 @@ mod tests {
     }
 
     #[test]
+    fn branch_ends_extend_the_grid_sets() {
+        // With the ends, every grid solution is still reported (in the same
+        // order among themselves), and each added one is a verified, in-limit
+        // solution at a q7 strictly between two grid samples. Over seeded
+        // poses the ends must add solutions somewhere, and must find the
+        // original's branch where the grid alone has no sample on it.
+        let poe = panda();
+        let ik = Ik7LastLocked::new(&poe).expect("Panda");
+        let lim = PANDA_LIMITS;
+        let (lo, hi, step) = (lim[6].0, lim[6].1, 0.1);
+        let grid: Vec<f64> = q7_grid(lo, hi, step).collect();
+        let mut g = rng(27);
+        let (mut added, mut own_branch_only_at_an_end) = (0, 0);
+        for _ in 0..2_000 {
+            let q = rand_in_limits(&mut g, &lim);
+            let (r, t) = poe.fk(&q);
+            let (mut plain, mut full) = (Vec::new(), Vec::new());
+            ik.solve_sampled(r, t, lo, hi, step, &lim, 0, &mut |s| plain.push(s));
+            let n = ik.solve_sampled(r, t, lo, hi, step, &lim, EDGE_LEVELS, &mut |s| full.push(s));
+            assert_eq!(n, full.len());
+            let on_grid: Vec<_> = full
+                .iter()
+                .filter(|s| grid.contains(&s[6]))
+                .copied()
+                .collect();
+            assert_eq!(on_grid, plain, "the grid part changed");
+            for s in full.iter().filter(|s| !grid.contains(&s[6])) {
+                added += 1;
+                assert!(s[6] > lo && s[6] < hi);
+                for (v, l) in s.iter().zip(&lim) {
+                    assert!(*v >= l.0 && *v <= l.1, "{s:?}");
+                }
+                let (ep, er) = pose_error(poe.fk(s), (r, t));
+                assert!(ep <= POSE_TOL && er <= POSE_TOL, "{ep} {er}");
+            }
+            // The original's branch continued (Newton) to each added q7 in
+            // the same grid interval; found there when the grid misses it.
+            let near_grid = plain.iter().any(|s| {
+                (s[6] - q[6]).abs() <= step
+                    && continue_to(&poe, q, s[6]).is_some_and(|c| {
+                        c.iter().zip(s).all(|(a, b)| wrap_angle(a - b).abs() < 1e-5)
+                    })
+            });
+            if !near_grid
+                && full.iter().any(|s| {
+                    !grid.contains(&s[6])
+                        && (s[6] - q[6]).abs() < step
+                        && continue_to(&poe, q, s[6]).is_some_and(|c| {
+                            c.iter().zip(s).all(|(a, b)| wrap_angle(a - b).abs() < 1e-5)
+                        })
+                })
+            {
+                own_branch_only_at_an_end += 1;
+            }
+        }
+        eprintln!(
+            "branch ends: {added} added; the original's branch only at an end for {own_branch_only_at_an_end}"
+        );
+        assert!(added > 0);
+        assert!(own_branch_only_at_an_end > 0);
+    }
+
+    #[test]
     fn solve_sampled_grid_and_limits() {
         let v: Vec<f64> = q7_grid(-1.0, 1.05, 0.5).collect();
         assert_eq!(v, [-1.0, -0.5, 0.0, 0.5, 1.0, 1.05]);
@@ -2590,14 +2771,20 @@ mod tests {
         let wide = [(-10.0, 10.0); 7];
         let (r, t) = poe.fk(&[0.3, -0.5, 0.4, -2.0, 0.2, 1.8, 0.7]);
         let mut never = |_s: [f64; 7]| panic!("no call expected");
-        assert_eq!(ik.solve_sampled(r, t, 1.0, 0.0, 0.1, &wide, &mut never), 0);
-        assert_eq!(ik.solve_sampled(r, t, 0.0, 1.0, 0.0, &wide, &mut never), 0);
+        assert_eq!(
+            ik.solve_sampled(r, t, 1.0, 0.0, 0.1, &wide, EDGE_LEVELS, &mut never),
+            0
+        );
+        assert_eq!(
+            ik.solve_sampled(r, t, 0.0, 1.0, 0.0, &wide, EDGE_LEVELS, &mut never),
+            0
+        );
         // Single sample when lo == hi. q6 = 3.5 > π is returned as 3.5 − 2π
         // by the solver and must be shifted back into the Panda's limits.
         let q = [0.3, -0.5, 0.4, -2.0, 0.2, 3.5, 0.7];
         let (r, t) = poe.fk(&q);
         let mut got = Vec::new();
-        ik.solve_sampled(r, t, 0.7, 0.7, 0.1, &PANDA_LIMITS, &mut |s| got.push(s));
+        ik.solve_sampled(r, t, 0.7, 0.7, 0.1, &PANDA_LIMITS, 0, &mut |s| got.push(s));
         assert!(
             got.iter()
                 .any(|s| s.iter().zip(&q).all(|(a, b)| (a - b).abs() < 1e-6))
@@ -2606,7 +2793,7 @@ mod tests {
         let mut lim2 = PANDA_LIMITS;
         lim2[5] = (-0.0175, PI);
         let mut got2 = Vec::new();
-        ik.solve_sampled(r, t, 0.7, 0.7, 0.1, &lim2, &mut |s| got2.push(s));
+        ik.solve_sampled(r, t, 0.7, 0.7, 0.1, &lim2, 0, &mut |s| got2.push(s));
         assert!(got2.len() < got.len());
     }
 

@@ -10,10 +10,14 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
 use super::scoring::Engine;
+use crate::geometry::Pose;
 use crate::robot::{ArmSolver, pose_distance, wrap_angle};
 
 /// Solves a pose with the sampled joint at a given value.
 type SolveAt<'a> = dyn Fn(f64, &mut Vec<[f64; 7]>) + 'a;
+
+/// Solves a pose at a torso value into a buffer; returns the count.
+type SolveSet<'a> = dyn Fn(&Pose, f64, &mut Vec<[f64; 7]>) -> usize + 'a;
 
 /// One configuration's round trip.
 struct Case {
@@ -49,8 +53,12 @@ pub struct RoundTrip {
     /// Every returned solution within the joint limits.
     pub all_within_limits: bool,
     pub mean_solutions: f64,
-    /// Poses per second on one thread (solve only).
+    /// Poses per second on one thread (solve only; the better of two runs).
     pub poses_per_second: f64,
+    /// The same for the sets scoring uses ([`Engine::solve`]: a sampled 7R arm's grid
+    /// samples without the branch ends [`Engine::solve_complete`] adds).
+    pub scoring_mean_solutions: f64,
+    pub scoring_poses_per_second: f64,
 }
 
 /// How close a solution must be to the original to count as it: 1e-6 for the exact solvers
@@ -102,13 +110,26 @@ pub fn round_trip(engine: &Engine, n: usize, seed: u64, step: f64) -> RoundTrip 
             (to_ik.mul_pose(&root), *t)
         })
         .collect();
-    let mut buf = Vec::with_capacity(64);
-    let start = Instant::now();
-    let mut total = 0usize;
-    for (target, t) in &targets {
-        total += engine.solve(target, *t, step, &mut buf);
-    }
-    let seconds = start.elapsed().as_secs_f64().max(1e-9);
+    // One thread, complete sets (what is checked) and the sets scoring uses.
+    let timed = |solve: &SolveSet<'_>| {
+        let mut buf = Vec::with_capacity(64);
+        let start = Instant::now();
+        let total: usize = targets.iter().map(|(p, t)| solve(p, *t, &mut buf)).sum();
+        let rate = n as f64 / start.elapsed().as_secs_f64().max(1e-9);
+        (rate, total as f64 / n.max(1) as f64)
+    };
+    // Interleaved, best of two: this machine's speed wanders by tens of per cent.
+    let complete = |p: &Pose, t, b: &mut _| engine.solve_complete(p, t, step, b);
+    let scoring = |p: &Pose, t, b: &mut _| engine.solve(p, t, step, b);
+    let (c1, s1, c2, s2) = (
+        timed(&complete),
+        timed(&scoring),
+        timed(&complete),
+        timed(&scoring),
+    );
+    let best = |a: (f64, f64), b: (f64, f64)| (a.0.max(b.0), a.1);
+    let (poses_per_second, mean_solutions) = best(c1, c2);
+    let (scoring_poses_per_second, scoring_mean_solutions) = best(s1, s2);
     let tol = match_tolerance(engine);
     // Largest difference of any arm value (angles wrapped).
     let distance = |a: &[f64; 7], b: &[f64; 7]| {
@@ -129,7 +150,7 @@ pub fn round_trip(engine: &Engine, n: usize, seed: u64, step: f64) -> RoundTrip 
         .zip(&targets)
         .map(|((q, t), (target, _))| {
             let mut sols = Vec::new();
-            engine.solve(target, *t, step, &mut sols);
+            engine.solve_complete(target, *t, step, &mut sols);
             let mut wp: f64 = 0.0;
             let mut wr: f64 = 0.0;
             let mut inside = true;
@@ -202,8 +223,10 @@ pub fn round_trip(engine: &Engine, n: usize, seed: u64, step: f64) -> RoundTrip 
             .map(|c| c.worst_rotation)
             .fold(0.0, f64::max),
         all_within_limits: per_case.iter().all(|c| c.inside),
-        mean_solutions: total as f64 / n.max(1) as f64,
-        poses_per_second: n as f64 / seconds,
+        mean_solutions,
+        poses_per_second,
+        scoring_mean_solutions,
+        scoring_poses_per_second,
     }
 }
 

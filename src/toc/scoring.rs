@@ -187,13 +187,42 @@ impl Engine {
         self.ik_offset
     }
 
-    /// Every arm solution for `target` in the solver's frame at torso joint value `torso`.
+    /// Every arm solution for `target` in the solver's frame at torso joint value `torso`,
+    /// sampled joints at `step`: what scoring uses. A sampled 7R arm (the Panda) gives its
+    /// grid samples only; see [`Engine::solve_complete`].
     #[inline]
     pub fn solve(&self, target: &Pose, torso: f64, step: f64, out: &mut Vec<[f64; 7]>) -> usize {
+        self.solve_sets(target, torso, step, false, out)
+    }
+
+    /// As [`Engine::solve`], plus, for a sampled 7R arm, the ends of branches that are within
+    /// the limits for less than a step between two samples: the complete set `ik` prints and
+    /// the round trip checks. Scoring leaves them out: they lie at a joint limit or a fold
+    /// (a singularity), where the paper's dexterity term is lowest, and finding them halves
+    /// the Panda's set rate.
+    pub fn solve_complete(
+        &self,
+        target: &Pose,
+        torso: f64,
+        step: f64,
+        out: &mut Vec<[f64; 7]>,
+    ) -> usize {
+        self.solve_sets(target, torso, step, true, out)
+    }
+
+    #[inline]
+    fn solve_sets(
+        &self,
+        target: &Pose,
+        torso: f64,
+        step: f64,
+        ends: bool,
+        out: &mut Vec<[f64; 7]>,
+    ) -> usize {
         match &self.spec.solver {
             ArmSolver::Pr2 { ik, .. } => ik.solve(target, torso, step, out),
             ArmSolver::ClosedForm(ik) => ik.solve(target, torso, out),
-            ArmSolver::Sampled7(ik) => ik.solve(target, torso, step, out),
+            ArmSolver::Sampled7(ik) => ik.solve(target, torso, step, ends, out),
             ArmSolver::CartesianWrist(ik) => ik.solve(target, torso, out),
             ArmSolver::Sampled7Any(ik) => ik.solve(target, torso, step, out),
             ArmSolver::Numerical => self.spec.arm.solve(target, torso, out),
