@@ -38,7 +38,8 @@
 //! (Franka Panda: axes 1–3 meet, 5 and 6 intersect, 7 offset) are solved
 //! with the last joint locked by reading joints 6…1 backwards ([`reverse`],
 //! [`Ik7LastLocked`]), prepared once and swept over q7 with
-//! [`Ik7LastLocked::solve_sampled`].
+//! [`Ik7LastLocked::solve_sampled`], which can add the ends of branches that
+//! lie between two samples ([`EDGE_LEVELS`]).
 //!
 //! # Subproblems
 //!
