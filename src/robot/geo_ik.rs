@@ -147,6 +147,40 @@ impl<T: Copy + Default, const M: usize> Sols<T, M> {
 // Subproblems
 // ---------------------------------------------------------------------------
 
+/// An angle kept as its sine and cosine: the subproblems produce these
+/// without trigonometric calls, the rotations are built from them
+/// ([`rot_sc`]) and the joint limits tested on them ([`LimitArcs`]), so the
+/// 6R hot path calls `atan2` only for the solutions it returns.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Sc {
+    pub s: f64,
+    pub c: f64,
+}
+
+impl Sc {
+    /// The zero angle.
+    pub const ZERO: Sc = Sc { s: 0.0, c: 1.0 };
+
+    /// The angle, in `(−π, π]`.
+    #[inline]
+    pub fn angle(self) -> f64 {
+        let a = self.s.atan2(self.c);
+        if a <= -PI { a + TAU } else { a }
+    }
+
+    /// `(y, x)` scaled to the unit circle; the zero angle for the origin
+    /// (as `atan2(0, 0) = 0`).
+    #[inline]
+    fn of(y: f64, x: f64) -> Sc {
+        let r = x.hypot(y);
+        if r > 0.0 {
+            Sc { s: y / r, c: x / r }
+        } else {
+            Sc::ZERO
+        }
+    }
+}
+
 /// Subproblem 1: find `θ` with `rot(k, θ) p1 = p2`.
 ///
 /// Always returns one angle: the exact solution when it exists, otherwise the
@@ -155,17 +189,23 @@ impl<T: Copy + Default, const M: usize> Sols<T, M> {
 /// in the least-squares case. `k` must be a unit vector.
 #[inline]
 pub fn sp1(p1: DVec3, p2: DVec3, k: DVec3) -> (f64, bool) {
+    let (a, ls) = sp1_sc(p1, p2, k);
+    (a.angle(), ls)
+}
+
+/// [`sp1`] as sine and cosine.
+#[inline]
+pub fn sp1_sc(p1: DVec3, p2: DVec3, k: DVec3) -> (Sc, bool) {
     let kp1 = k.dot(p1);
     let kp2 = k.dot(p2);
     // cos-part: projections' dot product; sin-part: (k × p1) · p2.
     let x = p1.dot(p2) - kp1 * kp2;
     let y = k.dot(p1.cross(p2));
-    let theta = y.atan2(x);
     let n1 = (p1.length_squared() - kp1 * kp1).max(0.0).sqrt();
     let n2 = (p2.length_squared() - kp2 * kp2).max(0.0).sqrt();
     let tol = LS_TOL * (1.0 + n1.max(n2).max(kp1.abs()).max(kp2.abs()));
     let ls = (n1 - n2).abs() > tol || (kp1 - kp2).abs() > tol;
-    (theta, ls)
+    (Sc::of(y, x), ls)
 }
 
 /// Subproblem 4: find `θ` with `hᵀ rot(k, θ) p = d`.
@@ -178,6 +218,12 @@ pub fn sp1(p1: DVec3, p2: DVec3, k: DVec3) -> (f64, bool) {
 /// depend on `θ` (`ρ = 0`) one arbitrary angle, 0, is returned.
 #[inline]
 pub fn sp4(h: DVec3, p: DVec3, k: DVec3, d: f64) -> Sols<f64, 2> {
+    angles(sp4_sc(h, p, k, d))
+}
+
+/// [`sp4`] as sines and cosines: `φ ± acos(C/ρ)` by the angle-sum formulas.
+#[inline]
+pub fn sp4_sc(h: DVec3, p: DVec3, k: DVec3, d: f64) -> Sols<Sc, 2> {
     let mut s = Sols::new();
     let kp = k.dot(p);
     let hk = h.dot(k);
@@ -188,22 +234,51 @@ pub fn sp4(h: DVec3, p: DVec3, k: DVec3, d: f64) -> Sols<f64, 2> {
     let scale2 = h.length_squared() * p.length_squared();
     if rho2 <= 1e-24 * scale2 || rho2 == 0.0 {
         s.ls = c.abs() > LS_TOL * (1.0 + scale2.sqrt());
-        s.push(0.0);
+        s.push(Sc::ZERO);
         return s;
     }
-    let phi = b.atan2(a);
+    let rho = rho2.sqrt();
+    let phi = Sc {
+        s: b / rho,
+        c: a / rho,
+    };
     let disc = rho2 - c * c;
     if disc < 0.0 {
         s.ls = true;
-        s.push(wrap_angle(if c >= 0.0 { phi } else { phi + PI }));
+        s.push(if c >= 0.0 {
+            phi
+        } else {
+            Sc {
+                s: -phi.s,
+                c: -phi.c,
+            }
+        });
     } else {
-        let half = disc.sqrt().atan2(c);
-        s.push(wrap_angle(phi + half));
-        if half != 0.0 && half != PI {
-            s.push(wrap_angle(phi - half));
+        let sd = disc.sqrt();
+        let (ch, sh) = (c / rho, sd / rho);
+        s.push(Sc {
+            s: phi.s * ch + phi.c * sh,
+            c: phi.c * ch - phi.s * sh,
+        });
+        if sd != 0.0 {
+            s.push(Sc {
+                s: phi.s * ch - phi.c * sh,
+                c: phi.c * ch + phi.s * sh,
+            });
         }
     }
     s
+}
+
+/// The angles of sine–cosine solutions, keeping the least-squares flag.
+#[inline]
+fn angles(v: Sols<Sc, 2>) -> Sols<f64, 2> {
+    let mut out = Sols::new();
+    out.ls = v.ls;
+    for a in v.as_slice() {
+        out.push(a.angle());
+    }
+    out
 }
 
 /// Subproblem 3: find `θ` with `‖rot(k, θ) p1 − p2‖ = d`.
@@ -213,8 +288,14 @@ pub fn sp4(h: DVec3, p: DVec3, k: DVec3, d: f64) -> Sols<f64, 2> {
 /// least-squares angle (distance closest to `d`) is returned with `ls` set.
 #[inline]
 pub fn sp3(p1: DVec3, p2: DVec3, k: DVec3, d: f64) -> Sols<f64, 2> {
+    angles(sp3_sc(p1, p2, k, d))
+}
+
+/// [`sp3`] as sines and cosines.
+#[inline]
+pub fn sp3_sc(p1: DVec3, p2: DVec3, k: DVec3, d: f64) -> Sols<Sc, 2> {
     let dd = 0.5 * (p1.length_squared() + p2.length_squared() - d * d);
-    sp4(p2, p1, k, dd)
+    sp4_sc(p2, p1, k, dd)
 }
 
 /// Subproblem 2: find `(θ1, θ2)` with `rot(k1, θ1) p1 = rot(k2, θ2) p2`.
@@ -228,6 +309,18 @@ pub fn sp3(p1: DVec3, p2: DVec3, k: DVec3, d: f64) -> Sols<f64, 2> {
 /// no solution) return an empty list. `k1`, `k2` must be unit.
 #[inline]
 pub fn sp2(p1: DVec3, p2: DVec3, k1: DVec3, k2: DVec3) -> Sols<(f64, f64), 2> {
+    let v = sp2_sc(p1, p2, k1, k2);
+    let mut out = Sols::new();
+    out.ls = v.ls;
+    for (a, b) in v.as_slice() {
+        out.push((a.angle(), b.angle()));
+    }
+    out
+}
+
+/// [`sp2`] as sines and cosines.
+#[inline]
+pub fn sp2_sc(p1: DVec3, p2: DVec3, k1: DVec3, k2: DVec3) -> Sols<(Sc, Sc), 2> {
     let mut s = Sols::new();
     let c = k1.dot(k2);
     let kx = k1.cross(k2);
@@ -247,9 +340,9 @@ pub fn sp2(p1: DVec3, p2: DVec3, k1: DVec3, k2: DVec3) -> Sols<(f64, f64), 2> {
     let g2 = (r2 - x0.length_squared()) / s2;
     s.ls = (l1 - l2).abs() > LS_TOL * (1.0 + r2);
     let mut add = |x: DVec3| {
-        let (t1, _) = sp1(p1, x, k1);
-        let (t2, _) = sp1(p2, x, k2);
-        s.push((wrap_angle(t1), wrap_angle(t2)));
+        let (t1, _) = sp1_sc(p1, x, k1);
+        let (t2, _) = sp1_sc(p2, x, k2);
+        s.push((t1, t2));
     };
     if g2 < 0.0 {
         add(x0);
@@ -800,6 +893,17 @@ impl Ik6 {
         limits: &[(f64, f64); 6],
         out: &mut [[f64; 6]; MAX_SOLUTIONS],
     ) -> usize {
+        self.solve_impl(r, t, Some(&LimitArcs::new(limits)), out)
+    }
+
+    /// [`Ik6::solve_limited`] with the limits prepared once for many calls.
+    pub fn solve_within(
+        &self,
+        r: DMat3,
+        t: DVec3,
+        limits: &LimitArcs,
+        out: &mut [[f64; 6]; MAX_SOLUTIONS],
+    ) -> usize {
         self.solve_impl(r, t, Some(limits), out)
     }
 
@@ -808,14 +912,12 @@ impl Ik6 {
         &self,
         r: DMat3,
         t: DVec3,
-        limits: Option<&[(f64, f64); 6]>,
+        limits: Option<&LimitArcs>,
         out: &mut [[f64; 6]; MAX_SOLUTIONS],
     ) -> usize {
-        // joint `j` value `x` (already wrapped) → kept value, or None
-        let fit = |j: usize, x: f64| match limits {
-            None => Some(x),
-            Some(l) => fit_limits(x, l[j]),
-        };
+        // May joint `j` at angle `a` be within its limits? (Conservative; the
+        // exact test runs on the angles of a finished solution.)
+        let ok = |j: usize, a: Sc| limits.is_none_or(|l| l.may_hold(j, a));
         let poe = &self.poe;
         let h = &poe.h;
         let p = &poe.p;
@@ -825,26 +927,27 @@ impl Ik6 {
         let w = t - r06 * poe.p_tool;
         let x = w - p[0];
 
-        let mut arm = [[0.0f64; 3]; 4];
+        let mut arm = [[Sc::ZERO; 3]; 4];
         let mut na = 0;
         match self.family {
             Family::Parallel23 => {
                 // h2ᵀ R1ᵀ (w − p0) = h2ᵀ (p1 + R2(p2 + R3 p3)) = h2ᵀ(p1+p2+p3)
                 // because R2, R3 rotate about (anti)parallel axes.
-                let q1s = sp4(h[1], x, -h[0], self.d1);
+                let q1s = sp4_sc(h[1], x, -h[0], self.d1);
                 for &q1 in q1s.as_slice() {
-                    let Some(q1) = fit(0, q1) else { continue };
-                    let v = rot(h[0], -q1) * x - p[1];
+                    if !ok(0, q1) {
+                        continue;
+                    }
+                    let v = rot_sc(h[0], -q1.s, q1.c) * x - p[1];
                     // ‖p2 + R3 p3‖ = ‖v‖
-                    let q3s = sp3(p[3], -p[2], h[2], v.length());
+                    let q3s = sp3_sc(p[3], -p[2], h[2], v.length());
                     for &q3 in q3s.as_slice() {
-                        let Some(q3) = fit(2, q3) else { continue };
-                        let y = p[2] + rot(h[2], q3) * p[3];
-                        let (q2, _) = sp1(y, v, h[1]);
-                        let Some(q2) = fit(1, wrap_angle(q2)) else {
+                        if !ok(2, q3) {
                             continue;
-                        };
-                        if na < arm.len() {
+                        }
+                        let y = p[2] + rot_sc(h[2], q3.s, q3.c) * p[3];
+                        let (q2, _) = sp1_sc(y, v, h[1]);
+                        if ok(1, q2) && na < arm.len() {
                             arm[na] = [q1, q2, q3];
                             na += 1;
                         }
@@ -853,17 +956,16 @@ impl Ik6 {
             }
             Family::Intersect12 => {
                 // p1 = 0: w − p0 = R1 R2 (p2 + R3 p3), so the distance fixes q3.
-                let q3s = sp3(p[3], -p[2], h[2], x.length());
+                let q3s = sp3_sc(p[3], -p[2], h[2], x.length());
                 for &q3 in q3s.as_slice() {
-                    let Some(q3) = fit(2, q3) else { continue };
-                    let y = p[2] + rot(h[2], q3) * p[3];
+                    if !ok(2, q3) {
+                        continue;
+                    }
+                    let y = p[2] + rot_sc(h[2], q3.s, q3.c) * p[3];
                     // R1ᵀ x = R2 y
-                    let q12 = sp2(x, y, -h[0], h[1]);
+                    let q12 = sp2_sc(x, y, -h[0], h[1]);
                     for &(q1, q2) in q12.as_slice() {
-                        let (Some(q1), Some(q2)) = (fit(0, q1), fit(1, q2)) else {
-                            continue;
-                        };
-                        if na < arm.len() {
+                        if ok(0, q1) && ok(1, q2) && na < arm.len() {
                             arm[na] = [q1, q2, q3];
                             na += 1;
                         }
@@ -874,35 +976,41 @@ impl Ik6 {
 
         let mut n = 0;
         for qa in &arm[..na] {
-            let r1 = rot(h[0], qa[0]);
-            let r2 = rot(h[1], qa[1]);
-            let r3 = rot(h[2], qa[2]);
+            let r1 = rot_sc(h[0], qa[0].s, qa[0].c);
+            let r2 = rot_sc(h[1], qa[1].s, qa[1].c);
+            let r3 = rot_sc(h[2], qa[2].s, qa[2].c);
             let r03 = r1 * r2 * r3;
             // Wrist centre actually reached by this arm solution (exactly
             // the FK position chain up to joint 4, with p4 = p5 = 0).
             let w_arm = p[0] + r1 * (p[1] + r2 * (p[2] + r3 * p[3]));
             let rw = r03.transpose() * r06; // = R4 R5 R6
             // R4 R5 h6 = rw h6  ⇔  rot(−h4, q4) rw h6 = rot(h5, q5) h6
-            let q45 = sp2(rw * h[5], h[5], -h[3], h[4]);
+            let q45 = sp2_sc(rw * h[5], h[5], -h[3], h[4]);
             for &(q4, q5) in q45.as_slice() {
-                let (Some(q4), Some(q5)) = (fit(3, q4), fit(4, q5)) else {
+                if !(ok(3, q4) && ok(4, q5)) {
                     continue;
-                };
-                let r45 = rot(h[3], q4) * rot(h[4], q5);
-                let (q6, _) = sp1(self.u6, r45.transpose() * rw * self.u6, h[5]);
-                let Some(q6) = fit(5, wrap_angle(q6)) else {
+                }
+                let r45 = rot_sc(h[3], q4.s, q4.c) * rot_sc(h[4], q5.s, q5.c);
+                let (q6, _) = sp1_sc(self.u6, r45.transpose() * rw * self.u6, h[5]);
+                if !ok(5, q6) {
                     continue;
-                };
-                let q = [qa[0], qa[1], qa[2], q4, q5, q6];
+                }
                 // Forward kinematics of the candidate, reusing the
                 // rotations already built (same products as `Poe::fk`).
-                let r06f = r03 * r45 * rot(h[5], q6);
+                let r06f = r03 * r45 * rot_sc(h[5], q6.s, q6.c);
                 let rf = r06f * poe.r_tool;
                 let tf = w_arm + r06f * poe.p_tool;
                 let ep = (tf - t).length();
                 let er = frobenius(rf - r);
                 if !(ep <= POSE_TOL && er <= POSE_TOL) {
                     continue;
+                }
+                let mut q = [qa[0], qa[1], qa[2], q4, q5, q6].map(Sc::angle);
+                if let Some(l) = limits {
+                    match l.fit(&q) {
+                        Some(v) => q = v,
+                        None => continue,
+                    }
                 }
                 let dup = out[..n].iter().any(|s| {
                     s.iter()
@@ -916,6 +1024,58 @@ impl Ik6 {
             }
         }
         n
+    }
+}
+
+/// Joint limits prepared for [`Ik6::solve_within`]: each interval shorter
+/// than a turn as an arc of the circle (its middle's sine and cosine and the
+/// cosine of its half width), so a branch is dropped on its joint's sine and
+/// cosine before any angle is computed.
+#[derive(Clone, Copy, Debug)]
+pub struct LimitArcs {
+    limits: [(f64, f64); 6],
+    mid: [Sc; 6],
+    /// `cos(width / 2)` less [`ARC_SLACK`]; −2 (always passes) for a full turn.
+    cos_half: [f64; 6],
+}
+
+/// Slack of the arc test, so that it never drops an angle the exact test on
+/// the finished solution would keep.
+const ARC_SLACK: f64 = 1e-9;
+
+impl LimitArcs {
+    pub fn new(limits: &[(f64, f64); 6]) -> Self {
+        let mut mid = [Sc::ZERO; 6];
+        let mut cos_half = [-2.0; 6];
+        for (j, &(lo, hi)) in limits.iter().enumerate() {
+            let width = hi - lo;
+            if width < TAU {
+                let (s, c) = (0.5 * (lo + hi)).sin_cos();
+                mid[j] = Sc { s, c };
+                cos_half[j] = (0.5 * width).cos() - ARC_SLACK;
+            }
+        }
+        Self {
+            limits: *limits,
+            mid,
+            cos_half,
+        }
+    }
+
+    /// Whether joint `j` at angle `a` may lie within its limits.
+    #[inline]
+    fn may_hold(&self, j: usize, a: Sc) -> bool {
+        a.c * self.mid[j].c + a.s * self.mid[j].s >= self.cos_half[j]
+    }
+
+    /// The angles moved by 0 or ±2π into the limits, if they all fit.
+    #[inline]
+    fn fit(&self, q: &[f64; 6]) -> Option<[f64; 6]> {
+        let mut out = [0.0; 6];
+        for ((o, &x), &lim) in out.iter_mut().zip(q).zip(&self.limits) {
+            *o = fit_limits(x, lim)?;
+        }
+        Some(out)
     }
 }
 
@@ -1368,7 +1528,7 @@ impl Ik7LastLocked {
         r: DMat3,
         t: DVec3,
         (q7, s, c): (f64, f64, f64),
-        rev_limits: Option<&[(f64, f64); 6]>,
+        rev_limits: Option<&LimitArcs>,
         mut emit: impl FnMut([f64; 7]),
     ) {
         // T6 = (rp rot(h7,q7)ᵀ, t6); the reversed chain wants T6⁻¹.
@@ -1377,7 +1537,7 @@ impl Ik7LastLocked {
         let mut s6 = [[0.0; 6]; MAX_SOLUTIONS];
         let m = match rev_limits {
             None => self.ik.solve(r6t, t_in, &mut s6),
-            Some(l) => self.ik.solve_limited(r6t, t_in, l, &mut s6),
+            Some(l) => self.ik.solve_within(r6t, t_in, l, &mut s6),
         };
         for v in &s6[..m] {
             let q = [v[5], v[4], v[3], v[2], v[1], v[0], q7];
@@ -1435,7 +1595,7 @@ impl Ik7LastLocked {
             r,
             t,
             win: self.reach_window(limits[3]),
-            rev: std::array::from_fn(|i| limits[5 - i]),
+            rev: LimitArcs::new(&std::array::from_fn(|i| limits[5 - i])),
             limits,
             min_gap: step * 0.5f64.powi(edge_levels.min(30) as i32),
         };
@@ -1501,7 +1661,7 @@ struct Sweep<'a> {
     r: DMat3,
     t: DVec3,
     win: Option<(f64, f64)>,
-    rev: [(f64, f64); 6],
+    rev: LimitArcs,
     limits: &'a [(f64, f64); 7],
     min_gap: f64,
 }
@@ -2688,6 +2848,68 @@ mod tests {
         assert!(cont * 10 >= n * 8, "continuation only {cont}");
         assert!(cont_found * 100 >= cont * 99, "{cont_found}/{cont}");
         assert!(near * 100 >= n * 70, "literal criterion {near}/{n}");
+    }
+
+    #[test]
+    fn limit_arcs_keep_every_angle_that_fits_and_drop_the_far_ones() {
+        let mut g = rng(28);
+        for _ in 0..20_000 {
+            let lo = g.random_range(-7.0..3.0);
+            let width = g.random_range(0.0..7.0);
+            let lim = [(lo, lo + width); 6];
+            let arcs = LimitArcs::new(&lim);
+            let x = rand_angle(&mut g);
+            let (s, c) = x.sin_cos();
+            let a = Sc { s, c };
+            let fits = fit_limits(x, lim[0]).is_some();
+            if fits {
+                assert!(arcs.may_hold(0, a), "{x} in {:?}", lim[0]);
+            }
+            // Outside by more than 1e-4 rad (mod 2π), with a single ±2π shift
+            // able to reach every representative: the arc drops it.
+            let outside = (-3..=3).all(|k| {
+                let v = x + k as f64 * TAU;
+                v < lo - 1e-4 || v > lo + width + 1e-4
+            });
+            if outside && width < TAU {
+                assert!(!arcs.may_hold(0, a), "{x} vs {:?}", lim[0]);
+            }
+            assert_eq!(arcs.fit(&[x; 6]).is_some(), fits);
+        }
+    }
+
+    #[test]
+    fn sine_cosine_subproblems_are_unit_and_match_the_angles() {
+        let mut g = rng(29);
+        for _ in 0..2_000 {
+            let (p1, p2, k1, k2) = (
+                rand_vec(&mut g),
+                rand_vec(&mut g),
+                rand_unit(&mut g),
+                rand_unit(&mut g),
+            );
+            let d = g.random_range(0.0..3.0);
+            let unit = |a: &Sc| (a.s.hypot(a.c) - 1.0).abs() < 1e-12;
+            let (a, _) = sp1_sc(p1, p2, k1);
+            assert!(unit(&a) && ang_close(a.angle(), sp1(p1, p2, k1).0, 1e-15));
+            for (a, b) in sp3_sc(p1, p2, k1, d)
+                .as_slice()
+                .iter()
+                .zip(sp3(p1, p2, k1, d).as_slice())
+            {
+                let (s, c) = b.sin_cos();
+                assert!(unit(a) && (a.s - s).abs() < 1e-12 && (a.c - c).abs() < 1e-12);
+            }
+            for ((a1, a2), (b1, b2)) in sp2_sc(p1, p2, k1, k2)
+                .as_slice()
+                .iter()
+                .zip(sp2(p1, p2, k1, k2).as_slice())
+            {
+                assert!(unit(a1) && unit(a2));
+                assert!(ang_close(a1.angle(), *b1, 1e-12) && ang_close(a2.angle(), *b2, 1e-12));
+                assert!(a1.angle() > -PI && a1.angle() <= PI);
+            }
+        }
     }
 
     #[test]
