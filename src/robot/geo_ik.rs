@@ -169,10 +169,12 @@ impl Sc {
     }
 
     /// `(y, x)` scaled to the unit circle; the zero angle for the origin
-    /// (as `atan2(0, 0) = 0`).
+    /// (as `atan2(0, 0) = 0`). A plain square root, not `hypot`: the inputs
+    /// are products of lengths, far from overflow, and `hypot` cost a sixth
+    /// of the Panda's solve.
     #[inline]
     fn of(y: f64, x: f64) -> Sc {
-        let r = x.hypot(y);
+        let r = (x * x + y * y).sqrt();
         if r > 0.0 {
             Sc { s: y / r, c: x / r }
         } else {
@@ -1622,26 +1624,31 @@ impl Ik7LastLocked {
 
 /// Bisections of [`Ik7LastLocked::solve_sampled`] for complete sets: down to
 /// 1/16 of the step. On the Panda at 0.1 rad it adds 30 % solutions and
-/// halves the set rate; 96.3 % of poses get their original back within a
-/// step on the grid alone, 99.3 % with the ends (`bench ik --robot
-/// panda_base`).
+/// costs 2.2× the time; 96.3 % of poses get their original back within a
+/// step on the grid alone, 99.4 % with the ends (`bench ik --robot
+/// panda_base`; 1, 2, 3 levels give 98.8, 99.2, 99.4 % on the test's poses,
+/// 4 levels 99.5 %).
 pub const EDGE_LEVELS: u32 = 4;
 
 /// Two reported solutions of neighbouring q7 values (at most the bisection
 /// floor apart) are the same branch when no joint differs by more than this.
 const SAME_BRANCH: f64 = 0.05;
 
+/// Most solutions [`Ik6`] can return: four arm solutions (two by two
+/// subproblems) times two wrist solutions.
+const IK6_MAX: usize = 8;
+
 /// The in-limit solutions at one q7 value, and which of them were reported
 /// (bit k for solution k): all at grid samples, only a new branch's at a
 /// bisection point, so none is reported twice.
 struct InLimit {
     q7: f64,
-    sols: Sols<[f64; 7], MAX_SOLUTIONS>,
+    sols: Sols<[f64; 7], IK6_MAX>,
     reported: std::cell::Cell<u32>,
 }
 
 impl InLimit {
-    fn new(q7: f64, sols: Sols<[f64; 7], MAX_SOLUTIONS>) -> Self {
+    fn new(q7: f64, sols: Sols<[f64; 7], IK6_MAX>) -> Self {
         Self {
             q7,
             sols,
@@ -1672,29 +1679,25 @@ impl Sweep<'_> {
     fn at(&self, q7: f64) -> InLimit {
         let mut sols = Sols::new();
         let (s, c) = q7.sin_cos();
-        if fit_limits(q7, self.limits[6]).is_none()
-            || self.win.is_some_and(|w| {
-                let d2 = self.ctx.f0 + self.ctx.fc * c + self.ctx.fs * s;
-                d2 < w.0 || d2 > w.1
-            })
-        {
+        let Some(q7_in) = fit_limits(q7, self.limits[6]) else {
+            return InLimit::new(q7, sols);
+        };
+        if self.win.is_some_and(|w| {
+            let d2 = self.ctx.f0 + self.ctx.fc * c + self.ctx.fs * s;
+            d2 < w.0 || d2 > w.1
+        }) {
             return InLimit::new(q7, sols);
         }
+        // `sample` returns q1…q6 already moved into the limits.
         self.ik.sample(
             &self.ctx,
             self.r,
             self.t,
             (q7, s, c),
             Some(&self.rev),
-            |q| {
-                let mut qf = [0.0; 7];
-                for ((o, &x), &lim) in qf.iter_mut().zip(&q).zip(self.limits) {
-                    match fit_limits(x, lim) {
-                        Some(v) => *o = v,
-                        None => return,
-                    }
-                }
-                sols.push(qf);
+            |mut q| {
+                q[6] = q7_in;
+                sols.push(q);
             },
         );
         InLimit::new(q7, sols)
