@@ -200,14 +200,21 @@ pub fn sp1(p1: DVec3, p2: DVec3, k: DVec3) -> (f64, bool) {
 pub fn sp1_sc(p1: DVec3, p2: DVec3, k: DVec3) -> (Sc, bool) {
     let kp1 = k.dot(p1);
     let kp2 = k.dot(p2);
-    // cos-part: projections' dot product; sin-part: (k × p1) · p2.
-    let x = p1.dot(p2) - kp1 * kp2;
-    let y = k.dot(p1.cross(p2));
     let n1 = (p1.length_squared() - kp1 * kp1).max(0.0).sqrt();
     let n2 = (p2.length_squared() - kp2 * kp2).max(0.0).sqrt();
     let tol = LS_TOL * (1.0 + n1.max(n2).max(kp1.abs()).max(kp2.abs()));
     let ls = (n1 - n2).abs() > tol || (kp1 - kp2).abs() > tol;
-    (Sc::of(y, x), ls)
+    (sp1_angle(p1, p2, k), ls)
+}
+
+/// The angle of [`sp1_sc`] without the least-squares flag, for the hot
+/// paths that verify the finished solution instead (two square roots fewer).
+#[inline(always)]
+fn sp1_angle(p1: DVec3, p2: DVec3, k: DVec3) -> Sc {
+    // cos-part: projections' dot product; sin-part: (k × p1) · p2.
+    let x = p1.dot(p2) - k.dot(p1) * k.dot(p2);
+    let y = k.dot(p1.cross(p2));
+    Sc::of(y, x)
 }
 
 /// Subproblem 4: find `θ` with `hᵀ rot(k, θ) p = d`.
@@ -341,11 +348,7 @@ pub fn sp2_sc(p1: DVec3, p2: DVec3, k1: DVec3, k2: DVec3) -> Sols<(Sc, Sc), 2> {
     let r2 = 0.5 * (l1 + l2);
     let g2 = (r2 - x0.length_squared()) / s2;
     s.ls = (l1 - l2).abs() > LS_TOL * (1.0 + r2);
-    let mut add = |x: DVec3| {
-        let (t1, _) = sp1_sc(p1, x, k1);
-        let (t2, _) = sp1_sc(p2, x, k2);
-        s.push((t1, t2));
-    };
+    let mut add = |x: DVec3| s.push((sp1_angle(p1, x, k1), sp1_angle(p2, x, k2)));
     if g2 < 0.0 {
         add(x0);
         s.ls = true;
@@ -948,7 +951,7 @@ impl Ik6 {
                             continue;
                         }
                         let y = p[2] + rot_sc(h[2], q3.s, q3.c) * p[3];
-                        let (q2, _) = sp1_sc(y, v, h[1]);
+                        let q2 = sp1_angle(y, v, h[1]);
                         if ok(1, q2) && na < arm.len() {
                             arm[na] = [q1, q2, q3];
                             na += 1;
@@ -993,7 +996,7 @@ impl Ik6 {
                     continue;
                 }
                 let r45 = rot_sc(h[3], q4.s, q4.c) * rot_sc(h[4], q5.s, q5.c);
-                let (q6, _) = sp1_sc(self.u6, r45.transpose() * rw * self.u6, h[5]);
+                let q6 = sp1_angle(self.u6, r45.transpose() * rw * self.u6, h[5]);
                 if !ok(5, q6) {
                     continue;
                 }
