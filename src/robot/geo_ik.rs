@@ -2956,19 +2956,16 @@ mod tests {
             }
             // The original's branch continued (Newton) to each added q7 in
             // the same grid interval; found there when the grid misses it.
-            let near_grid = plain.iter().any(|s| {
-                (s[6] - q[6]).abs() <= step
-                    && continue_to(&poe, q, s[6]).is_some_and(|c| {
-                        c.iter().zip(s).all(|(a, b)| wrap_angle(a - b).abs() < 1e-5)
-                    })
-            });
+            let on_own_branch = |s: &[f64; 7]| {
+                continue_to(&poe, q, s[6])
+                    .is_some_and(|c| c.iter().zip(s).all(|(a, b)| wrap_angle(a - b).abs() < 1e-5))
+            };
+            let near_grid = plain
+                .iter()
+                .any(|s| (s[6] - q[6]).abs() <= step && on_own_branch(s));
             if !near_grid
                 && full.iter().any(|s| {
-                    !grid.contains(&s[6])
-                        && (s[6] - q[6]).abs() < step
-                        && continue_to(&poe, q, s[6]).is_some_and(|c| {
-                            c.iter().zip(s).all(|(a, b)| wrap_angle(a - b).abs() < 1e-5)
-                        })
+                    !grid.contains(&s[6]) && (s[6] - q[6]).abs() < step && on_own_branch(s)
                 })
             {
                 own_branch_only_at_an_end += 1;

@@ -198,8 +198,8 @@ impl Engine {
     /// As [`Engine::solve`], plus, for a sampled 7R arm, the ends of branches that are within
     /// the limits for less than a step between two samples: the complete set `ik` prints and
     /// the round trip checks. Scoring leaves them out: they lie at a joint limit or a fold
-    /// (a singularity), where the paper's dexterity term is lowest, and finding them halves
-    /// the Panda's set rate.
+    /// (a singularity), where the paper's dexterity term is lowest, and finding them costs
+    /// the Panda 2.2× the time.
     pub fn solve_complete(
         &self,
         target: &Pose,
