@@ -100,8 +100,8 @@ fn stretch_closed_form_round_trip_with_the_base_travel() {
 /// original's own sample the original comes back. On the 0.1 rad grid alone, the original's
 /// self-motion reaches a returned solution within one step for 96.5 % of poses; the rest lie on
 /// in-limit stretches of the self-motion shorter than a step (between a joint limit and a fold
-/// at q5 ≈ ±π/2, or two folds), which the complete sets hold by the branch ends found between
-/// samples.
+/// at q5 ≈ ±π/2, or two folds), which the complete sets hold by the solutions at the folds
+/// found between samples.
 #[test]
 fn panda_sampled_round_trip() {
     assert!(matches!(

@@ -79,8 +79,9 @@ pub struct IkArgs {
     #[arg(long, allow_hyphen_values = true)]
     pub torso: Option<f64>,
     /// Sampling step of the free joint (rad), analytic solvers only. A sampled 7R arm (the
-    /// Panda) also gets the ends of branches that lie between two samples, so a branch within
-    /// the limits for less than a step is not lost.
+    /// Panda) also gets the solutions at the folds of the sampled joint between two samples
+    /// (where two branches meet), so a branch within the limits for less than a step is not
+    /// lost.
     #[arg(long)]
     pub step: Option<f64>,
 }
@@ -602,7 +603,7 @@ fn bench_profile_ik(name: &str) -> anyhow::Result<()> {
         if r.scoring_mean_solutions == r.mean_solutions {
             " (the same sets)"
         } else {
-            " (the grid samples without the branch ends)"
+            " (the grid samples without the folds)"
         }
     );
     Ok(())

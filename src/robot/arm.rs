@@ -906,10 +906,11 @@ pub struct Sampled7 {
 impl Sampled7 {
     /// Every solution with the last joint sampled at `step` over its limits (both ends
     /// included), the six others in closed form; each within the limits. With `ends`, also
-    /// the ends of branches found by bisecting between samples ([`geo_ik::EDGE_LEVELS`]),
-    /// so a branch within the limits for less than a step is not lost. `out` is cleared.
+    /// the solutions at the folds of the q7 parametrisation between samples (found from the
+    /// arm's discriminants, [`geo_ik::Ik6::arm_discriminants`]), so a branch within the limits
+    /// for less than a step, ending at a fold, is not lost. `out` is cleared.
     ///
-    /// [`geo_ik::EDGE_LEVELS`]: super::geo_ik::EDGE_LEVELS
+    /// [`geo_ik::Ik6::arm_discriminants`]: super::geo_ik::Ik6::arm_discriminants
     pub fn solve(
         &self,
         target: &Pose,
@@ -931,7 +932,7 @@ impl Sampled7 {
             hi,
             step,
             &self.limits,
-            if ends { super::geo_ik::EDGE_LEVELS } else { 0 },
+            ends,
             &mut |q| out.push(q),
         );
         out.len()

@@ -38,8 +38,9 @@
 //! (Franka Panda: axes 1–3 meet, 5 and 6 intersect, 7 offset) are solved
 //! with the last joint locked by reading joints 6…1 backwards ([`reverse`],
 //! [`Ik7LastLocked`]), prepared once and swept over q7 with
-//! [`Ik7LastLocked::solve_sampled`], which can add the ends of branches that
-//! lie between two samples ([`EDGE_LEVELS`]).
+//! [`Ik7LastLocked::solve_sampled`], which can add the folds of the q7
+//! parametrisation that lie between two samples, found from the arm's
+//! subproblem discriminants ([`Ik6::arm_discriminants`]).
 //!
 //! # Subproblems
 //!
@@ -234,11 +235,7 @@ pub fn sp4(h: DVec3, p: DVec3, k: DVec3, d: f64) -> Sols<f64, 2> {
 #[inline]
 pub fn sp4_sc(h: DVec3, p: DVec3, k: DVec3, d: f64) -> Sols<Sc, 2> {
     let mut s = Sols::new();
-    let kp = k.dot(p);
-    let hk = h.dot(k);
-    let a = h.dot(p) - hk * kp;
-    let b = h.dot(k.cross(p));
-    let c = d - hk * kp;
+    let (a, b, c) = sp4_terms(h, p, k, d);
     let rho2 = a * a + b * b;
     let scale2 = h.length_squared() * p.length_squared();
     if rho2 <= 1e-24 * scale2 || rho2 == 0.0 {
@@ -290,6 +287,24 @@ fn angles(v: Sols<Sc, 2>) -> Sols<f64, 2> {
     out
 }
 
+/// SP4's equation as `a cos θ + b sin θ = c`; it has two solutions where
+/// `a² + b² − c² > 0` and none where it is negative.
+#[inline]
+fn sp4_terms(h: DVec3, p: DVec3, k: DVec3, d: f64) -> (f64, f64, f64) {
+    let kp = k.dot(p);
+    let hk = h.dot(k);
+    (h.dot(p) - hk * kp, h.dot(k.cross(p)), d - hk * kp)
+}
+
+/// The discriminant `a² + b² − c²` of [`sp3_sc`]`(p1, p2, k, d)` given `d²`:
+/// the two solutions meet where it crosses zero.
+#[inline]
+fn sp3_discriminant(p1: DVec3, p2: DVec3, k: DVec3, d2: f64) -> f64 {
+    let dd = 0.5 * (p1.length_squared() + p2.length_squared() - d2);
+    let (a, b, c) = sp4_terms(p2, p1, k, dd);
+    a * a + b * b - c * c
+}
+
 /// Subproblem 3: find `θ` with `‖rot(k, θ) p1 − p2‖ = d`.
 ///
 /// Squaring gives `p2ᵀ rot(k, θ) p1 = (‖p1‖² + ‖p2‖² − d²)/2`, which is
@@ -331,23 +346,12 @@ pub fn sp2(p1: DVec3, p2: DVec3, k1: DVec3, k2: DVec3) -> Sols<(f64, f64), 2> {
 #[inline]
 pub fn sp2_sc(p1: DVec3, p2: DVec3, k1: DVec3, k2: DVec3) -> Sols<(Sc, Sc), 2> {
     let mut s = Sols::new();
-    let c = k1.dot(k2);
-    let kx = k1.cross(k2);
-    let s2 = kx.length_squared();
-    if s2 < GEOM_TOL * GEOM_TOL {
+    let Some(line) = sp2_line(p1, p2, k1, k2) else {
         s.ls = true;
         return s;
-    }
-    let a1 = k1.dot(p1);
-    let a2 = k2.dot(p2);
-    let alpha = (a1 - c * a2) / s2;
-    let beta = (a2 - c * a1) / s2;
-    let x0 = alpha * k1 + beta * k2;
-    let l1 = p1.length_squared();
-    let l2 = p2.length_squared();
-    let r2 = 0.5 * (l1 + l2);
-    let g2 = (r2 - x0.length_squared()) / s2;
-    s.ls = (l1 - l2).abs() > LS_TOL * (1.0 + r2);
+    };
+    let (x0, kx, g2) = (line.x0, line.kx, line.g2);
+    s.ls = line.ls;
     let mut add = |x: DVec3| s.push((sp1_angle(p1, x, k1), sp1_angle(p2, x, k2)));
     if g2 < 0.0 {
         add(x0);
@@ -360,6 +364,40 @@ pub fn sp2_sc(p1: DVec3, p2: DVec3, k1: DVec3, k2: DVec3) -> Sols<(Sc, Sc), 2> {
         }
     }
     s
+}
+
+/// SP2's common image `x = x0 ± √g2 · kx` (see [`sp2_sc`]); `g2 < 0` where
+/// the planes' line misses the sphere, so the two solutions meet where `g2`
+/// crosses zero. `ls` when `‖p1‖ ≠ ‖p2‖`. `None` for parallel axes.
+struct Sp2Line {
+    x0: DVec3,
+    kx: DVec3,
+    g2: f64,
+    ls: bool,
+}
+
+#[inline]
+fn sp2_line(p1: DVec3, p2: DVec3, k1: DVec3, k2: DVec3) -> Option<Sp2Line> {
+    let c = k1.dot(k2);
+    let kx = k1.cross(k2);
+    let s2 = kx.length_squared();
+    if s2 < GEOM_TOL * GEOM_TOL {
+        return None;
+    }
+    let a1 = k1.dot(p1);
+    let a2 = k2.dot(p2);
+    let alpha = (a1 - c * a2) / s2;
+    let beta = (a2 - c * a1) / s2;
+    let x0 = alpha * k1 + beta * k2;
+    let l1 = p1.length_squared();
+    let l2 = p2.length_squared();
+    let r2 = 0.5 * (l1 + l2);
+    Some(Sp2Line {
+        x0,
+        kx,
+        g2: (r2 - x0.length_squared()) / s2,
+        ls: (l1 - l2).abs() > LS_TOL * (1.0 + r2),
+    })
 }
 
 /// Largest real root of the monic cubic `m³ + a2 m² + a1 m + a0`.
@@ -793,6 +831,98 @@ pub struct Ik6 {
     u6: DVec3,
     /// `h2ᵀ(p1 + p2 + p3)`, the constant of the q1 equation (family a).
     d1: f64,
+    /// [`Ik6::arm_discriminants`] prepared for [`Family::Intersect12`].
+    discriminants: Option<Intersect12Discriminants>,
+}
+
+/// The constants of [`Ik6::arm_discriminants`] for [`Family::Intersect12`],
+/// where both subproblems depend on the wrist centre `x` only through
+/// `‖x‖²` and `k1ᵀx`: SP3's equation is `a cos q3 + b sin q3 = c0 − ‖x‖²/2`
+/// with `a`, `b` fixed, and SP2's `k2ᵀy` is linear in `cos q3`, `sin q3`.
+#[derive(Clone, Copy, Debug)]
+struct Intersect12Discriminants {
+    /// SP3: `a² + b²`, `1 / √(a² + b²)`, the angle of `(a, b)`, and `c0`.
+    rho2: f64,
+    inv_rho: f64,
+    phi: Sc,
+    c0: f64,
+    /// SP2 with `k1 = −h1`, `k2 = h2`: `k1ᵀk2`, `1 / ‖k1 × k2‖²`, and
+    /// `k2ᵀy = y0 + yc cos q3 + ys sin q3`.
+    k12: f64,
+    inv_s2: f64,
+    y0: f64,
+    yc: f64,
+    ys: f64,
+}
+
+impl Intersect12Discriminants {
+    fn new(poe: &Poe6) -> Option<Self> {
+        let (h, p) = (&poe.h, &poe.p);
+        // As `sp3_discriminant(p3, −p2, h3, d²)`, i.e. SP4(−p2, p3, h3, dd).
+        let (a, b, c) = sp4_terms(-p[2], p[3], h[2], 0.0);
+        let rho2 = a * a + b * b;
+        let scale2 = p[2].length_squared() * p[3].length_squared();
+        let (k1, k2) = (-h[0], h[1]);
+        let kx = k1.cross(k2);
+        let s2 = kx.length_squared();
+        if rho2 <= 1e-24 * scale2 || s2 < GEOM_TOL * GEOM_TOL {
+            return None;
+        }
+        let rho = rho2.sqrt();
+        // y = p2 + rot(h3, q3) p3
+        let along = h[2] * h[2].dot(p[3]);
+        Some(Self {
+            rho2,
+            inv_rho: 1.0 / rho,
+            phi: Sc {
+                s: b / rho,
+                c: a / rho,
+            },
+            c0: 0.5 * (p[3].length_squared() + p[2].length_squared()) + c,
+            k12: k1.dot(k2),
+            inv_s2: 1.0 / s2,
+            y0: k2.dot(p[2] + along),
+            yc: k2.dot(p[3] - along),
+            ys: k2.dot(h[2].cross(p[3])),
+        })
+    }
+
+    /// The discriminants at wrist centre `x` (see [`Ik6::arm_discriminants`]);
+    /// SP2's radius is taken as `‖x‖`, which SP3 makes `‖y‖` equal to.
+    #[inline]
+    fn at(&self, x: DVec3, k1x: f64) -> ArmDiscriminants {
+        let d2 = x.length_squared();
+        let c = self.c0 - 0.5 * d2;
+        let first = self.rho2 - c * c;
+        let mut second = [f64::NEG_INFINITY; 2];
+        let mut first_angles = [Sc::ZERO; 2];
+        if first >= 0.0 {
+            let (ch, sh) = (c * self.inv_rho, first.sqrt() * self.inv_rho);
+            let phi = self.phi;
+            first_angles = [
+                Sc {
+                    s: phi.s * ch + phi.c * sh,
+                    c: phi.c * ch - phi.s * sh,
+                },
+                Sc {
+                    s: phi.s * ch - phi.c * sh,
+                    c: phi.c * ch + phi.s * sh,
+                },
+            ];
+            for (g, q3) in second.iter_mut().zip(&first_angles) {
+                let a2 = self.y0 + self.yc * q3.c + self.ys * q3.s;
+                let alpha = (k1x - self.k12 * a2) * self.inv_s2;
+                let beta = (a2 - self.k12 * k1x) * self.inv_s2;
+                let x0 = alpha * alpha + beta * beta + 2.0 * self.k12 * alpha * beta;
+                *g = (d2 - x0) * self.inv_s2;
+            }
+        }
+        ArmDiscriminants {
+            first,
+            second,
+            first_angles,
+        }
+    }
 }
 
 /// Decides which closed-form family a 6R chain belongs to.
@@ -869,6 +999,10 @@ impl Ik6 {
             family,
             u6: h[5].any_orthonormal_vector(),
             d1,
+            discriminants: match family {
+                Family::Intersect12 => Intersect12Discriminants::new(&poe),
+                Family::Parallel23 => None,
+            },
         })
     }
 
@@ -929,8 +1063,7 @@ impl Ik6 {
         // R1…R6 = R r_toolᵀ; the wrist centre is the tool origin minus the
         // rotated tool offset.
         let r06 = r * poe.r_tool.transpose();
-        let w = t - r06 * poe.p_tool;
-        let x = w - p[0];
+        let x = self.wrist_from_base(r, t);
 
         let mut arm = [[Sc::ZERO; 3]; 4];
         let mut na = 0;
@@ -1030,6 +1163,100 @@ impl Ik6 {
         }
         n
     }
+
+    /// The discriminants of the arm's two subproblems that give two
+    /// solutions or none, for the tool pose `(r, t)`: where one crosses
+    /// zero, two branches meet, so a sampled joint's parametrisation folds
+    /// there (see [`ArmDiscriminants`]).
+    pub fn arm_discriminants(&self, r: DMat3, t: DVec3) -> ArmDiscriminants {
+        self.arm_discriminants_at(self.wrist_from_base(r, t))
+    }
+
+    /// The wrist centre relative to the first axis point, for the tool pose
+    /// `(r, t)`: all the arm's subproblems depend on.
+    #[inline]
+    fn wrist_from_base(&self, r: DMat3, t: DVec3) -> DVec3 {
+        let poe = &self.poe;
+        t - r * (poe.r_tool.transpose() * poe.p_tool) - poe.p[0]
+    }
+
+    /// The joint the first subproblem of [`Ik6::arm_discriminants`] solves:
+    /// q3 in [`Family::Intersect12`], q1 in [`Family::Parallel23`].
+    pub fn first_joint(&self) -> usize {
+        match self.family {
+            Family::Parallel23 => 0,
+            Family::Intersect12 => 2,
+        }
+    }
+
+    /// [`Ik6::arm_discriminants`] given the wrist centre relative to the
+    /// first axis point.
+    #[inline]
+    fn arm_discriminants_at(&self, x: DVec3) -> ArmDiscriminants {
+        match &self.discriminants {
+            Some(d) => d.at(x, -self.poe.h[0].dot(x)),
+            None => self.arm_discriminants_by_subproblems(x),
+        }
+    }
+
+    /// [`Ik6::arm_discriminants_at`] from the subproblems themselves: for
+    /// [`Family::Parallel23`], and the test oracle of the prepared form.
+    fn arm_discriminants_by_subproblems(&self, x: DVec3) -> ArmDiscriminants {
+        let (h, p) = (&self.poe.h, &self.poe.p);
+        let mut second = [f64::NEG_INFINITY; 2];
+        let mut first_angles = [Sc::ZERO; 2];
+        let first = match self.family {
+            Family::Parallel23 => {
+                let (a, b, c) = sp4_terms(h[1], x, -h[0], self.d1);
+                let first = a * a + b * b - c * c;
+                if first >= 0.0 {
+                    let q1s = sp4_sc(h[1], x, -h[0], self.d1);
+                    for ((g, f), q1) in second.iter_mut().zip(&mut first_angles).zip(q1s.as_slice())
+                    {
+                        let v = rot_sc(h[0], -q1.s, q1.c) * x - p[1];
+                        *g = sp3_discriminant(p[3], -p[2], h[2], v.length_squared());
+                        *f = *q1;
+                    }
+                }
+                first
+            }
+            Family::Intersect12 => {
+                let first = sp3_discriminant(p[3], -p[2], h[2], x.length_squared());
+                if first >= 0.0 {
+                    let q3s = sp3_sc(p[3], -p[2], h[2], x.length());
+                    for ((g, f), q3) in second.iter_mut().zip(&mut first_angles).zip(q3s.as_slice())
+                    {
+                        let y = p[2] + rot_sc(h[2], q3.s, q3.c) * p[3];
+                        *g = sp2_line(x, y, -h[0], h[1]).map_or(f64::NEG_INFINITY, |l| l.g2);
+                        *f = *q3;
+                    }
+                }
+                first
+            }
+        };
+        ArmDiscriminants {
+            first,
+            second,
+            first_angles,
+        }
+    }
+}
+
+/// The discriminants of an [`Ik6`] arm at one pose. `first`: of the first
+/// subproblem (SP3 for q3 in [`Family::Intersect12`], SP4 for q1 in
+/// [`Family::Parallel23`]); `second[e]`: of the second (SP2 for q1, q2; SP3
+/// for q3) on the first one's solution `e`, in its order, which is
+/// continuous while `first > 0`; −∞ where that solution does not exist. The
+/// wrist's SP2 is not watched: with axis 5 perpendicular to 4 and 6 (the
+/// Panda's shoulder, reversed) it has two solutions at every pose, meeting
+/// only at the wrist singularity.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ArmDiscriminants {
+    pub first: f64,
+    pub second: [f64; 2],
+    /// The first subproblem's solutions (joint [`Ik6::first_joint`]), where
+    /// they exist.
+    pub first_angles: [Sc; 2],
 }
 
 /// Joint limits prepared for [`Ik6::solve_within`]: each interval shorter
@@ -1345,6 +1572,11 @@ struct PoseCtx {
     f0: f64,
     fc: f64,
     fs: f64,
+    /// The reversed chain's wrist centre relative to its first axis point
+    /// ([`Ik6::arm_discriminants`]) as `x0 + cos q7 · xc + sin q7 · xs`.
+    x0: DVec3,
+    xc: DVec3,
+    xs: DVec3,
 }
 
 /// Closed-form IK of a 7R arm with the last joint locked, prepared once.
@@ -1471,7 +1703,22 @@ impl Ik7LastLocked {
             fc = 2.0 * u.dot(ec);
             fs = 2.0 * u.dot(es);
         }
-        PoseCtx { rp, t6, f0, fc, fs }
+        // x(q7) = −rot(h7, q7) w0 − p0 with w0 = rpᵀ (t6 + r_toolᵀ p_tool)
+        // (the inverse of T6 composed with the reversed chain's tool).
+        let rev = &self.ik.poe;
+        let w0 = rp.transpose() * (t6 + rev.r_tool.transpose() * rev.p_tool);
+        let h = self.h7;
+        let along = h * h.dot(w0);
+        PoseCtx {
+            rp,
+            t6,
+            f0,
+            fc,
+            fs,
+            x0: -along - rev.p[0],
+            xc: along - w0,
+            xs: -h.cross(w0),
+        }
     }
 
     /// Squared-distance window `[lo, hi]` the elbow can produce with q4 in
@@ -1536,9 +1783,7 @@ impl Ik7LastLocked {
         rev_limits: Option<&LimitArcs>,
         mut emit: impl FnMut([f64; 7]),
     ) {
-        // T6 = (rp rot(h7,q7)ᵀ, t6); the reversed chain wants T6⁻¹.
-        let r6t = rot_sc(self.h7, -s, c).transpose() * ctx.rp.transpose();
-        let t_in = -(r6t * ctx.t6);
+        let (r6t, t_in) = self.reversed_target(ctx, s, c);
         let mut s6 = [[0.0; 6]; MAX_SOLUTIONS];
         let m = match rev_limits {
             None => self.ik.solve(r6t, t_in, &mut s6),
@@ -1556,6 +1801,14 @@ impl Ik7LastLocked {
         }
     }
 
+    /// The reversed chain's target for q7 given as sine and cosine:
+    /// `T6 = (rp rot(h7, q7)ᵀ, t6)`, inverted.
+    #[inline]
+    fn reversed_target(&self, ctx: &PoseCtx, s: f64, c: f64) -> (DMat3, DVec3) {
+        let r6t = rot_sc(self.h7, -s, c).transpose() * ctx.rp.transpose();
+        (r6t, -(r6t * ctx.t6))
+    }
+
     /// Sweeps q7 over `[lo, hi]` at `step` (both ends included; the last
     /// interval may be shorter) and calls `out` for every solution whose
     /// joints all lie within `limits` after moving each angle by 0 or ±2π
@@ -1563,16 +1816,17 @@ impl Ik7LastLocked {
     /// Returns the number of reported solutions; 0 for an empty range or a
     /// non-positive step.
     ///
-    /// With `edge_levels > 0`, the ends of branches are added: between two
-    /// grid samples whose in-limit solution counts differ, a branch enters
-    /// or leaves the limits, or two branches meet at a fold of the q7
-    /// parametrisation (Panda: q5 ≈ ±π/2, q2 ≈ 0). Such an interval is
-    /// bisected `edge_levels` times, and at the finest level the solutions
-    /// of the richer side that the other side lacks are reported too. So a
-    /// branch that is within the limits for less than a step, between two
-    /// samples, is still represented (see [`EDGE_LEVELS`]). Events whose
-    /// counts cancel within one interval stay unseen; a finer step is the
-    /// remedy.
+    /// With `folds`, the points where two branches meet are added: there
+    /// the q7 parametrisation of the self-motion turns back (Panda: q5 ≈
+    /// ±π/2), so a branch may lie within the limits for less than a step,
+    /// between two samples, ending at the fold. Between two samples where
+    /// an arm discriminant ([`Ik6::arm_discriminants`]) changes sign, its
+    /// zero is found to [`FOLD_TOL`] and the solutions there, on the side
+    /// where they exist, are reported too; so are the solutions where a
+    /// discriminant negative at two samples rises above zero between them
+    /// (two folds within one step), looked for where the parabola through
+    /// three samples' values says so. Branches that enter and leave the
+    /// limits within one step stay unseen; a finer step is the remedy.
     ///
     /// The reported angles are the shifted ones; each solution is verified
     /// like in [`Self::solve_at`]. Samples whose shoulder–wrist distance
@@ -1588,7 +1842,7 @@ impl Ik7LastLocked {
         hi: f64,
         step: f64,
         limits: &[(f64, f64); 7],
-        edge_levels: u32,
+        folds: bool,
         out: &mut impl FnMut([f64; 7]),
     ) -> usize {
         if !(step > 0.0 && lo <= hi && lo.is_finite() && hi.is_finite()) {
@@ -1602,66 +1856,81 @@ impl Ik7LastLocked {
             win: self.reach_window(limits[3]),
             rev: LimitArcs::new(&std::array::from_fn(|i| limits[5 - i])),
             limits,
-            min_gap: step * 0.5f64.powi(edge_levels.min(30) as i32),
         };
         let mut count = 0;
         let mut emit = |q: [f64; 7]| {
             count += 1;
             out(q);
         };
-        let mut prev: Option<InLimit> = None;
-        for q7 in q7_grid(lo, hi, step) {
-            let cur = sweep.at(q7);
-            for q in cur.as_slice() {
-                emit(*q);
+        // The last two samples' discriminants: each interval is checked for
+        // single folds when it is complete, and for pairs with a third
+        // sample (the one before, or for the first interval the one after).
+        let (mut older, mut last): (Option<Sample>, Option<Sample>) = (None, None);
+        for (k, q7) in q7_grid(lo, hi, step).enumerate() {
+            let sc = q7.sin_cos();
+            sweep.solve_sc(q7, sc, &mut emit);
+            if !folds {
+                continue;
             }
-            cur.reported.set(u32::MAX);
-            if let Some(p) = prev.as_ref().filter(|_| edge_levels > 0) {
-                sweep.refine(p, &cur, &mut emit);
+            let c = (q7, sweep.discriminants_sc(sc));
+            if let Some(b) = last {
+                sweep.sign_changes(b, c, &mut emit);
+                if let Some(a) = older {
+                    sweep.fold_pairs(b, c, a, &mut emit);
+                    if k == 2 {
+                        sweep.fold_pairs(a, b, c, &mut emit);
+                    }
+                }
             }
-            prev = Some(cur);
+            (older, last) = (last, Some(c));
         }
         count
     }
 }
 
-/// Bisections of [`Ik7LastLocked::solve_sampled`] for complete sets: down to
-/// 1/16 of the step. On the Panda at 0.1 rad it adds 30 % solutions and
-/// costs 2.2× the time; 96.3 % of poses get their original back within a
-/// step on the grid alone, 99.4 % with the ends (`bench ik --robot
-/// panda_base`; 1, 2, 3 levels give 98.8, 99.2, 99.4 % on the test's poses,
-/// 4 levels 99.5 %).
-pub const EDGE_LEVELS: u32 = 4;
+/// How closely [`Ik7LastLocked::solve_sampled`] locates a fold (rad of q7).
+/// The solutions are taken on the side where they exist, so the two that
+/// meet there differ by about the square root of this.
+pub const FOLD_TOL: f64 = 1e-12;
 
-/// Two reported solutions of neighbouring q7 values (at most the bisection
-/// floor apart) are the same branch when no joint differs by more than this.
-const SAME_BRANCH: f64 = 0.05;
+/// Most evaluations spent locating one fold.
+const FOLD_ITERS: usize = 100;
 
-/// Most solutions [`Ik6`] can return: four arm solutions (two by two
-/// subproblems) times two wrist solutions.
-const IK6_MAX: usize = 8;
+/// Most parabolic steps spent looking for a pair of folds in one interval.
+const RISE_ITERS: usize = 4;
 
-/// The in-limit solutions at one q7 value, and which of them were reported
-/// (bit k for solution k): all at grid samples, only a new branch's at a
-/// bisection point, so none is reported twice.
-struct InLimit {
-    q7: f64,
-    sols: Sols<[f64; 7], IK6_MAX>,
-    reported: std::cell::Cell<u32>,
+/// A sample of q7 and the arm's discriminants there.
+type Sample = (f64, ArmDiscriminants);
+
+/// Whether the solutions a discriminant belongs to exist.
+fn exists(g: f64) -> bool {
+    g >= 0.0
 }
 
-impl InLimit {
-    fn new(q7: f64, sols: Sols<[f64; 7], IK6_MAX>) -> Self {
-        Self {
-            q7,
-            sols,
-            reported: std::cell::Cell::new(0),
+/// The second discriminant on the first one's solution `e`, −∞ where the
+/// first one's solutions do not exist.
+fn second(e: usize) -> impl Fn(ArmDiscriminants) -> f64 {
+    move |d| {
+        if exists(d.first) {
+            d.second[e]
+        } else {
+            f64::NEG_INFINITY
         }
     }
+}
 
-    fn as_slice(&self) -> &[[f64; 7]] {
-        self.sols.as_slice()
+/// The vertex `(x, y)` of the parabola through three points with distinct
+/// abscissae, if it opens downward.
+fn parabola_top(a: (f64, f64), b: (f64, f64), c: (f64, f64)) -> Option<(f64, f64)> {
+    // Newton form: y = a.1 + d1 (x − a.0) + d2 (x − a.0)(x − b.0).
+    let d1 = (b.1 - a.1) / (b.0 - a.0);
+    let d2 = ((c.1 - b.1) / (c.0 - b.0) - d1) / (c.0 - a.0);
+    if d2.is_nan() || d2 >= 0.0 {
+        return None;
     }
+    let x = 0.5 * (a.0 + b.0) - 0.5 * d1 / d2;
+    let y = a.1 + d1 * (x - a.0) + d2 * (x - a.0) * (x - b.0);
+    (x.is_finite() && y.is_finite()).then_some((x, y))
 }
 
 /// One pose's sweep of q7 in [`Ik7LastLocked::solve_sampled`].
@@ -1673,23 +1942,25 @@ struct Sweep<'a> {
     win: Option<(f64, f64)>,
     rev: LimitArcs,
     limits: &'a [(f64, f64); 7],
-    min_gap: f64,
 }
 
 impl Sweep<'_> {
-    /// The in-limit solutions at `q7` (none when the elbow cannot produce
-    /// the shoulder–wrist distance), angles shifted into the limits.
-    fn at(&self, q7: f64) -> InLimit {
-        let mut sols = Sols::new();
-        let (s, c) = q7.sin_cos();
+    /// Reports the in-limit solutions at `q7` (none when the elbow cannot
+    /// produce the shoulder–wrist distance), angles shifted into the limits.
+    fn solve(&self, q7: f64, emit: &mut impl FnMut([f64; 7])) {
+        self.solve_sc(q7, q7.sin_cos(), emit);
+    }
+
+    /// [`Self::solve`] with `q7`'s sine and cosine given.
+    fn solve_sc(&self, q7: f64, (s, c): (f64, f64), emit: &mut impl FnMut([f64; 7])) {
         let Some(q7_in) = fit_limits(q7, self.limits[6]) else {
-            return InLimit::new(q7, sols);
+            return;
         };
         if self.win.is_some_and(|w| {
             let d2 = self.ctx.f0 + self.ctx.fc * c + self.ctx.fs * s;
             d2 < w.0 || d2 > w.1
         }) {
-            return InLimit::new(q7, sols);
+            return;
         }
         // `sample` returns q1…q6 already moved into the limits.
         self.ik.sample(
@@ -1700,40 +1971,150 @@ impl Sweep<'_> {
             Some(&self.rev),
             |mut q| {
                 q[6] = q7_in;
-                sols.push(q);
+                emit(q);
             },
         );
-        InLimit::new(q7, sols)
     }
 
-    /// Bisects `[a, b]` while the two ends' counts differ; at the floor,
-    /// reports the richer end's solutions that the other end lacks.
-    fn refine(&self, a: &InLimit, b: &InLimit, emit: &mut impl FnMut([f64; 7])) {
-        if a.sols.len() == b.sols.len() {
-            return;
+    fn discriminants(&self, q7: f64) -> ArmDiscriminants {
+        self.discriminants_sc(q7.sin_cos())
+    }
+
+    fn discriminants_sc(&self, (s, c): (f64, f64)) -> ArmDiscriminants {
+        let ctx = &self.ctx;
+        self.ik
+            .ik
+            .arm_discriminants_at(ctx.x0 + c * ctx.xc + s * ctx.xs)
+    }
+
+    /// Reports the solutions at each fold between samples `a` and `b`: where
+    /// the first discriminant changes sign, and where the second one does
+    /// between the first one's zero (or `a`) and the sample where the first
+    /// one's solutions exist.
+    fn sign_changes(&self, a: Sample, b: Sample, emit: &mut impl FnMut([f64; 7])) {
+        let (da, db) = (a.1, b.1);
+        if exists(da.first) != exists(db.first) {
+            let q7 = self.fold((a.0, da.first), (b.0, db.first), |d| d.first);
+            self.solve(q7, emit);
+            let end = if exists(da.first) { a } else { b };
+            self.second_sign_changes(end, (q7, self.discriminants(q7)), emit);
+        } else if exists(da.first) {
+            self.second_sign_changes(a, b, emit);
         }
-        if (b.q7 - a.q7).abs() <= self.min_gap {
-            let (rich, poor) = if a.sols.len() > b.sols.len() {
-                (a, b)
-            } else {
-                (b, a)
-            };
-            for (k, q) in rich.as_slice().iter().enumerate() {
-                let bit = 1u32 << k;
-                let known = poor
-                    .as_slice()
-                    .iter()
-                    .any(|p| q.iter().zip(p).all(|(x, y)| (x - y).abs() <= SAME_BRANCH));
-                if !known && rich.reported.get() & bit == 0 {
-                    rich.reported.set(rich.reported.get() | bit);
-                    emit(*q);
+    }
+
+    /// [`Self::sign_changes`] of the second discriminant, where the first
+    /// one's solutions exist at `a` and `b`.
+    fn second_sign_changes(&self, a: Sample, b: Sample, emit: &mut impl FnMut([f64; 7])) {
+        for e in 0..2 {
+            if exists(a.1.second[e]) != exists(b.1.second[e]) && self.within(e, &[a, b]) {
+                let q7 = self.fold((a.0, a.1.second[e]), (b.0, b.1.second[e]), second(e));
+                self.solve(q7, emit);
+            }
+        }
+    }
+
+    /// Reports the solutions at the top of a discriminant that is negative
+    /// at `a` and `b` but may rise above zero between them (two folds within
+    /// one step): where the parabola through `a`, `b` and `third` has a
+    /// non-negative top between them, successive parabolic steps look for
+    /// a non-negative value.
+    fn fold_pairs(&self, a: Sample, b: Sample, third: Sample, emit: &mut impl FnMut([f64; 7])) {
+        let first = |d: ArmDiscriminants| d.first;
+        let mut look = |g: &dyn Fn(ArmDiscriminants) -> f64| {
+            let pts = [a, b, third].map(|(q, d)| (q, g(d)));
+            if !(pts[0].1 < 0.0 && pts[1].1 < 0.0 && pts[2].1.is_finite()) {
+                return;
+            }
+            if let Some(q7) = self.rise(pts, g) {
+                self.solve(q7, emit);
+            }
+        };
+        look(&first);
+        if exists(a.1.first) && exists(b.1.first) && exists(third.1.first) {
+            for e in 0..2 {
+                if self.within(e, &[a, b]) {
+                    look(&second(e));
                 }
             }
-            return;
         }
-        let mid = self.at(0.5 * (a.q7 + b.q7));
-        self.refine(a, &mid, emit);
-        self.refine(&mid, b, emit);
+    }
+
+    /// Whether the first subproblem's solution `e` may be within its
+    /// joint's limits at one of `samples`: a branch whose elbow (Panda) is
+    /// out of range on both sides of a step is not looked at.
+    fn within(&self, e: usize, samples: &[Sample]) -> bool {
+        let j = self.ik.ik.first_joint();
+        samples
+            .iter()
+            .any(|(_, d)| exists(d.first) && self.rev.may_hold(j, d.first_angles[e]))
+    }
+
+    /// A point between the first two of `pts` (both negative) where
+    /// `g ≥ 0`, searched by at most [`RISE_ITERS`] parabolic steps from the
+    /// parabola through `pts`, while the parabolas predict a non-negative
+    /// top within the bracket.
+    fn rise(&self, pts: [(f64, f64); 3], g: &dyn Fn(ArmDiscriminants) -> f64) -> Option<f64> {
+        // `l` and `h` bracket the search; `m` is the third point of the
+        // parabola, outside the bracket at first, then its best point.
+        let [mut l, mut h, mut m] = pts;
+        for _ in 0..RISE_ITERS {
+            let (v, top) = parabola_top(l, m, h)?;
+            if !(v > l.0 && v < h.0 && top >= 0.0) {
+                return None;
+            }
+            let gv = g(self.discriminants(v));
+            if exists(gv) {
+                return Some(v);
+            }
+            let inside = m.0 > l.0 && m.0 < h.0;
+            let below = if inside && m.0 < v { m } else { l };
+            let above = if inside && m.0 > v { m } else { h };
+            if !(gv > below.1 && gv > above.1) {
+                return None;
+            }
+            (l, m, h) = (below, (v, gv), above);
+        }
+        None
+    }
+
+    /// The zero of `g(discriminants(q7))` between `a` and `b`, whose values
+    /// differ in sign (≥ 0 counting as positive), to [`FOLD_TOL`], on its
+    /// non-negative side: the Illinois variant of regula falsi, halving the
+    /// interval where a value is not finite.
+    fn fold(
+        &self,
+        (mut a, mut ga): (f64, f64),
+        (mut b, mut gb): (f64, f64),
+        g: impl Fn(ArmDiscriminants) -> f64,
+    ) -> f64 {
+        let mut kept = 0i8;
+        for _ in 0..FOLD_ITERS {
+            if (b - a).abs() <= FOLD_TOL {
+                break;
+            }
+            let secant = b - gb * (b - a) / (gb - ga);
+            let m = if secant.is_finite() && (secant - a) * (secant - b) < 0.0 {
+                secant
+            } else {
+                0.5 * (a + b)
+            };
+            let gm = g(self.discriminants(m));
+            if (gm >= 0.0) == (gb >= 0.0) {
+                (b, gb) = (m, gm);
+                if kept == -1 {
+                    ga *= 0.5;
+                }
+                kept = -1;
+            } else {
+                (a, ga) = (m, gm);
+                if kept == 1 {
+                    gb *= 0.5;
+                }
+                kept = 1;
+            }
+        }
+        if ga >= 0.0 { a } else { b }
     }
 }
 
@@ -1827,9 +2208,16 @@ pub fn bench_ik7(
         total += match mode {
             Bench7::SolveAtOwnQ7 => ik.solve_at(r, t, q7, &mut out),
             Bench7::SolveAtFixed(q) => ik.solve_at(r, t, q, &mut out),
-            Bench7::Sampled(step) => {
-                ik.solve_sampled(r, t, limits[6].0, limits[6].1, step, limits, 0, &mut sink)
-            }
+            Bench7::Sampled(step) => ik.solve_sampled(
+                r,
+                t,
+                limits[6].0,
+                limits[6].1,
+                step,
+                limits,
+                false,
+                &mut sink,
+            ),
         };
     }
     let el = start.elapsed().as_secs_f64();
@@ -2782,6 +3170,47 @@ mod tests {
         Some(x)
     }
 
+    /// Follows the self-motion from `q` to joint-7 value `q7` through the
+    /// solver's own solution sets (nearest solution, substeps halved where
+    /// it jumps), so it gets right up to a fold, where Newton's steps fail;
+    /// `None` when the branch ends first.
+    fn track_to(
+        ik: &Ik7LastLocked,
+        (r, t): (DMat3, DVec3),
+        q: [f64; 7],
+        q7: f64,
+    ) -> Option<[f64; 7]> {
+        let dir = (q7 - q[6]).signum();
+        let (mut cur, mut h) = (q, 0.004);
+        let mut sols = [[0.0; 7]; MAX_SOLUTIONS];
+        while (q7 - cur[6]) * dir > 0.0 {
+            let next = if (q7 - cur[6]) * dir <= h {
+                q7
+            } else {
+                cur[6] + dir * h
+            };
+            let n = ik.solve_at(r, t, next, &mut sols);
+            let dist = |s: &[f64; 7]| {
+                (0..6)
+                    .map(|k| wrap_angle(s[k] - cur[k]).abs())
+                    .fold(0.0, f64::max)
+            };
+            match sols[..n].iter().min_by(|a, b| dist(a).total_cmp(&dist(b))) {
+                Some(s) if dist(s) <= 0.02 => {
+                    cur = *s;
+                    h = (2.0 * h).min(0.004);
+                }
+                _ => {
+                    h *= 0.5;
+                    if h < 1e-9 {
+                        return None;
+                    }
+                }
+            }
+        }
+        Some(cur)
+    }
+
     #[test]
     fn panda_solve_sampled() {
         // Two criteria, both at the grid sample nearest to the original q7:
@@ -2811,7 +3240,9 @@ mod tests {
             let q = rand_in_limits(&mut g, &lim);
             let pose = poe.fk(&q);
             sols.clear();
-            let m = ik.solve_sampled(pose.0, pose.1, lo, hi, step, &lim, 0, &mut |s| sols.push(s));
+            let m = ik.solve_sampled(pose.0, pose.1, lo, hi, step, &lim, false, &mut |s| {
+                sols.push(s)
+            });
             assert_eq!(m, sols.len());
             total += m;
             let mut hit = false;
@@ -2919,25 +3350,26 @@ mod tests {
     }
 
     #[test]
-    fn branch_ends_extend_the_grid_sets() {
-        // With the ends, every grid solution is still reported (in the same
+    fn folds_extend_the_grid_sets() {
+        // With the folds, every grid solution is still reported (in the same
         // order among themselves), and each added one is a verified, in-limit
         // solution at a q7 strictly between two grid samples. Over seeded
-        // poses the ends must add solutions somewhere, and must find the
-        // original's branch where the grid alone has no sample on it.
+        // poses the folds must add solutions, most of them in pairs that
+        // nearly meet, and must find the original's branch where the grid
+        // alone has no sample on it.
         let poe = panda();
         let ik = Ik7LastLocked::new(&poe).expect("Panda");
         let lim = PANDA_LIMITS;
         let (lo, hi, step) = (lim[6].0, lim[6].1, 0.1);
         let grid: Vec<f64> = q7_grid(lo, hi, step).collect();
         let mut g = rng(27);
-        let (mut added, mut own_branch_only_at_an_end) = (0, 0);
+        let (mut added, mut meeting, mut own_branch_only_at_a_fold) = (0, 0, 0);
         for _ in 0..2_000 {
             let q = rand_in_limits(&mut g, &lim);
             let (r, t) = poe.fk(&q);
             let (mut plain, mut full) = (Vec::new(), Vec::new());
-            ik.solve_sampled(r, t, lo, hi, step, &lim, 0, &mut |s| plain.push(s));
-            let n = ik.solve_sampled(r, t, lo, hi, step, &lim, EDGE_LEVELS, &mut |s| full.push(s));
+            ik.solve_sampled(r, t, lo, hi, step, &lim, false, &mut |s| plain.push(s));
+            let n = ik.solve_sampled(r, t, lo, hi, step, &lim, true, &mut |s| full.push(s));
             assert_eq!(n, full.len());
             let on_grid: Vec<_> = full
                 .iter()
@@ -2945,37 +3377,107 @@ mod tests {
                 .copied()
                 .collect();
             assert_eq!(on_grid, plain, "the grid part changed");
-            for s in full.iter().filter(|s| !grid.contains(&s[6])) {
+            let extra: Vec<_> = full.iter().filter(|s| !grid.contains(&s[6])).collect();
+            for s in &extra {
                 added += 1;
                 assert!(s[6] > lo && s[6] < hi);
                 for (v, l) in s.iter().zip(&lim) {
                     assert!(*v >= l.0 && *v <= l.1, "{s:?}");
                 }
-                let (ep, er) = pose_error(poe.fk(s), (r, t));
+                let (ep, er) = pose_error(poe.fk(*s), (r, t));
                 assert!(ep <= POSE_TOL && er <= POSE_TOL, "{ep} {er}");
+                let partner = extra.iter().any(|o| {
+                    o[6] == s[6] && o != s && (0..6).all(|k| wrap_angle(o[k] - s[k]).abs() < 1e-4)
+                });
+                meeting += partner as usize;
             }
-            // The original's branch continued (Newton) to each added q7 in
-            // the same grid interval; found there when the grid misses it.
+            // The original's branch tracked to each added q7 within a step;
+            // found there when the grid misses it.
             let on_own_branch = |s: &[f64; 7]| {
-                continue_to(&poe, q, s[6])
-                    .is_some_and(|c| c.iter().zip(s).all(|(a, b)| wrap_angle(a - b).abs() < 1e-5))
+                track_to(&ik, (r, t), q, s[6])
+                    .is_some_and(|c| c.iter().zip(s).all(|(a, b)| wrap_angle(a - b).abs() < 1e-6))
             };
             let near_grid = plain
                 .iter()
                 .any(|s| (s[6] - q[6]).abs() <= step && on_own_branch(s));
             if !near_grid
-                && full.iter().any(|s| {
-                    !grid.contains(&s[6]) && (s[6] - q[6]).abs() < step && on_own_branch(s)
-                })
+                && extra
+                    .iter()
+                    .any(|s| (s[6] - q[6]).abs() < step && on_own_branch(s))
             {
-                own_branch_only_at_an_end += 1;
+                own_branch_only_at_a_fold += 1;
             }
         }
         eprintln!(
-            "branch ends: {added} added; the original's branch only at an end for {own_branch_only_at_an_end}"
+            "folds: {added} added, {meeting} beside their partner; the original's branch only at a fold for {own_branch_only_at_a_fold}"
         );
-        assert!(added > 0);
-        assert!(own_branch_only_at_an_end > 0);
+        assert!(added > 1_000);
+        assert!(2 * meeting > added, "{meeting} of {added} in meeting pairs");
+        assert!(own_branch_only_at_a_fold > 20);
+    }
+
+    #[test]
+    fn arm_discriminants_tell_where_the_subproblems_have_solutions() {
+        // The prepared form equals the subproblems' own, and each
+        // discriminant's sign says whether its subproblem is exact: for the
+        // Panda's reversed chain (Intersect12) and a Puma (Parallel23).
+        let panda6 = Ik7LastLocked::new(&panda()).expect("Panda").ik;
+        let puma6 = Ik6::new(&puma()).expect("Puma");
+        assert_eq!(panda6.family, Family::Intersect12);
+        assert_eq!(puma6.family, Family::Parallel23);
+        let mut g = rng(31);
+        let mut signs = [[0usize; 2]; 2];
+        for ik in [&panda6, &puma6] {
+            let (h, p) = (&ik.poe.h, &ik.poe.p);
+            for _ in 0..20_000 {
+                let x = rand_vec(&mut g) * 1.2;
+                let d = ik.arm_discriminants_at(x);
+                let oracle = ik.arm_discriminants_by_subproblems(x);
+                let close = |a: f64, b: f64| {
+                    (a == b) || (a - b).abs() <= 1e-9 * (1.0 + a.abs().max(b.abs()))
+                };
+                assert!(close(d.first, oracle.first), "{d:?} {oracle:?}");
+                let (first, second): (Sols<Sc, 2>, Vec<bool>) = match ik.family {
+                    Family::Intersect12 => {
+                        let q3s = sp3_sc(p[3], -p[2], h[2], x.length());
+                        let exact = q3s.as_slice().iter().map(|q3| {
+                            let y = p[2] + rot_sc(h[2], q3.s, q3.c) * p[3];
+                            !sp2_sc(x, y, -h[0], h[1]).ls
+                        });
+                        (q3s, exact.collect())
+                    }
+                    Family::Parallel23 => {
+                        let q1s = sp4_sc(h[1], x, -h[0], ik.d1);
+                        let exact = q1s.as_slice().iter().map(|q1| {
+                            let v = rot_sc(h[0], -q1.s, q1.c) * x - p[1];
+                            !sp3_sc(p[3], -p[2], h[2], v.length()).ls
+                        });
+                        (q1s, exact.collect())
+                    }
+                };
+                // Away from zero, where round-off cannot flip the sign.
+                if d.first.abs() > 1e-9 {
+                    assert_eq!(d.first >= 0.0, !first.ls, "{x} {d:?}");
+                    signs[0][(d.first >= 0.0) as usize] += 1;
+                }
+                if d.first >= 0.0 {
+                    for e in 0..first.len() {
+                        assert!(close(d.second[e], oracle.second[e]), "{d:?} {oracle:?}");
+                        assert!(ang_close(
+                            d.first_angles[e].angle(),
+                            first.as_slice()[e].angle(),
+                            1e-9
+                        ));
+                        if d.second[e].abs() > 1e-9 {
+                            assert_eq!(d.second[e] >= 0.0, second[e], "{x} {d:?}");
+                            signs[1][(d.second[e] >= 0.0) as usize] += 1;
+                        }
+                    }
+                }
+            }
+        }
+        // Both signs of both discriminants occur.
+        assert!(signs.iter().flatten().all(|&n| n > 100), "{signs:?}");
     }
 
     #[test]
@@ -2998,11 +3500,11 @@ mod tests {
         let (r, t) = poe.fk(&[0.3, -0.5, 0.4, -2.0, 0.2, 1.8, 0.7]);
         let mut never = |_s: [f64; 7]| panic!("no call expected");
         assert_eq!(
-            ik.solve_sampled(r, t, 1.0, 0.0, 0.1, &wide, EDGE_LEVELS, &mut never),
+            ik.solve_sampled(r, t, 1.0, 0.0, 0.1, &wide, true, &mut never),
             0
         );
         assert_eq!(
-            ik.solve_sampled(r, t, 0.0, 1.0, 0.0, &wide, EDGE_LEVELS, &mut never),
+            ik.solve_sampled(r, t, 0.0, 1.0, 0.0, &wide, true, &mut never),
             0
         );
         // Single sample when lo == hi. q6 = 3.5 > π is returned as 3.5 − 2π
@@ -3010,7 +3512,9 @@ mod tests {
         let q = [0.3, -0.5, 0.4, -2.0, 0.2, 3.5, 0.7];
         let (r, t) = poe.fk(&q);
         let mut got = Vec::new();
-        ik.solve_sampled(r, t, 0.7, 0.7, 0.1, &PANDA_LIMITS, 0, &mut |s| got.push(s));
+        ik.solve_sampled(r, t, 0.7, 0.7, 0.1, &PANDA_LIMITS, false, &mut |s| {
+            got.push(s)
+        });
         assert!(
             got.iter()
                 .any(|s| s.iter().zip(&q).all(|(a, b)| (a - b).abs() < 1e-6))
@@ -3019,7 +3523,7 @@ mod tests {
         let mut lim2 = PANDA_LIMITS;
         lim2[5] = (-0.0175, PI);
         let mut got2 = Vec::new();
-        ik.solve_sampled(r, t, 0.7, 0.7, 0.1, &lim2, 0, &mut |s| got2.push(s));
+        ik.solve_sampled(r, t, 0.7, 0.7, 0.1, &lim2, false, &mut |s| got2.push(s));
         assert!(got2.len() < got.len());
     }
 

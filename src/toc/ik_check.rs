@@ -56,7 +56,7 @@ pub struct RoundTrip {
     /// Poses per second on one thread (solve only; the better of two runs).
     pub poses_per_second: f64,
     /// The same for the sets scoring uses ([`Engine::solve`]: a sampled 7R arm's grid
-    /// samples without the branch ends [`Engine::solve_complete`] adds).
+    /// samples without the folds [`Engine::solve_complete`] adds).
     pub scoring_mean_solutions: f64,
     pub scoring_poses_per_second: f64,
 }

@@ -195,11 +195,12 @@ impl Engine {
         self.solve_sets(target, torso, step, false, out)
     }
 
-    /// As [`Engine::solve`], plus, for a sampled 7R arm, the ends of branches that are within
-    /// the limits for less than a step between two samples: the complete set `ik` prints and
-    /// the round trip checks. Scoring leaves them out: they lie at a joint limit or a fold
-    /// (a singularity), where the paper's dexterity term is lowest, and finding them costs
-    /// the Panda 2.2× the time.
+    /// As [`Engine::solve`], plus, for a sampled 7R arm, the solutions at the folds of the
+    /// sampled joint's parametrisation between two samples, where a branch within the limits
+    /// for less than a step ends: the complete set `ik` prints and the round trip checks.
+    /// Scoring leaves them out: they lie where joints 1–6 are singular (a slight change of the
+    /// sampled joint loses them), the planning figures are measured on the grid sets, and
+    /// finding the folds costs the Panda 1.3–1.4× the time.
     pub fn solve_complete(
         &self,
         target: &Pose,
