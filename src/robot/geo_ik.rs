@@ -177,7 +177,11 @@ impl Sc {
     fn of(y: f64, x: f64) -> Sc {
         let r = (x * x + y * y).sqrt();
         if r > 0.0 {
-            Sc { s: y / r, c: x / r }
+            let inv = 1.0 / r;
+            Sc {
+                s: y * inv,
+                c: x * inv,
+            }
         } else {
             Sc::ZERO
         }
@@ -243,10 +247,10 @@ pub fn sp4_sc(h: DVec3, p: DVec3, k: DVec3, d: f64) -> Sols<Sc, 2> {
         s.push(Sc::ZERO);
         return s;
     }
-    let rho = rho2.sqrt();
+    let inv_rho = 1.0 / rho2.sqrt();
     let phi = Sc {
-        s: b / rho,
-        c: a / rho,
+        s: b * inv_rho,
+        c: a * inv_rho,
     };
     let disc = rho2 - c * c;
     if disc < 0.0 {
@@ -261,7 +265,7 @@ pub fn sp4_sc(h: DVec3, p: DVec3, k: DVec3, d: f64) -> Sols<Sc, 2> {
         });
     } else {
         let sd = disc.sqrt();
-        let (ch, sh) = (c / rho, sd / rho);
+        let (ch, sh) = (c * inv_rho, sd * inv_rho);
         s.push(Sc {
             s: phi.s * ch + phi.c * sh,
             c: phi.c * ch - phi.s * sh,
@@ -386,8 +390,9 @@ fn sp2_line(p1: DVec3, p2: DVec3, k1: DVec3, k2: DVec3) -> Option<Sp2Line> {
     }
     let a1 = k1.dot(p1);
     let a2 = k2.dot(p2);
-    let alpha = (a1 - c * a2) / s2;
-    let beta = (a2 - c * a1) / s2;
+    let inv_s2 = 1.0 / s2;
+    let alpha = (a1 - c * a2) * inv_s2;
+    let beta = (a2 - c * a1) * inv_s2;
     let x0 = alpha * k1 + beta * k2;
     let l1 = p1.length_squared();
     let l2 = p2.length_squared();
@@ -395,7 +400,7 @@ fn sp2_line(p1: DVec3, p2: DVec3, k1: DVec3, k2: DVec3) -> Option<Sp2Line> {
     Some(Sp2Line {
         x0,
         kx,
-        g2: (r2 - x0.length_squared()) / s2,
+        g2: (r2 - x0.length_squared()) * inv_s2,
         ls: (l1 - l2).abs() > LS_TOL * (1.0 + r2),
     })
 }
