@@ -265,19 +265,29 @@ pub fn sp4_sc(h: DVec3, p: DVec3, k: DVec3, d: f64) -> Sols<Sc, 2> {
         });
     } else {
         let sd = disc.sqrt();
-        let (ch, sh) = (c * inv_rho, sd * inv_rho);
-        s.push(Sc {
-            s: phi.s * ch + phi.c * sh,
-            c: phi.c * ch - phi.s * sh,
-        });
+        let [plus, minus] = phi_plus_minus(phi, c * inv_rho, sd * inv_rho);
+        s.push(plus);
         if sd != 0.0 {
-            s.push(Sc {
-                s: phi.s * ch - phi.c * sh,
-                c: phi.c * ch + phi.s * sh,
-            });
+            s.push(minus);
         }
     }
     s
+}
+
+/// `φ + δ` and `φ − δ` for `cos δ = ch`, `sin δ = sh`, by the angle-sum
+/// formulas: SP4's two solutions.
+#[inline]
+fn phi_plus_minus(phi: Sc, ch: f64, sh: f64) -> [Sc; 2] {
+    [
+        Sc {
+            s: phi.s * ch + phi.c * sh,
+            c: phi.c * ch - phi.s * sh,
+        },
+        Sc {
+            s: phi.s * ch - phi.c * sh,
+            c: phi.c * ch + phi.s * sh,
+        },
+    ]
 }
 
 /// The angles of sine–cosine solutions, keeping the least-squares flag.
@@ -902,18 +912,7 @@ impl Intersect12Discriminants {
         let mut second = [f64::NEG_INFINITY; 2];
         let mut first_angles = [Sc::ZERO; 2];
         if first >= 0.0 {
-            let (ch, sh) = (c * self.inv_rho, first.sqrt() * self.inv_rho);
-            let phi = self.phi;
-            first_angles = [
-                Sc {
-                    s: phi.s * ch + phi.c * sh,
-                    c: phi.c * ch - phi.s * sh,
-                },
-                Sc {
-                    s: phi.s * ch - phi.c * sh,
-                    c: phi.c * ch + phi.s * sh,
-                },
-            ];
+            first_angles = phi_plus_minus(self.phi, c * self.inv_rho, first.sqrt() * self.inv_rho);
             for (g, q3) in second.iter_mut().zip(&first_angles) {
                 let a2 = self.y0 + self.yc * q3.c + self.ys * q3.s;
                 let alpha = (k1x - self.k12 * a2) * self.inv_s2;
@@ -2105,7 +2104,7 @@ impl Sweep<'_> {
                 0.5 * (a + b)
             };
             let gm = g(self.discriminants(m));
-            if (gm >= 0.0) == (gb >= 0.0) {
+            if exists(gm) == exists(gb) {
                 (b, gb) = (m, gm);
                 if kept == -1 {
                     ga *= 0.5;
@@ -2119,7 +2118,7 @@ impl Sweep<'_> {
                 kept = 1;
             }
         }
-        if ga >= 0.0 { a } else { b }
+        if exists(ga) { a } else { b }
     }
 }
 
