@@ -51,6 +51,7 @@ pub mod cli;
 pub mod colormap;
 pub mod eval;
 pub mod geometry;
+pub mod motion;
 pub mod render;
 pub mod robot;
 pub mod task;

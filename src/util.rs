@@ -86,3 +86,11 @@ mod tests {
         assert!(write_atomic(&dir.path().join("missing/x.txt"), b"x").is_err());
     }
 }
+
+/// Mixes a seed with an index (splitmix64), so every run, stage or query has its own stream.
+pub fn mix_seed(seed: u64, index: u64) -> u64 {
+    let mut z = seed ^ index.wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}

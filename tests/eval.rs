@@ -12,7 +12,8 @@ use toc_studio::eval::experiment::{CSV_HEADER, evaluate_pair};
 use toc_studio::eval::heatmap::{HeatmapSpec, base_heatmap};
 use toc_studio::eval::monte_carlo::{McParams, monte_carlo, robustness_map};
 use toc_studio::task::Task;
-use toc_studio::toc::{Config, Engine, Problem, ScoringParams, SearchParams};
+use toc_studio::toc::{Config, Problem, ScoringParams, SearchParams};
+use toc_studio::world::Engine;
 use toc_studio::world::Scene;
 
 fn engine() -> Arc<Engine> {

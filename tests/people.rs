@@ -9,7 +9,8 @@ use std::sync::atomic::AtomicBool;
 use glam::DVec2;
 use toc_studio::task::Task;
 use toc_studio::toc::people::{Bodies, optimize_for_bodies, parse_people};
-use toc_studio::toc::{Engine, Problem, ScoringParams, SearchParams};
+use toc_studio::toc::{Problem, ScoringParams, SearchParams};
+use toc_studio::world::Engine;
 use toc_studio::world::body::{ANSUR, Body};
 use toc_studio::world::{BodyFrame, BodyModel, PostureOption, Scene};
 

@@ -14,7 +14,8 @@ use glam::DVec2;
 use toc_studio::robot::{ArmSolver, Robot};
 use toc_studio::task::Task;
 use toc_studio::toc::ik_check::round_trip;
-use toc_studio::toc::{Config, Engine, Problem, ScoringParams, SearchParams, optimize};
+use toc_studio::toc::{Config, Problem, ScoringParams, SearchParams, optimize};
+use toc_studio::world::Engine;
 use toc_studio::world::Scene;
 
 fn engine(name: &str) -> Arc<Engine> {

@@ -11,7 +11,8 @@ use toc_studio::task::Task;
 use toc_studio::toc::robust::{
     ErrorModel, ErrorModelName, ErrorSample, ROBUST_STREAM, RobustParams, optimize_robust,
 };
-use toc_studio::toc::{Config, Engine, Problem, ScoringParams, SearchParams, optimize};
+use toc_studio::toc::{Config, Problem, ScoringParams, SearchParams, optimize};
+use toc_studio::world::Engine;
 use toc_studio::world::{BodyFrame, Scene};
 
 fn engine() -> Arc<Engine> {

@@ -20,7 +20,8 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use toc_studio::cli::fuzz::{self, Context, Limits, Loader};
 use toc_studio::task::Task;
-use toc_studio::toc::{Config, Engine, FormulaParams, Problem, ScoringParams};
+use toc_studio::toc::{Config, FormulaParams, Problem, ScoringParams};
+use toc_studio::world::Engine;
 use toc_studio::world::Scene;
 
 /// Cases per loader; `TOC_FUZZ_CASES` overrides (the default keeps `cargo test` quick).
@@ -290,9 +291,9 @@ fn singular_arm_poses_give_a_finite_jlwki() {
     poses.push([10.0; 7]);
     for q in &poses {
         for torso in [0.0, 0.33, -1.0] {
-            let v = engine.jlwki(&f, q, torso);
+            let v = f.arm_jlwki(&engine, q, torso);
             assert!(v.is_finite() && (0.0..=1.0).contains(&v), "{q:?}: {v}");
-            assert!(engine.weights(&f, q).iter().all(|w| w.is_finite()));
+            assert!(f.arm_weights(&engine, q).iter().all(|w| w.is_finite()));
         }
     }
 }

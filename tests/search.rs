@@ -8,7 +8,8 @@ use std::sync::atomic::AtomicBool;
 
 use glam::DVec2;
 use toc_studio::task::Task;
-use toc_studio::toc::{Engine, OptimizeResult, Problem, ScoringParams, SearchParams, optimize};
+use toc_studio::toc::{OptimizeResult, Problem, ScoringParams, SearchParams, optimize};
+use toc_studio::world::Engine;
 use toc_studio::world::Scene;
 
 fn engine() -> Arc<Engine> {

@@ -16,7 +16,8 @@ use crate::eval::heatmap::{HeatmapSpec, base_heatmap};
 use crate::geometry::Pose;
 use crate::task::Task;
 use crate::toc::job::{JobEvent, JobHandle, spawn_warm};
-use crate::toc::{Engine, Problem, ScoringParams};
+use crate::toc::{Problem, ScoringParams};
+use crate::world::Engine;
 use crate::world::{BodyFrame, Scene};
 
 pub use crate::toc::search::{ConfigResult, OptimizeResult, Progress, SearchParams};

@@ -357,7 +357,7 @@ impl AppState {
         let wake = self.wake.clone();
         let n = name.to_string();
         std::thread::spawn(move || {
-            let r = crate::toc::scoring::put_robot(&mut scene, &n)
+            let r = crate::world::engine::put_robot(&mut scene, &n)
                 .map(|_| scene.robot)
                 .map_err(|e| e.to_string());
             let _ = tx.send(r);

@@ -23,7 +23,8 @@ use rayon::prelude::*;
 use crate::robot::RobotModel;
 use crate::task::Task;
 use crate::toc::offline::TocModel;
-use crate::toc::{Config, Engine, OptimizeResult, Problem, ScoringParams};
+use crate::toc::{Config, OptimizeResult, Problem, ScoringParams};
+use crate::world::Engine;
 use crate::world::{CollisionWorld, Scene};
 
 /// The loaders under test.
@@ -273,7 +274,7 @@ fn accepted_profile(profile: crate::robot::RobotProfile, name: &str) -> Result<(
         dir: None,
     };
     if let Ok(robot) = crate::robot::Robot::from_profile(loaded, None)
-        && let Ok(engine) = crate::toc::Engine::from_robot(robot)
+        && let Ok(engine) = crate::world::Engine::from_robot(robot)
     {
         // An accepted robot's arm answers FK and IK with finite numbers.
         let q = [0.0; 7];

@@ -271,12 +271,12 @@ struct PoseLine {
 
 /// A profile's robot for `fk`/`ik --robot`, with its torso check.
 struct ProfileArm {
-    engine: crate::toc::Engine,
+    engine: crate::world::Engine,
 }
 
 impl ProfileArm {
     fn load(name: &str) -> anyhow::Result<ProfileArm> {
-        let engine = crate::toc::Engine::from_robot(crate::robot::Robot::load(name, None)?)?;
+        let engine = crate::world::Engine::from_robot(crate::robot::Robot::load(name, None)?)?;
         eprintln!(
             "{}: arm values {} (solver: {}); poses in the frame of {}",
             engine.robot_name(),
@@ -568,7 +568,7 @@ fn time_solver(
 
 /// `bench ik --robot NAME`: the profile's solver over seeded random configurations.
 fn bench_profile_ik(name: &str) -> anyhow::Result<()> {
-    let engine = crate::toc::Engine::from_robot(crate::robot::Robot::load(name, None)?)?;
+    let engine = crate::world::Engine::from_robot(crate::robot::Robot::load(name, None)?)?;
     let n = match engine.spec.solver {
         crate::robot::ArmSolver::Numerical => 5_000,
         _ => 100_000,

@@ -13,7 +13,8 @@ use crate::task::Task;
 use crate::toc::offline::TocModel;
 use crate::toc::people::{Bodies, optimize_for_bodies, parse_people};
 use crate::toc::robust::{ErrorModel, ErrorModelName, RobustParams, optimize_robust};
-use crate::toc::{Config, Engine, Problem, ScoringParams, SearchParams, offline, optimize};
+use crate::toc::{Config, Problem, ScoringParams, SearchParams, offline, optimize};
+use crate::world::Engine;
 use crate::world::Scene;
 
 /// Scoring options shared by every command that scores configurations.
@@ -113,6 +114,74 @@ impl SearchOpts {
     }
 }
 
+/// The arm motions' settings (`--paths`, `--motions`, `evaluate --require-paths`, `bench paths`).
+#[derive(clap::Args, Debug, Clone)]
+pub struct MotionOpts {
+    /// Timing of the motions: the fraction (0, 1] of each joint's URDF velocity limit used.
+    #[arg(long, default_value_t = 0.3)]
+    pub speed: f64,
+    /// Straight Cartesian approach (m) along the tool axis into each goal, checked densely
+    /// (0: none).
+    #[arg(long, default_value_t = 0.05)]
+    pub approach: f64,
+    /// Largest distance (m) any point of the arm may move between two collision-checked
+    /// states along a motion.
+    #[arg(long, default_value_t = crate::motion::DEFAULT_RESOLUTION)]
+    pub path_resolution: f64,
+    /// Planner samples per blocked leg before it reports "no motion".
+    #[arg(long, default_value_t = 3000)]
+    pub planner_samples: usize,
+}
+
+impl MotionOpts {
+    /// The settings, checked (a clear error names the flag); `seed` seeds the planner.
+    pub fn params(&self, seed: u64) -> Result<crate::motion::MotionParams> {
+        let p = crate::motion::MotionParams {
+            resolution: self.path_resolution,
+            approach: self.approach,
+            speed: self.speed,
+            planner: crate::motion::PlannerParams {
+                max_samples: self.planner_samples,
+                ..Default::default()
+            },
+            seed,
+        };
+        p.validate().map_err(|e| anyhow::anyhow!(e))?;
+        Ok(p)
+    }
+}
+
+/// One line per configuration's motion, for stderr.
+pub fn motion_summary(problem: &Problem, motions: &[crate::motion::ConfigMotion]) -> String {
+    let mut out = String::new();
+    for m in motions {
+        let ok = m.legs.iter().filter(|l| l.ok).count();
+        out.push_str(&format!(
+            "configuration {}: motion {:.1} s, {:.1} rad of joint travel, {ok}/{} legs{}\n",
+            m.config + 1,
+            m.duration,
+            m.travel,
+            m.legs.len(),
+            if m.complete {
+                ""
+            } else {
+                " (some without a motion)"
+            }
+        ));
+        for l in m.legs.iter().filter(|l| !l.ok) {
+            let to = match l.to_goal {
+                Some(g) => format!("goal {g} ({})", problem.task.goals[g].frame),
+                None => "the ready pose".into(),
+            };
+            out.push_str(&format!(
+                "  no motion to {to}: {}\n",
+                l.reason.as_deref().unwrap_or("unknown")
+            ));
+        }
+    }
+    out
+}
+
 /// "a,b" → (a, b), with a clear message.
 pub fn parse_pair(s: &str) -> Result<DVec2, String> {
     let parts: Vec<&str> = s.split(',').map(str::trim).collect();
@@ -154,10 +223,10 @@ pub fn load_engine(scene: &Scene, scene_path: &Path) -> Result<Engine> {
     Ok(Engine::for_scene(scene, Some(scene_path))?)
 }
 
-/// Puts the robot of profile `name` in the scene (see [`crate::toc::scoring::put_robot`]).
+/// Puts the robot of profile `name` in the scene (see [`crate::world::engine::put_robot`]).
 pub fn use_robot(scene: &mut Scene, name: &str) -> Result<Engine> {
     let was_mounted = scene.robot.mount.is_some();
-    let engine = crate::toc::scoring::put_robot(scene, name)?;
+    let engine = crate::world::engine::put_robot(scene, name)?;
     let r = &scene.robot;
     if let (Some(on), false) = (&r.mount, was_mounted) {
         eprintln!(
@@ -343,6 +412,15 @@ pub struct OptimizeArgs {
     /// configuration; the warning on stderr says what blocks each one.
     #[arg(long)]
     pub fail_if_unreachable: bool,
+    /// Path-aware TOC: a goal counts as reached only if the arm's motion to it exists (ready →
+    /// goals in the task's order → ready, collision-free); the answer carries its motions.
+    #[arg(long, conflicts_with = "motions")]
+    pub paths: bool,
+    /// Keep the paper's answer and add each configuration's motion to it (`motions`).
+    #[arg(long)]
+    pub motions: bool,
+    #[command(flatten)]
+    pub motion: MotionOpts,
 }
 
 /// Reads a result JSON written by `optimize`.
@@ -418,9 +496,48 @@ pub fn optimize_cmd(a: &OptimizeArgs) -> Result<()> {
         json["people"] = serde_json::to_value(&per)?;
         return emit_json(&json, a.out.as_deref());
     }
+    if (a.paths || a.motions) && a.objective != ObjectiveKind::Toc {
+        bail!(
+            "--paths and --motions work with the paper's objective; leave out --objective robust"
+        );
+    }
     match a.objective {
         ObjectiveKind::Toc => {
-            let result = optimize_with_progress(&problem, &a.search, "optimize")?;
+            let motion = a.motion.params(a.search.seed)?;
+            let result = if a.paths {
+                let pb = progress_bar(3, "optimize --paths");
+                let (result, _, how) = crate::toc::paths::optimize_paths(
+                    &problem,
+                    &a.search.params(),
+                    &motion,
+                    &AtomicBool::new(false),
+                    &mut |p| {
+                        pb.set_length(p.stages as u64);
+                        pb.set_position(p.stage_index as u64);
+                        pb.set_message(format!("{}: gen {}", p.stage, p.generation));
+                    },
+                )?;
+                pb.finish_and_clear();
+                eprintln!(
+                    "paths: {} candidate set(s) path-checked in {:.2} s; the paper's answer scores {:.4}, {:.4} with motions required",
+                    how.candidates_checked,
+                    how.planning_seconds,
+                    how.nominal_objective,
+                    how.nominal_path_objective
+                );
+                eprint!("{}", motion_summary(&problem, &result.motions));
+                result
+            } else {
+                let mut result = optimize_with_progress(&problem, &a.search, "optimize")?;
+                if a.motions {
+                    result.motions = crate::toc::paths::result_motions(&problem, &result, &motion)?
+                        .into_iter()
+                        .map(|p| p.motion)
+                        .collect();
+                    eprint!("{}", motion_summary(&problem, &result.motions));
+                }
+                result
+            };
             emit_json(&result, a.out.as_deref())?;
             let what = a.scene.display().to_string();
             if let Some((unreachable, report)) =

@@ -10,7 +10,7 @@ use glam::{DQuat, DVec3};
 use rayon::prelude::*;
 
 use crate::geometry::Pose;
-use crate::toc::Engine;
+use crate::world::Engine;
 
 const MAGIC: &[u8; 8] = b"TOCCMAP\0";
 /// Version of the binary format.

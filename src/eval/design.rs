@@ -25,7 +25,8 @@ use super::stats::{Z95, wilson_interval};
 use crate::task::Task;
 use crate::toc::search::CARDINALITY_TIE;
 use crate::toc::starts::{self, StartParams};
-use crate::toc::{Engine, OptimizeResult, Problem, ScoringParams, SearchParams, optimize};
+use crate::toc::{OptimizeResult, Problem, ScoringParams, SearchParams, optimize};
+use crate::world::Engine;
 use crate::world::scene::Placement;
 use crate::world::{Collider, Control, FloorPose, Scene};
 

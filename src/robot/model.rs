@@ -43,6 +43,8 @@ pub struct Joint {
     pub limits: Option<(f64, f64)>,
     /// Index into the full joint vector `q` (movable joints only).
     pub q_index: Option<usize>,
+    /// The URDF's velocity limit (rad/s or m/s), when it gives a positive one.
+    pub velocity: Option<f64>,
 }
 
 /// A rotation by `q` about `axis`, or a translation by `q` along it when `prismatic`.

@@ -160,6 +160,10 @@ pub struct RobotProfile {
     /// person is on, used when a scene does not declare `robot.mount` itself.
     #[serde(default)]
     pub mount_region: Option<([f64; 2], [f64; 2])>,
+    /// The arm's ready pose, where every task's motion starts and ends: arm value name →
+    /// value (rad or m). Values not named are 0, clamped into their limits.
+    #[serde(default)]
+    pub ready: Vec<(String, f64)>,
 }
 
 /// Largest number of values the IK solves per goal.
@@ -262,6 +266,14 @@ impl RobotProfile {
             ));
         }
         let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+        for (i, (name, v)) in self.ready.iter().enumerate() {
+            if !v.is_finite() {
+                return Err(format!("ready[{i}]: '{name}' = {v} is not a finite number"));
+            }
+            if self.ready[..i].iter().any(|(n, _)| n == name) {
+                return Err(format!("ready[{i}]: '{name}' is named twice"));
+            }
+        }
         let mut seen_joint = false;
         for (i, a) in self.arm.iter().enumerate() {
             match a {

@@ -14,6 +14,9 @@ use super::model::{Joint, JointKind, Link, RobotModel, Visual};
 use super::xml_scan::{self, Scan};
 use crate::geometry::{PlacedShape, Pose, Shape};
 
+/// Smallest non-zero joint range (m or rad) the reader accepts.
+pub const MIN_JOINT_RANGE: f64 = 1e-4;
+
 const DEFAULT_COLOR: [f32; 4] = [0.7, 0.7, 0.7, 1.0];
 
 /// Where a URDF's mesh files are found.
@@ -383,6 +386,15 @@ fn build(robot: &urdf_rs::Robot, scan: &Scan, meshes: &MeshSource) -> Result<Rob
                     "{at}: limit lower ({lo}) is greater than upper ({hi})"
                 ));
             }
+            // A range of a few micrometres or microradians is a fault of the file (a joint
+            // that nothing could use); exactly equal limits lock a joint on purpose.
+            if hi > lo && hi - lo < MIN_JOINT_RANGE {
+                return Err(format!(
+                    "{at}: limit range {lo}…{hi} is degenerate (upper − lower = {:e}, below \
+                     {MIN_JOINT_RANGE:e}; set lower = upper to lock the joint)",
+                    hi - lo
+                ));
+            }
             limits = Some((lo, hi));
         }
         if j.mimic.is_some() {
@@ -405,6 +417,8 @@ fn build(robot: &urdf_rs::Robot, scan: &Scan, meshes: &MeshSource) -> Result<Rob
             axis,
             limits,
             q_index,
+            velocity: (j.limit.velocity.is_finite() && j.limit.velocity > 0.0)
+                .then_some(j.limit.velocity),
         });
     }
 

@@ -97,6 +97,10 @@ struct TaskFile {
     goals: Vec<GoalFile>,
     #[serde(default)]
     preferences: Vec<Preference>,
+    /// The order the arm visits the goals in (0-based goal indices, each once); default: the
+    /// file's order.
+    #[serde(default)]
+    order: Option<Vec<usize>>,
 }
 
 /// One tool goal: the pose of the robot's tool frame (x = approach) relative to a body frame.
@@ -113,6 +117,8 @@ pub struct Task {
     pub description: String,
     pub goals: Vec<Goal>,
     pub preferences: Vec<Preference>,
+    /// The order the arm visits the goals in: every goal index once.
+    pub order: Vec<usize>,
 }
 
 /// Names of the shipped tasks (the paper's nine).
@@ -179,7 +185,37 @@ impl Task {
                 )));
             }
         }
+        let n = goals.len();
+        let order = match &file.order {
+            None => (0..n).collect(),
+            Some(order) => {
+                let at = text
+                    .lines()
+                    .position(|l| l.trim_start().starts_with("order"))
+                    .map_or(String::new(), |l| format!(" (line {})", l + 1));
+                let mut seen = vec![false; n];
+                for (i, &g) in order.iter().enumerate() {
+                    if g >= n {
+                        return Err(invalid(format!(
+                            "order[{i}]{at}: goal {g} does not exist (the task has goals 0 to {})",
+                            n - 1
+                        )));
+                    }
+                    if seen[g] {
+                        return Err(invalid(format!("order[{i}]{at}: goal {g} is listed twice")));
+                    }
+                    seen[g] = true;
+                }
+                if let Some(missing) = seen.iter().position(|s| !s) {
+                    return Err(invalid(format!(
+                        "order{at}: goal {missing} is missing (the order lists every goal once)"
+                    )));
+                }
+                order.clone()
+            }
+        };
         Ok(Task {
+            order,
             title: if file.title.is_empty() {
                 file.name.clone()
             } else {

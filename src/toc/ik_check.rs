@@ -9,9 +9,9 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
-use super::scoring::Engine;
 use crate::geometry::Pose;
 use crate::robot::{ArmSolver, pose_distance, wrap_angle};
+use crate::world::Engine;
 
 /// Solves a pose with the sampled joint at a given value.
 type SolveAt<'a> = dyn Fn(f64, &mut Vec<[f64; 7]>) + 'a;

@@ -7,6 +7,7 @@ pub mod formulas;
 pub mod ik_check;
 pub mod job;
 pub mod offline;
+pub mod paths;
 pub mod people;
 pub mod result_file;
 pub mod robust;
@@ -15,5 +16,5 @@ pub mod search;
 pub mod starts;
 
 pub use formulas::FormulaParams;
-pub use scoring::{Config, ConfigScore, Engine, Problem, ScoringParams, SetScore, TocError};
+pub use scoring::{Config, ConfigScore, Problem, ScoringParams, SetScore, TocError};
 pub use search::{OptimizeResult, Progress, SearchParams, optimize};

@@ -605,6 +605,8 @@ pub fn optimize_robust(
         evaluations: toc.evaluations,
         seconds: start.elapsed().as_secs_f64() + earlier,
         by_cardinality,
+        motions: Vec::new(),
+        candidates: Vec::new(),
     };
     let summary = RobustSummary {
         errors: p.errors,

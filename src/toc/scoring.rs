@@ -8,21 +8,22 @@
 use std::cell::RefCell;
 use std::sync::Arc;
 
-use glam::{DVec2, DVec3};
+use glam::DVec2;
 use serde::{Deserialize, Serialize};
 
 use super::formulas::FormulaParams;
 use crate::geometry::Pose;
-use crate::robot::{ArmSolver, Robot, RobotModel};
 use crate::task::{Preference, Task};
-use crate::world::robot_collision::ArmCollisionSpec;
-use crate::world::{BodyFrame, CollisionWorld, DofSpec, EnvState, RobotCollision, Scene};
+use crate::world::engine::{Engine, EngineError};
+use crate::world::{BodyFrame, CollisionWorld, DofSpec, EnvState, Scene};
 
 /// Errors while setting up a scoring problem.
 #[derive(Debug, thiserror::Error)]
 pub enum TocError {
     #[error("robot: {0}")]
     Robot(#[from] crate::robot::RobotError),
+    #[error(transparent)]
+    Engine(#[from] EngineError),
     #[error("world: {0}")]
     World(String),
     #[error("task '{task}': {message}")]
@@ -68,340 +69,24 @@ impl Default for ScoringParams {
     }
 }
 
-/// The robot-side machinery shared by every problem: model, profile, IK solver, collision
-/// bodies.
-pub struct Engine {
-    pub robot: Arc<RobotModel>,
-    /// The profile, the arm chain and the solver picked for it.
-    pub spec: Arc<Robot>,
-    pub body: RobotCollision,
-    /// Root (the placed frame) → the frame the solver works in (PR2: base_link).
-    ik_offset: Pose,
-    /// The solver's frame → the torso joint's frame at value 0 (its origin).
-    torso_offset: Pose,
-    /// Planar distance limit used by the heuristic: shoulder axis to the farthest tool.
-    reach: f64,
-    limits: [(f64, f64); 7],
-    continuous: [bool; 7],
-    n_values: usize,
-}
-
-impl Engine {
-    /// A URDF with a PR2-like left arm (the shipped PR2's profile on another model).
-    pub fn new(robot: RobotModel) -> Result<Engine, TocError> {
-        Engine::from_robot(Robot::pr2_like(robot)?)
-    }
-
-    pub fn pr2() -> Result<Engine, TocError> {
-        Engine::from_robot(Robot::pr2()?)
-    }
-
-    /// The robot a scene asks for: its `robot.profile` (a shipped name or a path relative to
-    /// the scene file), its `robot.urdf` (a PR2-like arm), or the shipped PR2.
-    pub fn for_scene(
-        scene: &Scene,
-        scene_path: Option<&std::path::Path>,
-    ) -> Result<Engine, TocError> {
-        let dir = scene_path.and_then(std::path::Path::parent);
-        let r = &scene.robot;
-        match (&r.profile, &r.urdf) {
-            (Some(p), _) => Engine::from_robot(Robot::load(p, dir)?),
-            (None, Some(u)) => {
-                let path = dir.map_or_else(|| std::path::PathBuf::from(u), |d| d.join(u));
-                Engine::new(RobotModel::from_urdf_file(&path)?)
-            }
-            (None, None) => Engine::pr2(),
-        }
-    }
-
-    /// Any robot of a profile.
-    pub fn from_robot(spec: Robot) -> Result<Engine, TocError> {
-        let world_err = |e: crate::world::WorldError| TocError::World(e.to_string());
-        let body =
-            RobotCollision::for_arm(&spec.model, &collision_spec(&spec)).map_err(world_err)?;
-        let (ik_offset, limits, continuous, reach) = match &spec.solver {
-            ArmSolver::Pr2 { ik, frame } => (*frame, ik.limits(), ik.is_continuous(), 1.0),
-            _ => {
-                let (_, reach) = spec.arm.shoulder(0.0);
-                let reach = reach + spec.arm.base_slack();
-                (
-                    Pose::IDENTITY,
-                    spec.arm.limits(),
-                    spec.arm.is_continuous(),
-                    reach,
-                )
-            }
-        };
-        let torso_offset = spec
-            .torso_joint
-            .as_deref()
-            .and_then(|t| spec.model.joint_index(t))
-            .map_or(Pose::IDENTITY, |j| spec.model.joints[j].origin);
-        Ok(Engine {
-            torso_offset,
-            robot: Arc::new(spec.model.clone()),
-            n_values: spec.arm.dof(),
-            spec: Arc::new(spec),
-            body,
-            ik_offset,
-            reach,
-            limits,
-            continuous,
-        })
-    }
-
-    /// The robot's name (its profile's).
-    pub fn robot_name(&self) -> &str {
-        self.spec.name()
-    }
-
-    /// Number of values in an arm vector.
-    pub fn arm_dof(&self) -> usize {
-        self.n_values
-    }
-
-    /// The placed root frame in the world for a configuration: on the floor for mobile
-    /// robots, at height `torso` for a mounted one.
-    pub fn root_pose(&self, x: f64, y: f64, yaw: f64, torso: f64) -> Pose {
-        let z = if self.spec.is_mounted() { torso } else { 0.0 };
-        Pose::planar(x, y, z, yaw)
-    }
-
-    /// The torso joint's value for a configuration's torso value (a mounted robot has none).
-    pub fn torso_joint_value(&self, torso: f64) -> f64 {
-        if self.spec.is_mounted() { 0.0 } else { torso }
-    }
-
-    /// The pose of the solver's frame (PR2: base_link) in the world for a base at (x, y, yaw).
-    pub fn base_link_pose(&self, x: f64, y: f64, yaw: f64) -> Pose {
-        Pose::planar(x, y, 0.0, yaw).mul_pose(&self.ik_offset)
-    }
-
-    /// The solver's frame in the world for a whole configuration.
-    pub fn ik_frame_pose(&self, x: f64, y: f64, yaw: f64, torso: f64) -> Pose {
-        self.root_pose(x, y, yaw, torso).mul_pose(&self.ik_offset)
-    }
-
-    /// Root → the solver's frame.
-    pub fn ik_offset(&self) -> Pose {
-        self.ik_offset
-    }
-
-    /// Every arm solution for `target` in the solver's frame at torso joint value `torso`,
-    /// sampled joints at `step`: what scoring uses. A sampled 7R arm (the Panda) gives its
-    /// grid samples only; see [`Engine::solve_complete`].
-    #[inline]
-    pub fn solve(&self, target: &Pose, torso: f64, step: f64, out: &mut Vec<[f64; 7]>) -> usize {
-        self.solve_sets(target, torso, step, false, out)
-    }
-
-    /// As [`Engine::solve`], plus, for a sampled 7R arm, the solutions at the folds of the
-    /// sampled joint's parametrisation between two samples, where a branch within the limits
-    /// for less than a step ends: the complete set `ik` prints and the round trip checks.
-    /// Scoring leaves them out: they lie where joints 1–6 are singular (a slight change of the
-    /// sampled joint loses them), the planning figures are measured on the grid sets, and
-    /// finding the folds costs the Panda 1.3–1.4× the time.
-    pub fn solve_complete(
-        &self,
-        target: &Pose,
-        torso: f64,
-        step: f64,
-        out: &mut Vec<[f64; 7]>,
-    ) -> usize {
-        self.solve_sets(target, torso, step, true, out)
-    }
-
-    #[inline]
-    fn solve_sets(
-        &self,
-        target: &Pose,
-        torso: f64,
-        step: f64,
-        ends: bool,
-        out: &mut Vec<[f64; 7]>,
-    ) -> usize {
-        match &self.spec.solver {
-            ArmSolver::Pr2 { ik, .. } => ik.solve(target, torso, step, out),
-            ArmSolver::ClosedForm(ik) => ik.solve(target, torso, out),
-            ArmSolver::Sampled7(ik) => ik.solve(target, torso, step, ends, out),
-            ArmSolver::CartesianWrist(ik) => ik.solve(target, torso, out),
-            ArmSolver::Sampled7Any(ik) => ik.solve(target, torso, step, out),
-            ArmSolver::Numerical => self.spec.arm.solve(target, torso, out),
-        }
-    }
-
-    /// Tool pose in the solver's frame.
-    pub fn fk(&self, q: &[f64; 7], torso: f64) -> Pose {
-        match &self.spec.solver {
-            ArmSolver::Pr2 { ik, .. } => ik.fk(q, torso),
-            _ => self.spec.arm.fk(q, torso),
-        }
-    }
-
-    /// Does the arm at `q` (from a base placed at `base`, the root pose) touch the world or
-    /// the robot? A robot that drives per goal also checks its moved body.
-    #[inline]
-    pub fn solution_collides(
-        &self,
-        world: &CollisionWorld,
-        base: &Pose,
-        torso: f64,
-        q: &[f64; 7],
-    ) -> bool {
-        if self.spec.arm.base_values() > 0 {
-            let moved = base.mul_pose(&self.spec.arm.base_motion(q));
-            self.body.body_collides(world, &moved, torso)
-                || self.body.arm_collides(world, &moved, torso, q)
-        } else {
-            self.body.arm_collides(world, base, torso, q)
-        }
-    }
-
-    /// What the arm at `q` touches (see [`Engine::solution_collides`]).
-    pub fn solution_hit(
-        &self,
-        world: &CollisionWorld,
-        base: &Pose,
-        torso: f64,
-        q: &[f64; 7],
-    ) -> Option<(String, String)> {
-        if self.spec.arm.base_values() > 0 {
-            let moved = base.mul_pose(&self.spec.arm.base_motion(q));
-            self.body
-                .body_hit_detail(world, &moved, torso)
-                .or_else(|| self.body.arm_hit(world, &moved, torso, q))
-        } else {
-            self.body.arm_hit(world, base, torso, q)
-        }
-    }
-
-    /// The shoulder (first arm joint) in the world for a configuration.
-    fn shoulder(&self, c: &Config) -> DVec3 {
-        match &self.spec.solver {
-            // The shoulder-pan axis sits at (−0.05, 0.188, 0.74 + torso) in base_link.
-            ArmSolver::Pr2 { .. } => self
-                .base_link_pose(c.x, c.y, c.yaw)
-                .transform_point(DVec3::new(-0.05, 0.188, 0.74 + c.torso)),
-            _ => {
-                let (p, _) = self.spec.arm.shoulder(self.torso_joint_value(c.torso));
-                self.root_pose(c.x, c.y, c.yaw, c.torso).transform_point(p)
-            }
-        }
-    }
-
-    /// The pose of the arm's mounting frame (PR2: torso_lift_link) in the world: the solver's
-    /// frame raised by the torso (what the capability map is relative to).
-    pub fn torso_pose(&self, x: f64, y: f64, yaw: f64, torso: f64) -> Pose {
-        let lift = Pose::from_translation(DVec3::new(0.0, 0.0, self.torso_joint_value(torso)));
-        self.ik_frame_pose(x, y, yaw, torso)
-            .mul_pose(&self.torso_offset)
-            .mul_pose(&lift)
-    }
-
-    /// The box (in the frame of [`Engine::torso_pose`] at torso 0) that holds every tool
-    /// position the arm reaches, for the capability map.
-    pub fn reach_box(&self) -> (DVec3, DVec3) {
-        match &self.spec.solver {
-            // ≈1 m from the PR2's pan axis.
-            ArmSolver::Pr2 { .. } => (DVec3::new(-1.0, -0.85, -1.05), DVec3::new(1.1, 1.25, 1.0)),
-            _ => {
-                let (p, reach) = self.spec.arm.shoulder(0.0);
-                let frame = self.ik_offset.mul_pose(&self.torso_offset).inverse();
-                let c = frame.transform_point(p);
-                let r = DVec3::splat(reach + self.spec.arm.base_slack());
-                (c - r, c + r)
-            }
-        }
-    }
-
+/// The paper's formulas on an engine's arm.
+impl FormulaParams {
     /// Joint-limit weights T for an arm configuration (continuous joints: 1).
-    pub fn weights(&self, f: &FormulaParams, q: &[f64; 7]) -> [f64; 7] {
+    pub fn arm_weights(&self, engine: &Engine, q: &[f64; 7]) -> [f64; 7] {
         let mut t = [1.0; 7];
-        for i in 0..self.n_values {
-            if !self.continuous[i] {
-                let (lo, hi) = self.limits[i];
-                t[i] = f.joint_limit_weight(q[i], lo, hi);
+        let (limits, continuous) = (engine.limits(), engine.continuous());
+        for i in 0..engine.arm_dof() {
+            if !continuous[i] {
+                let (lo, hi) = limits[i];
+                t[i] = self.joint_limit_weight(q[i], lo, hi);
             }
         }
         t
     }
 
     /// JLWKI of an arm configuration.
-    pub fn jlwki(&self, f: &FormulaParams, q: &[f64; 7], torso: f64) -> f64 {
-        let j = match &self.spec.solver {
-            ArmSolver::Pr2 { ik, .. } => ik.jacobian(q, torso),
-            _ => self.spec.arm.jacobian(q, torso),
-        };
-        f.jlwki(&j, &self.weights(f, q))
-    }
-}
-
-/// Puts the robot of profile `name` (a shipped name or a `robot.ron` path, kept absolute) in
-/// the scene: the torso range becomes the robot's own, and a mounted robot goes on the
-/// person's support in its profile's `mount_region` (unless the scene already mounts it).
-/// Returns the robot's engine.
-pub fn put_robot(scene: &mut Scene, name: &str) -> Result<Engine, TocError> {
-    let loaded = crate::robot::RobotProfile::resolve(name, None)?;
-    let engine = Engine::from_robot(Robot::from_profile(loaded.clone(), None)?)?;
-    // A path is kept absolute: the scene resolves its own relative paths from its folder.
-    let name = match std::fs::canonicalize(name) {
-        Ok(p) if std::path::Path::new(name).exists() => p.display().to_string(),
-        _ => name.to_string(),
-    };
-    let r = &mut scene.robot;
-    r.profile = (name != "pr2").then_some(name);
-    r.urdf = None;
-    r.torso = engine.spec.torso_range();
-    if engine.spec.is_mounted() {
-        if r.mount.is_none() {
-            let (x, y) = loaded.profile.mount_region.ok_or_else(|| {
-                TocError::Invalid(format!(
-                    "{}: a mounted robot needs mount_region in its profile, or a scene with robot.mount",
-                    loaded.source
-                ))
-            })?;
-            r.mount = Some(scene.person.on.clone());
-            r.base_x = x;
-            r.base_y = y;
-            r.base_region_yaw_deg = 0.0;
-        }
-    } else if r.mount.take().is_some() {
-        // Off the object it was mounted on: the search box around the support again.
-        if let Some(o) = scene.objects.iter().find(|o| o.name == scene.person.on) {
-            let (x, y) = (o.pose.x, o.pose.y);
-            r.base_x = [x - 2.0, x + 2.0];
-            r.base_y = [y - 2.0, y + 2.0];
-            r.base_region_yaw_deg = 0.0;
-        }
-    }
-    Ok(engine)
-}
-
-/// The collision model's view of a robot: its arm joints by arm value, the torso, the
-/// parked joints and the pairs to skip.
-fn collision_spec(robot: &Robot) -> ArmCollisionSpec {
-    let mut joints = Vec::new();
-    for (k, v) in robot.arm.values.iter().enumerate() {
-        for (name, share) in &v.joints {
-            joints.push((name.clone(), k, *share));
-        }
-    }
-    // Chain order (a group's joints and single joints may interleave in the file).
-    joints.sort_by_key(|(name, _, _)| {
-        robot
-            .model
-            .joint_index(name)
-            .map(|j| robot.model.joints[j].child)
-            .unwrap_or(usize::MAX)
-    });
-    ArmCollisionSpec {
-        joints,
-        value_limits: robot.arm.limits()[..robot.arm.dof()].to_vec(),
-        torso: robot.torso_joint.clone(),
-        defaults: robot.profile.parked.clone(),
-        parked: Vec::new(),
-        allowed: robot.profile.skip_pairs.clone(),
-        footprint: !robot.is_mounted(),
+    pub fn arm_jlwki(&self, engine: &Engine, q: &[f64; 7], torso: f64) -> f64 {
+        self.jlwki(&engine.jacobian(q, torso), &self.arm_weights(engine, q))
     }
 }
 
@@ -827,7 +512,7 @@ impl Problem {
     /// reached: the arm's reach from the shoulder-pan axis plus the axis's offset from the
     /// base centre (PR2: 1.0 + 0.2 m), with room to spare.
     pub fn base_reach(&self) -> f64 {
-        self.engine.reach + 0.25
+        self.engine.reach() + 0.25
     }
 
     /// Bounds of one configuration's search coordinates `[u, v, yaw, torso, dofs...]`: the base
@@ -930,6 +615,22 @@ impl Problem {
         }
     }
 
+    /// The worlds of a configuration's DoF values, one per free-parameter sample (neck yaw):
+    /// the collision world and the goal poses in the world frame, for the arm-motion planner.
+    pub fn with_worlds<R>(
+        &self,
+        dofs: &[f64],
+        f: impl FnOnce(&[(&CollisionWorld, &[Pose])]) -> R,
+    ) -> R {
+        let mut built = Vec::new();
+        let worlds = self.worlds_at(dofs, &mut built);
+        let views: Vec<(&CollisionWorld, &[Pose])> = worlds
+            .iter()
+            .map(|w| (&w.collision, &w.goals[..]))
+            .collect();
+        f(&views)
+    }
+
     /// Scores one configuration: W and F for every goal, maximised over the free parameters.
     pub fn score_config(&self, c: &Config) -> ConfigScore {
         let n = self.goal_count();
@@ -964,7 +665,7 @@ impl Problem {
                     }
                     s.order.clear();
                     for (i, q) in s.solutions.iter().enumerate() {
-                        s.order.push((engine.jlwki(f, q, torso), i));
+                        s.order.push((f.arm_jlwki(engine, q, torso), i));
                     }
                     s.order
                         .sort_unstable_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
@@ -1086,7 +787,7 @@ impl Problem {
                 let mut free = 0;
                 let mut best_blocked: Option<(f64, (String, String))> = None;
                 for q in &sols {
-                    let value = engine.jlwki(f, q, torso);
+                    let value = f.arm_jlwki(engine, q, torso);
                     match engine.solution_hit(&w.collision, &base, torso, q) {
                         None => {
                             free += 1;
@@ -1152,7 +853,7 @@ impl Problem {
             return -1.0;
         };
         let base_link = self.engine.base_link_pose(c.x, c.y, c.yaw);
-        let shoulder = self.engine.shoulder(c);
+        let shoulder = self.engine.shoulder(c.x, c.y, c.yaw, c.torso);
         let planar_min = goals
             .iter()
             .map(|g| (g.translation - base_link.translation).truncate().length())
@@ -1162,7 +863,7 @@ impl Problem {
         } else {
             let excess: f64 = goals
                 .iter()
-                .map(|g| ((g.translation - shoulder).length() - self.engine.reach).max(0.0))
+                .map(|g| ((g.translation - shoulder).length() - self.engine.reach()).max(0.0))
                 .sum::<f64>()
                 / goals.len() as f64;
             -0.01 - 0.1 * excess

@@ -111,6 +111,14 @@ pub struct OptimizeResult {
     pub seconds: f64,
     /// The best result of each cardinality searched.
     pub by_cardinality: Vec<SetResult>,
+    /// Each configuration's arm motion through the goals it serves (path-aware runs, or
+    /// `optimize --motions`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub motions: Vec<crate::motion::ConfigMotion>,
+    /// Every search run's final set (nominal objective, search vector): the candidates
+    /// path-aware TOC checks.
+    #[serde(skip)]
+    pub candidates: Vec<(f64, Vec<f64>)>,
 }
 
 fn default_robot() -> String {
@@ -144,12 +152,9 @@ fn wrap_angle(a: f64) -> f64 {
     r
 }
 
-/// Mixes a seed with a stage index (splitmix64), so every run has its own stream.
+/// Mixes a seed with a stage index (see [`crate::util::mix_seed`]).
 pub fn derive_seed(seed: u64, index: u64) -> u64 {
-    let mut z = seed ^ index.wrapping_mul(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
+    crate::util::mix_seed(seed, index)
 }
 
 /// The single-configuration starts of the TOC search (see [`super::starts`]): the best diverse
@@ -375,6 +380,7 @@ fn run_stages(
     // Best run per cardinality: (objective, search vector, evaluations, terminations).
     let mut best_of: BTreeMap<usize, (f64, Vec<f64>, u64, Vec<String>)> = BTreeMap::new();
     let mut run_of = vec![0usize; max_n + 1];
+    let mut candidates = Vec::new();
     for (si, (n, start_set)) in stages.into_iter().enumerate() {
         if cancel.load(Ordering::Relaxed) {
             break;
@@ -460,6 +466,7 @@ fn run_stages(
             .or_insert_with(|| (f64::NEG_INFINITY, Vec::new(), 0, Vec::new()));
         entry.2 += evals;
         entry.3.push(term);
+        candidates.push((-f, x.clone()));
         if -f > entry.0 {
             entry.0 = -f;
             entry.1 = x;
@@ -494,5 +501,7 @@ fn run_stages(
         evaluations: evaluations.load(Ordering::Relaxed),
         seconds: start.elapsed().as_secs_f64(),
         by_cardinality,
+        motions: Vec::new(),
+        candidates,
     })
 }

@@ -461,6 +461,19 @@ pub struct CollisionWorld {
 }
 
 impl CollisionWorld {
+    /// A world with nothing in it: only the robot's own body can be hit.
+    pub fn empty() -> CollisionWorld {
+        CollisionWorld {
+            items: Vec::new(),
+            owners: Vec::new(),
+            names: Vec::new(),
+            bvh: Bvh::from_leaves(BvhBuildStrategy::Binned, &[]),
+            min: DVec3::splat(f64::INFINITY),
+            max: DVec3::splat(f64::NEG_INFINITY),
+            margin: 0.0,
+        }
+    }
+
     /// Every obstacle and body part inflated by `margin` (m).
     pub fn new(world: &WorldInstance, margin: f64) -> CollisionWorld {
         CollisionWorld::with_margins(world, margin, margin)

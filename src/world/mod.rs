@@ -10,12 +10,15 @@
 //! - [`collision`]: [`CollisionWorld`] (environment + person, inflated by a safety margin) and
 //!   [`Collider`] (a prebuilt query shape).
 //! - [`robot_collision`]: [`RobotCollision`], the robot's links against the world and itself.
+//! - [`engine`]: [`Engine`], a robot made ready for queries: IK, FK, Jacobian and collision
+//!   in the frames that place it; what TOC, the arm-motion planner and the exporters share.
 //!
 //! World frame: floor z = 0, metres and radians (the scene file uses degrees where people type
 //! angles, and says so in the field name).
 
 pub mod body;
 pub mod collision;
+pub mod engine;
 pub mod furniture;
 pub mod person;
 pub mod robot_collision;
@@ -23,6 +26,7 @@ pub mod scene;
 
 pub use body::Body;
 pub use collision::{Collider, CollisionWorld};
+pub use engine::{Engine, EngineError};
 pub use furniture::{Category, Obstacle};
 pub use person::{BodyFrame, PersonInstance, Posture};
 pub use robot_collision::{DEFAULT_PARKED_RIGHT_ARM, RobotCollision};

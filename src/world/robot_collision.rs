@@ -113,6 +113,11 @@ pub struct RobotCollision {
     pair_count: usize,
     /// Candidate pairs dropped because they overlapped in every sampled configuration.
     always_overlapping: Vec<(String, String)>,
+    /// Per arm value: how far (m) a point of the arm's shapes can move per unit of the value
+    /// (see [`RobotCollision::arm_levers`]).
+    levers: [f64; 7],
+    /// A radius (m) around the root's origin that holds every shape of the robot.
+    extent: f64,
 }
 
 /// Most URDF joints on the arm a [`RobotCollision`] moves.
@@ -431,7 +436,10 @@ impl RobotCollision {
             footprint,
             pair_count: 0,
             always_overlapping: Vec::new(),
+            levers: [0.0; 7],
+            extent: 0.0,
         };
+        (rc.levers, rc.extent) = rc.lever_bounds(&spec.value_limits);
 
         // Candidate self-collision pairs: more than two movable joints apart.
         let candidates: Vec<Vec<usize>> = rc
@@ -526,6 +534,73 @@ impl RobotCollision {
     /// Link pairs left out of self-collision because they overlapped in every sample.
     pub fn always_overlapping_pairs(&self) -> &[(String, String)] {
         &self.always_overlapping
+    }
+
+    /// Per arm value `k`, a bound `L_k` (m per unit of the value) such that when the arm moves
+    /// along a straight line in joint space, no point of its collision shapes travels farther
+    /// than `Σ_k L_k·|Δq_k|`. A revolute joint moves a point at distance `r` from its axis
+    /// along an arc of length `r·|Δθ|`, and `r` is at most the distance from the joint's
+    /// origin, bounded by the chain's link offsets after it (plus the full travel of any
+    /// prismatic joint between) and the shape's offset and bounding radius; a prismatic joint
+    /// moves every point after it by `|Δd|`. A value that drives several joints (a group) sums
+    /// its joints' bounds times their shares. The bound holds for every configuration, so the
+    /// arm-motion planner's edge check derives its step from it (base travel and turn are
+    /// the engine's: they move the whole robot).
+    pub fn arm_levers(&self) -> [f64; 7] {
+        self.levers
+    }
+
+    /// A radius (m) around the root's origin holding every shape of the robot at any arm and
+    /// torso value: the lever of a turn of the whole base.
+    pub fn extent(&self) -> f64 {
+        self.extent
+    }
+
+    fn lever_bounds(&self, value_limits: &[(f64, f64)]) -> ([f64; 7], f64) {
+        let travel = |a: &ArmJoint| {
+            let (lo, hi) = value_limits.get(a.slot).copied().unwrap_or((0.0, 0.0));
+            (lo.abs().max(hi.abs()) * a.share.abs()).min(10.0)
+        };
+        // reach[j]: distance bound from joint j's origin to every shape after it.
+        let mut reach = [0.0f64; MAX_ARM_JOINTS];
+        for (j, r) in reach.iter_mut().enumerate().take(self.n_arm) {
+            for shape in self.arm_shapes.iter().filter(|s| s.segment >= j) {
+                let mut d = shape.rel.translation.length() + shape.collider.bounding_radius();
+                for a in &self.arm[j + 1..=shape.segment] {
+                    d += a.pre.translation.length() + if a.prismatic { travel(a) } else { 0.0 };
+                }
+                *r = r.max(d);
+            }
+        }
+        let mut levers = [0.0f64; 7];
+        for (a, r) in self.arm[..self.n_arm].iter().zip(&reach) {
+            if a.slot < 7 {
+                levers[a.slot] += a.share.abs() * if a.prismatic { 1.0 } else { *r };
+            }
+        }
+        let (tlo, thi) = self.torso_limits;
+        let arm_extent = self.torso_joint.translation.length()
+            + tlo.abs().max(thi.abs())
+            + self.arm[0].pre.translation.length()
+            + if self.arm[0].prismatic {
+                travel(&self.arm[0])
+            } else {
+                0.0
+            }
+            + reach[0];
+        let body_extent = self
+            .body
+            .iter()
+            .map(|b| {
+                let torso = if b.on_torso {
+                    self.torso_joint.translation.length() + tlo.abs().max(thi.abs())
+                } else {
+                    0.0
+                };
+                torso + b.rel.translation.length() + b.collider.bounding_radius()
+            })
+            .fold(0.0, f64::max);
+        (levers, arm_extent.max(body_extent))
     }
 
     /// Torso link in the root (base_footprint) frame.

@@ -1,0 +1,199 @@
+//! States and straight joint-space edges of an arm placed in a world, checked with a stated
+//! guarantee.
+//!
+//! # The guarantee
+//! Along a straight edge `q(s) = a + s·(b − a)`, `s ∈ [0, 1]`, a point of the robot's
+//! collision shapes travels at most `D = Σ_k L_k·|b_k − a_k|`, where `L_k` is the lever of arm
+//! value `k` ([`crate::world::Engine::motion_levers`]: the farthest any shape can be from a
+//! revolute joint's axis, 1 for a prismatic joint or the base's travel). The edge is checked at
+//! `n = ⌈D / δ⌉` evenly spaced states (`δ` the resolution, 1 cm by default), so between two
+//! consecutive checked states **no point of the robot moves more than δ**. Every checked state
+//! uses the world's margins (3 cm around the environment and the limbs, the head's own), so an
+//! obstacle whose inflated thickness exceeds δ cannot lie between two checked states unseen
+//! by the shape that crosses it.
+//!
+//! States are visited coarse to fine (the far end, then the midpoint, then the quarters, ...)
+//! so a blocked edge is usually found after a few checks.
+
+use crate::geometry::Pose;
+use crate::world::{CollisionWorld, Engine};
+
+/// Default largest point motion (m) between two checked states.
+pub const DEFAULT_RESOLUTION: f64 = 0.01;
+
+/// An arm at a fixed base and torso in one world: what the planner moves in.
+pub struct ArmSpace<'a> {
+    pub engine: &'a Engine,
+    pub world: &'a CollisionWorld,
+    /// The robot's root pose in the world.
+    pub base: Pose,
+    /// The torso joint's value.
+    pub torso: f64,
+    levers: [f64; 7],
+    resolution: f64,
+    n: usize,
+}
+
+/// Where a straight edge is blocked: the fraction along it, and the robot link and what it
+/// touches, in words ("joint limit" when a value leaves its range).
+#[derive(Debug, Clone, PartialEq)]
+pub struct EdgeHit {
+    pub at: f64,
+    pub link: String,
+    pub what: String,
+}
+
+impl<'a> ArmSpace<'a> {
+    /// `resolution` (m) must be positive; see the module docs.
+    pub fn new(
+        engine: &'a Engine,
+        world: &'a CollisionWorld,
+        base: Pose,
+        torso: f64,
+        resolution: f64,
+    ) -> Self {
+        Self {
+            engine,
+            world,
+            base,
+            torso,
+            levers: engine.motion_levers(),
+            resolution: resolution.max(1e-4),
+            n: engine.arm_dof(),
+        }
+    }
+
+    /// The same arm in another world (another head pose of the person).
+    pub fn in_world(&self, world: &'a CollisionWorld) -> ArmSpace<'a> {
+        ArmSpace { world, ..*self }
+    }
+
+    pub fn dof(&self) -> usize {
+        self.n
+    }
+
+    pub fn resolution(&self) -> f64 {
+        self.resolution
+    }
+
+    pub fn levers(&self) -> &[f64; 7] {
+        &self.levers
+    }
+
+    /// The bound on any point's travel (m) along the straight edge a → b.
+    #[inline]
+    pub fn point_travel(&self, a: &[f64; 7], b: &[f64; 7]) -> f64 {
+        (0..self.n)
+            .map(|k| self.levers[k] * (b[k] - a[k]).abs())
+            .sum()
+    }
+
+    /// Number of checked states along a → b (at least 1: the far end).
+    #[inline]
+    pub fn steps(&self, a: &[f64; 7], b: &[f64; 7]) -> usize {
+        let n = (self.point_travel(a, b) / self.resolution).ceil();
+        if n.is_finite() {
+            (n as usize).max(1)
+        } else {
+            usize::MAX
+        }
+    }
+
+    /// Is the state within the limits and clear of the world and the robot itself?
+    #[inline]
+    pub fn state_free(&self, q: &[f64; 7]) -> bool {
+        self.engine.within_limits(q)
+            && !self
+                .engine
+                .solution_collides(self.world, &self.base, self.torso, q)
+    }
+
+    /// What the state touches, if anything: (robot link, what).
+    pub fn state_hit(&self, q: &[f64; 7]) -> Option<(String, String)> {
+        if !self.engine.within_limits(q) {
+            return Some(("arm".into(), "a joint limit".into()));
+        }
+        self.engine
+            .solution_hit(self.world, &self.base, self.torso, q)
+    }
+
+    /// Is the straight edge a → b free? `a` itself is taken as checked.
+    pub fn edge_free(&self, a: &[f64; 7], b: &[f64; 7]) -> bool {
+        self.first_blocked(a, b).is_none()
+    }
+
+    /// The first blocked state found along a → b (in the coarse-to-fine order), as its
+    /// fraction along the edge.
+    pub fn first_blocked(&self, a: &[f64; 7], b: &[f64; 7]) -> Option<f64> {
+        let n = self.steps(a, b);
+        if n == usize::MAX {
+            return Some(1.0);
+        }
+        let at = |i: usize| {
+            let s = i as f64 / n as f64;
+            let mut q = *a;
+            for k in 0..self.n {
+                q[k] = a[k] + s * (b[k] - a[k]);
+            }
+            if i == n {
+                q = *b;
+            }
+            (s, q)
+        };
+        let (s, q) = at(n);
+        if !self.state_free(&q) {
+            return Some(s);
+        }
+        // Indices 1..n−1 by their lowest set bit, largest first: n/2, n/4 and 3n/4, ...
+        let mut stride = 1usize << (usize::BITS - 1 - n.max(1).leading_zeros());
+        while stride >= 1 {
+            let mut i = stride;
+            while i < n {
+                let (s, q) = at(i);
+                if !self.state_free(&q) {
+                    return Some(s);
+                }
+                i += 2 * stride;
+            }
+            stride /= 2;
+        }
+        None
+    }
+
+    /// Where and on what a → b is blocked: the blocked state nearest to `a`, found by
+    /// checking every state in order (for messages; slower than [`ArmSpace::edge_free`]).
+    pub fn edge_hit(&self, a: &[f64; 7], b: &[f64; 7]) -> Option<EdgeHit> {
+        let n = self.steps(a, b).min(1 << 20);
+        for i in 1..=n {
+            let s = i as f64 / n as f64;
+            let mut q = *a;
+            for k in 0..self.n {
+                q[k] = a[k] + s * (b[k] - a[k]);
+            }
+            if let Some((link, what)) = self.state_hit(&q) {
+                return Some(EdgeHit { at: s, link, what });
+            }
+        }
+        None
+    }
+}
+
+/// The joint travel Σ|Δq| (rad and m) of a straight edge.
+#[inline]
+pub fn joint_travel(a: &[f64; 7], b: &[f64; 7], n: usize) -> f64 {
+    (0..n).map(|k| (b[k] - a[k]).abs()).sum()
+}
+
+/// `b` with each continuous value shifted by whole turns to lie within π of `a`'s: the
+/// short way round.
+#[inline]
+pub fn nearest_turn(a: &[f64; 7], b: &[f64; 7], continuous: &[bool; 7], n: usize) -> [f64; 7] {
+    let mut out = *b;
+    for k in 0..n {
+        if continuous[k] {
+            let tau = std::f64::consts::TAU;
+            out[k] = b[k] - ((b[k] - a[k]) / tau).round() * tau;
+        }
+    }
+    out
+}

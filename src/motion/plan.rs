@@ -1,0 +1,246 @@
+//! RRT-Connect in joint space with a goal set: a straight edge to the nearest goal first,
+//! then two trees, one grown from the start and one from every goal at once, each extension
+//! checked as an edge ([`super::edge`]); then shortcutting.
+//!
+//! Distances are the edges' point-travel bound (metres any point of the robot may move), so a
+//! step means the same on the shoulder as on the wrist. Seeded: the same seed gives the same
+//! path, whatever else runs in parallel.
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use super::edge::{ArmSpace, nearest_turn};
+
+/// Planner settings.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct PlannerParams {
+    /// Samples drawn before the planner gives up.
+    pub max_samples: usize,
+    /// Longest extension (m of point travel).
+    pub extend: f64,
+    /// Random shortcut attempts on a found path.
+    pub shortcuts: usize,
+}
+
+impl Default for PlannerParams {
+    fn default() -> Self {
+        Self {
+            max_samples: 3000,
+            extend: 0.15,
+            shortcuts: 60,
+        }
+    }
+}
+
+/// A path from the start to one goal of the set.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Planned {
+    /// Start, ..., goal (the goal's continuous values turned the short way from its neighbour).
+    pub path: Vec<[f64; 7]>,
+    /// Index of the goal reached.
+    pub goal: usize,
+    /// Whether the straight edge sufficed.
+    pub straight: bool,
+    /// Samples drawn.
+    pub samples: usize,
+}
+
+struct Tree {
+    nodes: Vec<[f64; 7]>,
+    parent: Vec<usize>,
+    /// The goal a node's branch starts from (the goal tree), or 0.
+    root: Vec<usize>,
+}
+
+impl Tree {
+    fn nearest(&self, space: &ArmSpace, q: &[f64; 7]) -> usize {
+        let mut best = (f64::INFINITY, 0);
+        for (i, n) in self.nodes.iter().enumerate() {
+            let d = space.point_travel(n, q);
+            if d < best.0 {
+                best = (d, i);
+            }
+        }
+        best.1
+    }
+
+    fn push(&mut self, q: [f64; 7], parent: usize) -> usize {
+        self.nodes.push(q);
+        self.parent.push(parent);
+        self.root.push(self.root[parent]);
+        self.nodes.len() - 1
+    }
+
+    /// Node, parent, ..., root.
+    fn branch(&self, mut i: usize) -> Vec<[f64; 7]> {
+        let mut out = vec![self.nodes[i]];
+        while self.parent[i] != i {
+            i = self.parent[i];
+            out.push(self.nodes[i]);
+        }
+        out
+    }
+}
+
+enum Grow {
+    Reached(usize),
+    Advanced(usize),
+    Trapped,
+}
+
+/// One step from the tree's nearest node toward `q` (at most `extend` of point travel).
+fn extend(space: &ArmSpace, tree: &mut Tree, q: &[f64; 7], extend: f64) -> Grow {
+    let near = tree.nearest(space, q);
+    let from = tree.nodes[near];
+    let d = space.point_travel(&from, q);
+    let (target, reached) = if d <= extend {
+        (*q, true)
+    } else {
+        let s = extend / d;
+        let mut t = from;
+        for k in 0..space.dof() {
+            t[k] = from[k] + s * (q[k] - from[k]);
+        }
+        (t, false)
+    };
+    if !space.edge_free(&from, &target) {
+        return Grow::Trapped;
+    }
+    let i = tree.push(target, near);
+    if reached {
+        Grow::Reached(i)
+    } else {
+        Grow::Advanced(i)
+    }
+}
+
+/// Plans from `start` to any of `goals` (states already checked free). `None`: no path within
+/// the sample budget.
+pub fn plan(
+    space: &ArmSpace,
+    start: &[f64; 7],
+    goals: &[[f64; 7]],
+    params: &PlannerParams,
+    seed: u64,
+) -> Option<Planned> {
+    if goals.is_empty() || !space.state_free(start) {
+        return None;
+    }
+    let n = space.dof();
+    let continuous = *space.engine.continuous();
+    let goals: Vec<[f64; 7]> = goals
+        .iter()
+        .map(|g| nearest_turn(start, g, &continuous, n))
+        .collect();
+    // The straight edge to the nearest goal.
+    let mut order: Vec<usize> = (0..goals.len()).collect();
+    order.sort_by(|&a, &b| {
+        space
+            .point_travel(start, &goals[a])
+            .total_cmp(&space.point_travel(start, &goals[b]))
+            .then(a.cmp(&b))
+    });
+    if space.edge_free(start, &goals[order[0]]) {
+        return Some(Planned {
+            path: vec![*start, goals[order[0]]],
+            goal: order[0],
+            straight: true,
+            samples: 0,
+        });
+    }
+    let limits = *space.engine.limits();
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut a = Tree {
+        nodes: vec![*start],
+        parent: vec![0],
+        root: vec![0],
+    };
+    let mut b = Tree {
+        nodes: goals.clone(),
+        parent: (0..goals.len()).collect(),
+        root: (0..goals.len()).collect(),
+    };
+    let mut a_is_start = true;
+    for sample in 1..=params.max_samples {
+        let mut q = [0.0; 7];
+        for k in 0..n {
+            let (lo, hi) = if continuous[k] {
+                (
+                    start[k] - std::f64::consts::PI,
+                    start[k] + std::f64::consts::PI,
+                )
+            } else {
+                limits[k]
+            };
+            q[k] = if hi > lo {
+                rng.random_range(lo..=hi)
+            } else {
+                lo
+            };
+        }
+        if let Grow::Reached(i) | Grow::Advanced(i) = extend(space, &mut a, &q, params.extend) {
+            let target = a.nodes[i];
+            // Connect: grow the other tree toward the new node until it gets there or stops.
+            loop {
+                match extend(space, &mut b, &target, params.extend) {
+                    Grow::Reached(j) => {
+                        let (s, g) = if a_is_start { (&a, &b) } else { (&b, &a) };
+                        let (si, gi) = if a_is_start { (i, j) } else { (j, i) };
+                        let mut path = s.branch(si);
+                        path.reverse();
+                        let to_goal = g.branch(gi);
+                        path.extend(to_goal.into_iter().skip(1));
+                        let goal = g.root[gi];
+                        let mut path = shortcut(space, path, params.shortcuts, &mut rng);
+                        // The goal's exact state ends the path.
+                        if let Some(last) = path.last_mut() {
+                            *last = goals[goal];
+                        }
+                        return Some(Planned {
+                            path,
+                            goal,
+                            straight: false,
+                            samples: sample,
+                        });
+                    }
+                    Grow::Advanced(_) => continue,
+                    Grow::Trapped => break,
+                }
+            }
+        }
+        std::mem::swap(&mut a, &mut b);
+        a_is_start = !a_is_start;
+    }
+    None
+}
+
+/// Shortens a free path: random pairs joined by a straight edge when it is free, then a
+/// greedy pass from the start to the farthest state in sight.
+pub fn shortcut(
+    space: &ArmSpace,
+    mut path: Vec<[f64; 7]>,
+    rounds: usize,
+    rng: &mut ChaCha8Rng,
+) -> Vec<[f64; 7]> {
+    for _ in 0..rounds {
+        if path.len() < 3 {
+            break;
+        }
+        let i = rng.random_range(0..path.len() - 2);
+        let j = rng.random_range(i + 2..path.len());
+        if space.edge_free(&path[i], &path[j]) {
+            path.drain(i + 1..j);
+        }
+    }
+    let mut out = vec![path[0]];
+    let mut i = 0;
+    while i + 1 < path.len() {
+        let mut j = path.len() - 1;
+        while j > i + 1 && !space.edge_free(&path[i], &path[j]) {
+            j -= 1;
+        }
+        out.push(path[j]);
+        i = j;
+    }
+    out
+}

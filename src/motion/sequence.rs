@@ -1,0 +1,615 @@
+//! A configuration's motion through its goals: from the ready pose to the first goal, from
+//! goal to goal in the task's order, and back to ready.
+//!
+//! The IK solution used at each goal is chosen over the whole sequence: the solution sets form
+//! layers of a graph (ready, goal 1, ..., goal m, ready), an edge joins every solution of one
+//! layer to every solution of the next, and the path of least total joint motion Σ|Δq| is
+//! found by dynamic programming over the layers. The search is lazy: a solution is checked
+//! (its state and its approach) and an edge is checked (a straight joint-space edge, see
+//! [`super::edge`]) only when it lies on the current best path; a blocked straight edge is
+//! handed to the planner ([`super::plan`]) with every solution of the next layer as its goal
+//! set, and the path is searched again with what was learnt. A goal no solution of which can be
+//! reached is left out of the sequence with the reason, and the motion goes on to the next.
+//!
+//! Into each goal the last `approach` metres (5 cm by default) are a straight Cartesian line
+//! along the tool's x axis, tracked by damped least squares in 5 mm steps and checked as edges;
+//! leaving a goal retraces it.
+
+use std::collections::HashMap;
+use std::time::Instant;
+
+use glam::DVec3;
+
+use super::edge::{ArmSpace, joint_travel, nearest_turn};
+use super::plan::{PlannerParams, plan};
+use crate::geometry::Pose;
+
+/// Cartesian step (m) of the straight approach.
+pub const APPROACH_STEP: f64 = 0.005;
+
+/// One goal of the sequence.
+#[derive(Debug, Clone)]
+pub struct Stop {
+    /// The task's goal index.
+    pub goal: usize,
+    /// The goal pose in the solver's frame.
+    pub pose: Pose,
+    /// Which of the spaces (the person's head poses) the goal is in.
+    pub world: usize,
+    /// Every IK solution of the goal (checked lazily).
+    pub solutions: Vec<[f64; 7]>,
+}
+
+/// Settings of a sequence.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SequenceParams {
+    pub approach: f64,
+    pub planner: PlannerParams,
+    pub seed: u64,
+}
+
+/// One leg of a sequence, into a goal or back to ready.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Leg {
+    /// The goal left (`None`: the ready pose).
+    pub from_goal: Option<usize>,
+    /// The goal reached (`None`: back to ready).
+    pub to_goal: Option<usize>,
+    /// A motion exists.
+    pub ok: bool,
+    /// The planner was needed (the straight edge was blocked).
+    #[serde(default)]
+    pub planned: bool,
+    /// Indices of the leg's first and last waypoints in the path.
+    pub start: usize,
+    pub end: usize,
+    /// Joint travel Σ|Δq| (rad and m), approach and retreat included.
+    pub travel: f64,
+    /// Why there is no motion, in words.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reason: Option<String>,
+}
+
+/// A sequence's result: one joint path through every goal that has a motion.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sequence {
+    pub path: Vec<[f64; 7]>,
+    pub legs: Vec<Leg>,
+    /// The goal states as used (index into `path` per reached goal).
+    pub goal_states: Vec<(usize, usize)>,
+    /// Time spent per leg (s), for the benchmark.
+    pub leg_seconds: Vec<f64>,
+    /// Legs whose straight edge was blocked and the planner was run.
+    pub planner_runs: usize,
+}
+
+#[derive(Debug, Clone)]
+enum NodeState {
+    Unknown,
+    /// Approach states from its start (5 cm back) to the goal state, and their travel.
+    Ok(Vec<[f64; 7]>, f64),
+    Bad(String),
+}
+
+struct Layer {
+    /// `None`: the ready pose.
+    stop: Option<usize>,
+    nodes: Vec<[f64; 7]>,
+    state: Vec<NodeState>,
+}
+
+#[derive(Debug, Clone)]
+enum EdgeState {
+    Straight(f64),
+    Planned(Vec<[f64; 7]>, f64),
+    Blocked,
+}
+
+/// Plans the motion ready → stops (in order) → ready. `spaces` holds the arm in each world;
+/// `ready` must be in the limits.
+pub fn sequence(
+    spaces: &[ArmSpace],
+    ready: &[f64; 7],
+    stops: &[Stop],
+    params: &SequenceParams,
+) -> Sequence {
+    let space0 = &spaces[0];
+    let n = space0.dof();
+    let continuous = *space0.engine.continuous();
+    let mut layers = vec![Layer {
+        stop: None,
+        nodes: vec![*ready],
+        state: vec![NodeState::Ok(vec![*ready], 0.0)],
+    }];
+    for (i, s) in stops.iter().enumerate() {
+        layers.push(Layer {
+            stop: Some(i),
+            nodes: s.solutions.clone(),
+            state: vec![NodeState::Unknown; s.solutions.len()],
+        });
+    }
+    layers.push(Layer {
+        stop: None,
+        nodes: vec![*ready],
+        state: vec![NodeState::Ok(vec![*ready], 0.0)],
+    });
+    let last = layers.len() - 1;
+    let mut active: Vec<usize> = (0..layers.len()).collect();
+    let mut edges: HashMap<(usize, usize, usize, usize), EdgeState> = HashMap::new();
+    let mut planned_from: HashMap<(usize, usize, usize), bool> = HashMap::new();
+    let mut failures: HashMap<usize, String> = HashMap::new();
+    // Per layer, the first straight edge into it found blocked (from, to, world): its reason.
+    let mut blocked_into: HashMap<usize, ([f64; 7], [f64; 7], usize)> = HashMap::new();
+    let mut leg_time: HashMap<usize, f64> = HashMap::new();
+    let mut planner_runs = 0usize;
+    let world_of = |layers: &[Layer], li: usize| layers[li].stop.map(|s| stops[s].world);
+
+    let pre = |layers: &[Layer], li: usize, v: usize| -> [f64; 7] {
+        match &layers[li].state[v] {
+            NodeState::Ok(a, _) => a[0],
+            _ => layers[li].nodes[v],
+        }
+    };
+    let node_cost = |layers: &[Layer], li: usize, v: usize| -> f64 {
+        match &layers[li].state[v] {
+            NodeState::Ok(_, t) => 2.0 * t,
+            NodeState::Bad(_) => f64::INFINITY,
+            NodeState::Unknown => 0.0,
+        }
+    };
+
+    loop {
+        // Best path over the active layers with what is known.
+        let mut dist: Vec<Vec<f64>> = active
+            .iter()
+            .map(|&li| vec![f64::INFINITY; layers[li].nodes.len()])
+            .collect();
+        let mut back: Vec<Vec<usize>> = active
+            .iter()
+            .map(|&li| vec![usize::MAX; layers[li].nodes.len()])
+            .collect();
+        dist[0][0] = 0.0;
+        let mut dead = None;
+        for ai in 1..active.len() {
+            let (lu, lv) = (active[ai - 1], active[ai]);
+            for v in 0..layers[lv].nodes.len() {
+                let nc = node_cost(&layers, lv, v);
+                if !nc.is_finite() {
+                    continue;
+                }
+                let pv = pre(&layers, lv, v);
+                let mut best = (f64::INFINITY, usize::MAX);
+                for u in 0..layers[lu].nodes.len() {
+                    let du = dist[ai - 1][u];
+                    if !du.is_finite() {
+                        continue;
+                    }
+                    let c = match edges.get(&(lu, u, lv, v)) {
+                        Some(EdgeState::Straight(c)) | Some(EdgeState::Planned(_, c)) => *c,
+                        Some(EdgeState::Blocked) => continue,
+                        None => {
+                            let pu = pre(&layers, lu, u);
+                            joint_travel(&pu, &nearest_turn(&pu, &pv, &continuous, n), n)
+                        }
+                    };
+                    if du + c < best.0 {
+                        best = (du + c, u);
+                    }
+                }
+                dist[ai][v] = best.0 + nc;
+                back[ai][v] = best.1;
+            }
+            if dist[ai].iter().all(|d| !d.is_finite()) {
+                dead = Some(ai);
+                break;
+            }
+        }
+        if let Some(ai) = dead {
+            let li = active[ai];
+            if li == last {
+                failures
+                    .entry(li)
+                    .or_insert_with(|| "no way back to the ready pose".into());
+            } else {
+                let node_reason = layers[li].state.iter().find_map(|s| match s {
+                    NodeState::Bad(r) => Some(r.clone()),
+                    _ => None,
+                });
+                let any_ok = layers[li]
+                    .state
+                    .iter()
+                    .any(|s| matches!(s, NodeState::Ok(..)));
+                let edge_reason = blocked_into.get(&li).map(|(a, b, w)| {
+                    let space = &spaces[*w];
+                    let start = if li == 1 {
+                        "the ready pose"
+                    } else {
+                        "the previous goal's retreat"
+                    };
+                    if let Some((link, what)) = space.state_hit(a) {
+                        return format!("{start} itself: the {link} touches {what}");
+                    }
+                    match space.edge_hit(a, b) {
+                        Some(h) if h.what == "a joint limit" => {
+                            "the way there leaves the joint limits".to_string()
+                        }
+                        Some(h) => format!(
+                            "the {} would pass through {} (and the planner found no way around)",
+                            h.link, h.what
+                        ),
+                        None => "the planner found no way around".to_string(),
+                    }
+                });
+                let why = if any_ok {
+                    edge_reason.or(node_reason)
+                } else {
+                    node_reason.or(edge_reason)
+                };
+                failures.entry(li).or_insert_with(|| {
+                    why.unwrap_or_else(|| "no collision-free motion reaches it".into())
+                });
+            }
+            active.remove(ai);
+            continue;
+        }
+        // Walk the best path back and check what is unknown on it.
+        let mut chosen = vec![0usize; active.len()];
+        let mut v = (0..dist[active.len() - 1].len())
+            .min_by(|&a, &b| dist[active.len() - 1][a].total_cmp(&dist[active.len() - 1][b]))
+            .unwrap_or(0);
+        for ai in (0..active.len()).rev() {
+            chosen[ai] = v;
+            if ai > 0 {
+                v = back[ai][v];
+            }
+        }
+        let mut changed = false;
+        for ai in 1..active.len() {
+            let (lu, lv) = (active[ai - 1], active[ai]);
+            let (u, v) = (chosen[ai - 1], chosen[ai]);
+            let t0 = Instant::now();
+            if matches!(layers[lv].state[v], NodeState::Unknown) {
+                let s = &stops[layers[lv].stop.unwrap_or(0)];
+                layers[lv].state[v] = check_node(&spaces[s.world], s, &layers[lv].nodes[v], params);
+                if !matches!(layers[lv].state[v], NodeState::Ok(..)) {
+                    changed = true;
+                }
+            }
+            if !changed && !edges.contains_key(&(lu, u, lv, v)) {
+                let w = world_of(&layers, lv)
+                    .or_else(|| world_of(&layers, lu))
+                    .unwrap_or(0);
+                let space = &spaces[w];
+                let from = pre(&layers, lu, u);
+                let to = nearest_turn(&from, &pre(&layers, lv, v), &continuous, n);
+                if space.state_free(&from) && space.edge_free(&from, &to) {
+                    edges.insert(
+                        (lu, u, lv, v),
+                        EdgeState::Straight(joint_travel(&from, &to, n)),
+                    );
+                } else {
+                    changed = true;
+                    blocked_into.entry(lv).or_insert((from, to, w));
+                    if planned_from.contains_key(&(lu, u, lv)) {
+                        edges.insert((lu, u, lv, v), EdgeState::Blocked);
+                    } else {
+                        planned_from.insert((lu, u, lv), true);
+                        planner_runs += 1;
+                        // Every solution of the next layer that checks out is a target.
+                        let mut targets = Vec::new();
+                        for t in 0..layers[lv].nodes.len() {
+                            if matches!(layers[lv].state[t], NodeState::Unknown) {
+                                let s = &stops[layers[lv].stop.unwrap_or(0)];
+                                layers[lv].state[t] =
+                                    check_node(&spaces[s.world], s, &layers[lv].nodes[t], params);
+                            }
+                            if let NodeState::Ok(a, _) = &layers[lv].state[t]
+                                && (t == v
+                                    || !matches!(
+                                        edges.get(&(lu, u, lv, t)),
+                                        Some(EdgeState::Blocked)
+                                    ))
+                            {
+                                targets.push((t, a[0]));
+                            }
+                        }
+                        let goals: Vec<[f64; 7]> = targets.iter().map(|t| t.1).collect();
+                        let seed = crate::util::mix_seed(params.seed, (lu * 100_003 + u) as u64);
+                        match plan(space, &from, &goals, &params.planner, seed) {
+                            Some(p) => {
+                                let t = targets[p.goal].0;
+                                let travel = path_travel(&p.path, n);
+                                edges.insert((lu, u, lv, t), EdgeState::Planned(p.path, travel));
+                                // The planner's straight try covered the nearest target; the
+                                // others from here are judged by its answer.
+                                for (other, _) in &targets {
+                                    edges
+                                        .entry((lu, u, lv, *other))
+                                        .or_insert(EdgeState::Blocked);
+                                }
+                                edges.entry((lu, u, lv, v)).or_insert(EdgeState::Blocked);
+                            }
+                            None => {
+                                for (other, _) in &targets {
+                                    edges.insert((lu, u, lv, *other), EdgeState::Blocked);
+                                }
+                                edges.insert((lu, u, lv, v), EdgeState::Blocked);
+                            }
+                        }
+                    }
+                }
+            }
+            *leg_time.entry(lv).or_default() += t0.elapsed().as_secs_f64();
+            if changed {
+                break;
+            }
+        }
+        if changed {
+            continue;
+        }
+        return assemble(
+            &layers,
+            &active,
+            &chosen,
+            &edges,
+            &failures,
+            &leg_time,
+            stops,
+            &continuous,
+            n,
+            planner_runs,
+        );
+    }
+}
+
+/// Checks a goal solution: its state and the straight approach into it.
+fn check_node(space: &ArmSpace, stop: &Stop, q: &[f64; 7], params: &SequenceParams) -> NodeState {
+    if let Some((link, what)) = space.state_hit(q) {
+        return NodeState::Bad(format!("the goal pose itself: {link} touches {what}"));
+    }
+    if params.approach <= 0.0 {
+        return NodeState::Ok(vec![*q], 0.0);
+    }
+    match approach_path(space, &stop.pose, q, params.approach) {
+        Ok(path) => {
+            let t = path_travel(&path, space.dof());
+            NodeState::Ok(path, t)
+        }
+        Err(e) => NodeState::Bad(e),
+    }
+}
+
+/// The straight approach into `goal` along its tool x axis, from `distance` back: the states
+/// from the approach's start to `q_goal`, each edge checked.
+pub fn approach_path(
+    space: &ArmSpace,
+    goal: &Pose,
+    q_goal: &[f64; 7],
+    distance: f64,
+) -> Result<Vec<[f64; 7]>, String> {
+    let axis = goal.rotation * DVec3::X;
+    let steps = (distance / APPROACH_STEP).ceil().max(1.0) as usize;
+    let mut q = *q_goal;
+    let mut states = vec![q];
+    for i in 1..=steps {
+        let back = distance * i as f64 / steps as f64;
+        let target = Pose::new(goal.translation - axis * back, goal.rotation);
+        let next = track(space, &q, &target).ok_or_else(|| {
+            format!(
+                "the straight approach along the tool axis has no arm solution {:.0} mm out",
+                back * 1000.0
+            )
+        })?;
+        if let Some(hit) = space.edge_hit(&next, &q) {
+            return Err(if hit.what == "a joint limit" {
+                "the straight approach along the tool axis leaves the joint limits".into()
+            } else {
+                format!(
+                    "the straight approach along the tool axis: {} would touch {}",
+                    hit.link, hit.what
+                )
+            });
+        }
+        q = next;
+        states.push(q);
+    }
+    states.reverse();
+    Ok(states)
+}
+
+/// Damped least squares from `q0` to the tool pose `target` (solver's frame): `None` when it
+/// does not converge to 1e-7 (m and rad) or leaves the limits.
+pub fn track(space: &ArmSpace, q0: &[f64; 7], target: &Pose) -> Option<[f64; 7]> {
+    let engine = space.engine;
+    let n = space.dof();
+    let mut q = *q0;
+    for _ in 0..40 {
+        let cur = engine.fk(&q, space.torso);
+        let dp = target.translation - cur.translation;
+        let mut dr = target.rotation * cur.rotation.inverse();
+        if dr.w < 0.0 {
+            dr = -dr;
+        }
+        let (ax, ang) = dr.to_axis_angle();
+        let w = if ang.is_finite() {
+            ax * ang
+        } else {
+            DVec3::ZERO
+        };
+        if dp.length() < 1e-7 && w.length() < 1e-7 {
+            return engine.within_limits(&q).then_some(q);
+        }
+        let e = [dp.x, dp.y, dp.z, w.x, w.y, w.z];
+        let j = engine.jacobian(&q, space.torso);
+        // (J Jᵀ + λ²I) y = e, dq = Jᵀ y.
+        let mut a = [[0.0f64; 6]; 6];
+        for r in 0..6 {
+            for c in 0..6 {
+                a[r][c] = (0..n).map(|k| j[r][k] * j[c][k]).sum::<f64>();
+            }
+            a[r][r] += 1e-6;
+        }
+        let y = solve6(a, e)?;
+        let mut dq = [0.0f64; 7];
+        let mut big = 0.0f64;
+        for k in 0..n {
+            dq[k] = (0..6).map(|r| j[r][k] * y[r]).sum();
+            big = big.max(dq[k].abs());
+        }
+        let scale = if big > 0.2 { 0.2 / big } else { 1.0 };
+        for k in 0..n {
+            q[k] += dq[k] * scale;
+        }
+    }
+    None
+}
+
+/// Gaussian elimination with partial pivoting on a 6×6 system.
+fn solve6(mut a: [[f64; 6]; 6], mut b: [f64; 6]) -> Option<[f64; 6]> {
+    for c in 0..6 {
+        let p = (c..6).max_by(|&x, &y| a[x][c].abs().total_cmp(&a[y][c].abs()))?;
+        if a[p][c].abs() < 1e-14 {
+            return None;
+        }
+        a.swap(c, p);
+        b.swap(c, p);
+        for r in c + 1..6 {
+            let f = a[r][c] / a[c][c];
+            for k in c..6 {
+                a[r][k] -= f * a[c][k];
+            }
+            b[r] -= f * b[c];
+        }
+    }
+    let mut x = [0.0; 6];
+    for r in (0..6).rev() {
+        let s: f64 = (r + 1..6).map(|k| a[r][k] * x[k]).sum();
+        x[r] = (b[r] - s) / a[r][r];
+    }
+    Some(x)
+}
+
+/// Σ|Δq| along a path.
+pub fn path_travel(path: &[[f64; 7]], n: usize) -> f64 {
+    path.windows(2).map(|w| joint_travel(&w[0], &w[1], n)).sum()
+}
+
+/// `path` shifted by whole turns on its continuous values so that it starts at `at`'s turn.
+fn shifted(path: &[[f64; 7]], at: &[f64; 7], continuous: &[bool; 7], n: usize) -> Vec<[f64; 7]> {
+    let Some(first) = path.first() else {
+        return Vec::new();
+    };
+    let to = nearest_turn(at, first, continuous, n);
+    let mut d = [0.0; 7];
+    for k in 0..n {
+        d[k] = to[k] - first[k];
+    }
+    path.iter()
+        .map(|q| {
+            let mut s = *q;
+            for k in 0..n {
+                s[k] += d[k];
+            }
+            s
+        })
+        .collect()
+}
+
+#[allow(clippy::too_many_arguments)]
+fn assemble(
+    layers: &[Layer],
+    active: &[usize],
+    chosen: &[usize],
+    edges: &HashMap<(usize, usize, usize, usize), EdgeState>,
+    failures: &HashMap<usize, String>,
+    leg_time: &HashMap<usize, f64>,
+    stops: &[Stop],
+    continuous: &[bool; 7],
+    n: usize,
+    planner_runs: usize,
+) -> Sequence {
+    let goal_of = |li: usize| layers[li].stop.map(|s| stops[s].goal);
+    let mut path: Vec<[f64; 7]> = vec![layers[0].nodes[0]];
+    let mut legs = Vec::new();
+    let mut leg_seconds = Vec::new();
+    let mut goal_states = Vec::new();
+    let mut last_goal: Option<usize> = None;
+    let mut ai = 0usize;
+    for li in 1..layers.len() {
+        let time = leg_time.get(&li).copied().unwrap_or(0.0);
+        if let Some(why) = failures.get(&li) {
+            legs.push(Leg {
+                from_goal: last_goal,
+                to_goal: goal_of(li),
+                ok: false,
+                planned: false,
+                start: path.len() - 1,
+                end: path.len() - 1,
+                travel: 0.0,
+                reason: Some(why.clone()),
+            });
+            leg_seconds.push(time);
+            continue;
+        }
+        ai += 1;
+        let (lu, lv) = (active[ai - 1], active[ai]);
+        let (u, v) = (chosen[ai - 1], chosen[ai]);
+        let start = path.len() - 1;
+        let before = path_travel(&path, n);
+        // Retreat along the approach of the goal left.
+        if let NodeState::Ok(a, _) = &layers[lu].state[u]
+            && layers[lu].stop.is_some()
+        {
+            let cur = *path.last().unwrap_or(&a[0]);
+            let mut back = shifted(a, &cur, continuous, n);
+            back.reverse();
+            path.extend(back.into_iter().skip(1));
+        }
+        let cur = *path.last().unwrap_or(&layers[0].nodes[0]);
+        let mut planned = false;
+        match edges.get(&(lu, u, lv, v)) {
+            Some(EdgeState::Planned(p, _)) => {
+                planned = true;
+                path.extend(shifted(p, &cur, continuous, n).into_iter().skip(1));
+            }
+            _ => {
+                let to = match &layers[lv].state[v] {
+                    NodeState::Ok(a, _) => a[0],
+                    _ => layers[lv].nodes[v],
+                };
+                path.push(nearest_turn(&cur, &to, continuous, n));
+            }
+        }
+        if let NodeState::Ok(a, _) = &layers[lv].state[v]
+            && layers[lv].stop.is_some()
+        {
+            let cur = *path.last().unwrap_or(&a[0]);
+            path.extend(shifted(a, &cur, continuous, n).into_iter().skip(1));
+        }
+        if let Some(g) = goal_of(lv) {
+            goal_states.push((g, path.len() - 1));
+        }
+        legs.push(Leg {
+            from_goal: last_goal,
+            to_goal: goal_of(lv),
+            ok: true,
+            planned,
+            start,
+            end: path.len() - 1,
+            travel: path_travel(&path, n) - before,
+            reason: None,
+        });
+        leg_seconds.push(time);
+        if let Some(g) = goal_of(lv) {
+            last_goal = Some(g);
+        }
+    }
+    // Drop repeated states (an empty approach, a zero-length edge).
+    Sequence {
+        path,
+        legs,
+        goal_states,
+        leg_seconds,
+        planner_runs,
+    }
+}
