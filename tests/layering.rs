@@ -41,7 +41,7 @@ fn forbid(dir: &str, words: &[&str]) {
 
 #[test]
 fn the_core_runs_without_renderer_gui_or_gpu() {
-    for dir in ["robot", "world", "task", "toc", "eval"] {
+    for dir in ["robot", "world", "motion", "task", "toc", "eval"] {
         forbid(
             dir,
             &[
@@ -62,7 +62,12 @@ fn lower_layers_do_not_import_higher_ones() {
         "robot",
         &["crate::world", "crate::task", "crate::toc", "crate::eval"],
     );
-    forbid("world", &["crate::task", "crate::toc", "crate::eval"]);
+    forbid(
+        "world",
+        &["crate::motion", "crate::task", "crate::toc", "crate::eval"],
+    );
+    // The arm-motion planner stands on the robot engine alone: no tasks, scores or searches.
+    forbid("motion", &["crate::task", "crate::toc", "crate::eval"]);
     forbid("task", &["crate::toc", "crate::eval"]);
     forbid("toc", &["crate::eval"]);
 }

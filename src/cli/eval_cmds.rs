@@ -28,20 +28,36 @@ pub struct McOpts {
     pub mc_seed: u64,
     #[command(flatten)]
     pub errors: ErrorOpts,
+    /// A trial counts only if every goal has a collision-free arm motion in that trial's world
+    /// (ready → goals → ready, re-planned with the person moved); slower.
+    #[arg(long)]
+    pub require_paths: bool,
 }
 
 impl McOpts {
     pub fn params(&self, problem: &Problem) -> McParams {
-        McParams::with_errors(self.trials, self.mc_seed, &self.errors.errors(problem))
+        let mut p = McParams::with_errors(self.trials, self.mc_seed, &self.errors.errors(problem));
+        if self.require_paths {
+            p.paths = Some(crate::motion::MotionParams {
+                seed: self.mc_seed,
+                ..Default::default()
+            });
+        }
+        p
     }
 
     /// The error model and the trials, for reports.
     pub fn describe(&self) -> String {
         format!(
-            "{}; {} trials, seed {}",
+            "{}; {} trials, seed {}{}",
             self.errors.describe(),
             self.trials,
-            self.mc_seed
+            self.mc_seed,
+            if self.require_paths {
+                "; a trial counts only with a collision-free arm motion to every goal"
+            } else {
+                ""
+            }
         )
     }
 }
@@ -254,7 +270,7 @@ pub struct EvaluateArgs {
         long,
         value_enum,
         value_delimiter = ',',
-        default_value = "toc,robust-toc,ik,capmap,capmap-collision"
+        default_value = "toc,robust-toc,toc-paths,ik,capmap,capmap-collision"
     )]
     pub methods: Vec<Method>,
     #[command(flatten)]

@@ -8,6 +8,7 @@ use clap::{Parser, Subcommand};
 pub mod design_cmds;
 pub mod eval_cmds;
 pub mod fuzz;
+pub mod motion_cmds;
 pub mod render_cmds;
 pub mod robot_cmds;
 pub mod toc_cmds;
@@ -38,7 +39,7 @@ pub enum Command {
     Fk(robot_cmds::FkArgs),
     /// Inverse kinematics: tool pose → every joint solution (the PR2's left arm, a URDF chain, or a profile's arm with --robot).
     Ik(robot_cmds::IkArgs),
-    /// Benchmarks: `bench ik`, `bench collision`, `bench toc`, `bench render`, `bench grid`, `bench frames`, `bench fuzz`, `bench live`.
+    /// Benchmarks: `bench ik`, `bench collision`, `bench toc`, `bench render`, `bench grid`, `bench frames`, `bench fuzz`, `bench live`, `bench paths`.
     Bench(BenchArgs),
     /// Validate a scene file and print a summary of its objects, DoF and body frames.
     Check(world_cmds::CheckArgs),
@@ -69,6 +70,8 @@ pub enum Command {
     Merge(design_cmds::MergeArgs),
     /// Two layouts side by side for one task: configurations, scores, success, heatmaps.
     Compare(eval_cmds::CompareArgs),
+    /// Write a result's base poses and arm motions for a real robot (`--ros2 DIR`: ROS 2 YAML).
+    Export(motion_cmds::ExportArgs),
     /// Render a scene (with a result and a heatmap) to a PNG, headless.
     Render(render_cmds::RenderArgs),
     /// Open the desktop app (the default with no command) on a scene file.
@@ -94,6 +97,8 @@ pub struct BenchArgs {
     pub render: render_cmds::BenchRenderArgs,
     #[command(flatten)]
     pub fuzz: fuzz::BenchFuzzArgs,
+    #[command(flatten)]
+    pub paths: motion_cmds::BenchPathsArgs,
 }
 
 #[derive(clap::ValueEnum, Clone, Copy, Debug)]
@@ -110,6 +115,9 @@ pub enum BenchKind {
     Fuzz,
     /// What the app does after an edit: re-score, heatmaps, warm re-optimisation.
     Live,
+    /// Arm motions: planning time per leg over the shipped results, straight and planner
+    /// shares, `optimize --paths` against `optimize`; `--census`: the paper's answers checked.
+    Paths,
 }
 
 /// Entry point: parses arguments, runs the command, returns the process exit code.
@@ -131,8 +139,10 @@ pub fn main() -> i32 {
             BenchKind::Render => render_cmds::bench_render(&b.render),
             BenchKind::Fuzz => fuzz::bench_fuzz(&b.fuzz),
             BenchKind::Live => toc_cmds::bench_live(&b.toc),
+            BenchKind::Paths => motion_cmds::bench_paths(&b.paths, &b.toc.scenes, &b.toc.tasks),
         },
         Some(Command::Optimize(a)) => toc_cmds::optimize_cmd(&a),
+        Some(Command::Export(a)) => motion_cmds::export_cmd(&a),
         Some(Command::Train(a)) => toc_cmds::train_cmd(&a),
         Some(Command::Query(a)) => toc_cmds::query_cmd(&a),
         Some(Command::Tasks(a)) => toc_cmds::tasks_cmd(&a),

@@ -608,6 +608,37 @@ pub struct ExplainArgs {
     /// Print JSON instead of a table.
     #[arg(long)]
     pub json: bool,
+    /// Leave out the arm motions (by default each goal says whether the motion to it exists).
+    #[arg(long)]
+    pub no_motion: bool,
+    /// Seed of the motion planner.
+    #[arg(long, default_value_t = 1234)]
+    pub seed: u64,
+    #[command(flatten)]
+    pub motion: MotionOpts,
+}
+
+/// The motion column of `explain` for goal `g` of configuration `i`.
+fn motion_words(planned: &[crate::toc::paths::PlannedConfig], i: usize, g: usize) -> String {
+    let Some(p) = planned.get(i) else {
+        return String::new();
+    };
+    match p.motion.leg_to(g) {
+        Some(l) if l.ok => format!(
+            "motion: {:.1} s, {:.1} rad of joint travel{}",
+            p.motion.time_at(l.end) - p.motion.time_at(l.start),
+            l.travel,
+            if l.planned { " (planned around)" } else { "" }
+        ),
+        Some(l) => format!("no motion: {}", l.reason.as_deref().unwrap_or("unknown")),
+        None => match planned
+            .iter()
+            .position(|o| o.motion.leg_to(g).is_some_and(|l| l.ok))
+        {
+            Some(j) => format!("served by configuration {}", j + 1),
+            None => String::new(),
+        },
+    }
 }
 
 /// Why each goal is or is not reached: IK solutions, collision-free ones, what blocks them.
@@ -638,8 +669,17 @@ pub fn explain_cmd(a: &ExplainArgs) -> Result<()> {
         (None, None) => bail!("give --result R.json or --config x,y,yaw_deg,torso"),
     };
     let diagnoses: Vec<_> = configs.iter().map(|c| problem.diagnose(c)).collect();
+    let planned = if a.no_motion {
+        Vec::new()
+    } else {
+        crate::toc::paths::plan_set(&problem, &configs, &a.motion.params(a.seed)?)?
+    };
     if a.json {
-        return emit_json(&diagnoses, None);
+        let motions: Vec<_> = planned.iter().map(|p| &p.motion).collect();
+        return emit_json(
+            &serde_json::json!({ "configs": diagnoses, "motions": motions }),
+            None,
+        );
     }
     for (i, (c, d)) in configs.iter().zip(&diagnoses).enumerate() {
         println!(
@@ -660,9 +700,39 @@ pub fn explain_cmd(a: &ExplainArgs) -> Result<()> {
         );
         for g in &d.goals {
             let why = super::unreachable::goal_reason(g);
+            let motion = if g.collision_free > 0 {
+                motion_words(&planned, i, g.goal)
+            } else {
+                String::new()
+            };
             println!(
-                "  {:>4} {:<18} {:>6} {:>6} {:>6.3}  {}",
-                g.goal, g.frame, g.ik_solutions, g.collision_free, g.best_jlwki, why
+                "  {:>4} {:<18} {:>6} {:>6} {:>6.3}  {}{}",
+                g.goal,
+                g.frame,
+                g.ik_solutions,
+                g.collision_free,
+                g.best_jlwki,
+                why,
+                if motion.is_empty() {
+                    String::new()
+                } else {
+                    format!("; {motion}")
+                }
+            );
+        }
+        if let Some(p) = planned.get(i) {
+            let back = p.motion.legs.iter().find(|l| l.to_goal.is_none());
+            println!(
+                "  motion: {:.1} s, {:.1} rad of joint travel{}",
+                p.motion.duration,
+                p.motion.travel,
+                match back {
+                    Some(l) if !l.ok => format!(
+                        "; no way back to the ready pose: {}",
+                        l.reason.as_deref().unwrap_or("unknown")
+                    ),
+                    _ => String::new(),
+                }
             );
         }
     }
@@ -1073,7 +1143,8 @@ pub fn bench_toc(a: &BenchTocArgs) -> Result<()> {
     Ok(())
 }
 
-fn default_scoring() -> ScoringOpts {
+/// The scoring options' defaults (as the flags' defaults), for benchmarks.
+pub fn default_scoring() -> ScoringOpts {
     ScoringOpts {
         margin: 0.03,
         head_margin: 0.0,

@@ -32,15 +32,18 @@ pub enum Method {
     Toc,
     /// Robust TOC: the set most likely to reach every goal under the error model.
     RobustToc,
+    /// Path-aware TOC: a goal counts only if the arm's motion to it exists.
+    TocPaths,
     Ik,
     Capmap,
     CapmapCollision,
 }
 
 impl Method {
-    pub const ALL: [Method; 5] = [
+    pub const ALL: [Method; 6] = [
         Method::Toc,
         Method::RobustToc,
+        Method::TocPaths,
         Method::Ik,
         Method::Capmap,
         Method::CapmapCollision,
@@ -50,6 +53,7 @@ impl Method {
         match self {
             Method::Toc => "toc",
             Method::RobustToc => "robust-toc",
+            Method::TocPaths => "toc-paths",
             Method::Ik => "ik",
             Method::Capmap => "capmap",
             Method::CapmapCollision => "capmap-collision",
@@ -135,6 +139,14 @@ pub fn run_method(
             let errors = ErrorModel::for_problem(ErrorModelName::Paper, problem);
             let rp = RobustParams::new(errors);
             optimize_robust(problem, params, &rp, None, cancel, progress).map(|r| r.0)
+        }
+        Method::TocPaths => {
+            let motion = crate::motion::MotionParams {
+                seed: params.seed,
+                ..Default::default()
+            };
+            crate::toc::paths::optimize_paths(problem, params, &motion, cancel, progress)
+                .map(|r| r.0)
         }
         Method::Ik => optimize_with(
             problem,

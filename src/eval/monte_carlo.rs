@@ -27,6 +27,10 @@ pub struct McParams {
     pub base_sigma_yaw_deg: f64,
     /// Safety margin of the test world (the paper: none).
     pub margin: f64,
+    /// `--require-paths`: a trial counts a goal only if the arm's motion to it exists in that
+    /// trial's world (re-planned with the person moved and the bases off by their errors).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub paths: Option<crate::motion::MotionParams>,
 }
 
 impl Default for McParams {
@@ -48,6 +52,7 @@ impl McParams {
             base_sigma_xy: e.base_sigma_xy,
             base_sigma_yaw_deg: e.base_sigma_yaw_deg,
             margin: 0.0,
+            paths: None,
         }
     }
 
@@ -123,6 +128,9 @@ pub fn monte_carlo(
         .map(|t| {
             let sample = ErrorSample::draw(&errors, p.seed, t as u64);
             let world = sample.world(problem, p.margin)?;
+            if let Some(motion) = &p.paths {
+                return path_outcome(&world, &sample, configs, motion);
+            }
             let mut reached = vec![false; n_goals];
             let mut scratch = vec![false; n_goals];
             Ok(set_outcome(
@@ -154,6 +162,31 @@ pub fn monte_carlo(
         accuracy,
         goals_reached,
     })
+}
+
+/// A trial's outcome with motions required: the goals some configuration (moved by its base
+/// error) has a collision-free motion to, in the trial's world.
+fn path_outcome(
+    world: &Problem,
+    sample: &ErrorSample,
+    configs: &[Config],
+    motion: &crate::motion::MotionParams,
+) -> Result<(bool, usize), TocError> {
+    let moved: Vec<Config> = configs
+        .iter()
+        .enumerate()
+        .map(|(i, c)| sample.moved(c, i))
+        .collect();
+    let planned = crate::toc::paths::plan_set(world, &moved, motion)?;
+    let n = world.goal_count();
+    let reached = (0..n)
+        .filter(|g| {
+            planned
+                .iter()
+                .any(|p| p.motion.goals_with_motion().contains(g))
+        })
+        .count();
+    Ok((reached == n, reached))
 }
 
 fn mean(v: &[f64]) -> f64 {

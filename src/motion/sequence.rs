@@ -133,7 +133,6 @@ pub fn sequence(
         nodes: vec![*ready],
         state: vec![NodeState::Ok(vec![*ready], 0.0)],
     });
-    let last = layers.len() - 1;
     let mut active: Vec<usize> = (0..layers.len()).collect();
     let mut edges: HashMap<(usize, usize, usize, usize), EdgeState> = HashMap::new();
     let mut planned_from: HashMap<(usize, usize, usize), bool> = HashMap::new();
@@ -206,49 +205,43 @@ pub fn sequence(
         }
         if let Some(ai) = dead {
             let li = active[ai];
-            if li == last {
-                failures
-                    .entry(li)
-                    .or_insert_with(|| "no way back to the ready pose".into());
-            } else {
-                let node_reason = layers[li].state.iter().find_map(|s| match s {
-                    NodeState::Bad(r) => Some(r.clone()),
-                    _ => None,
-                });
-                let any_ok = layers[li]
-                    .state
-                    .iter()
-                    .any(|s| matches!(s, NodeState::Ok(..)));
-                let edge_reason = blocked_into.get(&li).map(|(a, b, w)| {
-                    let space = &spaces[*w];
-                    let start = if li == 1 {
-                        "the ready pose"
-                    } else {
-                        "the previous goal's retreat"
-                    };
-                    if let Some((link, what)) = space.state_hit(a) {
-                        return format!("{start} itself: the {link} touches {what}");
-                    }
-                    match space.edge_hit(a, b) {
-                        Some(h) if h.what == "a joint limit" => {
-                            "the way there leaves the joint limits".to_string()
-                        }
-                        Some(h) => format!(
-                            "the {} would pass through {} (and the planner found no way around)",
-                            h.link, h.what
-                        ),
-                        None => "the planner found no way around".to_string(),
-                    }
-                });
-                let why = if any_ok {
-                    edge_reason.or(node_reason)
+            let node_reason = layers[li].state.iter().find_map(|s| match s {
+                NodeState::Bad(r) => Some(r.clone()),
+                _ => None,
+            });
+            let any_ok = layers[li]
+                .state
+                .iter()
+                .any(|s| matches!(s, NodeState::Ok(..)));
+            let edge_reason = blocked_into.get(&li).map(|(a, b, w)| {
+                let space = &spaces[*w];
+                let start = if active[ai - 1] == 0 {
+                    "the ready pose"
                 } else {
-                    node_reason.or(edge_reason)
+                    "the previous goal's retreat"
                 };
-                failures.entry(li).or_insert_with(|| {
-                    why.unwrap_or_else(|| "no collision-free motion reaches it".into())
-                });
-            }
+                if let Some((link, what)) = space.state_hit(a) {
+                    return format!("{start} itself: the {link} touches {what}");
+                }
+                match space.edge_hit(a, b) {
+                    Some(h) if h.what == "a joint limit" => {
+                        "the way there leaves the joint limits".to_string()
+                    }
+                    Some(h) => format!(
+                        "the {} would pass through {} (and the planner found no way around)",
+                        h.link, h.what
+                    ),
+                    None => "the planner found no way around".to_string(),
+                }
+            });
+            let why = if any_ok {
+                edge_reason.or(node_reason)
+            } else {
+                node_reason.or(edge_reason)
+            };
+            failures.entry(li).or_insert_with(|| {
+                why.unwrap_or_else(|| "no collision-free motion reaches it".into())
+            });
             active.remove(ai);
             continue;
         }

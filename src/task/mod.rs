@@ -100,7 +100,7 @@ struct TaskFile {
     /// The order the arm visits the goals in (0-based goal indices, each once); default: the
     /// file's order.
     #[serde(default)]
-    order: Option<Vec<usize>>,
+    order: Vec<usize>,
 }
 
 /// One tool goal: the pose of the robot's tool frame (x = approach) relative to a body frame.
@@ -187,8 +187,8 @@ impl Task {
         }
         let n = goals.len();
         let order = match &file.order {
-            None => (0..n).collect(),
-            Some(order) => {
+            order if order.is_empty() => (0..n).collect(),
+            order => {
                 let at = text
                     .lines()
                     .position(|l| l.trim_start().starts_with("order"))

@@ -1,0 +1,434 @@
+//! Arm motions on the command line: `bench paths` (planning speed and the census of the
+//! paper's answers) and `export --ros2` (base poses and arm trajectories as ROS 2 YAML).
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+
+use super::toc_cmds::{
+    MotionOpts, ScoringOpts, SearchOpts, load_problem, load_result, optimize_with_progress,
+};
+use crate::toc::paths::optimize_paths;
+use crate::toc::{Config, Problem};
+
+#[derive(clap::Args, Debug)]
+pub struct BenchPathsArgs {
+    /// Robot profiles (each must stand in every scene: mobile robots).
+    #[arg(long, value_delimiter = ',', default_value = "pr2,panda_base")]
+    pub robots: Vec<String>,
+    /// Instead of timing: for every scene × task (PR2 unless --robots names one robot), does
+    /// the paper's TOC answer have a motion to each of its goals? Which fail, and why?
+    #[arg(long)]
+    pub census: bool,
+    /// Write the figures (or the census) as Markdown to this file too.
+    #[arg(long = "paths-out")]
+    pub out: Option<PathBuf>,
+    #[command(flatten)]
+    pub search: SearchOpts,
+    #[command(flatten)]
+    pub motion: MotionOpts,
+}
+
+fn percentile(sorted: &[f64], p: f64) -> f64 {
+    if sorted.is_empty() {
+        return f64::NAN;
+    }
+    let i = ((sorted.len() - 1) as f64 * p).round() as usize;
+    sorted[i.min(sorted.len() - 1)]
+}
+
+fn task_names(tasks: &str) -> Vec<String> {
+    if tasks == "all" {
+        crate::task::builtin_names()
+            .iter()
+            .map(|s| s.to_string())
+            .collect()
+    } else {
+        tasks.split(',').map(|s| s.trim().to_string()).collect()
+    }
+}
+
+fn scoring_for(robot: &str) -> ScoringOpts {
+    let mut opts = super::toc_cmds::default_scoring();
+    opts.robot = (robot != "pr2").then(|| robot.to_string());
+    opts
+}
+
+/// `bench paths`: planning time per leg over the shipped results, or the census.
+pub fn bench_paths(a: &BenchPathsArgs, scenes: &[PathBuf], tasks: &str) -> Result<()> {
+    if a.census {
+        return census(a, scenes, tasks);
+    }
+    let motion = a.motion.params(a.search.seed)?;
+    let mut report = String::new();
+    writeln!(
+        report,
+        "| robot | scene | task | configs | legs | planner legs | failed legs | planning (ms) | optimize (s) | optimize --paths (s) | ratio |"
+    )?;
+    writeln!(report, "|---|---|---|---|---|---|---|---|---|---|---|")?;
+    let mut legs_all: Vec<f64> = Vec::new();
+    let mut per_config: Vec<f64> = Vec::new();
+    let (mut planner_legs, mut failed_legs, mut total_legs) = (0usize, 0usize, 0usize);
+    let mut ratios = Vec::new();
+    for robot in &a.robots {
+        for scene in scenes {
+            for task in task_names(tasks) {
+                let problem = match load_problem(scene, &task, &scoring_for(robot)) {
+                    Ok(p) => p,
+                    Err(e) => {
+                        eprintln!("skipped {robot} on {}: {e:#}", scene.display());
+                        continue;
+                    }
+                };
+                let t0 = Instant::now();
+                let result = optimize_with_progress(&problem, &a.search, "optimize")?;
+                let t_opt = t0.elapsed().as_secs_f64();
+                let configs: Vec<Config> = result
+                    .configs
+                    .iter()
+                    .map(|c| c.to_config(&problem))
+                    .collect();
+                // Serial, one configuration at a time, for clean timings.
+                let mut planned = Vec::new();
+                let mut ms = 0.0;
+                for (i, c) in configs.iter().enumerate() {
+                    let goals: Vec<usize> = c_goals(&problem, &configs, i);
+                    let t = Instant::now();
+                    let p = crate::toc::paths::plan_config(&problem, c, &goals, &motion, i)?;
+                    let dt = t.elapsed().as_secs_f64();
+                    ms += dt * 1e3;
+                    let legs = p.motion.legs.len().max(1);
+                    per_config.push(dt);
+                    for _ in 0..legs {
+                        legs_all.push(dt / legs as f64);
+                    }
+                    planned.push(p);
+                }
+                let t1 = Instant::now();
+                let (_, _, how) = optimize_paths(
+                    &problem,
+                    &a.search.params(),
+                    &motion,
+                    &AtomicBool::new(false),
+                    &mut |_| {},
+                )?;
+                let t_paths = t1.elapsed().as_secs_f64();
+                let legs: usize = planned.iter().map(|p| p.motion.legs.len()).sum();
+                let failed: usize = planned
+                    .iter()
+                    .map(|p| p.motion.legs.iter().filter(|l| !l.ok).count())
+                    .sum();
+                let planner: usize = planned.iter().map(|p| p.planner_runs).sum();
+                total_legs += legs;
+                failed_legs += failed;
+                planner_legs += planned
+                    .iter()
+                    .map(|p| p.motion.legs.iter().filter(|l| l.planned).count())
+                    .sum::<usize>();
+                ratios.push(t_paths / t_opt);
+                writeln!(
+                    report,
+                    "| {robot} | {} | {task} | {} | {legs} | {planner} | {failed} | {ms:.1} | {t_opt:.2} | {t_paths:.2} | {:.2} |",
+                    scene
+                        .file_name()
+                        .map_or(String::new(), |f| f.to_string_lossy().into()),
+                    configs.len(),
+                    t_paths / t_opt
+                )?;
+                let _ = how;
+            }
+        }
+    }
+    legs_all.sort_by(f64::total_cmp);
+    per_config.sort_by(f64::total_cmp);
+    ratios.sort_by(f64::total_cmp);
+    writeln!(report)?;
+    writeln!(
+        report,
+        "per leg (a configuration's whole planning — IK sets, lazy checks, planner — over its legs): median {:.3} ms, 95th percentile {:.3} ms, max {:.3} ms over {} legs",
+        1e3 * percentile(&legs_all, 0.5),
+        1e3 * percentile(&legs_all, 0.95),
+        1e3 * legs_all.last().copied().unwrap_or(f64::NAN),
+        legs_all.len()
+    )?;
+    writeln!(
+        report,
+        "per configuration: median {:.2} ms, 95th percentile {:.2} ms",
+        1e3 * percentile(&per_config, 0.5),
+        1e3 * percentile(&per_config, 0.95)
+    )?;
+    writeln!(
+        report,
+        "legs: {total_legs}; straight {} ({:.0} %), planner {planner_legs} ({:.0} %), no motion {failed_legs}",
+        total_legs - planner_legs - failed_legs,
+        100.0 * (total_legs - planner_legs - failed_legs) as f64 / total_legs.max(1) as f64,
+        100.0 * planner_legs as f64 / total_legs.max(1) as f64
+    )?;
+    writeln!(
+        report,
+        "optimize --paths / optimize: median {:.2}×, max {:.2}× (targets: leg median ≤ 1 ms, 95th ≤ 20 ms, ratio ≤ 2×)",
+        percentile(&ratios, 0.5),
+        ratios.last().copied().unwrap_or(f64::NAN)
+    )?;
+    print!("{report}");
+    if let Some(out) = &a.out {
+        crate::util::write_atomic(out, report.as_bytes())
+            .with_context(|| format!("writing {}", out.display()))?;
+    }
+    Ok(())
+}
+
+/// The goals configuration `i` of a set serves (best F among those reaching each goal).
+fn c_goals(problem: &Problem, configs: &[Config], i: usize) -> Vec<usize> {
+    let scores: Vec<_> = configs.iter().map(|c| problem.score_config(c)).collect();
+    crate::toc::paths::assign_goals(&scores, problem.goal_count())
+        .iter()
+        .enumerate()
+        .filter(|(_, o)| **o == Some(i))
+        .map(|(k, _)| k)
+        .collect()
+}
+
+/// `bench paths --census`: every shipped scene × task, the paper's answer's motions.
+fn census(a: &BenchPathsArgs, scenes: &[PathBuf], tasks: &str) -> Result<()> {
+    let motion = a.motion.params(a.search.seed)?;
+    let robot = a.robots.first().map_or("pr2", String::as_str);
+    let tasks = task_names(tasks);
+    let mut report = String::new();
+    writeln!(
+        report,
+        "| scene | task | goals reached | with a motion | legs planned around | goals without a motion (why) |"
+    )?;
+    writeln!(report, "|---|---|---|---|---|---|")?;
+    let (mut answers, mut incomplete) = (0, 0);
+    for scene in scenes {
+        for task in &tasks {
+            let problem = load_problem(scene, task, &scoring_for(robot))?;
+            let result = optimize_with_progress(&problem, &a.search, "optimize")?;
+            let planned = crate::toc::paths::result_motions(&problem, &result, &motion)?;
+            let reached: Vec<usize> = {
+                let mut g: Vec<usize> = result
+                    .configs
+                    .iter()
+                    .flat_map(|c| c.goals_reached.iter().copied())
+                    .collect();
+                g.sort();
+                g.dedup();
+                g
+            };
+            let with: Vec<usize> = reached
+                .iter()
+                .copied()
+                .filter(|g| {
+                    planned
+                        .iter()
+                        .any(|p| p.motion.goals_with_motion().contains(g))
+                })
+                .collect();
+            let planned_legs: usize = planned
+                .iter()
+                .map(|p| p.motion.legs.iter().filter(|l| l.planned).count())
+                .sum();
+            let why: Vec<String> = reached
+                .iter()
+                .filter(|g| !with.contains(g))
+                .map(|&g| {
+                    let reason = planned
+                        .iter()
+                        .find_map(|p| p.motion.leg_to(g).and_then(|l| l.reason.clone()))
+                        .unwrap_or_default();
+                    format!("{g} ({}): {reason}", problem.task.goals[g].frame)
+                })
+                .collect();
+            answers += 1;
+            if with.len() < reached.len() {
+                incomplete += 1;
+            }
+            let line = format!(
+                "| {} | {task} | {} | {} | {planned_legs} | {} |",
+                scene
+                    .file_name()
+                    .map_or(String::new(), |f| f.to_string_lossy().into()),
+                reached.len(),
+                with.len(),
+                if why.is_empty() {
+                    "—".to_string()
+                } else {
+                    why.join("; ")
+                }
+            );
+            eprintln!("{line}");
+            writeln!(report, "{line}")?;
+        }
+    }
+    writeln!(report)?;
+    writeln!(
+        report,
+        "{incomplete} of {answers} answers of the paper's TOC have a goal that no motion reaches ({robot})."
+    )?;
+    print!("{report}");
+    if let Some(out) = &a.out {
+        crate::util::write_atomic(out, report.as_bytes())
+            .with_context(|| format!("writing {}", out.display()))?;
+    }
+    Ok(())
+}
+
+#[derive(clap::Args, Debug)]
+pub struct ExportArgs {
+    /// A result JSON with motions (`optimize --paths` or `--motions`).
+    pub result: PathBuf,
+    /// Write ROS 2 YAML into this folder: `base_pose_N.yaml` (geometry_msgs/PoseStamped,
+    /// frame `map`) and `arm_trajectory_N.yaml` (trajectory_msgs/JointTrajectory) per
+    /// configuration, in the layout `ros2 topic echo` prints.
+    #[arg(long)]
+    pub ros2: PathBuf,
+    /// The robot profile the result must come from (default: the result's own).
+    #[arg(long)]
+    pub robot: Option<String>,
+}
+
+/// `export R.json --ros2 DIR`.
+pub fn export_cmd(a: &ExportArgs) -> Result<()> {
+    let result = load_result(&a.result)?;
+    let file = a.result.display().to_string();
+    if result.motions.is_empty() {
+        bail!(
+            "{file}: motions: the result has no arm motions; run `toc-studio optimize ... --paths` (or --motions) first"
+        );
+    }
+    let name = a.robot.clone().unwrap_or_else(|| result.robot.clone());
+    let robot = crate::robot::Robot::load(&name, None)
+        .with_context(|| format!("loading robot '{name}' for {file}"))?;
+    if robot.name() != result.robot {
+        bail!(
+            "{file}: robot: the result is for '{}', not '{}'",
+            result.robot,
+            robot.name()
+        );
+    }
+    let values = robot.arm_value_names();
+    for (i, m) in result.motions.iter().enumerate() {
+        if m.joint_names != values {
+            bail!(
+                "{file}: motions[{i}].joint_names: {:?} are not {}'s arm values {:?} (a motion from another robot)",
+                m.joint_names,
+                robot.name(),
+                values
+            );
+        }
+        if m.config >= result.configs.len() {
+            bail!(
+                "{file}: motions[{i}].config = {} but the result has {} configuration(s)",
+                m.config,
+                result.configs.len()
+            );
+        }
+        if let Some((j, p)) = m
+            .points
+            .iter()
+            .enumerate()
+            .find(|(_, p)| p.positions.len() != values.len() || !p.time.is_finite())
+        {
+            bail!(
+                "{file}: motions[{i}].points[{j}]: {} positions for {} arm values (or a bad time {})",
+                p.positions.len(),
+                values.len(),
+                p.time
+            );
+        }
+    }
+    if !a.ros2.is_dir() {
+        std::fs::create_dir_all(&a.ros2)
+            .with_context(|| format!("creating {}", a.ros2.display()))?;
+    }
+    let joints = ros_joints(&robot);
+    let mut written = Vec::new();
+    for (i, c) in result.configs.iter().enumerate() {
+        let path = a.ros2.join(format!("base_pose_{}.yaml", i + 1));
+        write(&path, &pose_stamped_yaml(c.base))?;
+        written.push(path);
+    }
+    for m in &result.motions {
+        let path = a.ros2.join(format!("arm_trajectory_{}.yaml", m.config + 1));
+        write(&path, &joint_trajectory_yaml(&joints, m))?;
+        written.push(path);
+    }
+    for p in &written {
+        println!("{}", p.display());
+    }
+    Ok(())
+}
+
+fn write(path: &Path, text: &str) -> Result<()> {
+    crate::util::write_atomic(path, text.as_bytes())
+        .with_context(|| format!("writing {}", path.display()))
+}
+
+/// The URDF joints a trajectory drives: each arm value's joints with their shares (a group's
+/// joints share its value); the base's own travel and turn keep their value names.
+fn ros_joints(robot: &crate::robot::Robot) -> Vec<(String, usize, f64)> {
+    let mut out = Vec::new();
+    for (k, v) in robot.arm.values.iter().enumerate() {
+        if v.joints.is_empty() {
+            out.push((v.name.clone(), k, 1.0));
+        }
+        for (name, share) in &v.joints {
+            out.push((name.clone(), k, *share));
+        }
+    }
+    out
+}
+
+/// A float as YAML prints it (`ros2 topic echo` writes plain decimals).
+fn y(v: f64) -> String {
+    if v == v.trunc() && v.abs() < 1e15 {
+        format!("{v:.1}")
+    } else {
+        format!("{v}")
+    }
+}
+
+/// geometry_msgs/PoseStamped of a base pose (x, y, yaw) in `map`.
+pub fn pose_stamped_yaml(base: [f64; 3]) -> String {
+    let (s, c) = (0.5 * base[2]).sin_cos();
+    format!(
+        "header:\n  stamp:\n    sec: 0\n    nanosec: 0\n  frame_id: map\npose:\n  position:\n    x: {}\n    y: {}\n    z: 0.0\n  orientation:\n    x: 0.0\n    y: 0.0\n    z: {}\n    w: {}\n",
+        y(base[0]),
+        y(base[1]),
+        y(s),
+        y(c)
+    )
+}
+
+/// trajectory_msgs/JointTrajectory of a motion.
+pub fn joint_trajectory_yaml(
+    joints: &[(String, usize, f64)],
+    m: &crate::motion::ConfigMotion,
+) -> String {
+    let mut out = String::from(
+        "header:\n  stamp:\n    sec: 0\n    nanosec: 0\n  frame_id: ''\njoint_names:\n",
+    );
+    for (name, _, _) in joints {
+        let _ = writeln!(out, "- {name}");
+    }
+    out.push_str("points:\n");
+    for p in &m.points {
+        out.push_str("- positions:\n");
+        for (_, k, share) in joints {
+            let _ = writeln!(out, "  - {}", y(p.positions[*k] * share));
+        }
+        out.push_str("  velocities: []\n  accelerations: []\n  effort: []\n");
+        let sec = p.time.floor();
+        let nanosec = ((p.time - sec) * 1e9).round().min(999_999_999.0);
+        let _ = writeln!(
+            out,
+            "  time_from_start:\n    sec: {}\n    nanosec: {}",
+            sec as i64, nanosec as i64
+        );
+    }
+    out
+}
