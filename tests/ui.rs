@@ -925,3 +925,148 @@ fn picking_stretch_in_the_robot_panel_plans_for_it() {
     assert_eq!(h.state().state.scene().robot.profile, None);
     assert_eq!(h.state().state.scene().robot.torso, [0.0, 0.3]);
 }
+
+/// A path-aware result of `optimize scenes/bed_wall.ron --task shaving --paths` (two
+/// configurations, every leg with a motion).
+const PATHS_RESULT: &str = "screenshots/data/bed_wall_shaving_paths.json";
+
+fn trace_items(h: &mut Harness<'static, StudioApp>) -> usize {
+    let view = h.state_mut().scene_view(0).expect("a view");
+    view.list
+        .items
+        .iter()
+        .filter(|i| {
+            matches!(i.shape.shape, toc_studio::geometry::Shape::Capsule { radius, .. } if (radius - 0.004).abs() < 1e-9)
+        })
+        .count()
+}
+
+#[test]
+fn play_the_task_moves_the_arm_along_its_motion() {
+    let mut h = harness(app());
+    // Runs can be made path-aware from the run panel.
+    h.get_by_label("Plan arm motions").click();
+    h.run();
+    assert!(h.state().state.plan_paths);
+    h.state_mut()
+        .state
+        .load_result_json(Path::new(PATHS_RESULT))
+        .expect("loads");
+    h.run();
+    let motion = h
+        .state()
+        .state
+        .layout()
+        .shown_motion()
+        .expect("the result has motions")
+        .clone();
+    assert!(motion.duration > 1.0 && motion.complete);
+    // The tool tip's path is drawn: one piece per 0.1 s of motion.
+    let pieces = trace_items(&mut h);
+    assert!(
+        pieces as f64 >= motion.duration / 0.1 - 1.0,
+        "{pieces} pieces"
+    );
+    h.get_by_label("▶ Play").click();
+    h.step();
+    for _ in 0..30 {
+        h.step();
+    }
+    let p = h.state().state.layout().playback.clone();
+    assert!(p.playing, "{p:?}");
+    let t = p.t.expect("time moves");
+    assert!(t > 0.0 && t < motion.duration, "{t}");
+    // The drawn robot is the motion's state at t, not the goal pose.
+    let view = h.state_mut().scene_view(0).expect("a view");
+    let layout = h.state().state.layout();
+    let c = &layout.outcome.as_ref().expect("outcome").result.configs[0];
+    let robot = toc_studio::robot::Robot::pr2().expect("pr2");
+    let (q_play, _) = toc_studio::app::draw::motion_q(&robot, c, &motion.positions_at(t));
+    let (q_goal, _) = toc_studio::app::draw::robot_q(&robot, c, None);
+    assert_ne!(q_play, q_goal);
+    assert!(!view.list.items.is_empty());
+    // Pause, scrub to the end: the arm is back at ready.
+    h.get_by_label("⏸ Pause").click();
+    h.run();
+    assert!(!h.state().state.layout().playback.playing);
+    h.get_by_role_and_label(Role::Slider, "Time (s)")
+        .set_value_accesskit(motion.duration);
+    h.run();
+    let t_end = h.state().state.layout().playback.t.expect("scrubbed");
+    assert!((t_end - motion.duration).abs() < 0.06, "{t_end}");
+    let end = motion.positions_at(t_end);
+    let ready = toc_studio::world::Engine::pr2().expect("pr2").ready();
+    for (a, b) in end.iter().zip(ready) {
+        assert!((a - b).abs() < 0.05, "{end:?} vs {ready:?}");
+    }
+}
+
+#[test]
+fn a_leg_without_a_motion_is_listed_in_red_with_its_reason() {
+    let mut text = std::fs::read_to_string(PATHS_RESULT).expect("result");
+    // The first configuration's second leg loses its motion.
+    let mut r: serde_json::Value = serde_json::from_str(&text).expect("json");
+    r["motions"][0]["legs"][1]["ok"] = false.into();
+    r["motions"][0]["legs"][1]["reason"] =
+        "the l_forearm_link would pass through the nightstand".into();
+    r["motions"][0]["complete"] = false.into();
+    text = serde_json::to_string(&r).expect("json");
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("r.json");
+    std::fs::write(&p, text).unwrap();
+    let mut h = harness(app());
+    h.state_mut().state.load_result_json(&p).expect("loads");
+    h.run();
+    h.get_by_label_contains("no motion to goal");
+    h.get_by_label_contains("would pass through the nightstand");
+    // A red line runs into that goal.
+    let view = h.state_mut().scene_view(0).expect("a view");
+    let red = view
+        .list
+        .items
+        .iter()
+        .filter(|i| matches!(i.shape.shape, toc_studio::geometry::Shape::Capsule { radius, .. } if (radius - 0.006).abs() < 1e-9))
+        .count();
+    assert_eq!(red, 1);
+}
+
+#[test]
+fn screenshot_of_a_task_being_played() {
+    let Some(mut h) = gpu_harness(|gpu| {
+        let mut a = StudioApp::new(Some(&default_scene()), gpu, Box::new(NoDialogs));
+        a.ui_state.show_timing = false;
+        a
+    }) else {
+        return;
+    };
+    h.state_mut()
+        .state
+        .load_result_json(Path::new(PATHS_RESULT))
+        .expect("loads");
+    h.run();
+    let m = h
+        .state()
+        .state
+        .layout()
+        .shown_motion()
+        .expect("motion")
+        .clone();
+    // Halfway through the first goal-to-goal leg.
+    let leg = &m.legs[1];
+    let t = 0.5 * (m.time_at(leg.start) + m.time_at(leg.end));
+    h.state_mut().state.layout_mut().playback.t = Some(t);
+    h.state_mut().state.layout_mut().output_revision += 1;
+    h.run();
+    let image = h.render().expect("renders");
+    // The view is drawn (not blank): many distinct colours.
+    let mut colours = std::collections::HashSet::new();
+    for p in image.pixels().step_by(97) {
+        colours.insert(p.0);
+    }
+    assert!(colours.len() > 50, "{} colours", colours.len());
+    if std::env::var("SAVE_SCREENSHOTS").as_deref() == Ok("1") {
+        image
+            .save("screenshots/app_play.png")
+            .expect("saves the screenshot");
+    }
+}

@@ -202,9 +202,15 @@ pub fn build(
         let order: Vec<usize> = std::iter::once(shown)
             .chain((0..n).filter(|&i| i != shown))
             .collect();
+        let playing = layout
+            .shown_motion()
+            .and_then(|m| layout.playback.t.map(|t| (m, t)));
         for (rank, &ci) in order.iter().enumerate() {
             let c = &o.result.configs[ci];
-            let (q, base) = robot_q(robot, c, layout.shown_goal);
+            let (q, base) = match playing {
+                Some((m, t)) if ci == shown => motion_q(robot, c, &m.positions_at(t)),
+                _ => robot_q(robot, c, layout.shown_goal),
+            };
             let style = if rank == 0 && !stale {
                 RobotStyle::Solid
             } else {
@@ -214,6 +220,11 @@ pub fn build(
             robot_eyes.push((ci, robot_eye(model, &poses, &base, c, &goal_poses)));
         }
         robot_eyes.sort_by_key(|(ci, _)| *ci);
+        if let Some(m) = layout.shown_motion()
+            && let Some(c) = o.result.configs.get(shown)
+        {
+            add_motion_trace(&mut list, robot, c, m, &goal_poses);
+        }
     }
     let robot_eyes = robot_eyes.into_iter().map(|(_, e)| e).collect();
 
@@ -286,6 +297,89 @@ pub fn robot_q(robot: &Robot, c: &ConfigResult, goal: Option<usize>) -> (Vec<f64
     let base = Pose::planar(c.base[0], c.base[1], z, c.base[2]).mul_pose(&travel);
     let torso = if mounted { 0.0 } else { c.torso };
     (robot.display_q(torso, arm.as_ref()), base)
+}
+
+/// The joint vector and root of a configuration with its arm at `arm` (a motion's values).
+pub fn motion_q(robot: &Robot, c: &ConfigResult, arm: &[f64]) -> (Vec<f64>, Pose) {
+    let mut q = [0.0; 7];
+    for (d, v) in q.iter_mut().zip(arm) {
+        *d = *v;
+    }
+    let mut with_arm = c.clone();
+    with_arm.arm = vec![Some(q)];
+    robot_q(robot, &with_arm, Some(0))
+}
+
+/// The tool's world position for arm values `arm` of configuration `c`.
+fn tool_point(robot: &Robot, c: &ConfigResult, arm: &[f64]) -> DVec3 {
+    let mut q = [0.0; 7];
+    for (d, v) in q.iter_mut().zip(arm) {
+        *d = *v;
+    }
+    let mounted = robot.is_mounted();
+    let root = Pose::planar(
+        c.base[0],
+        c.base[1],
+        if mounted { c.torso } else { 0.0 },
+        c.base[2],
+    );
+    let torso = if mounted { 0.0 } else { c.torso };
+    root.mul_pose(&robot.arm.fk(&q, torso)).translation
+}
+
+/// Trace colour of the tool tip along a motion, and of a leg without one.
+const TRACE: [f32; 4] = [0.10, 0.75, 0.95, 1.0];
+const NO_MOTION: [f32; 4] = [0.90, 0.15, 0.12, 1.0];
+
+fn segment(list: &mut DrawList, a: DVec3, b: DVec3, radius: f64, color: [f32; 4]) {
+    let d = b - a;
+    let len = d.length();
+    if len < 1e-6 {
+        return;
+    }
+    list.items.push(crate::render::DrawItem {
+        shape: PlacedShape {
+            shape: Shape::Capsule {
+                radius,
+                half_height: 0.5 * len,
+            },
+            pose: Pose::new(0.5 * (a + b), DQuat::from_rotation_arc(DVec3::Z, d / len)),
+        },
+        color,
+    });
+}
+
+/// The tool tip's path along the shown motion (sampled every 0.1 s), and a red line into each
+/// goal the motion cannot reach.
+fn add_motion_trace(
+    list: &mut DrawList,
+    robot: &Robot,
+    c: &ConfigResult,
+    m: &crate::motion::ConfigMotion,
+    goals: &[Pose],
+) {
+    let steps = ((m.duration / 0.1).ceil() as usize).clamp(1, 2000);
+    let mut prev = None;
+    for i in 0..=steps {
+        let p = tool_point(
+            robot,
+            c,
+            &m.positions_at(m.duration * i as f64 / steps as f64),
+        );
+        if let Some(a) = prev {
+            segment(list, a, p, 0.004, TRACE);
+        }
+        prev = Some(p);
+    }
+    for leg in m.legs.iter().filter(|l| !l.ok) {
+        let (Some(g), Some(first)) = (leg.to_goal, m.points.get(leg.start)) else {
+            continue;
+        };
+        if let Some(goal) = goals.get(g) {
+            let from = tool_point(robot, c, &first.positions);
+            segment(list, from, goal.translation, 0.006, NO_MOTION);
+        }
+    }
 }
 
 /// Eye and target for "view from this configuration": the robot's head, looking at the goals.

@@ -15,7 +15,7 @@ use glam::DVec2;
 use crate::eval::heatmap::{HeatmapSpec, base_heatmap};
 use crate::geometry::Pose;
 use crate::task::Task;
-use crate::toc::job::{JobEvent, JobHandle, spawn_warm};
+use crate::toc::job::{JobEvent, JobHandle, spawn_job};
 use crate::toc::{Problem, ScoringParams};
 use crate::world::Engine;
 use crate::world::{BodyFrame, Scene};
@@ -81,6 +81,8 @@ pub struct RunRequest {
     pub params: SearchParams,
     /// Start from these configurations (a previous result) instead of the full search.
     pub warm: Vec<ConfigResult>,
+    /// Path-aware: goals count only with an arm motion, and the result carries the motions.
+    pub paths: bool,
 }
 
 /// What a run reports.
@@ -119,8 +121,18 @@ impl RunJob {
                 .and_then(|p| {
                     let w = wake.clone();
                     let warm = request.warm.iter().map(|c| c.to_config(&p)).collect();
-                    spawn_warm(Arc::new(p), request.params, warm, Box::new(move || w()))
-                        .map_err(|e| format!("cannot start the search thread: {e}"))
+                    let paths = request.paths.then(|| crate::motion::MotionParams {
+                        seed: request.params.seed,
+                        ..Default::default()
+                    });
+                    spawn_job(
+                        Arc::new(p),
+                        request.params,
+                        warm,
+                        paths,
+                        Box::new(move || w()),
+                    )
+                    .map_err(|e| format!("cannot start the search thread: {e}"))
                 });
                 if let Ok(h) = &handle
                     && flag.load(Ordering::Relaxed)

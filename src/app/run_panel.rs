@@ -107,6 +107,14 @@ pub fn run_controls(
             ui.add(egui::DragValue::new(&mut state.params.seed).speed(1.0))
                 .labelled_by(l.id);
             ui.end_row();
+
+            ui.label("Arm motions");
+            ui.checkbox(&mut state.plan_paths, "Plan arm motions")
+                .on_hover_text(
+                    "Path-aware TOC: a goal counts only if the arm can move to it without \
+                     collision (ready → goals → ready); the result can then be played",
+                );
+            ui.end_row();
         });
 
     ui.add_space(6.0);
@@ -562,7 +570,14 @@ pub fn results(ui: &mut egui::Ui, state: &mut AppState) -> Option<RunAction> {
             .response
             .labelled_by(l.id);
     });
+    let play = motion_controls(ui, layout);
     let l = state.layout_mut();
+    if let Some(p) = play
+        && p != l.playback
+    {
+        l.playback = p;
+        l.output_revision += 1;
+    }
     if goal != l.shown_goal {
         l.shown_goal = goal;
         l.output_revision += 1;
@@ -574,6 +589,100 @@ pub fn results(ui: &mut egui::Ui, state: &mut AppState) -> Option<RunAction> {
         l.output_revision += 1;
     }
     action
+}
+
+/// ▶ Play for the shown configuration's arm motion: play/pause, the timeline, speed and
+/// loop, and each leg without a motion in red with the reason. Returns the new playback.
+fn motion_controls(ui: &mut egui::Ui, layout: &Layout) -> Option<super::state::Playback> {
+    let Some(o) = layout.outcome.as_ref() else {
+        return None;
+    };
+    let Some(m) = layout.shown_motion() else {
+        if !o.result.motions.is_empty() && layout.result_is_stale() {
+            ui.label(
+                RichText::new("The motions are stale: run again")
+                    .small()
+                    .color(BAD),
+            );
+        } else if o.result.motions.is_empty() {
+            ui.label(
+                RichText::new("No arm motion: tick \"Plan arm motions\" and run to play the task")
+                    .small()
+                    .weak(),
+            );
+        }
+        return None;
+    };
+    let mut p = layout.playback.clone();
+    ui.horizontal(|ui| {
+        let label = if p.playing { "⏸ Pause" } else { "▶ Play" };
+        if ui
+            .button(label)
+            .on_hover_text("Move the arm through the task: ready → goals → ready")
+            .clicked()
+        {
+            p.playing = !p.playing;
+            if p.playing && p.t.is_none_or(|t| t >= m.duration) {
+                p.t = Some(0.0);
+            }
+        }
+        let mut t = p.t.unwrap_or(0.0);
+        let l = ui.label(RichText::new("Time (s)").small());
+        if ui
+            .add(egui::Slider::new(&mut t, 0.0..=m.duration.max(1e-3)).max_decimals(1))
+            .labelled_by(l.id)
+            .changed()
+        {
+            p.t = Some(t);
+        }
+        let l = ui.label(RichText::new("Speed").small());
+        egui::ComboBox::from_id_salt("play_speed")
+            .width(60.0)
+            .selected_text(format!("{}×", p.speed))
+            .show_ui(ui, |ui| {
+                for s in [0.25, 0.5, 1.0, 2.0, 4.0] {
+                    ui.selectable_value(&mut p.speed, s, format!("{s}×"));
+                }
+            })
+            .response
+            .labelled_by(l.id);
+        ui.checkbox(&mut p.looping, "Loop");
+        if p.t.is_some()
+            && ui
+                .small_button("⏹ Goal poses")
+                .on_hover_text("Show the arm at its goal pose again")
+                .clicked()
+        {
+            p = super::state::Playback::default();
+        }
+        let ok = m.legs.iter().filter(|l| l.ok).count();
+        ui.label(
+            RichText::new(format!(
+                "configuration {}: {:.1} s, {:.1} rad of joint travel, {ok}/{} legs with a motion",
+                m.config + 1,
+                m.duration,
+                m.travel,
+                m.legs.len()
+            ))
+            .small()
+            .color(if m.complete { GOOD } else { BAD }),
+        );
+    });
+    for leg in m.legs.iter().filter(|l| !l.ok) {
+        let to = match leg.to_goal {
+            Some(g) => format!("goal {}", g + 1),
+            None => "the ready pose".into(),
+        };
+        ui.label(
+            RichText::new(format!(
+                "✖ no motion to {to}: {}",
+                leg.reason.as_deref().unwrap_or("unknown")
+            ))
+            .small()
+            .color(BAD),
+        );
+    }
+    Some(p)
 }
 
 fn score_cell(l: &Layout) -> Option<&OptimizeResult> {

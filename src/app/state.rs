@@ -214,6 +214,30 @@ pub struct Layout {
     pub live_job: Option<super::engine::RescoreJob>,
     /// The revision the full heatmap and the warm re-optimisation were last started for.
     released_revision: Option<u64>,
+    /// Playing the shown configuration's arm motion.
+    pub playback: Playback,
+}
+
+/// The ▶ Play state of a result's arm motion.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Playback {
+    pub playing: bool,
+    /// Time along the shown configuration's motion (s); `None`: the arm at its goal pose.
+    pub t: Option<f64>,
+    /// Playback speed (1 = the motion's own timing).
+    pub speed: f64,
+    pub looping: bool,
+}
+
+impl Default for Playback {
+    fn default() -> Self {
+        Playback {
+            playing: false,
+            t: None,
+            speed: 1.0,
+            looping: true,
+        }
+    }
 }
 
 impl Layout {
@@ -240,7 +264,43 @@ impl Layout {
             live: None,
             live_job: None,
             released_revision: None,
+            playback: Playback::default(),
         }
+    }
+
+    /// The shown configuration's arm motion, when the (fresh) result has one.
+    pub fn shown_motion(&self) -> Option<&crate::motion::ConfigMotion> {
+        if self.result_is_stale() {
+            return None;
+        }
+        let o = self.outcome.as_ref()?;
+        let shown = self
+            .shown_config
+            .min(o.result.configs.len().saturating_sub(1));
+        o.result.motions.iter().find(|m| m.config == shown)
+    }
+
+    /// Advances the playback by `dt` seconds of wall time; true while it moves.
+    pub fn tick_playback(&mut self, dt: f64) -> bool {
+        let Some(duration) = self.shown_motion().map(|m| m.duration) else {
+            self.playback.playing = false;
+            return false;
+        };
+        let p = &mut self.playback;
+        if !p.playing {
+            return false;
+        }
+        let mut t = p.t.unwrap_or(0.0) + dt * p.speed;
+        if t >= duration {
+            if p.looping && duration > 0.0 {
+                t %= duration;
+            } else {
+                t = duration;
+                p.playing = false;
+            }
+        }
+        p.t = Some(t);
+        true
     }
 
     /// The live re-score of the result for the current layout, if it has arrived.
@@ -318,6 +378,8 @@ pub struct AppState {
     pub recovery: Option<super::autosave::Recovery>,
     /// The survey and design windows and their background jobs.
     pub analysis: super::analysis::Analysis,
+    /// Runs are path-aware: a goal counts only with an arm motion, and results carry motions.
+    pub plan_paths: bool,
     /// A robot picked in the Robot panel, being loaded on a thread: its name and the scene's
     /// robot entry it gives (or why it cannot be used).
     pub robot_pick: Option<(
@@ -345,6 +407,7 @@ impl AppState {
             recovery: None,
             live: true,
             analysis: Default::default(),
+            plan_paths: false,
             robot_pick: None,
         }
     }
@@ -846,6 +909,7 @@ impl AppState {
             person_offset: layout.doc.person_offset,
             params: self.params.clone(),
             warm,
+            paths: self.plan_paths,
         };
         let wake = self.wake.clone();
         match RunJob::spawn(request, Box::new(move || wake())) {
@@ -945,6 +1009,7 @@ impl AppState {
                             });
                             l.shown_config = 0;
                             l.shown_goal = None;
+                            l.playback = Playback::default();
                             l.live = None;
                             l.output_revision += 1;
                         }
@@ -1010,6 +1075,7 @@ impl AppState {
         });
         l.shown_config = 0;
         l.shown_goal = None;
+        l.playback = Playback::default();
         l.output_revision += 1;
     }
 

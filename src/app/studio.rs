@@ -394,6 +394,13 @@ impl StudioApp {
         }
         self.state.poll();
         self.state.autosave_tick();
+        // ▶ Play: the arm moves with wall time (the frame's own delta, at most 0.1 s).
+        let dt = ctx.input(|i| i.stable_dt).clamp(0.0, 0.1) as f64;
+        let l = self.state.layout_mut();
+        if l.tick_playback(dt) {
+            l.output_revision += 1;
+            ctx.request_repaint();
+        }
         if self.state.any_running() || self.state.layouts.iter().any(|l| l.heatmap_job.is_some()) {
             // Keep the elapsed-time counter moving even between progress events.
             ctx.request_repaint_after(std::time::Duration::from_millis(250));

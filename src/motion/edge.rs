@@ -163,8 +163,19 @@ impl<'a> ArmSpace<'a> {
     /// Where and on what a → b is blocked: the blocked state nearest to `a`, found by
     /// checking every state in order (for messages; slower than [`ArmSpace::edge_free`]).
     pub fn edge_hit(&self, a: &[f64; 7], b: &[f64; 7]) -> Option<EdgeHit> {
+        self.edge_hit_ordered(a, b, false)
+    }
+
+    /// As [`ArmSpace::edge_hit`], the blocked state nearest to `b`: what stands in the way
+    /// close to where the edge goes (a goal), not where it leaves.
+    pub fn edge_hit_near_end(&self, a: &[f64; 7], b: &[f64; 7]) -> Option<EdgeHit> {
+        self.edge_hit_ordered(a, b, true)
+    }
+
+    fn edge_hit_ordered(&self, a: &[f64; 7], b: &[f64; 7], from_end: bool) -> Option<EdgeHit> {
         let n = self.steps(a, b).min(1 << 20);
-        for i in 1..=n {
+        for j in 1..=n {
+            let i = if from_end { n - j + 1 } else { j };
             let s = i as f64 / n as f64;
             let mut q = *a;
             for k in 0..self.n {

@@ -27,7 +27,7 @@ impl Default for PlannerParams {
         Self {
             max_samples: 3000,
             extend: 0.15,
-            shortcuts: 60,
+            shortcuts: 24,
         }
     }
 }

@@ -27,6 +27,10 @@ use crate::geometry::Pose;
 /// Cartesian step (m) of the straight approach.
 pub const APPROACH_STEP: f64 = 0.005;
 
+/// Planner runs into one goal (from different solutions of the goal before) before the goal
+/// is given up: a goal the planner cannot reach from the best few solutions is walled in.
+pub const MAX_PLANNER_RUNS_PER_LEG: usize = 3;
+
 /// One goal of the sequence.
 #[derive(Debug, Clone)]
 pub struct Stop {
@@ -221,15 +225,19 @@ pub fn sequence(
                     "the previous goal's retreat"
                 };
                 if let Some((link, what)) = space.state_hit(a) {
-                    return format!("{start} itself: the {link} touches {what}");
+                    return format!(
+                        "{start} itself: the {link} touches {}",
+                        robot_or_world(&what)
+                    );
                 }
-                match space.edge_hit(a, b) {
+                match space.edge_hit_near_end(a, b) {
                     Some(h) if h.what == "a joint limit" => {
                         "the way there leaves the joint limits".to_string()
                     }
                     Some(h) => format!(
                         "the {} would pass through {} (and the planner found no way around)",
-                        h.link, h.what
+                        h.link,
+                        robot_or_world(&h.what)
                     ),
                     None => "the planner found no way around".to_string(),
                 }
@@ -283,7 +291,11 @@ pub fn sequence(
                 } else {
                     changed = true;
                     blocked_into.entry(lv).or_insert((from, to, w));
-                    if planned_from.contains_key(&(lu, u, lv)) {
+                    let runs_into = planned_from.keys().filter(|k| k.2 == lv).count();
+                    if planned_from.contains_key(&(lu, u, lv))
+                        || runs_into >= MAX_PLANNER_RUNS_PER_LEG
+                    {
+                        // Straight edges from other solutions into the goal are still tried.
                         edges.insert((lu, u, lv, v), EdgeState::Blocked);
                     } else {
                         planned_from.insert((lu, u, lv), true);
@@ -355,10 +367,23 @@ pub fn sequence(
     }
 }
 
+/// A contact's other side in words: world items come named ("the bed", "the person's chin");
+/// a bare link name is the robot's own.
+fn robot_or_world(what: &str) -> String {
+    if what.starts_with("the ") || what.starts_with("a ") {
+        what.to_string()
+    } else {
+        format!("the robot's own {what}")
+    }
+}
+
 /// Checks a goal solution: its state and the straight approach into it.
 fn check_node(space: &ArmSpace, stop: &Stop, q: &[f64; 7], params: &SequenceParams) -> NodeState {
     if let Some((link, what)) = space.state_hit(q) {
-        return NodeState::Bad(format!("the goal pose itself: {link} touches {what}"));
+        return NodeState::Bad(format!(
+            "the goal pose itself: the {link} touches {}",
+            robot_or_world(&what)
+        ));
     }
     if params.approach <= 0.0 {
         return NodeState::Ok(vec![*q], 0.0);
@@ -389,7 +414,7 @@ pub fn approach_path(
         let target = Pose::new(goal.translation - axis * back, goal.rotation);
         let next = track(space, &q, &target).ok_or_else(|| {
             format!(
-                "the straight approach along the tool axis has no arm solution {:.0} mm out",
+                "the straight approach along the tool axis leaves the arm's reach or its joint limits {:.0} mm out",
                 back * 1000.0
             )
         })?;
@@ -398,8 +423,9 @@ pub fn approach_path(
                 "the straight approach along the tool axis leaves the joint limits".into()
             } else {
                 format!(
-                    "the straight approach along the tool axis: {} would touch {}",
-                    hit.link, hit.what
+                    "the straight approach along the tool axis: the {} would touch {}",
+                    hit.link,
+                    robot_or_world(&hit.what)
                 )
             });
         }

@@ -68,6 +68,18 @@ pub fn spawn_warm(
     warm: Vec<super::Config>,
     wake: Box<dyn Fn() + Send + Sync>,
 ) -> std::io::Result<JobHandle> {
+    spawn_job(problem, params, warm, None, wake)
+}
+
+/// [`spawn_warm`], path-aware when `paths` is given: the full search keeps only goals with an
+/// arm motion ([`super::paths::optimize_paths`]); a warm run re-plans its answer's motions.
+pub fn spawn_job(
+    problem: Arc<Problem>,
+    params: SearchParams,
+    warm: Vec<super::Config>,
+    paths: Option<crate::motion::MotionParams>,
+    wake: Box<dyn Fn() + Send + Sync>,
+) -> std::io::Result<JobHandle> {
     let (tx, rx) = sync_channel(64);
     let cancel = Arc::new(AtomicBool::new(false));
     let flag = cancel.clone();
@@ -78,10 +90,24 @@ pub fn spawn_warm(
                 send_progress(&tx, JobEvent::Progress(p.clone()));
                 wake();
             };
-            let result = if warm.is_empty() {
-                optimize(&problem, &params, &flag, &mut report)
-            } else {
-                super::search::optimize_warm(&problem, &params, &warm, &flag, &mut report)
+            let result = match (&paths, warm.is_empty()) {
+                (Some(m), true) => {
+                    super::paths::optimize_paths(&problem, &params, m, &flag, &mut report)
+                        .map(|r| r.0)
+                }
+                (None, true) => optimize(&problem, &params, &flag, &mut report),
+                (_, false) => {
+                    super::search::optimize_warm(&problem, &params, &warm, &flag, &mut report)
+                        .and_then(|mut r| {
+                            if let Some(m) = &paths {
+                                r.motions = super::paths::result_motions(&problem, &r, m)?
+                                    .into_iter()
+                                    .map(|p| p.motion)
+                                    .collect();
+                            }
+                            Ok(r)
+                        })
+                }
             };
             let _ = tx.send(JobEvent::Finished(
                 result.map(Box::new).map_err(|e| e.to_string()),
