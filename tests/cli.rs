@@ -386,3 +386,89 @@ fn ik_over_a_poses_file_answers_every_line_in_order() {
     assert!(!o.status.success());
     assert!(stderr(&o).contains("bad.jsonl:3:"), "{}", stderr(&o));
 }
+
+/// The path-aware result the app's play test uses (bed_wall shaving, two configurations).
+const PATHS_RESULT: &str = "screenshots/data/bed_wall_shaving_paths.json";
+
+#[test]
+fn export_writes_ros2_yaml_that_matches_the_result() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("ros2");
+    let o = run(&["export", PATHS_RESULT, "--ros2", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let result: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(PATHS_RESULT).unwrap()).unwrap();
+    let configs = result["configs"].as_array().unwrap();
+    for (i, c) in configs.iter().enumerate() {
+        let pose = std::fs::read_to_string(out.join(format!("base_pose_{}.yaml", i + 1))).unwrap();
+        assert!(pose.contains("frame_id: map"), "{pose}");
+        let x = c["base"][0].as_f64().unwrap();
+        let yaw = c["base"][2].as_f64().unwrap();
+        assert!(pose.contains(&format!("    x: {x}")), "{pose}");
+        assert!(
+            pose.contains(&format!("    w: {}", (0.5 * yaw).cos())),
+            "{pose}"
+        );
+        let traj =
+            std::fs::read_to_string(out.join(format!("arm_trajectory_{}.yaml", i + 1))).unwrap();
+        // One point per motion point, the PR2's seven arm joints by name.
+        let points = result["motions"][i]["points"].as_array().unwrap();
+        assert_eq!(traj.matches("- positions:").count(), points.len());
+        assert!(
+            traj.contains("joint_names:\n- l_shoulder_pan_joint\n"),
+            "{traj}"
+        );
+        assert_eq!(traj.matches("time_from_start:").count(), points.len());
+        let last = points.last().unwrap()["time"].as_f64().unwrap();
+        assert!(traj.contains(&format!("    sec: {}\n", last.floor() as i64)));
+    }
+}
+
+#[test]
+fn bad_motion_flags_and_files_are_clear_errors() {
+    // Zero speed.
+    let o = run(&[
+        "optimize",
+        &scene("bed_wall.ron"),
+        "--task",
+        "feeding",
+        "--paths",
+        "--speed",
+        "0",
+    ]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("--speed 0"), "{}", stderr(&o));
+    // A motion from another robot: its joint names are not the PR2's.
+    let dir = tempfile::tempdir().unwrap();
+    let mut r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(PATHS_RESULT).unwrap()).unwrap();
+    r["motions"][0]["joint_names"] = serde_json::json!(["panda_joint1", "panda_joint2"]);
+    let bad = dir.path().join("other_robot.json");
+    std::fs::write(&bad, serde_json::to_string(&r).unwrap()).unwrap();
+    let out = dir.path().join("ros2");
+    let o = run(&[
+        "export",
+        bad.to_str().unwrap(),
+        "--ros2",
+        out.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    let e = stderr(&o);
+    assert!(
+        e.contains("other_robot.json") && e.contains("motions[0].joint_names"),
+        "{e}"
+    );
+    assert!(
+        !out.join("arm_trajectory_1.yaml").exists(),
+        "nothing half-written"
+    );
+    // A result without motions says how to get them.
+    let o = run(&[
+        "export",
+        "screenshots/data/bed_wall_shaving.json",
+        "--ros2",
+        out.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("--paths"), "{}", stderr(&o));
+}

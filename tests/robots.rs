@@ -169,6 +169,54 @@ fn plan_and_check_at(scene: &str, robot: &str, task: &str, min_reach: f64, offse
             );
         }
     }
+    // The arm's motions: from the profile's ready pose, within the limits, ending each leg on
+    // its goal, back at ready when complete.
+    let configs: Vec<Config> = r.configs.iter().map(|c| c.to_config(&p)).collect();
+    let planned = toc_studio::toc::paths::plan_set(
+        &p,
+        &configs,
+        &toc_studio::motion::MotionParams::default(),
+    )
+    .expect("motions");
+    let with_motion: usize = planned
+        .iter()
+        .map(|m| m.motion.goals_with_motion().len())
+        .sum();
+    assert!(with_motion >= 1, "{robot} {scene}: no goal has a motion");
+    for (cfg, pc) in configs.iter().zip(&planned) {
+        let m = &pc.motion;
+        let q_of = |i: usize| {
+            let mut q = [0.0; 7];
+            q[..m.points[i].positions.len()].copy_from_slice(&m.points[i].positions);
+            q
+        };
+        assert_eq!(q_of(0), e.ready(), "{robot}: the motion starts at ready");
+        assert_eq!(m.joint_names, e.spec.arm_value_names());
+        for i in 0..m.points.len() {
+            assert!(
+                e.within_limits(&q_of(i)),
+                "{robot}: waypoint {i} outside the limits"
+            );
+        }
+        let frame = e.ik_frame_pose(cfg.x, cfg.y, cfg.yaw, cfg.torso);
+        let torso = e.torso_joint_value(cfg.torso);
+        let score = p.score_config(cfg);
+        for leg in m.legs.iter().filter(|l| l.ok) {
+            if let Some(k) = leg.to_goal {
+                let (_, b) = score.solutions[k].expect("scored solution");
+                let goal = p.goal_poses(&cfg.dofs, p.neck_yaws[b]).expect("goals")[k];
+                let tool = frame.mul_pose(&e.fk(&q_of(leg.end), torso));
+                let (dp, dr) = toc_studio::robot::pose_distance(&tool, &goal);
+                assert!(
+                    dp < 1e-9 && dr < 1e-9,
+                    "{robot}: motion to goal {k} ends {dp} m off"
+                );
+            }
+        }
+        if m.complete {
+            assert_eq!(q_of(m.points.len() - 1), e.ready());
+        }
+    }
 }
 
 /// Stretch shaves in bed from beside it and feeds a person in the wheelchair. It feeds in bed
