@@ -8,10 +8,13 @@
 //!  assets/tasks/*.ron ──► task::Task (goals relative to body frames)
 //!  assets/robots/<name>/robot.ron ──► robot::Robot (profile, RobotModel from its URDF and
 //!      meshes, ArmChain, ArmSolver: PR2 analytic | closed-form 6R | sampled 7R |
-//!      translations + 3R wrist | numerical) ──► toc::Engine, world::RobotCollision
+//!      translations + 3R wrist | numerical) ──► world::Engine, world::RobotCollision
 //!                                  │
 //!  toc::Problem (scene + task + h) ─┴─► toc::scoring: per configuration, IK set → JLWKI →
 //!      collision check in JLWKI order → W, F per goal → P_R, P_M, objective
+//!  world::Engine (robot + IK + collision in the frames that place it) ──► motion: edge checks
+//!      with a point-travel bound, RRT-Connect with goal sets, a task's motion over layered IK
+//!      sets ──► toc::paths (path-aware TOC, motions in results)
 //!  toc::starts (coarse map in the support's frame → diverse singles, complementary pairs)
 //!  toc::search (CMA-ES over 1 or 2 configurations from those starts) ──► toc::OptimizeResult
 //!  toc::robust (error models; success under sampled errors, warm-started from TOC)
@@ -29,10 +32,15 @@
 //!   the arm of any profile, and its IK: the PR2's analytic solver, closed-form subproblem
 //!   solvers (`geo_ik`), the seeded multi-start numerical solver.
 //! - [`world`]: scene files, the bed, the wheelchair, the person and its body dimensions
-//!   (presets from ANSUR II, measurements), collision checking (parry).
+//!   (presets from ANSUR II, measurements), collision checking (parry), and the robot engine
+//!   ([`world::Engine`]: a robot profile ready for IK, FK and collision queries).
+//! - [`motion`]: arm motions on the engine alone (no tasks or scores): edges checked so that no
+//!   point moves more than 1 cm between checked states, RRT-Connect with goal sets, a
+//!   configuration's motion ready → goals → ready, timing from velocity limits.
 //! - [`task`]: task goal poses relative to the person's body frames.
 //! - [`toc`]: the paper's formulas, scoring, the search's starts and CMA-ES, robust TOC and the
-//!   error models, plans for several bodies, result files, offline/online, background jobs.
+//!   error models, plans for several bodies, path-aware TOC (`paths`), result files,
+//!   offline/online, background jobs.
 //! - [`eval`]: baselines, Monte-Carlo robustness, heatmaps, statistics (rank-sum, McNemar,
 //!   Wilson), plots, reports, the exhaustive grid that checks the search, the task survey and
 //!   the words for unreached goals, and the layout optimiser (`design`: placements, coarse to
@@ -43,7 +51,7 @@
 //!   desktop editor with live re-scoring and the survey and design windows, the only place egui
 //!   lives.
 //!
-//! The core (robot, world, task, toc, eval) runs without a display or GPU.
+//! The core (robot, world, motion, task, toc, eval) runs without a display or GPU.
 
 #[cfg(feature = "gui")]
 pub mod app;
