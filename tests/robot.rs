@@ -464,6 +464,10 @@ fn bad_urdfs_give_clear_errors() {
             ],
         ),
         (
+            "limits_degenerate.urdf",
+            &["joint 'torso_lift_joint' (line 6)", "degenerate", "1.84e-8"],
+        ),
+        (
             "floating_joint.urdf",
             &["joint 'free_flyer' (line 6)", "'floating' is not supported"],
         ),

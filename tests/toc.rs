@@ -190,6 +190,7 @@ fn preferences_narrow_the_search_space() {
         .push(toc_studio::task::Preference::KeepOut {
             x: [1.0, 2.0],
             y: [-1.2, -0.5],
+            frame: None,
         });
     let kept = Problem::new(
         engine(),
@@ -278,4 +279,99 @@ fn discrete_layouts_move_the_uncontrollable_nightstand() {
         p.with_layout(&[0, 0]).is_err(),
         "only one uncontrollable object exists"
     );
+}
+
+/// A keep-out zone belongs to the bed: turned and moved with the room it keeps the robot out
+/// of the same place beside the bed, and the answer is the same. Given in world coordinates
+/// (`frame: "world"`, the old meaning), the zone stays behind when the room turns and the
+/// robot stands where the zone was meant to be.
+#[test]
+fn keep_out_zones_turn_and_move_with_the_bed() {
+    use toc_studio::task::Preference;
+    let base_scene = {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+        Scene::load(&root.join("scenes/bed_wall.ron")).expect("scene")
+    };
+    let params = SearchParams {
+        max_iter: 300,
+        max_configs: 1,
+        ..SearchParams::default()
+    };
+    let solve = |s: Scene, task: Task| {
+        let p = Problem::new(engine(), s, task, DVec2::ZERO, ScoringParams::default())
+            .expect("problem");
+        optimize(&p, &params, &AtomicBool::new(false), &mut |_| {}).expect("optimize")
+    };
+    let free = solve(
+        base_scene.clone(),
+        Task::builtin("scratch-left-knee").expect("task"),
+    );
+    let c0 = &free.configs[0];
+    // The bed is at the origin of bed_wall: its frame is the world's there.
+    let zone = (
+        [c0.base[0] - 0.3, c0.base[0] + 0.3],
+        [c0.base[1] - 0.3, c0.base[1] + 0.3],
+    );
+    let inside =
+        |x: f64, y: f64| x >= zone.0[0] && x <= zone.0[1] && y >= zone.1[0] && y <= zone.1[1];
+    let with_zone = |frame: Option<&str>| {
+        let mut t = Task::builtin("scratch-left-knee").expect("task");
+        t.preferences.push(Preference::KeepOut {
+            x: zone.0,
+            y: zone.1,
+            frame: frame.map(str::to_string),
+        });
+        t
+    };
+    let kept = solve(base_scene.clone(), with_zone(None));
+    for c in &kept.configs {
+        assert!(!inside(c.base[0], c.base[1]), "{:?} is in the zone", c.base);
+    }
+    let (dx, dy, deg) = (1.5, -0.7, 90.0f64);
+    let (s, co) = deg.to_radians().sin_cos();
+    let back = |x: f64, y: f64| {
+        let (u, v) = (x - dx, y - dy);
+        (co * u + s * v, -s * u + co * v)
+    };
+    let turned = solve(base_scene.transformed(dx, dy, deg), with_zone(None));
+    assert_eq!(turned.configs.len(), kept.configs.len());
+    assert!(
+        (turned.objective - kept.objective).abs() < 0.01,
+        "{} vs {}",
+        turned.objective,
+        kept.objective
+    );
+    for c in &turned.configs {
+        let (x, y) = back(c.base[0], c.base[1]);
+        assert!(!inside(x, y), "({x}, {y}) is in the zone of the turned bed");
+    }
+    // In world coordinates the zone stays where the bed was: the turned room's answer stands
+    // in the place the zone was meant to keep free.
+    let world = solve(
+        base_scene.transformed(dx, dy, deg),
+        with_zone(Some("world")),
+    );
+    let (x, y) = back(world.configs[0].base[0], world.configs[0].base[1]);
+    assert!(
+        inside(x, y) || (world.objective - kept.objective).abs() > 0.01,
+        "a world-frame zone still protected the turned bed's side"
+    );
+    // A frame that does not exist is named in the error.
+    let mut t = Task::builtin("scratch-left-knee").expect("task");
+    t.preferences.push(Preference::KeepOut {
+        x: zone.0,
+        y: zone.1,
+        frame: Some("wardrobe".into()),
+    });
+    let err = Problem::new(
+        engine(),
+        base_scene,
+        t,
+        DVec2::ZERO,
+        ScoringParams::default(),
+    )
+    .err()
+    .expect("unknown frame refused")
+    .to_string();
+    assert!(err.contains("wardrobe"), "{err}");
 }

@@ -75,8 +75,16 @@ pub enum Preference {
     /// Keep a controllable DoF (e.g. `bed.headrest`) within [min, max]: angles in degrees,
     /// lengths in metres.
     DofRange { dof: String, min: f64, max: f64 },
-    /// The robot base must stay out of this floor rectangle (world x, y in metres).
-    KeepOut { x: [f64; 2], y: [f64; 2] },
+    /// The robot base must stay out of this floor rectangle (x, y in metres) in the frame of
+    /// `frame`: the object the person is on (the bed or the wheelchair) by default, another
+    /// object of the scene by name, a body frame ("head", "left_knee", ... projected on the
+    /// floor), or "world". The zone turns and moves with what it belongs to.
+    KeepOut {
+        x: [f64; 2],
+        y: [f64; 2],
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        frame: Option<String>,
+    },
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -175,7 +183,7 @@ impl Task {
                 Preference::DofRange { min, max, .. } => {
                     min.is_finite() && max.is_finite() && min <= max
                 }
-                Preference::KeepOut { x, y } => {
+                Preference::KeepOut { x, y, .. } => {
                     x.iter().chain(y).all(|v| v.is_finite()) && x[0] <= x[1] && y[0] <= y[1]
                 }
             };

@@ -69,6 +69,38 @@ impl Default for ScoringParams {
     }
 }
 
+/// The floor frame (x, y, cos yaw, sin yaw) a keep-out zone is given in: the person's support
+/// by default, an object by name, a body frame at the scene's default state, or the world.
+fn keep_out_frame(scene: &Scene, frame: Option<&str>, task: &str) -> Result<[f64; 4], TocError> {
+    let planar = |x: f64, y: f64, yaw: f64| [x, y, yaw.cos(), yaw.sin()];
+    let name = frame.unwrap_or(&scene.person.on);
+    if name == "world" {
+        return Ok(planar(0.0, 0.0, 0.0));
+    }
+    if let Some(o) = scene.objects.iter().find(|o| o.name == name) {
+        return Ok(planar(o.pose.x, o.pose.y, o.pose.yaw_deg.to_radians()));
+    }
+    if let Ok(f) = name.parse::<BodyFrame>() {
+        let inst = scene
+            .instantiate(&scene.default_state())
+            .map_err(|e| TocError::World(e.to_string()))?;
+        let p = inst.person.frame(f);
+        let x_axis = p.rotation * glam::DVec3::X;
+        return Ok(planar(
+            p.translation.x,
+            p.translation.y,
+            x_axis.y.atan2(x_axis.x),
+        ));
+    }
+    Err(TocError::Task {
+        task: task.to_string(),
+        message: format!(
+            "preferences: KeepOut frame \"{name}\" is neither an object of scene \"{}\", a body frame nor \"world\"",
+            scene.name
+        ),
+    })
+}
+
 /// The paper's formulas on an engine's arm.
 impl FormulaParams {
     /// Joint-limit weights T for an arm configuration (continuous joints: 1).
@@ -189,7 +221,8 @@ pub struct Problem {
     /// The discrete layout: for each uncontrollable object (in
     /// [`Scene::uncontrollable_objects`] order) the index of its pose variant; empty = nominal.
     pub layout: Vec<usize>,
-    keep_out: Vec<([f64; 2], [f64; 2])>,
+    /// Keep-out zones: the floor frame they are in (x, y, cos yaw, sin yaw) and the rectangle.
+    keep_out: Vec<([f64; 4], [f64; 2], [f64; 2])>,
     /// When nothing is controllable, the worlds never change: one per neck yaw, built once.
     fixed_worlds: Option<Vec<PreparedWorld>>,
 }
@@ -283,7 +316,11 @@ impl Problem {
                         d.default = d.default.clamp(lo, hi);
                     }
                 }
-                Preference::KeepOut { x, y } => keep_out.push((*x, *y)),
+                Preference::KeepOut { x, y, frame } => keep_out.push((
+                    keep_out_frame(&scene, frame.as_deref(), &task.name)?,
+                    *x,
+                    *y,
+                )),
             }
         }
         let mut neck_yaws = scene.free_neck_yaw.clone();
@@ -590,9 +627,11 @@ impl Problem {
     }
 
     fn in_keep_out(&self, x: f64, y: f64) -> bool {
-        self.keep_out
-            .iter()
-            .any(|(kx, ky)| x >= kx[0] && x <= kx[1] && y >= ky[0] && y <= ky[1])
+        self.keep_out.iter().any(|(f, kx, ky)| {
+            let (dx, dy) = (x - f[0], y - f[1]);
+            let (lx, ly) = (f[2] * dx + f[3] * dy, -f[3] * dx + f[2] * dy);
+            lx >= kx[0] && lx <= kx[1] && ly >= ky[0] && ly <= ky[1]
+        })
     }
 
     /// The prepared worlds (one per free-parameter sample) at these DoF values: the cached
