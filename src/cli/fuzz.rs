@@ -406,9 +406,13 @@ fn accepted_robot(model: RobotModel, ctx: &Context) -> Result<(), String> {
     let Ok(engine) = Engine::new(model) else {
         return Ok(());
     };
+    // As `--robot` puts a robot in a scene: the torso range becomes the robot's own (a valid
+    // URDF may lift less than the shipped PR2).
+    let mut scene = ctx.problem.scene.clone();
+    scene.robot.torso = engine.spec.torso_range();
     let p = Problem::new(
         Arc::new(engine),
-        ctx.problem.scene.clone(),
+        scene,
         ctx.problem.task.clone(),
         DVec2::ZERO,
         ScoringParams::default(),
