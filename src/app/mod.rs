@@ -7,11 +7,17 @@
 //! - [`viewport`] and [`gpu`]: the 3-D view (orbit / pan / zoom, picking, dragging) and its
 //!   bridge to egui's wgpu renderer.
 //! - [`engine`]: background TOC runs, live re-scoring and heatmaps; [`analysis`]: the room
-//!   survey and layout design windows.
+//!   survey and layout design windows, [`analysis_jobs`]: their background jobs.
+//! - [`document`]: what an undo step restores; [`autosave`] and [`recovery`]: recovery files.
 //! - [`draw`], [`edits`], [`history`], [`export`]: draw lists, editing helpers, undo, exports.
+//!
+//! Files of this module import each other without circles (tests/layering.rs): the state holds
+//! the documents, jobs and recovery bookkeeping; the windows and the autosave act on the state.
 
 pub mod analysis;
+pub mod analysis_jobs;
 pub mod autosave;
+pub mod document;
 pub mod draw;
 pub mod edits;
 pub mod engine;
@@ -19,6 +25,7 @@ pub mod export;
 pub mod gpu;
 pub mod history;
 mod panels;
+pub mod recovery;
 mod run_panel;
 pub mod state;
 pub mod studio;

@@ -8,8 +8,6 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
 
-use glam::DVec2;
-
 use super::edits::{self, NewObject};
 use super::engine::{
     HeatmapData, HeatmapEvent, HeatmapJob, HeatmapRequest, OptimizeResult, Progress, RunEvent,
@@ -78,39 +76,7 @@ impl Budget {
     }
 }
 
-/// What an undo step restores: the scene plus the person's state used for viewing and runs.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Document {
-    pub scene: Scene,
-    /// The person's offset on the bed or chair (m), the uncontrollable parameter h of a run.
-    pub person_offset: DVec2,
-    /// Neck yaw shown in the viewport (rad). With a single free-parameter sample the slider
-    /// also sets that sample, so the run uses what is shown.
-    pub view_neck_yaw: f64,
-}
-
-impl Document {
-    pub fn new(scene: Scene) -> Document {
-        let view_neck_yaw = scene.free_neck_yaw.first().copied().unwrap_or(0.0);
-        let s = scene.default_state();
-        Document {
-            person_offset: s.person_offset,
-            view_neck_yaw,
-            scene,
-        }
-    }
-
-    /// The scene as written to a file: it carries the person's offset when that differs from
-    /// what the file gives, so the offset survives a save and an untouched file is written
-    /// back unchanged.
-    pub fn file_scene(&self) -> Scene {
-        let mut scene = self.scene.clone();
-        if scene.default_state().person_offset != self.person_offset {
-            scene.person.offset = Some([self.person_offset.x, self.person_offset.y]);
-        }
-        scene
-    }
-}
+pub use super::document::Document;
 
 /// What is selected in the tree / viewport.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -369,15 +335,15 @@ pub struct AppState {
     /// The last "check for other sizes" of the shown result: one line per preset body.
     pub size_check: Option<Result<String, String>>,
     /// Recovery files (off unless enabled: see [`AppState::enable_autosave`]).
-    pub autosave: Option<super::autosave::Autosave>,
+    pub autosave: Option<super::recovery::Autosave>,
     /// Live re-scoring: while the layout is edited, the result's configurations are scored
     /// again at once and a coarse heatmap follows; on release, the full heatmap and a warm
     /// re-optimisation.
     pub live: bool,
     /// Unsaved changes found at start-up, waiting for "Recover" or "Discard".
-    pub recovery: Option<super::autosave::Recovery>,
+    pub recovery: Option<super::recovery::Recovery>,
     /// The survey and design windows and their background jobs.
-    pub analysis: super::analysis::Analysis,
+    pub analysis: super::analysis_jobs::Analysis,
     /// Runs are path-aware: a goal counts only with an arm motion, and results carry motions.
     pub plan_paths: bool,
     /// A robot picked in the Robot panel, being loaded on a thread: its name and the scene's
@@ -1196,6 +1162,7 @@ pub fn check_document(doc: &Document) -> Result<(), String> {
 mod tests {
     use super::*;
     use crate::app::edits::NewObject;
+    use glam::DVec2;
 
     fn state() -> AppState {
         AppState::new(builtin_default_scene(), None, Arc::new(|| {}))

@@ -1,11 +1,8 @@
 //! The kinematic tree, forward kinematics of every link, chains and their Jacobians.
 
-use std::path::Path;
-
 use glam::{DQuat, DVec3};
 
 use super::RobotError;
-use super::mesh::PackagePaths;
 use crate::geometry::{PlacedShape, Pose};
 
 /// The shipped PR2 model (see the comment at the top of the file for its conventions).
@@ -128,57 +125,6 @@ impl RobotModel {
     /// The text of the shipped PR2 URDF.
     pub fn pr2_urdf_text() -> &'static str {
         PR2_URDF
-    }
-
-    /// A URDF file; its meshes are found by [`PackagePaths::new`] with no explicit package
-    /// (the `TOC_PACKAGE_PATH` folders, then beside the URDF).
-    pub fn from_urdf_file(path: &Path) -> Result<RobotModel, RobotError> {
-        Self::from_urdf_file_with(path, &PackagePaths::new(Vec::new()))
-    }
-
-    /// A URDF file whose `package://` meshes are found by `packages`.
-    pub fn from_urdf_file_with(
-        path: &Path,
-        packages: &PackagePaths,
-    ) -> Result<RobotModel, RobotError> {
-        let text = std::fs::read_to_string(path).map_err(|source| RobotError::Io {
-            path: path.display().to_string(),
-            source,
-        })?;
-        let meshes = super::urdf::MeshSource {
-            packages: packages.clone(),
-            urdf_dir: path.parent().map(Path::to_path_buf),
-            non_manifold_ok: Vec::new(),
-        };
-        super::urdf::load(&text, &path.display().to_string(), &meshes)
-    }
-
-    /// URDF text read from `path` (its meshes resolved from there), `source_name` naming it;
-    /// the collision meshes in `non_manifold_ok` may be non-manifold.
-    pub fn from_urdf_text(
-        text: &str,
-        source_name: &str,
-        path: Option<&Path>,
-        packages: &PackagePaths,
-        non_manifold_ok: &[String],
-    ) -> Result<RobotModel, RobotError> {
-        let meshes = super::urdf::MeshSource {
-            packages: packages.clone(),
-            urdf_dir: path.and_then(Path::parent).map(Path::to_path_buf),
-            non_manifold_ok: non_manifold_ok.to_vec(),
-        };
-        super::urdf::load(text, source_name, &meshes)
-    }
-
-    /// Parses and validates URDF text; `source_name` (usually the file path) prefixes every error.
-    /// Relative mesh names cannot be resolved without a file (an error names them).
-    pub fn from_urdf_str(text: &str, source_name: &str) -> Result<RobotModel, RobotError> {
-        let meshes = super::urdf::MeshSource {
-            packages: PackagePaths::new(Vec::new()),
-            urdf_dir: None,
-            non_manifold_ok: Vec::new(),
-        };
-        super::urdf::load(text, source_name, &meshes)
     }
 
     /// Number of movable joints, i.e. the length of a full joint vector.

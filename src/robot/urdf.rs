@@ -6,10 +6,12 @@
 //! names the file, the element and its line.
 
 use std::collections::HashMap;
+use std::path::Path;
 
 use glam::DVec3;
 
 use super::RobotError;
+use super::mesh::PackagePaths;
 use super::model::{Joint, JointKind, Link, RobotModel, Visual};
 use super::xml_scan::{self, Scan};
 use crate::geometry::{PlacedShape, Pose, Shape};
@@ -508,4 +510,58 @@ fn describe_cycle(links: &[Link], joints: &[Joint], start: usize) -> String {
 
 fn rgba(c: &[f64; 4]) -> [f32; 4] {
     c.map(|v| v.clamp(0.0, 1.0) as f32)
+}
+
+/// Reading a model from URDF (here, so the model does not depend on its reader).
+impl RobotModel {
+    /// A URDF file; its meshes are found by [`PackagePaths::new`] with no explicit package
+    /// (the `TOC_PACKAGE_PATH` folders, then beside the URDF).
+    pub fn from_urdf_file(path: &Path) -> Result<RobotModel, RobotError> {
+        Self::from_urdf_file_with(path, &PackagePaths::new(Vec::new()))
+    }
+
+    /// A URDF file whose `package://` meshes are found by `packages`.
+    pub fn from_urdf_file_with(
+        path: &Path,
+        packages: &PackagePaths,
+    ) -> Result<RobotModel, RobotError> {
+        let text = std::fs::read_to_string(path).map_err(|source| RobotError::Io {
+            path: path.display().to_string(),
+            source,
+        })?;
+        let meshes = MeshSource {
+            packages: packages.clone(),
+            urdf_dir: path.parent().map(Path::to_path_buf),
+            non_manifold_ok: Vec::new(),
+        };
+        load(&text, &path.display().to_string(), &meshes)
+    }
+
+    /// URDF text read from `path` (its meshes resolved from there), `source_name` naming it;
+    /// the collision meshes in `non_manifold_ok` may be non-manifold.
+    pub fn from_urdf_text(
+        text: &str,
+        source_name: &str,
+        path: Option<&Path>,
+        packages: &PackagePaths,
+        non_manifold_ok: &[String],
+    ) -> Result<RobotModel, RobotError> {
+        let meshes = MeshSource {
+            packages: packages.clone(),
+            urdf_dir: path.and_then(Path::parent).map(Path::to_path_buf),
+            non_manifold_ok: non_manifold_ok.to_vec(),
+        };
+        load(text, source_name, &meshes)
+    }
+
+    /// Parses and validates URDF text; `source_name` (usually the file path) prefixes every error.
+    /// Relative mesh names cannot be resolved without a file (an error names them).
+    pub fn from_urdf_str(text: &str, source_name: &str) -> Result<RobotModel, RobotError> {
+        let meshes = MeshSource {
+            packages: PackagePaths::new(Vec::new()),
+            urdf_dir: None,
+            non_manifold_ok: Vec::new(),
+        };
+        load(text, source_name, &meshes)
+    }
 }

@@ -243,54 +243,6 @@ impl Body {
     }
 }
 
-impl Body {
-    /// How a point given in a body frame of the 50th-percentile male maps onto this body, per
-    /// axis of that frame: task goals are written for Male50, so a goal on the chin stays on
-    /// the chin and one on the forearm stays on the forearm. Limb frames have x along the limb
-    /// (scaled by the segment's length) and y, z across it (scaled by its girth).
-    pub fn frame_scale(&self, frame: super::BodyFrame) -> [f64; 3] {
-        use super::BodyFrame as F;
-        let m = Body::MALE50;
-        let limb = |len: f64, m_len: f64, r: f64, m_r: f64| [len / m_len, r / m_r, r / m_r];
-        match frame {
-            F::Head | F::Mouth | F::Chin => {
-                // As the mouth and chin points are placed: by the head's length.
-                let k = self.chin_in_head[2] / m.chin_in_head[2];
-                [k, k, k]
-            }
-            F::Neck => {
-                let k = self.neck_radius / m.neck_radius;
-                [k, k, self.neck_base_to_neck / m.neck_base_to_neck]
-            }
-            F::Torso | F::Hips | F::LeftShoulder | F::RightShoulder => [
-                self.chest_half[0] / m.chest_half[0],
-                self.chest_half[1] / m.chest_half[1],
-                self.chest_half[2] / m.chest_half[2],
-            ],
-            F::LeftUpperArm | F::RightUpperArm => limb(
-                self.upper_arm,
-                m.upper_arm,
-                self.upper_arm_radius,
-                m.upper_arm_radius,
-            ),
-            F::LeftElbow | F::RightElbow | F::LeftForearm | F::RightForearm => limb(
-                self.forearm,
-                m.forearm,
-                self.forearm_radius,
-                m.forearm_radius,
-            ),
-            F::LeftHand | F::RightHand => limb(self.hand, m.hand, self.hand_radius, m.hand_radius),
-            F::LeftThigh | F::RightThigh => {
-                limb(self.thigh, m.thigh, self.thigh_radius, m.thigh_radius)
-            }
-            F::LeftKnee | F::RightKnee | F::LeftShin | F::RightShin => {
-                limb(self.shin, m.shin, self.shin_radius, m.shin_radius)
-            }
-            F::LeftFoot | F::RightFoot => limb(self.foot, m.foot, self.foot_radius, m.foot_radius),
-        }
-    }
-}
-
 /// Segment lengths a user measured (m), joint centre to joint centre.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

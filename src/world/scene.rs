@@ -60,6 +60,7 @@ use glam::DVec2;
 use serde::{Deserialize, Serialize};
 
 use super::body::{Body, MASS_RANGE, STATURE_RANGE, Segments};
+pub use super::furniture::ObjectKind;
 use super::furniture::{self, BED_HEADREST_MAX_DEG, BED_HEIGHT_MAX, Obstacle};
 use super::person::{self, PersonInstance, Posture};
 use super::{SceneError, WorldError};
@@ -169,62 +170,6 @@ impl Placement {
 
 /// Most grid points one `Placement::Region` may hold.
 pub const MAX_REGION_POINTS: usize = 10_000;
-
-/// What an object is, with its size. Every box-like kind stands on the floor, centred on its
-/// pose in x and y; `size` is (x, y, z) extent in metres in the object's frame.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub enum ObjectKind {
-    /// A thin vertical slab: `length` along the object's y, `thickness` along its x.
-    Wall {
-        length: f64,
-        height: f64,
-        thickness: f64,
-    },
-    Box {
-        size: [f64; 3],
-    },
-    Nightstand {
-        size: [f64; 3],
-    },
-    /// A top of `size` (x, y, height to the top surface) on four legs.
-    Table {
-        size: [f64; 3],
-    },
-    Dresser {
-        size: [f64; 3],
-    },
-    /// The Autobed: head end at the pose, running along +x. `height` is the lift (0…0.25 m) and
-    /// `headrest_deg` the head-rest angle (0…75°): the setting when Fixed, the start when
-    /// Controllable.
-    Bed {
-        height: f64,
-        headrest_deg: f64,
-    },
-    /// A wheelchair facing +x, its reference point on the floor below the back of the frame.
-    Wheelchair {
-        #[serde(default = "default_true")]
-        overlap_table: bool,
-    },
-}
-
-fn default_true() -> bool {
-    true
-}
-
-impl ObjectKind {
-    pub fn kind_name(&self) -> &'static str {
-        match self {
-            ObjectKind::Wall { .. } => "Wall",
-            ObjectKind::Box { .. } => "Box",
-            ObjectKind::Nightstand { .. } => "Nightstand",
-            ObjectKind::Table { .. } => "Table",
-            ObjectKind::Dresser { .. } => "Dresser",
-            ObjectKind::Bed { .. } => "Bed",
-            ObjectKind::Wheelchair { .. } => "Wheelchair",
-        }
-    }
-}
 
 /// Who decides an object's state.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
