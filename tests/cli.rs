@@ -224,6 +224,13 @@ fn explain_says_why_goals_are_missed() {
         goals.iter().any(|g| g["ik_solutions"] == 0),
         "the far cheek is out of reach: {v}"
     );
+    // Each configuration's motion through the goals it reaches comes with it.
+    let legs = v[0]["motion"]["legs"].as_array().expect("a motion");
+    let free = goals
+        .iter()
+        .filter(|g| g["collision_free"].as_u64().unwrap() > 0)
+        .count();
+    assert_eq!(legs.len(), free + 1, "one leg per reached goal and one back: {v}");
     // A base inside the bed: the body is named and nothing is reachable.
     let o = run(&[
         "explain",

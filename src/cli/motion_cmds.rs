@@ -100,10 +100,14 @@ pub fn bench_paths(a: &BenchPathsArgs, scenes: &[PathBuf], tasks: &str) -> Resul
                     let p = crate::toc::paths::plan_config(&problem, c, &goals, &motion, i)?;
                     let dt = t.elapsed().as_secs_f64();
                     ms += dt * 1e3;
-                    let legs = p.motion.legs.len().max(1);
+                    // Each leg's own checks and planning, plus an even share of the
+                    // configuration's setup (IK sets, worlds): all the time is counted.
+                    let legs = p.leg_seconds.len().max(1);
+                    let own: f64 = p.leg_seconds.iter().sum();
+                    let setup = (dt - own).max(0.0) / legs as f64;
                     per_config.push(dt);
-                    for _ in 0..legs {
-                        legs_all.push(dt / legs as f64);
+                    for s in &p.leg_seconds {
+                        legs_all.push(s + setup);
                     }
                     planned.push(p);
                 }
@@ -148,7 +152,7 @@ pub fn bench_paths(a: &BenchPathsArgs, scenes: &[PathBuf], tasks: &str) -> Resul
     writeln!(report)?;
     writeln!(
         report,
-        "per leg (a configuration's whole planning — IK sets, lazy checks, planner — over its legs): median {:.3} ms, 95th percentile {:.3} ms, max {:.3} ms over {} legs",
+        "per leg (its checks and planning, plus its share of the configuration's IK sets): median {:.3} ms, 95th percentile {:.3} ms, max {:.3} ms over {} legs",
         1e3 * percentile(&legs_all, 0.5),
         1e3 * percentile(&legs_all, 0.95),
         1e3 * legs_all.last().copied().unwrap_or(f64::NAN),

@@ -675,11 +675,14 @@ pub fn explain_cmd(a: &ExplainArgs) -> Result<()> {
         crate::toc::paths::plan_set(&problem, &configs, &a.motion.params(a.seed)?)?
     };
     if a.json {
-        let motions: Vec<_> = planned.iter().map(|p| &p.motion).collect();
-        return emit_json(
-            &serde_json::json!({ "configs": diagnoses, "motions": motions }),
-            None,
-        );
+        // Each configuration's diagnosis, with its motion under "motion".
+        let mut v = serde_json::to_value(&diagnoses)?;
+        if let Some(list) = v.as_array_mut() {
+            for (d, p) in list.iter_mut().zip(&planned) {
+                d["motion"] = serde_json::to_value(&p.motion)?;
+            }
+        }
+        return emit_json(&v, None);
     }
     for (i, (c, d)) in configs.iter().zip(&diagnoses).enumerate() {
         println!(
