@@ -30,7 +30,7 @@
 //!   [`util`]: atomic writes and the shard files of split sweeps.
 //! - [`robot`]: robot profiles, URDF model with its meshes, forward kinematics, Jacobians,
 //!   the arm of any profile, and its IK: the PR2's analytic solver, closed-form subproblem
-//!   solvers (`geo_ik`), the seeded multi-start numerical solver.
+//!   solvers (`ik`), the seeded multi-start numerical solver.
 //! - [`world`]: scene files, the bed, the wheelchair, the person and its body dimensions
 //!   (presets from ANSUR II, measurements), collision checking (parry), and the robot engine
 //!   ([`world::Engine`]: a robot profile ready for IK, FK and collision queries).

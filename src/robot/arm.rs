@@ -14,8 +14,8 @@ use glam::DVec3;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+use super::ik::numeric::{cholesky_solve, pose_error};
 use super::model::{JointKind, RobotModel};
-use super::numeric_ik::{cholesky_solve, pose_error};
 use super::profile::{ArmJoint, MAX_ARM_VALUES, RobotProfile};
 use super::{RobotError, wrap_angle};
 use crate::geometry::Pose;

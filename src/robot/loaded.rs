@@ -5,9 +5,9 @@ use std::path::Path;
 
 use super::RobotError;
 use super::arm::{ArmChain, ArmQ};
+use super::ik::pr2::{ArmSide, Pr2ArmIk};
 use super::mesh::PackagePaths;
 use super::model::RobotModel;
-use super::pr2_ik::{ArmSide, Pr2ArmIk};
 use super::profile::{
     BUILTIN_PR2_URDF, LoadedProfile, Placement, RobotProfile, Solver, ToolOffset,
 };

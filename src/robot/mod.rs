@@ -5,26 +5,27 @@
 //! - [`Chain`]: a base→tip path with its forward kinematics and 6×n geometric Jacobian.
 //! - [`Pr2ArmIk`]: the complete analytic IK of a PR2 arm (one joint sampled, six in closed form).
 //! - [`NumericIk`]: damped least squares with seeded random restarts, for any chain.
+//! - [`ik`] (also reachable as `geo_ik`): the closed-form subproblem solvers (6R families,
+//!   7R arms with one joint locked and swept), with the files of the two solvers above.
 //! - [`RobotProfile`] (`assets/robots/<name>/robot.ron`): which URDF, how the robot stands,
 //!   which joints TOC sets and which the IK solves; [`Robot`] is one loaded, with its
 //!   [`ArmChain`] (FK, Jacobian, multi-start numerical IK of any arm) and [`ArmSolver`].
 
 pub mod arm;
-pub mod geo_ik;
+pub mod ik;
 mod loaded;
 pub mod mesh;
 mod model;
-mod numeric_ik;
-mod pr2_ik;
 pub mod profile;
 mod urdf;
 mod xml_scan;
 
 pub use arm::{ArmChain, ArmQ, ArmValue, CartesianWrist, ClosedForm6, Sampled7, Sampled7Any};
+pub use ik as geo_ik;
+pub use ik::numeric::{NumericIk, NumericIkParams};
+pub use ik::pr2::{ArmSide, DEFAULT_IK_STEP, PR2_ARM_JOINTS, PR2_RIGHT_ARM_TUCKED, Pr2ArmIk};
 pub use loaded::{ArmSolver, PEDESTAL_LIFT, PEDESTAL_LINK, Robot};
 pub use model::{Chain, Joint, JointKind, Link, RobotModel, Visual, axis_motion};
-pub use numeric_ik::{NumericIk, NumericIkParams};
-pub use pr2_ik::{ArmSide, DEFAULT_IK_STEP, PR2_ARM_JOINTS, PR2_RIGHT_ARM_TUCKED, Pr2ArmIk};
 pub use profile::{Placement, RobotProfile};
 
 use crate::geometry::Pose;

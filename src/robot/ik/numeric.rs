@@ -9,9 +9,9 @@ use glam::DVec3;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::model::{Chain, RobotModel};
-use super::{pose_distance, wrap_angle};
 use crate::geometry::Pose;
+use crate::robot::model::{Chain, RobotModel};
+use crate::robot::{pose_distance, wrap_angle};
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NumericIkParams {
@@ -229,7 +229,7 @@ impl<'a> NumericIk<'a> {
 }
 
 /// Position error and rotation error (axis·angle, base frame) that take `cur` to `target`.
-pub(super) fn pose_error(cur: &Pose, target: &Pose) -> (DVec3, DVec3) {
+pub(in crate::robot) fn pose_error(cur: &Pose, target: &Pose) -> (DVec3, DVec3) {
     let ep = target.translation - cur.translation;
     let mut d = target.rotation * cur.rotation.conjugate();
     if d.w < 0.0 {
@@ -246,7 +246,7 @@ pub(super) fn pose_error(cur: &Pose, target: &Pose) -> (DVec3, DVec3) {
 }
 
 /// Solves the symmetric positive definite 6×6 system `a x = b`.
-pub(super) fn cholesky_solve(a: &[[f64; 6]; 6], b: &[f64; 6]) -> Option<[f64; 6]> {
+pub(in crate::robot) fn cholesky_solve(a: &[[f64; 6]; 6], b: &[f64; 6]) -> Option<[f64; 6]> {
     let mut l = [[0.0; 6]; 6];
     for i in 0..6 {
         for j in 0..=i {

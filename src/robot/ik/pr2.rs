@@ -33,9 +33,9 @@
 
 use glam::{DMat3, DQuat, DVec3};
 
-use super::model::{Chain, JointKind, RobotModel};
-use super::{RobotError, wrap_angle};
 use crate::geometry::Pose;
+use crate::robot::model::{Chain, JointKind, RobotModel};
+use crate::robot::{RobotError, wrap_angle};
 
 /// Default sampling step of the shoulder pan (rad).
 pub const DEFAULT_IK_STEP: f64 = 0.05;
