@@ -1,7 +1,9 @@
 //! The world around the robot: scene files, furniture, the person, and collision checking.
 //!
-//! - [`scene`]: the RON scene format ([`Scene`]), its validation, the controllable DoF
-//!   ([`DofSpec`]) and the environment state ([`EnvState`]) that turns a scene into geometry.
+//! - [`scene`]: the RON scene format ([`Scene`]), the controllable DoF ([`DofSpec`]) and the
+//!   environment state ([`EnvState`]) that turns a scene into geometry; its validation is in
+//!   `scene_check`, reading and writing the files in `scene_file`, and the instantiation into a
+//!   [`WorldInstance`] in `instance`.
 //! - [`furniture`]: the bed (Autobed), the wheelchair with its overlap table, walls, boxes.
 //! - [`body`]: body dimensions, the authors' 50th-percentile male and bodies scaled from it
 //!   with ANSUR II anthropometry (presets Female5, Female50, Male95, or measurements).
@@ -20,9 +22,12 @@ pub mod body;
 pub mod collision;
 pub mod engine;
 pub mod furniture;
+mod instance;
 pub mod person;
 pub mod robot_collision;
 pub mod scene;
+mod scene_check;
+mod scene_file;
 
 pub use body::Body;
 pub use collision::{Collider, CollisionWorld};

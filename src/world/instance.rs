@@ -1,0 +1,264 @@
+//! A scene made concrete: its controllable DoF and uncontrollable variants, and the world
+//! (obstacles and the person) for one [`EnvState`].
+
+use glam::DVec2;
+
+use super::furniture::{self, BED_HEADREST_MAX_DEG, BED_HEIGHT_MAX, ObjectKind};
+use super::person::{self, Posture};
+use super::scene::{Control, DofBounds, DofSpec, EnvState, PostureOption, Scene, WorldInstance};
+use super::{SceneError, WorldError};
+use crate::geometry::Pose;
+
+/// Hard limit on neck yaw (rad) when instantiating; the scene's own range may be narrower.
+const NECK_YAW_HARD_LIMIT: f64 = std::f64::consts::FRAC_PI_2;
+
+/// Which DoF of the bed a [`DofSpec`] drives.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum BedDof {
+    Height,
+    Headrest,
+}
+
+impl Scene {
+    /// The controllable DoF of every object, in object order (bed: height, then head-rest).
+    pub fn controllable_dofs(&self) -> Vec<DofSpec> {
+        self.dof_map()
+            .into_iter()
+            .map(|(_, _, spec)| spec)
+            .collect()
+    }
+
+    /// (object index, which DoF, spec) for every controllable DoF.
+    fn dof_map(&self) -> Vec<(usize, BedDof, DofSpec)> {
+        let mut out = Vec::new();
+        for (i, o) in self.objects.iter().enumerate() {
+            let (
+                Control::Controllable {
+                    height,
+                    headrest_deg,
+                },
+                ObjectKind::Bed {
+                    height: h,
+                    headrest_deg: a,
+                },
+            ) = (&o.control, &o.kind)
+            else {
+                continue;
+            };
+            let bounds = |b: &DofBounds, full: [f64; 2]| match *b {
+                DofBounds::Full => Some(full),
+                DofBounds::Range(lo, hi) => Some([lo, hi]),
+                DofBounds::Fixed => None,
+            };
+            if let Some([lo, hi]) = bounds(height, [0.0, BED_HEIGHT_MAX]) {
+                out.push((
+                    i,
+                    BedDof::Height,
+                    DofSpec {
+                        name: format!("{}.height", o.name),
+                        min: lo,
+                        max: hi,
+                        default: *h,
+                        unit: "m",
+                    },
+                ));
+            }
+            if let Some([lo, hi]) = bounds(headrest_deg, [0.0, BED_HEADREST_MAX_DEG]) {
+                out.push((
+                    i,
+                    BedDof::Headrest,
+                    DofSpec {
+                        name: format!("{}.headrest", o.name),
+                        min: lo.to_radians(),
+                        max: hi.to_radians(),
+                        default: a.to_radians(),
+                        unit: "rad",
+                    },
+                ));
+            }
+        }
+        out
+    }
+
+    /// Uncontrollable objects with alternative poses: (object name, number of variants
+    /// including `pose`), in object order; the index order of `variants` in
+    /// [`Scene::instantiate_variant`].
+    pub fn uncontrollable_objects(&self) -> Vec<(String, usize)> {
+        self.objects
+            .iter()
+            .filter_map(|o| match &o.control {
+                Control::Uncontrollable { poses } => Some((o.name.clone(), poses.len() + 1)),
+                _ => None,
+            })
+            .collect()
+    }
+
+    /// DoF at their defaults, the person at `person.offset` (or 0 clamped into its range),
+    /// neck yaw 0 (clamped into the neck range).
+    pub fn default_state(&self) -> EnvState {
+        let p = &self.person;
+        let clamp = |r: [f64; 2]| 0.0f64.max(r[0]).min(r[1]);
+        let person_offset = match p.offset {
+            Some([x, y]) => DVec2::new(x, y),
+            None => DVec2::new(clamp(p.offset_x), clamp(p.offset_y)),
+        };
+        EnvState {
+            dofs: self.controllable_dofs().iter().map(|d| d.default).collect(),
+            person_offset,
+            neck_yaw: clamp(p.neck_yaw_range()),
+            person_yaw: 0.0,
+        }
+    }
+
+    /// The world for a state, every uncontrollable object at its nominal `pose`.
+    pub fn instantiate(&self, state: &EnvState) -> Result<WorldInstance, WorldError> {
+        self.instantiate_variant(state, &[])
+    }
+
+    /// The world for a state, with uncontrollable object `k` (in
+    /// [`Scene::uncontrollable_objects`] order) at its variant `variants[k]` (0 = `pose`,
+    /// i = `poses[i-1]`); missing entries mean 0.
+    pub fn instantiate_variant(
+        &self,
+        state: &EnvState,
+        variants: &[usize],
+    ) -> Result<WorldInstance, WorldError> {
+        let map = self.dof_map();
+        if state.dofs.len() != map.len() {
+            return Err(WorldError::State(format!(
+                "expected {} DoF values ({}), got {}",
+                map.len(),
+                map.iter()
+                    .map(|(_, _, d)| d.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                state.dofs.len()
+            )));
+        }
+        for ((_, which, spec), &v) in map.iter().zip(&state.dofs) {
+            let (lo, hi) = match which {
+                BedDof::Height => (0.0, BED_HEIGHT_MAX),
+                BedDof::Headrest => (0.0, BED_HEADREST_MAX_DEG.to_radians()),
+            };
+            if !(v.is_finite() && v >= lo - 1e-9 && v <= hi + 1e-9) {
+                return Err(WorldError::State(format!(
+                    "{} = {v} {} is outside the physical range {lo}…{hi}",
+                    spec.name, spec.unit
+                )));
+            }
+        }
+        if !state.person_offset.is_finite() {
+            return Err(WorldError::State(format!(
+                "person_offset = {} must be finite",
+                state.person_offset
+            )));
+        }
+        if !(state.person_yaw.is_finite() && state.person_yaw.abs() <= NECK_YAW_HARD_LIMIT) {
+            return Err(WorldError::State(format!(
+                "person_yaw = {} rad must be finite and within ±90°",
+                state.person_yaw
+            )));
+        }
+        if !(state.neck_yaw.is_finite() && state.neck_yaw.abs() <= NECK_YAW_HARD_LIMIT) {
+            return Err(WorldError::State(format!(
+                "neck_yaw = {} rad must be finite and within ±90°",
+                state.neck_yaw
+            )));
+        }
+        let uncontrollable = self.uncontrollable_objects();
+        if variants.len() > uncontrollable.len() {
+            return Err(WorldError::State(format!(
+                "{} variant indices given for {} uncontrollable objects",
+                variants.len(),
+                uncontrollable.len()
+            )));
+        }
+        for (k, &v) in variants.iter().enumerate() {
+            if v >= uncontrollable[k].1 {
+                return Err(WorldError::State(format!(
+                    "object \"{}\": variant {v} does not exist (it has {})",
+                    uncontrollable[k].0, uncontrollable[k].1
+                )));
+            }
+        }
+
+        let mut obstacles = Vec::with_capacity(self.objects.len());
+        let mut person_support: Option<(Pose, Posture)> = None;
+        let mut uncontrollable_index = 0;
+        for (i, o) in self.objects.iter().enumerate() {
+            let mut floor = o.pose;
+            if let Control::Uncontrollable { poses } = &o.control {
+                let v = variants.get(uncontrollable_index).copied().unwrap_or(0);
+                uncontrollable_index += 1;
+                if v > 0 {
+                    floor = poses[v - 1];
+                }
+            }
+            let (height, headrest) = match o.kind {
+                ObjectKind::Bed {
+                    height,
+                    headrest_deg,
+                } => {
+                    let mut h = height;
+                    let mut a = headrest_deg.to_radians();
+                    for ((oi, which, _), &v) in map.iter().zip(&state.dofs) {
+                        if *oi == i {
+                            match which {
+                                BedDof::Height => h = v,
+                                BedDof::Headrest => a = v,
+                            }
+                        }
+                    }
+                    (
+                        h.clamp(0.0, BED_HEIGHT_MAX),
+                        a.clamp(0.0, BED_HEADREST_MAX_DEG.to_radians()),
+                    )
+                }
+                _ => (0.0, 0.0),
+            };
+            let pose = floor.pose();
+            let obstacle = furniture::build(&o.name, &o.kind, &pose, height, headrest);
+            if o.name == self.person.on {
+                person_support = match o.kind {
+                    ObjectKind::Bed { .. } => Some((
+                        pose.mul_pose(&Pose::from_translation(glam::DVec3::new(0.0, 0.0, height))),
+                        Posture::Supine { headrest },
+                    )),
+                    ObjectKind::Wheelchair { .. } => Some((
+                        pose,
+                        if self.person.posture == PostureOption::ArmsOnArmrests {
+                            Posture::SeatedArmrests
+                        } else {
+                            Posture::Seated
+                        },
+                    )),
+                    _ => None,
+                };
+            }
+            obstacles.push(obstacle);
+        }
+        let (support, posture) = person_support.ok_or_else(|| {
+            WorldError::Scene(SceneError::Invalid {
+                file: self.display_name(),
+                message: format!(
+                    "person.on = \"{}\" is not a Bed or Wheelchair of this scene",
+                    self.person.on
+                ),
+            })
+        })?;
+        let roll = match self.person.posture {
+            PostureOption::Turned(deg) => deg.to_radians(),
+            PostureOption::Default | PostureOption::ArmsOnArmrests => 0.0,
+        };
+        let person = person::build(
+            &self.person.model.body(),
+            posture,
+            &support,
+            state.person_offset,
+            state.neck_yaw,
+            state.person_yaw,
+            roll,
+        );
+        Ok(WorldInstance { obstacles, person })
+    }
+}
