@@ -230,7 +230,11 @@ fn explain_says_why_goals_are_missed() {
         .iter()
         .filter(|g| g["collision_free"].as_u64().unwrap() > 0)
         .count();
-    assert_eq!(legs.len(), free + 1, "one leg per reached goal and one back: {v}");
+    assert_eq!(
+        legs.len(),
+        free + 1,
+        "one leg per reached goal and one back: {v}"
+    );
     // A base inside the bed: the body is named and nothing is reachable.
     let o = run(&[
         "explain",

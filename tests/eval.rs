@@ -112,16 +112,22 @@ fn monte_carlo_is_reproducible_and_errors_matter() {
     assert!((0.0..=1.0).contains(&a.success_rate));
     // No error at all: every trial is the nominal world without margin.
     let none = McParams {
-        person_sigma_x: 0.0,
-        person_sigma_y: 0.0,
-        base_sigma_xy: 0.0,
-        base_sigma_yaw_deg: 0.0,
+        errors: toc_studio::toc::robust::ErrorModel {
+            person_sigma_x: 0.0,
+            person_sigma_y: 0.0,
+            base_sigma_xy: 0.0,
+            base_sigma_yaw_deg: 0.0,
+            ..mc.errors
+        },
         ..mc
     };
     let n = monte_carlo(&p, std::slice::from_ref(&c), &none).unwrap();
     assert!(n.successes.iter().all(|s| *s == n.successes[0]));
     let bad = McParams {
-        person_sigma_x: f64::NAN,
+        errors: toc_studio::toc::robust::ErrorModel {
+            person_sigma_x: f64::NAN,
+            ..mc.errors
+        },
         ..mc
     };
     assert!(monte_carlo(&p, std::slice::from_ref(&c), &bad).is_err());
@@ -191,7 +197,7 @@ fn evaluation_rows_are_reproducible_with_p_values_against_toc() {
         trials: 16,
         ..McParams::for_scene(&p)
     };
-    assert_eq!(mc.head_yaw_sigma_deg, 5.0, "seated: head yaw error");
+    assert_eq!(mc.errors.head_yaw_sigma_deg, 5.0, "seated: head yaw error");
     let run = || {
         evaluate_pair(
             &p,

@@ -278,9 +278,9 @@ fn every_motion_is_collision_free_at_four_times_the_resolution_and_ends_on_its_g
     for w in m.points.windows(2) {
         let dt = w[1].time - w[0].time;
         assert!(dt >= 0.0);
-        for k in 0..7 {
+        for (k, vk) in v.iter().enumerate().take(w[0].positions.len()) {
             let dq = (w[1].positions[k] - w[0].positions[k]).abs();
-            assert!(dq <= v[k] * params.speed * dt + 1e-9, "joint {k} too fast");
+            assert!(dq <= vk * params.speed * dt + 1e-9, "joint {k} too fast");
         }
     }
     recheck(&p, &c, m, &params);

@@ -813,9 +813,10 @@ fn dragging_the_nightstand_rescores_the_goals_before_release() {
     let median = sorted[sorted.len() / 2];
     let p95 = sorted[(sorted.len() * 95 / 100).min(sorted.len() - 1)];
     eprintln!(
-        "live drag: {} frames, median {median:.1} ms, p95 {p95:.1} ms; re-scored in {:.1} ms; \
+        "live drag: {} frames, median {median:.1} ms, p95 {p95:.1} ms, max {:.1} ms; re-scored in {:.1} ms; \
          P_R {:.2} → live {:.2} → re-optimised {:.2}",
         times.len(),
+        sorted.last().copied().unwrap_or(f64::NAN),
         live.seconds * 1e3,
         before.reachability,
         live.reachability,

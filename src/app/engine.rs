@@ -22,6 +22,77 @@ use crate::world::{BodyFrame, Scene};
 
 pub use crate::toc::search::{ConfigResult, OptimizeResult, Progress, SearchParams};
 
+/// Work for the live worker.
+type Work = Box<dyn FnOnce() + Send>;
+
+/// The one background worker of live editing: a thread that lives as long as the app, with a
+/// latest-request slot per kind of work and layout (re-scoring first, then heatmaps). A new
+/// request replaces the one waiting in its slot (its handle was dropped: nobody waits for it);
+/// the running one stops at its next check of its cancel flag, which dropping its handle sets.
+/// So a drag starts no thread per edit, and the worker always works on the newest layout.
+struct LiveWorker {
+    /// (kind, layout key, work), oldest first.
+    slots: Mutex<Vec<(usize, u64, Work)>>,
+    ready: std::sync::Condvar,
+}
+
+/// Kinds of live work, in the order the worker takes them.
+const RESCORE: usize = 0;
+const HEATMAP: usize = 1;
+
+impl LiveWorker {
+    fn get() -> Result<&'static LiveWorker, String> {
+        static WORKER: OnceLock<Result<&'static LiveWorker, String>> = OnceLock::new();
+        WORKER
+            .get_or_init(|| {
+                let w: &'static LiveWorker = Box::leak(Box::new(LiveWorker {
+                    slots: Mutex::new(Vec::new()),
+                    ready: std::sync::Condvar::new(),
+                }));
+                std::thread::Builder::new()
+                    .name("toc-live".into())
+                    .spawn(move || w.run())
+                    .map(|_| w)
+                    .map_err(|e| format!("cannot start the live worker: {e}"))
+            })
+            .clone()
+    }
+
+    /// Puts `work` in the slot of (`kind`, `key`), replacing what waits there.
+    fn submit(&self, kind: usize, key: u64, work: Work) {
+        if let Ok(mut s) = self.slots.lock() {
+            match s.iter_mut().find(|(k, l, _)| *k == kind && *l == key) {
+                Some(slot) => slot.2 = work,
+                None => s.push((kind, key, work)),
+            }
+            self.ready.notify_one();
+        }
+    }
+
+    fn run(&self) {
+        loop {
+            let work = {
+                let Ok(mut s) = self.slots.lock() else {
+                    return;
+                };
+                loop {
+                    let next = (RESCORE..=HEATMAP)
+                        .find_map(|kind| s.iter().position(|(k, _, _)| *k == kind));
+                    if let Some(i) = next {
+                        break s.remove(i).2;
+                    }
+                    s = match self.ready.wait(s) {
+                        Ok(s) => s,
+                        Err(_) => return,
+                    };
+                }
+            };
+            // A panic in one request must not end live editing for the session.
+            let _ = std::panic::catch_unwind(std::panic::AssertUnwindSafe(work));
+        }
+    }
+}
+
 /// The names of the shipped tasks.
 pub fn task_names() -> Vec<String> {
     crate::task::builtin_names()
@@ -215,8 +286,8 @@ pub struct LiveScore {
     pub seconds: f64,
 }
 
-/// A background re-scoring of a result in an edited layout. Dropping it cancels it: a newer
-/// edit supersedes it.
+/// A background re-scoring of a result in an edited layout, on the live worker (`key`: the
+/// layout's id). Dropping it cancels it: a newer edit supersedes it.
 pub struct RescoreJob {
     rx: Receiver<Result<LiveScore, String>>,
     cancel: Arc<AtomicBool>,
@@ -235,15 +306,21 @@ impl RescoreJob {
         task: String,
         person_offset: DVec2,
         configs: Vec<ConfigResult>,
+        key: u64,
         wake: Box<dyn Fn() + Send + Sync>,
     ) -> Result<RescoreJob, String> {
         let (tx, rx) = sync_channel(1);
         let cancel = Arc::new(AtomicBool::new(false));
         let flag = cancel.clone();
         let started = std::time::Instant::now();
-        std::thread::Builder::new()
-            .name("toc-rescore".into())
-            .spawn(move || {
+        let worker = LiveWorker::get()?;
+        worker.submit(
+            RESCORE,
+            key,
+            Box::new(move || {
+                if flag.load(Ordering::Relaxed) {
+                    return;
+                }
                 let result = (|| {
                     let p = problem(&scene, scene_path.as_ref(), &task, person_offset)?;
                     let mut scores = Vec::new();
@@ -268,8 +345,8 @@ impl RescoreJob {
                     let _ = tx.send(result);
                     wake();
                 }
-            })
-            .map_err(|e| format!("cannot start a thread: {e}"))?;
+            }),
+        );
         Ok(RescoreJob { rx, cancel })
     }
 
@@ -334,16 +411,23 @@ pub struct HeatmapJob {
 }
 
 impl HeatmapJob {
+    /// Queues the heatmap on the live worker; `key` (the layout's id) names its slot.
     pub fn spawn(
         request: HeatmapRequest,
+        key: u64,
         wake: Box<dyn Fn() + Send + Sync>,
     ) -> Result<HeatmapJob, String> {
         let (tx, rx) = sync_channel(64);
         let cancel = Arc::new(AtomicBool::new(false));
         let flag = cancel.clone();
-        std::thread::Builder::new()
-            .name("toc-heatmap".into())
-            .spawn(move || {
+        let worker = LiveWorker::get()?;
+        worker.submit(
+            HEATMAP,
+            key,
+            Box::new(move || {
+                if flag.load(Ordering::Relaxed) {
+                    return;
+                }
                 let result = problem(
                     &request.scene,
                     request.scene_path.as_ref(),
@@ -399,8 +483,8 @@ impl HeatmapJob {
                 });
                 let _ = tx.send(HeatmapEvent::Finished(result));
                 wake();
-            })
-            .map_err(|e| format!("cannot start a thread: {e}"))?;
+            }),
+        );
         Ok(HeatmapJob { events: rx, cancel })
     }
 

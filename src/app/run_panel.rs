@@ -594,9 +594,7 @@ pub fn results(ui: &mut egui::Ui, state: &mut AppState) -> Option<RunAction> {
 /// ▶ Play for the shown configuration's arm motion: play/pause, the timeline, speed and
 /// loop, and each leg without a motion in red with the reason. Returns the new playback.
 fn motion_controls(ui: &mut egui::Ui, layout: &Layout) -> Option<super::state::Playback> {
-    let Some(o) = layout.outcome.as_ref() else {
-        return None;
-    };
+    let o = layout.outcome.as_ref()?;
     let Some(m) = layout.shown_motion() else {
         if !o.result.motions.is_empty() && layout.result_is_stale() {
             ui.label(

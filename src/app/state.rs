@@ -615,6 +615,7 @@ impl AppState {
             o.task.clone(),
             l.doc.person_offset,
             o.result.configs.clone(),
+            l.id,
             Box::new(move || wake()),
         ) {
             Ok(job) => l.live_job = Some(job),
@@ -1103,7 +1104,7 @@ impl AppState {
             dofs,
         };
         let wake = self.wake.clone();
-        match HeatmapJob::spawn(request, Box::new(move || wake())) {
+        match HeatmapJob::spawn(request, layout.id, Box::new(move || wake())) {
             Ok(job) => {
                 let layout = &mut self.layouts[i];
                 layout.heatmap_job = Some(ActiveHeatmap {

@@ -14,17 +14,9 @@ use crate::toc::{Config, Problem, TocError};
 pub struct McParams {
     pub trials: usize,
     pub seed: u64,
-    /// Person translation σ along the support's x and y (m).
-    pub person_sigma_x: f64,
-    pub person_sigma_y: f64,
-    /// Person head yaw σ (degrees); the paper applies 5° in the wheelchair, none in bed.
-    pub head_yaw_sigma_deg: f64,
-    /// Whole-body yaw σ (degrees) of the person on the support (the authors' code: 2.5° seated).
-    #[serde(default)]
-    pub body_yaw_sigma_deg: f64,
-    /// Robot base σ in x and y (m) and yaw (degrees), drawn per configuration.
-    pub base_sigma_xy: f64,
-    pub base_sigma_yaw_deg: f64,
+    /// The errors the trials draw (written inline: `person_sigma_x`, ... as before).
+    #[serde(flatten)]
+    pub errors: ErrorModel,
     /// Safety margin of the test world (the paper: none).
     pub margin: f64,
     /// `--require-paths`: a trial counts a goal only if the arm's motion to it exists in that
@@ -45,12 +37,7 @@ impl McParams {
         McParams {
             trials,
             seed,
-            person_sigma_x: e.person_sigma_x,
-            person_sigma_y: e.person_sigma_y,
-            head_yaw_sigma_deg: e.head_yaw_sigma_deg,
-            body_yaw_sigma_deg: e.body_yaw_sigma_deg,
-            base_sigma_xy: e.base_sigma_xy,
-            base_sigma_yaw_deg: e.base_sigma_yaw_deg,
+            errors: *e,
             margin: 0.0,
             paths: None,
         }
@@ -68,14 +55,7 @@ impl McParams {
 
     /// The error model these trials draw from.
     pub fn errors(&self) -> ErrorModel {
-        ErrorModel {
-            person_sigma_x: self.person_sigma_x,
-            person_sigma_y: self.person_sigma_y,
-            head_yaw_sigma_deg: self.head_yaw_sigma_deg,
-            body_yaw_sigma_deg: self.body_yaw_sigma_deg,
-            base_sigma_xy: self.base_sigma_xy,
-            base_sigma_yaw_deg: self.base_sigma_yaw_deg,
-        }
+        self.errors
     }
 
     fn validate(&self) -> Result<(), TocError> {

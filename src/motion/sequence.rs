@@ -182,8 +182,7 @@ pub fn sequence(
                 }
                 let pv = pre(&layers, lv, v);
                 let mut best = (f64::INFINITY, usize::MAX);
-                for u in 0..layers[lu].nodes.len() {
-                    let du = dist[ai - 1][u];
+                for (u, &du) in dist[ai - 1].iter().enumerate() {
                     if !du.is_finite() {
                         continue;
                     }
@@ -209,10 +208,18 @@ pub fn sequence(
         }
         if let Some(ai) = dead {
             let li = active[ai];
-            let node_reason = layers[li].state.iter().find_map(|s| match s {
+            // A solution whose own pose collides says little when others are free: prefer
+            // what stopped a free one (its approach).
+            let bad = |s: &NodeState| match s {
                 NodeState::Bad(r) => Some(r.clone()),
                 _ => None,
-            });
+            };
+            let node_reason = layers[li]
+                .state
+                .iter()
+                .filter_map(bad)
+                .find(|r| !r.starts_with("the goal pose itself"))
+                .or_else(|| layers[li].state.iter().find_map(bad));
             let any_ok = layers[li]
                 .state
                 .iter()
@@ -492,10 +499,11 @@ fn solve6(mut a: [[f64; 6]; 6], mut b: [f64; 6]) -> Option<[f64; 6]> {
         }
         a.swap(c, p);
         b.swap(c, p);
+        let pivot = a[c];
         for r in c + 1..6 {
-            let f = a[r][c] / a[c][c];
-            for k in c..6 {
-                a[r][k] -= f * a[c][k];
+            let f = a[r][c] / pivot[c];
+            for (x, p) in a[r][c..].iter_mut().zip(&pivot[c..]) {
+                *x -= f * p;
             }
             b[r] -= f * b[c];
         }
