@@ -66,7 +66,7 @@ pub fn bench_paths(a: &BenchPathsArgs, scenes: &[PathBuf], tasks: &str) -> Resul
     let mut report = String::new();
     writeln!(
         report,
-        "| robot | scene | task | configs | legs | planner legs | failed legs | planning (ms) | optimize (s) | optimize --paths (s) | ratio |"
+        "| robot | scene | task | configs | legs | planner runs | legs without a motion | planning (ms) | optimize (s) | optimize --paths (s) | ratio |"
     )?;
     writeln!(report, "|---|---|---|---|---|---|---|---|---|---|---|")?;
     let mut legs_all: Vec<f64> = Vec::new();
