@@ -136,7 +136,10 @@ fn file_graph(dir: &str) -> Vec<(String, Vec<String>)> {
             let mut names = Vec::new();
             for line in text.lines() {
                 let code = line.split("//").next().unwrap_or("");
-                for prefix in ["super::".to_string(), format!("crate::{dir}::")] {
+                for prefix in [
+                    "super::".to_string(),
+                    format!("crate::{}::", dir.replace('/', "::")),
+                ] {
                     for (i, _) in code.match_indices(&prefix) {
                         let after = &code[i + prefix.len()..];
                         if let Some(group) = after.strip_prefix('{') {
@@ -208,7 +211,17 @@ fn find_cycle(graph: &[(String, Vec<String>)]) -> Option<Vec<String>> {
 #[test]
 fn no_module_has_a_circle_between_its_files() {
     for dir in [
-        "robot", "world", "motion", "task", "toc", "eval", "render", "cli", "app",
+        "robot",
+        "robot/ik",
+        "world",
+        "motion",
+        "task",
+        "toc",
+        "eval",
+        "eval/plots",
+        "render",
+        "cli",
+        "app",
     ] {
         let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("src").join(dir);
         if !root.is_dir() {
