@@ -23,7 +23,7 @@ pub struct RenderArgs {
     /// ghosts) and sets the bed's DoF to the first configuration's values.
     #[arg(long)]
     pub result: Option<PathBuf>,
-    /// Heatmap JSON ({"x":[min,max],"y":[min,max],"nx","ny","values","vmin","vmax","label"}).
+    /// Heatmap JSON (`{"x":[min,max],"y":[min,max],"nx","ny","values","vmin","vmax","label"}`).
     #[arg(long)]
     pub heatmap: Option<PathBuf>,
     /// Task name or task file for goal arrows (default: the result's task, if its file is found).

@@ -72,7 +72,7 @@ pub struct IkArgs {
         required_unless_present = "poses"
     )]
     pub pose: Option<Vec<f64>>,
-    /// JSON-lines file of {"pose":[x,y,z,qx,qy,qz,qw],"torso":H}; one output line per input line.
+    /// JSON-lines file of `{"pose":[x,y,z,qx,qy,qz,qw],"torso":H}`; one output line per input line.
     #[arg(long)]
     pub poses: Option<PathBuf>,
     /// Torso lift height (m); default 0 (in --poses, the default for lines without "torso").

@@ -7,7 +7,7 @@
 //! found by dynamic programming over the layers. The search is lazy: a solution is checked
 //! (its state and its approach) and an edge is checked (a straight joint-space edge, see
 //! [`super::edge`]) only when it lies on the current best path; a blocked straight edge is
-//! handed to the planner ([`super::plan`]) with every solution of the next layer as its goal
+//! handed to the planner ([`super::plan`](mod@super::plan)) with every solution of the next layer as its goal
 //! set, and the path is searched again with what was learnt. A goal no solution of which can be
 //! reached is left out of the sequence with the reason, and the motion goes on to the next.
 //!

@@ -370,7 +370,7 @@ pub fn mesh_box(
 
 /// A URDF collision `<mesh>` as its convex hull, placed in the link frame by `origin`: a
 /// [`Shape::Hull`] in the frame of the mesh's bounding box (so its box is that box). A flat
-/// mesh (no volume) gets its box, at least [`MIN_THICKNESS`] thick.
+/// mesh (no volume) gets its box, at least `MIN_THICKNESS` thick.
 ///
 /// A collision mesh must be manifold (see [`non_manifold_edges`]) unless its file is in
 /// `non_manifold_ok` (file names or trailing paths): an edge shared by three or more triangles

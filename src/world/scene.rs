@@ -86,7 +86,7 @@ pub struct Scene {
     pub person: PersonSpec,
     pub robot: RobotPlacement,
     /// Samples of the free parameter b (neck yaw), **radians** in memory; written in the file as
-    /// `free_neck_yaw_deg` in degrees. The wheelchair uses [-45°, 0, 45°]; the bed just [0].
+    /// `free_neck_yaw_deg` in degrees. The wheelchair uses `[-45°, 0, 45°]`; the bed just `[0]`.
     #[serde(
         rename = "free_neck_yaw_deg",
         with = "degrees_vec",

@@ -4,7 +4,7 @@
 //! Every function takes plain data and either writes a PNG (`*_png`) or returns the RGB pixels
 //! (`*_rgb`, 3 bytes per pixel, row-major, for on-screen display). Text uses the Ubuntu Light
 //! font bundled with `epaint_default_fonts`, registered once with plotters, so output does not
-//! depend on the fonts installed on the machine. Glyphs are placed by [`TextBackend`], a thin
+//! depend on the fonts installed on the machine. Glyphs are placed by `TextBackend`, a thin
 //! wrapper over plotters' bitmap backend: plotters 0.3.7's own ab_glyph path drops each glyph's
 //! left side bearing, which makes letter spacing visibly uneven.
 //!
@@ -15,7 +15,7 @@
 //! One file per kind of figure: `heatmaps` (one heatmap: [`HeatmapPlot`], [`heatmap_layout`],
 //! [`heatmap_png`]), `panels` (heatmaps side by side: [`grid_panels_png`]), `bars`
 //! ([`BarChart`], [`bar_chart_png`]) and `scatter` ([`Scatter`], [`scatter_png`]); this file
-//! holds what they share: the errors, the series colours, the font, [`TextBackend`], and the
+//! holds what they share: the errors, the series colours, the font, `TextBackend`, and the
 //! PNG and RGB output.
 
 use ab_glyph::{Font, FontRef, PxScale, ScaleFont, point};
@@ -77,7 +77,7 @@ const SERIES_COLORS: [[u8; 3]; 8] = [
 const FONT_FAMILY: &str = "sans-serif";
 
 /// Registers the font with plotters (for any layout it does itself) and returns it for
-/// [`TextBackend`].
+/// `TextBackend`.
 fn ensure_font() -> Result<&'static FontRef<'static>, PlotError> {
     static FONT: OnceLock<Result<FontRef<'static>, String>> = OnceLock::new();
     FONT.get_or_init(|| {

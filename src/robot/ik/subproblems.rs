@@ -82,7 +82,7 @@ impl<T: Copy + Default, const M: usize> Sols<T, M> {
 
 /// An angle kept as its sine and cosine: the subproblems produce these
 /// without trigonometric calls, the rotations are built from them
-/// ([`rot_sc`]) and the joint limits tested on them ([`LimitArcs`]), so the
+/// (`rot_sc`) and the joint limits tested on them ([`LimitArcs`]), so the
 /// 6R hot path calls `atan2` only for the solutions it returns.
 ///
 /// [`LimitArcs`]: super::LimitArcs
