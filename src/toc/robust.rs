@@ -485,7 +485,12 @@ pub fn optimize_robust(
             .score_set(std::slice::from_ref(&problem.score_config(c)))
             .objective
     };
-    let found = starts::global_starts(problem, &sp, max_n, &toc_single)?;
+    // TOC's own coarse map when it is at hand (the same grid, scored by the same single
+    // objective): only the selection of starts is made again, for more of them.
+    let found = match &toc.coarse_map {
+        Some(map) => starts::starts_from_map(problem, map, &sp, max_n)?,
+        None => starts::global_starts(problem, &sp, max_n, &toc_single)?,
+    };
     pool.extend(found.singles.iter().map(|c| vec![c.clone()]));
     for sets in &found.sets {
         pool.extend(sets.iter().cloned());
@@ -607,6 +612,7 @@ pub fn optimize_robust(
         by_cardinality,
         motions: Vec::new(),
         candidates: Vec::new(),
+        coarse_map: None,
     };
     let summary = RobustSummary {
         errors: p.errors,

@@ -119,6 +119,10 @@ pub struct OptimizeResult {
     /// path-aware TOC checks.
     #[serde(skip)]
     pub candidates: Vec<(f64, Vec<f64>)>,
+    /// The coarse map TOC's own objective scored for the starts (default start grid), for
+    /// robust TOC to reuse; `None` for other objectives and warm runs.
+    #[serde(skip)]
+    pub coarse_map: Option<std::sync::Arc<Vec<starts::Candidate>>>,
 }
 
 fn default_robot() -> String {
@@ -255,7 +259,14 @@ pub fn optimize(
     cancel: &AtomicBool,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<OptimizeResult, TocError> {
-    optimize_with(problem, params, &|v| problem.objective(v), cancel, progress)
+    optimize_inner(
+        problem,
+        params,
+        &|v| problem.objective(v),
+        true,
+        cancel,
+        progress,
+    )
 }
 
 /// [`optimize`] with another objective (maximised) over the same search space, starts, bounds
@@ -268,6 +279,18 @@ pub fn optimize_with(
     cancel: &AtomicBool,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<OptimizeResult, TocError> {
+    optimize_inner(problem, params, objective_fn, false, cancel, progress)
+}
+
+/// [`optimize_with`]; `keep_map` keeps the scored coarse map in the result (TOC's objective).
+fn optimize_inner(
+    problem: &Problem,
+    params: &SearchParams,
+    objective_fn: &(dyn Fn(&[f64]) -> f64 + Sync),
+    keep_map: bool,
+    cancel: &AtomicBool,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<OptimizeResult, TocError> {
     if params.max_configs == 0 {
         return Err(TocError::Invalid("max-configs must be at least 1".into()));
     }
@@ -276,12 +299,9 @@ pub fn optimize_with(
     }
     let start = Instant::now();
     let first_config = |c: &Config| objective_fn(&problem.encode(std::slice::from_ref(c)));
-    let found = starts::global_starts(
-        problem,
-        &StartParams::default(),
-        params.max_configs,
-        &first_config,
-    )?;
+    let sp = StartParams::default();
+    let map = starts::coarse_map(problem, &sp, &first_config)?;
+    let found = starts::starts_from_map(problem, &map, &sp, params.max_configs)?;
     // Stages: one single-configuration run per start, then one joint run per start set of
     // each larger cardinality.
     let mut stages: Vec<(usize, Vec<Config>)> =
@@ -291,7 +311,7 @@ pub fn optimize_with(
             stages.push((set.len(), set.clone()));
         }
     }
-    run_stages(
+    let mut result = run_stages(
         problem,
         params,
         objective_fn,
@@ -302,7 +322,11 @@ pub fn optimize_with(
         start,
         cancel,
         progress,
-    )
+    )?;
+    if keep_map {
+        result.coarse_map = Some(std::sync::Arc::new(map));
+    }
+    Ok(result)
 }
 
 /// TOC warm-started from a previous set (the layout was edited a little): CMA-ES from that
@@ -503,5 +527,6 @@ fn run_stages(
         by_cardinality,
         motions: Vec::new(),
         candidates,
+        coarse_map: None,
     })
 }

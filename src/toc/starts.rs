@@ -341,6 +341,17 @@ pub fn global_starts(
     objective: &(dyn Fn(&Config) -> f64 + Sync),
 ) -> Result<Starts, TocError> {
     let cands = coarse_map(problem, p, objective)?;
+    starts_from_map(problem, &cands, p, max_configs)
+}
+
+/// [`global_starts`] from a coarse map already scored (TOC's, reused by robust TOC): the
+/// same selection of diverse singles and complementary sets, without scoring the grid again.
+pub fn starts_from_map(
+    problem: &Problem,
+    cands: &[Candidate],
+    p: &StartParams,
+    max_configs: usize,
+) -> Result<Starts, TocError> {
     if cands.is_empty() {
         return Err(TocError::Invalid(
             "the robot's base region holds no pose on the start grid; \
@@ -349,7 +360,7 @@ pub fn global_starts(
         ));
     }
     let singles: Vec<Config> =
-        diverse_best(&cands, p.singles.max(1), p.min_separation, p.min_turn_deg)
+        diverse_best(cands, p.singles.max(1), p.min_separation, p.min_turn_deg)
             .into_iter()
             .map(|i| cands[i].config.clone())
             .collect();
@@ -358,7 +369,7 @@ pub fn global_starts(
         // A finer diversity for the pool: complementary poses may be near each other in
         // position but turned (one reaching each side of the face).
         let pool: Vec<Config> = diverse_best(
-            &cands,
+            cands,
             p.pair_pool,
             0.5 * p.min_separation,
             0.5 * p.min_turn_deg,
