@@ -301,21 +301,23 @@ pub fn robot_q(robot: &Robot, c: &ConfigResult, goal: Option<usize>) -> (Vec<f64
 
 /// The joint vector and root of a configuration with its arm at `arm` (a motion's values).
 pub fn motion_q(robot: &Robot, c: &ConfigResult, arm: &[f64]) -> (Vec<f64>, Pose) {
+    let mut with_arm = c.clone();
+    with_arm.arm = vec![Some(arm_vector(arm))];
+    robot_q(robot, &with_arm, Some(0))
+}
+
+/// A motion point's arm values as an arm vector (unused values 0).
+fn arm_vector(arm: &[f64]) -> [f64; 7] {
     let mut q = [0.0; 7];
     for (d, v) in q.iter_mut().zip(arm) {
         *d = *v;
     }
-    let mut with_arm = c.clone();
-    with_arm.arm = vec![Some(q)];
-    robot_q(robot, &with_arm, Some(0))
+    q
 }
 
 /// The tool's world position for arm values `arm` of configuration `c`.
 fn tool_point(robot: &Robot, c: &ConfigResult, arm: &[f64]) -> DVec3 {
-    let mut q = [0.0; 7];
-    for (d, v) in q.iter_mut().zip(arm) {
-        *d = *v;
-    }
+    let q = arm_vector(arm);
     let mounted = robot.is_mounted();
     let root = Pose::planar(
         c.base[0],

@@ -8,11 +8,12 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 
+use super::eval_cmds::task_list;
 use super::toc_cmds::{
     MotionOpts, ScoringOpts, SearchOpts, load_problem, load_result, optimize_with_progress,
 };
+use crate::toc::Config;
 use crate::toc::paths::optimize_paths;
-use crate::toc::{Config, Problem};
 
 #[derive(clap::Args, Debug)]
 pub struct BenchPathsArgs {
@@ -40,17 +41,6 @@ fn percentile(sorted: &[f64], p: f64) -> f64 {
     sorted[i.min(sorted.len() - 1)]
 }
 
-fn task_names(tasks: &str) -> Vec<String> {
-    if tasks == "all" {
-        crate::task::builtin_names()
-            .iter()
-            .map(|s| s.to_string())
-            .collect()
-    } else {
-        tasks.split(',').map(|s| s.trim().to_string()).collect()
-    }
-}
-
 fn scoring_for(robot: &str) -> ScoringOpts {
     let mut opts = super::toc_cmds::default_scoring();
     opts.robot = (robot != "pr2").then(|| robot.to_string());
@@ -75,7 +65,7 @@ pub fn bench_paths(a: &BenchPathsArgs, scenes: &[PathBuf], tasks: &str) -> Resul
     let mut ratios = Vec::new();
     for robot in &a.robots {
         for scene in scenes {
-            for task in task_names(tasks) {
+            for task in task_list(tasks) {
                 let problem = match load_problem(scene, &task, &scoring_for(robot)) {
                     Ok(p) => p,
                     Err(e) => {
@@ -94,10 +84,14 @@ pub fn bench_paths(a: &BenchPathsArgs, scenes: &[PathBuf], tasks: &str) -> Resul
                 // Serial, one configuration at a time, for clean timings.
                 let mut planned = Vec::new();
                 let mut ms = 0.0;
-                for (i, c) in configs.iter().enumerate() {
-                    let goals: Vec<usize> = c_goals(&problem, &configs, i);
+                let scores: Vec<_> = configs.iter().map(|c| problem.score_config(c)).collect();
+                let served = crate::toc::paths::served_goals(
+                    &crate::toc::paths::assign_goals(&scores, problem.goal_count()),
+                    configs.len(),
+                );
+                for (i, (c, goals)) in configs.iter().zip(&served).enumerate() {
                     let t = Instant::now();
-                    let p = crate::toc::paths::plan_config(&problem, c, &goals, &motion, i)?;
+                    let p = crate::toc::paths::plan_config(&problem, c, goals, &motion, i)?;
                     let dt = t.elapsed().as_secs_f64();
                     ms += dt * 1e3;
                     // Each leg's own checks and planning, plus an even share of the
@@ -177,30 +171,23 @@ pub fn bench_paths(a: &BenchPathsArgs, scenes: &[PathBuf], tasks: &str) -> Resul
         percentile(&ratios, 0.5),
         ratios.last().copied().unwrap_or(f64::NAN)
     )?;
-    print!("{report}");
-    if let Some(out) = &a.out {
-        crate::util::write_atomic(out, report.as_bytes())
-            .with_context(|| format!("writing {}", out.display()))?;
-    }
-    Ok(())
+    emit_report(&report, a.out.as_deref())
 }
 
-/// The goals configuration `i` of a set serves (best F among those reaching each goal).
-fn c_goals(problem: &Problem, configs: &[Config], i: usize) -> Vec<usize> {
-    let scores: Vec<_> = configs.iter().map(|c| problem.score_config(c)).collect();
-    crate::toc::paths::assign_goals(&scores, problem.goal_count())
-        .iter()
-        .enumerate()
-        .filter(|(_, o)| **o == Some(i))
-        .map(|(k, _)| k)
-        .collect()
+/// Prints a Markdown report and, when asked, writes it to a file too (atomically).
+fn emit_report(report: &str, out: Option<&Path>) -> Result<()> {
+    print!("{report}");
+    if let Some(out) = out {
+        write(out, report)?;
+    }
+    Ok(())
 }
 
 /// `bench paths --census`: every shipped scene × task, the paper's answer's motions.
 fn census(a: &BenchPathsArgs, scenes: &[PathBuf], tasks: &str) -> Result<()> {
     let motion = a.motion.params(a.search.seed)?;
     let robot = a.robots.first().map_or("pr2", String::as_str);
-    let tasks = task_names(tasks);
+    let tasks = task_list(tasks);
     let mut report = String::new();
     writeln!(
         report,
@@ -273,12 +260,7 @@ fn census(a: &BenchPathsArgs, scenes: &[PathBuf], tasks: &str) -> Result<()> {
         report,
         "{incomplete} of {answers} answers of the paper's TOC have a goal that no motion reaches ({robot})."
     )?;
-    print!("{report}");
-    if let Some(out) = &a.out {
-        crate::util::write_atomic(out, report.as_bytes())
-            .with_context(|| format!("writing {}", out.display()))?;
-    }
-    Ok(())
+    emit_report(&report, a.out.as_deref())
 }
 
 #[derive(clap::Args, Debug)]

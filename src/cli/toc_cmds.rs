@@ -433,6 +433,15 @@ pub fn load_result(path: &Path) -> Result<crate::toc::OptimizeResult> {
     )?)
 }
 
+/// A search's progress on `pb`: one step per stage, the stage and its generation.
+fn stage_progress(pb: &ProgressBar) -> impl FnMut(&crate::toc::Progress) + '_ {
+    move |p| {
+        pb.set_length(p.stages as u64);
+        pb.set_position(p.stage_index as u64);
+        pb.set_message(format!("{}: gen {}", p.stage, p.generation));
+    }
+}
+
 /// Runs the search with a progress bar on stderr (one step per search stage).
 pub fn optimize_with_progress(
     problem: &Problem,
@@ -470,11 +479,7 @@ pub fn optimize_cmd(a: &OptimizeArgs) -> Result<()> {
             &bodies,
             &a.search.params(),
             &AtomicBool::new(false),
-            &mut |p| {
-                pb.set_length(p.stages as u64);
-                pb.set_position(p.stage_index as u64);
-                pb.set_message(format!("{}: gen {}", p.stage, p.generation));
-            },
+            &mut stage_progress(&pb),
         )?;
         pb.finish_and_clear();
         let configs: Vec<Config> = result
@@ -511,11 +516,7 @@ pub fn optimize_cmd(a: &OptimizeArgs) -> Result<()> {
                     &a.search.params(),
                     &motion,
                     &AtomicBool::new(false),
-                    &mut |p| {
-                        pb.set_length(p.stages as u64);
-                        pb.set_position(p.stage_index as u64);
-                        pb.set_message(format!("{}: gen {}", p.stage, p.generation));
-                    },
+                    &mut stage_progress(&pb),
                 )?;
                 pb.finish_and_clear();
                 eprintln!(

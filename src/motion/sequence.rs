@@ -15,7 +15,7 @@
 //! along the tool's x axis, tracked by damped least squares in 5 mm steps and checked as edges;
 //! leaving a goal retraces it.
 
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 use std::time::Instant;
 
 use glam::DVec3;
@@ -139,12 +139,12 @@ pub fn sequence(
     });
     let mut active: Vec<usize> = (0..layers.len()).collect();
     let mut edges: HashMap<(usize, usize, usize, usize), EdgeState> = HashMap::new();
-    let mut planned_from: HashMap<(usize, usize, usize), bool> = HashMap::new();
+    // (layer, solution, next layer) the planner has run from.
+    let mut planned_from: HashSet<(usize, usize, usize)> = HashSet::new();
     let mut failures: HashMap<usize, String> = HashMap::new();
     // Per layer, the first straight edge into it found blocked (from, to, world): its reason.
     let mut blocked_into: HashMap<usize, ([f64; 7], [f64; 7], usize)> = HashMap::new();
     let mut leg_time: HashMap<usize, f64> = HashMap::new();
-    let mut planner_runs = 0usize;
     let world_of = |layers: &[Layer], li: usize| layers[li].stop.map(|s| stops[s].world);
 
     let pre = |layers: &[Layer], li: usize, v: usize| -> [f64; 7] {
@@ -277,8 +277,7 @@ pub fn sequence(
             let (u, v) = (chosen[ai - 1], chosen[ai]);
             let t0 = Instant::now();
             if matches!(layers[lv].state[v], NodeState::Unknown) {
-                let s = &stops[layers[lv].stop.unwrap_or(0)];
-                layers[lv].state[v] = check_node(&spaces[s.world], s, &layers[lv].nodes[v], params);
+                check_solution(&mut layers[lv], v, stops, spaces, params);
                 if !matches!(layers[lv].state[v], NodeState::Ok(..)) {
                     changed = true;
                 }
@@ -298,23 +297,17 @@ pub fn sequence(
                 } else {
                     changed = true;
                     blocked_into.entry(lv).or_insert((from, to, w));
-                    let runs_into = planned_from.keys().filter(|k| k.2 == lv).count();
-                    if planned_from.contains_key(&(lu, u, lv))
-                        || runs_into >= MAX_PLANNER_RUNS_PER_LEG
+                    let runs_into = planned_from.iter().filter(|k| k.2 == lv).count();
+                    if planned_from.contains(&(lu, u, lv)) || runs_into >= MAX_PLANNER_RUNS_PER_LEG
                     {
                         // Straight edges from other solutions into the goal are still tried.
                         edges.insert((lu, u, lv, v), EdgeState::Blocked);
                     } else {
-                        planned_from.insert((lu, u, lv), true);
-                        planner_runs += 1;
+                        planned_from.insert((lu, u, lv));
                         // Every solution of the next layer that checks out is a target.
                         let mut targets = Vec::new();
                         for t in 0..layers[lv].nodes.len() {
-                            if matches!(layers[lv].state[t], NodeState::Unknown) {
-                                let s = &stops[layers[lv].stop.unwrap_or(0)];
-                                layers[lv].state[t] =
-                                    check_node(&spaces[s.world], s, &layers[lv].nodes[t], params);
-                            }
+                            check_solution(&mut layers[lv], t, stops, spaces, params);
                             if let NodeState::Ok(a, _) = &layers[lv].state[t]
                                 && (t == v
                                     || !matches!(
@@ -369,7 +362,7 @@ pub fn sequence(
             stops,
             &continuous,
             n,
-            planner_runs,
+            planned_from.len(),
         );
     }
 }
@@ -381,6 +374,20 @@ fn robot_or_world(what: &str) -> String {
         what.to_string()
     } else {
         format!("the robot's own {what}")
+    }
+}
+
+/// Checks solution `t` of a goal's layer, once.
+fn check_solution(
+    layer: &mut Layer,
+    t: usize,
+    stops: &[Stop],
+    spaces: &[ArmSpace],
+    params: &SequenceParams,
+) {
+    if let (NodeState::Unknown, Some(i)) = (&layer.state[t], layer.stop) {
+        let s = &stops[i];
+        layer.state[t] = check_node(&spaces[s.world], s, &layer.nodes[t], params);
     }
 }
 

@@ -131,6 +131,17 @@ pub fn assign_goals(scores: &[ConfigScore], goals: usize) -> Vec<Option<usize>> 
         .collect()
 }
 
+/// Per configuration, the goals it serves (from [`assign_goals`]), in goal order.
+pub fn served_goals(owner: &[Option<usize>], configs: usize) -> Vec<Vec<usize>> {
+    let mut goals = vec![Vec::new(); configs];
+    for (k, o) in owner.iter().enumerate() {
+        if let Some(i) = o {
+            goals[*i].push(k);
+        }
+    }
+    goals
+}
+
 /// The motions of a set of configurations: each through the goals it serves; a goal whose
 /// motion fails is tried in the set's other configurations that reach it.
 pub fn plan_set(
@@ -139,14 +150,8 @@ pub fn plan_set(
     params: &MotionParams,
 ) -> Result<Vec<PlannedConfig>, TocError> {
     let scores: Vec<ConfigScore> = configs.iter().map(|c| problem.score_config(c)).collect();
-    let n = problem.goal_count();
-    let owner = assign_goals(&scores, n);
-    let mut goals: Vec<Vec<usize>> = vec![Vec::new(); configs.len()];
-    for (k, o) in owner.iter().enumerate() {
-        if let Some(i) = o {
-            goals[*i].push(k);
-        }
-    }
+    let owner = assign_goals(&scores, problem.goal_count());
+    let mut goals = served_goals(&owner, configs.len());
     let plan_all = |goals: &[Vec<usize>]| -> Result<Vec<PlannedConfig>, TocError> {
         use rayon::prelude::*;
         configs
@@ -248,7 +253,7 @@ pub fn optimize_paths(
     let mut candidates = nominal.candidates.clone();
     candidates.sort_by(|a, b| b.0.total_cmp(&a.0));
     candidates.dedup_by(|a, b| a.1 == b.1);
-    let mut best: Option<(f64, Vec<f64>, Vec<PlannedConfig>, usize)> = None;
+    let mut best: Option<(f64, Vec<f64>, Vec<PlannedConfig>)> = None;
     let mut checked = 0;
     let mut nominal_path = f64::NAN;
     for (objective, v) in &candidates {
@@ -273,15 +278,10 @@ pub fn optimize_paths(
             .as_ref()
             .is_none_or(|(b, ..)| path_objective > *b + 1e-12)
         {
-            best = Some((
-                path_objective,
-                problem.encode(&used_configs),
-                planned,
-                used.len(),
-            ));
+            best = Some((path_objective, problem.encode(&used_configs), planned));
         }
     }
-    let Some((objective, v, planned, _)) = best else {
+    let Some((objective, v, planned)) = best else {
         return Ok((
             nominal.clone(),
             Vec::new(),
