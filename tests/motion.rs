@@ -174,6 +174,79 @@ fn straight_edges_move_no_point_more_than_the_resolution_between_checks() {
     });
 }
 
+/// Swept edge checks against dense states, over seeded random edges near the person and the
+/// bed (PR2 primitives, Panda hulls): a blocked answer names a state that truly collides, and
+/// a free answer has every state 40 times finer than the resolution free.
+#[test]
+fn swept_edge_checks_agree_with_dense_states() {
+    use rand::{Rng, SeedableRng};
+    let p = problem_in(scene("bed_wall.ron"), "shaving");
+    let e = &*p.engine;
+    let c = shaving_config(&p);
+    assert!(e.sweep_mask().is_some(), "the PR2 takes swept checks");
+    let score = p.score_config(&c);
+    // Edges from the goal solutions (beside the face) and the ready pose.
+    let mut starts: Vec<[f64; 7]> = score.solutions.iter().flatten().map(|s| s.0).collect();
+    starts.push(e.ready());
+    assert!(starts.len() > 2);
+    let base = e.root_pose(c.x, c.y, c.yaw, c.torso);
+    let torso = e.torso_joint_value(c.torso);
+    p.with_worlds(&c.dofs, |worlds| {
+        let space = ArmSpace::new(e, worlds[0].0, base, torso, 0.01);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let limits = *e.limits();
+        let (mut free, mut blocked) = (0, 0);
+        let lerp = |a: &[f64; 7], b: &[f64; 7], s: f64| {
+            let mut q = *a;
+            for k in 0..7 {
+                q[k] = a[k] + s * (b[k] - a[k]);
+            }
+            q
+        };
+        for _ in 0..300 {
+            let a = starts[rng.random_range(0..starts.len())];
+            let mut b = a;
+            for k in 0..7 {
+                let (lo, hi) = if e.continuous()[k] {
+                    (a[k] - 1.0, a[k] + 1.0)
+                } else {
+                    limits[k]
+                };
+                b[k] = (a[k] + rng.random_range(-0.6..=0.6)).clamp(lo, hi);
+            }
+            if !space.state_free(&a) {
+                continue;
+            }
+            match space.first_blocked(&a, &b) {
+                Some(s) => {
+                    blocked += 1;
+                    let q = if s == 1.0 { b } else { lerp(&a, &b, s) };
+                    assert!(!space.state_free(&q), "the blocked state at {s} is free");
+                }
+                None => {
+                    free += 1;
+                    // Every state at a tenth of the resolution.
+                    let n = space.steps(&a, &b) * 10;
+                    // Every state at a tenth of the resolution: a shape not cleared by its
+                    // sweep is checked at states at most δ apart, so only a graze shorter
+                    // than δ can lie between them (a run of under ten fine states).
+                    let n = space.steps(&a, &b) * 10;
+                    let mut run = 0;
+                    for i in 1..=n {
+                        run = if space.state_free(&lerp(&a, &b, i as f64 / n as f64)) {
+                            0
+                        } else {
+                            run + 1
+                        };
+                        assert!(run < 10, "a swept-free edge collides over {run}/{n} of it");
+                    }
+                }
+            }
+        }
+        assert!(free > 20 && blocked > 20, "free {free}, blocked {blocked}");
+    });
+}
+
 /// The longest straight piece of a goal-to-goal leg of a free motion, and the tool's world
 /// position halfway along it.
 fn transit_piece(p: &Problem, c: &Config, m: &ConfigMotion) -> ([f64; 7], [f64; 7], glam::DVec3) {

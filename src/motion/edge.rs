@@ -14,6 +14,17 @@
 //!
 //! States are visited coarse to fine (the far end, then the midpoint, then the quarters, ...)
 //! so a blocked edge is usually found after a few checks.
+//!
+//! # Swept bounds
+//! Most of an arm is far from everything most of the time, so when the base stays put (every
+//! arm but one that drives its base per goal) the edge is bisected instead: for a piece of
+//! edge whose points move at most `D_p`, a shape that, at the piece's middle state and grown
+//! by `D_p / 2` (a box, cylinder, sphere or capsule grown as itself, a mesh hull as its box),
+//! touches nothing is clear over the **whole** piece (every point of it stays within `D_p / 2`
+//! of where it is at the middle) and is not checked again inside it. The shapes not cleared are tested exactly at the middle state and the two halves are
+//! taken in turn, until a piece's `D_p` is at most δ. A shape near an obstacle is so checked at
+//! states no more than δ of point travel apart, as above; a shape away from everything is
+//! proven clear along the continuous edge, which the dense states alone do not do.
 
 use crate::geometry::Pose;
 use crate::world::{CollisionWorld, Engine};
@@ -126,31 +137,62 @@ impl<'a> ArmSpace<'a> {
     /// fraction along the edge.
     pub fn first_blocked(&self, a: &[f64; 7], b: &[f64; 7]) -> Option<f64> {
         let n = self.steps(a, b);
-        if n == usize::MAX {
+        if n == usize::MAX || !self.state_free(b) {
             return Some(1.0);
         }
-        let at = |i: usize| {
-            let s = i as f64 / n as f64;
-            let mut q = *a;
-            for k in 0..self.n {
-                q[k] = a[k] + s * (b[k] - a[k]);
-            }
-            if i == n {
-                q = *b;
-            }
-            (s, q)
-        };
-        let (s, q) = at(n);
-        if !self.state_free(&q) {
-            return Some(s);
+        match self.engine.sweep_mask() {
+            Some(mask) => self.first_blocked_swept(a, b, mask),
+            None => self.first_blocked_states(a, b, n),
         }
+    }
+
+    /// Bisection with swept bounds (see the module docs): pieces of the edge, coarse to fine,
+    /// each with the shapes not yet cleared over it.
+    fn first_blocked_swept(&self, a: &[f64; 7], b: &[f64; 7], mask: u64) -> Option<f64> {
+        let total = self.point_travel(a, b);
+        let mut pieces = std::collections::VecDeque::with_capacity(32);
+        pieces.push_back((0.0f64, 1.0f64, mask));
+        while let Some((s0, s1, open)) = pieces.pop_front() {
+            let travel = total * (s1 - s0);
+            if travel <= self.resolution {
+                continue;
+            }
+            let sm = 0.5 * (s0 + s1);
+            let q = self.lerp(a, b, sm);
+            match self
+                .engine
+                .arm_sweep(self.world, &self.base, self.torso, &q, open, 0.5 * travel)
+            {
+                None => return Some(sm),
+                Some(0) => {}
+                Some(rest) => {
+                    pieces.push_back((s0, sm, rest));
+                    pieces.push_back((sm, s1, rest));
+                }
+            }
+        }
+        None
+    }
+
+    /// The state at fraction `s` along a → b.
+    #[inline]
+    fn lerp(&self, a: &[f64; 7], b: &[f64; 7], s: f64) -> [f64; 7] {
+        let mut q = *a;
+        for k in 0..self.n {
+            q[k] = a[k] + s * (b[k] - a[k]);
+        }
+        q
+    }
+
+    /// Every one of the `n` evenly spaced states, coarse to fine (the far end is checked).
+    fn first_blocked_states(&self, a: &[f64; 7], b: &[f64; 7], n: usize) -> Option<f64> {
         // Indices 1..n−1 by their lowest set bit, largest first: n/2, n/4 and 3n/4, ...
         let mut stride = 1usize << (usize::BITS - 1 - n.max(1).leading_zeros());
         while stride >= 1 {
             let mut i = stride;
             while i < n {
-                let (s, q) = at(i);
-                if !self.state_free(&q) {
+                let s = i as f64 / n as f64;
+                if !self.state_free(&self.lerp(a, b, s)) {
                     return Some(s);
                 }
                 i += 2 * stride;

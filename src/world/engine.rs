@@ -230,6 +230,31 @@ impl Engine {
         }
     }
 
+    /// The mask of every arm shape for [`Engine::arm_sweep`], or `None` when swept checks do
+    /// not apply: the base moves with the arm values (its body would sweep too) or the arm
+    /// has more shapes than a mask holds.
+    pub fn sweep_mask(&self) -> Option<u64> {
+        let n = self.body.arm_shape_count();
+        (self.spec.arm.base_values() == 0 && n <= 64)
+            .then(|| if n == 64 { u64::MAX } else { (1u64 << n) - 1 })
+    }
+
+    /// One state of a swept edge check (see [`RobotCollision::arm_sweep`]): `None` when the
+    /// arm touches something at `q`, else the shapes of `mask` not cleared for a piece of
+    /// edge whose points move at most `grow` from their place at `q`.
+    #[inline]
+    pub fn arm_sweep(
+        &self,
+        world: &CollisionWorld,
+        base: &Pose,
+        torso: f64,
+        q: &[f64; 7],
+        mask: u64,
+        grow: f64,
+    ) -> Option<u64> {
+        self.body.arm_sweep(world, base, torso, q, mask, grow)
+    }
+
     /// What the arm at `q` touches (see [`Engine::solution_collides`]).
     pub fn solution_hit(
         &self,

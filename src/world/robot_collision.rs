@@ -699,6 +699,73 @@ impl RobotCollision {
         hit
     }
 
+    /// Number of arm shapes: the bits of an [`RobotCollision::arm_sweep`] mask (sweeps need
+    /// at most 64).
+    pub fn arm_shape_count(&self) -> usize {
+        self.arm_shapes.len()
+    }
+
+    /// One state of a swept edge check. For each arm shape in `mask`: if the shape at `q`,
+    /// grown by `grow` (the farthest any of its points moves over the piece of edge around
+    /// `q`; [`Shape::inflated`], a hull as its box), touches nothing (the world, the robot's
+    /// own body), it is clear over that whole piece and leaves the mask; the others are
+    /// tested exactly at `q`.
+    /// Returns `None` when a shape touches something at `q`, else the shapes still open.
+    pub fn arm_sweep(
+        &self,
+        world: &CollisionWorld,
+        base: &Pose,
+        torso: f64,
+        q: &[f64; 7],
+        mask: u64,
+        grow: f64,
+    ) -> Option<u64> {
+        let torso_pose = self.torso_pose(torso);
+        let torso_world = base.mul_pose(&torso_pose);
+        let seg = self.segments(q);
+        let mut open = 0u64;
+        for (i, shape) in self.arm_shapes.iter().enumerate().take(64) {
+            if mask & (1 << i) == 0 {
+                continue;
+            }
+            let local = seg[shape.segment].mul_pose(&shape.rel);
+            // The shape grown by `grow` holds every place its points take over the piece.
+            let swept = Collider::new(&shape.collider.shape().inflated(grow.max(0.0)));
+            let self_clear = |pairs: &[usize], bx: &(DVec3, DVec3), p: &Placed| {
+                pairs.is_empty()
+                    || !box_overlaps(bx, p)
+                    || !pairs.iter().any(|&j| p.overlaps(&self.body_placed[j]))
+            };
+            if world
+                .first_item(&swept.placed(&torso_world.mul_pose(&local)))
+                .is_none()
+                && self_clear(&shape.torso_pairs, &shape.torso_box, &swept.placed(&local))
+                && self_clear(
+                    &shape.base_pairs,
+                    &shape.base_box,
+                    &swept.placed(&torso_pose.mul_pose(&local)),
+                )
+            {
+                continue;
+            }
+            if world
+                .first_hit(&shape.collider, &torso_world.mul_pose(&local))
+                .is_some()
+            {
+                return None;
+            }
+            let p_torso = shape.collider.placed(&local);
+            let p_base = shape.collider.placed(&torso_pose.mul_pose(&local));
+            if !self_clear(&shape.torso_pairs, &shape.torso_box, &p_torso)
+                || !self_clear(&shape.base_pairs, &shape.base_box, &p_base)
+            {
+                return None;
+            }
+            open |= 1 << i;
+        }
+        Some(open)
+    }
+
     #[inline]
     fn arm_check(
         &self,
