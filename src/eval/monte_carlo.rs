@@ -112,14 +112,7 @@ pub fn monte_carlo(
                 return path_outcome(&world, &sample, configs, motion);
             }
             let mut reached = vec![false; n_goals];
-            let mut scratch = vec![false; n_goals];
-            Ok(set_outcome(
-                &world,
-                &sample,
-                configs,
-                &mut reached,
-                &mut scratch,
-            ))
+            Ok(set_outcome(&world, &sample, configs, &mut reached))
         })
         .collect();
     let outcomes = outcomes?;

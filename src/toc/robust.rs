@@ -218,14 +218,10 @@ pub fn set_outcome(
     sample: &ErrorSample,
     configs: &[Config],
     reached: &mut [bool],
-    scratch: &mut [bool],
 ) -> (bool, usize) {
     reached.iter_mut().for_each(|r| *r = false);
     for (i, c) in configs.iter().enumerate() {
-        world.reached_goals(&sample.moved(c, i), false, scratch);
-        for (r, s) in reached.iter_mut().zip(scratch.iter()) {
-            *r |= *s;
-        }
+        world.reach_more_goals(&sample.moved(c, i), false, reached);
         if reached.iter().all(|r| *r) {
             break;
         }
@@ -370,8 +366,7 @@ impl<'a> RobustScorer<'a> {
         let n = self.problem.goal_count();
         let one = |(w, s): &(Problem, ErrorSample)| {
             let mut reached = vec![false; n];
-            let mut scratch = vec![false; n];
-            let (all, k) = set_outcome(w, s, configs, &mut reached, &mut scratch);
+            let (all, k) = set_outcome(w, s, configs, &mut reached);
             (usize::from(all), k)
         };
         let add = |a: (usize, usize), b: (usize, usize)| (a.0 + b.0, a.1 + b.1);

@@ -742,6 +742,18 @@ impl Problem {
         reached: &mut [bool],
     ) -> bool {
         reached.iter_mut().for_each(|r| *r = false);
+        self.reach_more_goals(c, ignore_arm_collisions, reached)
+    }
+
+    /// As [`Problem::reached_goals`], adding to `reached` and checking only the goals not
+    /// already in it: a set's later configurations need not solve what an earlier one
+    /// reached.
+    pub fn reach_more_goals(
+        &self,
+        c: &Config,
+        ignore_arm_collisions: bool,
+        reached: &mut [bool],
+    ) -> bool {
         let engine = &*self.engine;
         let base = engine.root_pose(c.x, c.y, c.yaw, c.torso);
         let to_base = engine.ik_frame_pose(c.x, c.y, c.yaw, c.torso).inverse();
