@@ -12,7 +12,7 @@ use super::baselines::{Method, run_method};
 use super::capmap::CapMap;
 use super::monte_carlo::{McParams, McResult, monte_carlo};
 use super::stats::{Z95, mann_whitney_u, mcnemar, wilson_interval};
-use crate::toc::robust::{RobustParams, optimize_robust};
+use crate::toc::robust::{RobustParams, optimize_robust_among};
 use crate::toc::search::{OptimizeResult, Progress, SearchParams};
 use crate::toc::{Config, Problem, TocError};
 
@@ -128,6 +128,9 @@ pub fn evaluate_pair(
     let mut ordered: Vec<Method> = methods.to_vec();
     ordered.sort();
     ordered.dedup();
+    // Robust TOC last: every other method's answer joins its candidate pool, so it never
+    // ranks below one of them on its own samples.
+    ordered.sort_by_key(|&m| m == Method::RobustToc);
     let mut rows: Vec<EvalRow> = Vec::new();
     for &m in &ordered {
         let t = Instant::now();
@@ -138,8 +141,16 @@ pub fn evaluate_pair(
                 .iter()
                 .find(|r| r.method == Method::Toc)
                 .map(|r| &r.result);
+            let others: Vec<Vec<Config>> = rows
+                .iter()
+                .filter(|r| r.method != Method::Toc)
+                .map(|r| result_configs(problem, &r.result))
+                .collect();
             let rp = RobustParams::new(mc.errors());
-            optimize_robust(problem, search, &rp, toc, cancel, &mut |p| progress(m, p))?.0
+            optimize_robust_among(problem, search, &rp, toc, &others, cancel, &mut |p| {
+                progress(m, p)
+            })?
+            .0
         } else {
             run_method(problem, m, capmap, search, cancel, &mut |p| progress(m, p))?
         };
@@ -170,6 +181,7 @@ pub fn evaluate_pair(
             mc: Some(trials),
         });
     }
+    rows.sort_by_key(|r| r.method);
     let toc = rows
         .iter()
         .find(|r| r.method == Method::Toc)

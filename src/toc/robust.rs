@@ -253,6 +253,12 @@ pub struct RobustParams {
     pub min_gain: f64,
 }
 
+/// Finalists within this much success of the best of their cardinality are ranked again on
+/// [`RERANK_SAMPLES`] more samples (at most [`RERANK_MAX`] of them per cardinality).
+const RERANK_BAND: f64 = 0.02;
+const RERANK_SAMPLES: usize = 1600;
+const RERANK_MAX: usize = 6;
+
 /// How much wider the errors of the tie-break are.
 pub const WIDE_ERRORS: f64 = 1.5;
 
@@ -448,6 +454,21 @@ pub fn optimize_robust(
     cancel: &AtomicBool,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<(OptimizeResult, RobustSummary), TocError> {
+    optimize_robust_among(problem, search_params, p, toc, &[], cancel, progress)
+}
+
+/// [`optimize_robust`] with other methods' answers (`others`, e.g. the baselines' sets) in its
+/// candidate pool and among its finalists: robust TOC then never ranks below them on its own
+/// samples.
+pub fn optimize_robust_among(
+    problem: &Problem,
+    search_params: &SearchParams,
+    p: &RobustParams,
+    toc: Option<&OptimizeResult>,
+    others: &[Vec<Config>],
+    cancel: &AtomicBool,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<(OptimizeResult, RobustSummary), TocError> {
     p.validate()?;
     let start = Instant::now();
     let computed;
@@ -490,6 +511,12 @@ pub fn optimize_robust(
     for sets in &found.sets {
         pool.extend(sets.iter().cloned());
     }
+    pool.extend(
+        others
+            .iter()
+            .filter(|s| s.len() <= max_n)
+            .map(|s| s.iter().map(|c| problem.clamp_config(c)).collect()),
+    );
     pool.retain(|s| !s.is_empty());
     dedup_sets(&mut pool);
     let search = SearchObjective::new(problem, p)?;
@@ -550,10 +577,52 @@ pub fn optimize_robust(
         wide_success: wide.score(s, true).success,
         ..fin.score(s, true)
     };
-    let ranked: Vec<(RobustScore, Vec<Config>)> = finalists
-        .into_iter()
-        .map(|s| (final_score(&s), s))
+    let mut ranked: Vec<(RobustScore, Vec<Config>)> = finalists
+        .into_par_iter()
+        .map(|s| {
+            let sc = final_score(&s);
+            (sc, s)
+        })
         .collect();
+    // The close finalists again on many more samples (the same for each, so the comparison
+    // is paired): sets a tenth of a point apart are told apart.
+    let more_first = wide_first + (p.final_samples / 2 + 1) as u64;
+    let mut close: Vec<usize> = Vec::new();
+    for n in 1..=max_n {
+        let best = ranked
+            .iter()
+            .filter(|(_, s)| s.len() == n)
+            .map(|(sc, _)| sc.success)
+            .fold(f64::NEG_INFINITY, f64::max);
+        let mut of_n: Vec<usize> = (0..ranked.len())
+            .filter(|&i| ranked[i].1.len() == n && ranked[i].0.success >= best - RERANK_BAND)
+            .collect();
+        of_n.sort_by(|&a, &b| {
+            if ranked[a].0.better_than(&ranked[b].0) {
+                std::cmp::Ordering::Less
+            } else if ranked[b].0.better_than(&ranked[a].0) {
+                std::cmp::Ordering::Greater
+            } else {
+                a.cmp(&b)
+            }
+        });
+        close.extend(of_n.into_iter().take(RERANK_MAX));
+    }
+    if close.len() > 1 {
+        let more = RobustScorer::new(problem, p, more_first, RERANK_SAMPLES)?;
+        for &i in &close {
+            let (sc, set) = &ranked[i];
+            let m = more.score(set, true);
+            let (k0, k1) = (sc.samples as f64, m.samples as f64);
+            let merged = RobustScore {
+                success: (sc.success * k0 + m.success * k1) / (k0 + k1),
+                fraction: (sc.fraction * k0 + m.fraction * k1) / (k0 + k1),
+                samples: sc.samples + m.samples,
+                ..*sc
+            };
+            ranked[i].0 = merged;
+        }
+    }
     let mut by_n: Vec<(usize, RobustScore, Vec<Config>)> = Vec::new();
     for n in 1..=max_n {
         let best = ranked.iter().filter(|(_, s)| s.len() == n).fold(
