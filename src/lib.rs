@@ -45,6 +45,8 @@
 //!   Wilson), plots, reports, the exhaustive grid that checks the search, the task survey and
 //!   the words for unreached goals, and the layout optimiser (`design`: placements, coarse to
 //!   fine, shards, cache).
+//! - [`share`]: a result for people who install nothing: the scene as glTF binary, tape-measure
+//!   placement instructions, one self-contained HTML page (core geometry only, no renderer).
 //! - [`render`]: wgpu drawing of a plain draw list, on screen or offscreen to PNG; it never sees
 //!   `toc`, `eval` or the GUI.
 //! - [`cli`]: the headless commands (and `merge` of sharded sweeps); `app` (feature `gui`): the
@@ -62,6 +64,7 @@ pub mod geometry;
 pub mod motion;
 pub mod render;
 pub mod robot;
+pub mod share;
 pub mod task;
 pub mod toc;
 pub mod util;

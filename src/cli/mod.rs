@@ -11,6 +11,7 @@ pub mod fuzz;
 pub mod motion_cmds;
 pub mod render_cmds;
 pub mod robot_cmds;
+pub mod share_cmds;
 pub mod toc_cmds;
 /// Why goals are not reached (shared with the app, so it lives in `eval`).
 pub use crate::eval::reasons as unreachable;
@@ -70,8 +71,11 @@ pub enum Command {
     Merge(design_cmds::MergeArgs),
     /// Two layouts side by side for one task: configurations, scores, success, heatmaps.
     Compare(eval_cmds::CompareArgs),
-    /// Write a result's base poses and arm motions for a real robot (`--ros2 DIR`: ROS 2 YAML).
+    /// Write a result for a real robot (`R.json --ros2 DIR`: ROS 2 YAML) or as glTF (`SCENE --result R.json --glb OUT.glb`).
+    #[command(long_about = motion_cmds::EXPORT_LONG_ABOUT)]
     Export(motion_cmds::ExportArgs),
+    /// One HTML file for people who install nothing: the 3D scene, the task's table, placement instructions (`--pdf`: printed).
+    Share(share_cmds::ShareArgs),
     /// Render a scene (with a result and a heatmap) to a PNG, headless.
     Render(render_cmds::RenderArgs),
     /// Open the desktop app (the default with no command) on a scene file.
@@ -143,6 +147,7 @@ pub fn main() -> i32 {
         },
         Some(Command::Optimize(a)) => toc_cmds::optimize_cmd(&a),
         Some(Command::Export(a)) => motion_cmds::export_cmd(&a),
+        Some(Command::Share(a)) => share_cmds::share_cmd(&a),
         Some(Command::Train(a)) => toc_cmds::train_cmd(&a),
         Some(Command::Query(a)) => toc_cmds::query_cmd(&a),
         Some(Command::Tasks(a)) => toc_cmds::tasks_cmd(&a),

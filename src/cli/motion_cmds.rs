@@ -1,5 +1,6 @@
 //! Arm motions on the command line: `bench paths` (planning speed and the census of the
-//! paper's answers) and `export --ros2` (base poses and arm trajectories as ROS 2 YAML).
+//! paper's answers) and `export --ros2` (base poses and arm trajectories as ROS 2 YAML;
+//! `export --glb` is in `share_cmds`).
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -263,30 +264,61 @@ fn census(a: &BenchPathsArgs, scenes: &[PathBuf], tasks: &str) -> Result<()> {
     emit_report(&report, a.out.as_deref())
 }
 
+/// What `export --help` explains: its two forms.
+pub const EXPORT_LONG_ABOUT: &str = "Write a result for a real robot or for people.\n\n\
+  toc-studio export R.json --ros2 DIR\n    \
+    the result's base poses (geometry_msgs/PoseStamped) and arm motions\n    \
+    (trajectory_msgs/JointTrajectory) as ROS 2 YAML; R.json needs motions\n    \
+    (optimize --paths or --motions).\n\n\
+  toc-studio export SCENE.ron --result R.json [--heatmap H.json] --glb OUT.glb [--boxes-only]\n    \
+    the room, furniture, person, the robot at each configuration (its meshes stored once),\n    \
+    the goals, the heatmap and the motions as animations, in glTF 2.0 binary (Y-up, metres).";
+
 #[derive(clap::Args, Debug)]
 pub struct ExportArgs {
-    /// A result JSON with motions (`optimize --paths` or `--motions`).
-    pub result: PathBuf,
+    /// `--ros2`: the result JSON with motions (`optimize --paths` or `--motions`). `--glb`: the
+    /// scene file (RON) the `--result` was made in.
+    #[arg(value_name = "RESULT_OR_SCENE")]
+    pub input: PathBuf,
     /// Write ROS 2 YAML into this folder: `base_pose_N.yaml` (geometry_msgs/PoseStamped,
     /// frame `map`) and `arm_trajectory_N.yaml` (trajectory_msgs/JointTrajectory) per
     /// configuration, in the layout `ros2 topic echo` prints.
-    #[arg(long)]
-    pub ros2: PathBuf,
-    /// The robot profile the result must come from (default: the result's own).
+    #[arg(long, conflicts_with = "glb")]
+    pub ros2: Option<PathBuf>,
+    /// With `--ros2`: the robot profile the result must come from (default: the result's own).
     #[arg(long)]
     pub robot: Option<String>,
+    #[command(flatten)]
+    pub glb: super::share_cmds::GlbArgs,
+}
+
+/// `export R.json --ros2 DIR` or `export SCENE --result R.json --glb OUT.glb`.
+pub fn export_cmd(a: &ExportArgs) -> Result<()> {
+    if a.glb.glb.is_some() {
+        return super::share_cmds::export_glb(&a.input, &a.glb);
+    }
+    let Some(ros2) = &a.ros2 else {
+        bail!(
+            "export {}: say what to write: --ros2 DIR (ROS 2 YAML of a result) or --result R.json --glb OUT.glb (glTF of a scene)",
+            a.input.display()
+        );
+    };
+    if a.glb.result.is_some() || a.glb.heatmap.is_some() || a.glb.boxes_only {
+        bail!("export --ros2: --result, --heatmap and --boxes-only go with --glb");
+    }
+    ros2_export(&a.input, ros2, a.robot.as_deref())
 }
 
 /// `export R.json --ros2 DIR`.
-pub fn export_cmd(a: &ExportArgs) -> Result<()> {
-    let result = load_result(&a.result)?;
-    let file = a.result.display().to_string();
+fn ros2_export(result_path: &Path, ros2: &Path, robot: Option<&str>) -> Result<()> {
+    let result = load_result(result_path)?;
+    let file = result_path.display().to_string();
     if result.motions.is_empty() {
         bail!(
             "{file}: motions: the result has no arm motions; run `toc-studio optimize ... --paths` (or --motions) first"
         );
     }
-    let name = a.robot.clone().unwrap_or_else(|| result.robot.clone());
+    let name = robot.map_or_else(|| result.robot.clone(), str::to_string);
     let robot = crate::robot::Robot::load(&name, None)
         .with_context(|| format!("loading robot '{name}' for {file}"))?;
     if robot.name() != result.robot {
@@ -327,19 +359,18 @@ pub fn export_cmd(a: &ExportArgs) -> Result<()> {
             );
         }
     }
-    if !a.ros2.is_dir() {
-        std::fs::create_dir_all(&a.ros2)
-            .with_context(|| format!("creating {}", a.ros2.display()))?;
+    if !ros2.is_dir() {
+        std::fs::create_dir_all(ros2).with_context(|| format!("creating {}", ros2.display()))?;
     }
     let joints = ros_joints(&robot);
     let mut written = Vec::new();
     for (i, c) in result.configs.iter().enumerate() {
-        let path = a.ros2.join(format!("base_pose_{}.yaml", i + 1));
+        let path = ros2.join(format!("base_pose_{}.yaml", i + 1));
         write(&path, &pose_stamped_yaml(c.base))?;
         written.push(path);
     }
     for m in &result.motions {
-        let path = a.ros2.join(format!("arm_trajectory_{}.yaml", m.config + 1));
+        let path = ros2.join(format!("arm_trajectory_{}.yaml", m.config + 1));
         write(&path, &joint_trajectory_yaml(&joints, m))?;
         written.push(path);
     }

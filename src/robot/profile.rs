@@ -128,6 +128,11 @@ pub struct RobotProfile {
     /// Licence of the fetched files, for the record.
     #[serde(default)]
     pub licence: String,
+    /// Does that licence let the mesh files be handed on? An exported GLB and a shared page
+    /// embed them; when `false`, `export --glb` and `share` draw the robot from its collision
+    /// primitives (`--boxes-only`) and say why.
+    #[serde(default = "redistribute_default")]
+    pub redistribute_meshes: bool,
     pub placement: Placement,
     /// The frame the configuration's (x, y, yaw) places (the URDF root unless given).
     #[serde(default)]
@@ -177,6 +182,10 @@ pub struct LoadedProfile {
     pub source: String,
     /// The folder relative paths are resolved from (None for built-in profiles).
     pub dir: Option<PathBuf>,
+}
+
+fn redistribute_default() -> bool {
+    true
 }
 
 fn profile_error(source: &str, message: String) -> RobotError {
