@@ -41,7 +41,7 @@ fn forbid(dir: &str, words: &[&str]) {
 
 #[test]
 fn the_core_runs_without_renderer_gui_or_gpu() {
-    for dir in ["robot", "world", "motion", "task", "toc", "eval"] {
+    for dir in ["robot", "world", "motion", "task", "toc", "eval", "share"] {
         forbid(
             dir,
             &[
@@ -70,6 +70,9 @@ fn lower_layers_do_not_import_higher_ones() {
     forbid("motion", &["crate::task", "crate::toc", "crate::eval"]);
     forbid("task", &["crate::toc", "crate::eval"]);
     forbid("toc", &["crate::eval"]);
+    // Sharing stands on the whole core (it shows a result with its evaluation), nothing
+    // above it: the GUI calls it, not the other way round.
+    forbid("eval", &["crate::share"]);
 }
 
 #[test]
@@ -220,6 +223,7 @@ fn no_module_has_a_circle_between_its_files() {
         "eval",
         "eval/plots",
         "render",
+        "share",
         "cli",
         "app",
     ] {
