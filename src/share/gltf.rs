@@ -522,7 +522,7 @@ fn frustum(r0: f64, r1: f64, slices: usize) -> Tess {
 /// An axis-aligned box (in the object's frame) of one part: for colouring beds as the
 /// renderer does.
 fn part_box(p: &PlacedShape) -> (DVec3, DVec3) {
-    let h = local_half_extents(&p.shape);
+    let h = super::view::local_half_extents(&p.shape);
     let mut lo = DVec3::splat(f64::INFINITY);
     let mut hi = DVec3::splat(f64::NEG_INFINITY);
     for k in 0..8 {
@@ -536,22 +536,6 @@ fn part_box(p: &PlacedShape) -> (DVec3, DVec3) {
         hi = hi.max(w);
     }
     (lo, hi)
-}
-
-/// Half extents of the box about a shape's origin that holds it.
-pub fn local_half_extents(s: &Shape) -> DVec3 {
-    match *s {
-        Shape::Cuboid { half_extents } | Shape::Hull { half_extents, .. } => half_extents,
-        Shape::Sphere { radius } => DVec3::splat(radius),
-        Shape::Cylinder {
-            radius,
-            half_height,
-        } => DVec3::new(radius, radius, half_height),
-        Shape::Capsule {
-            radius,
-            half_height,
-        } => DVec3::new(radius, radius, half_height + radius),
-    }
 }
 
 fn obstacle_colors(o: &Obstacle) -> Vec<[f32; 4]> {

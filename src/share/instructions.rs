@@ -6,6 +6,7 @@
 
 use glam::DVec3;
 
+pub use super::view::SupportKind;
 use super::view::ShareScene;
 use crate::geometry::Pose;
 use crate::world::WorldInstance;
@@ -21,14 +22,6 @@ pub enum Edge {
     MaxY,
     /// The smallest y (their right side).
     MinY,
-}
-
-/// What kind of thing the person is on: it names the edges.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum SupportKind {
-    Bed,
-    Wheelchair,
-    Other,
 }
 
 impl Edge {
@@ -103,7 +96,7 @@ pub fn footprint(world: &WorldInstance, object: &str, frame: &Pose) -> Option<Fo
     let mut y = [f64::INFINITY, f64::NEG_INFINITY];
     for o in world.obstacles.iter().filter(|o| o.name == object) {
         for p in &o.parts {
-            let h = super::gltf::local_half_extents(&p.shape);
+            let h = super::view::local_half_extents(&p.shape);
             for k in 0..8 {
                 let c = DVec3::new(
                     if k & 1 == 0 { -h.x } else { h.x },

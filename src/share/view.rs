@@ -3,12 +3,37 @@
 use std::sync::Arc;
 
 use super::ShareError;
-use crate::geometry::Pose;
+use crate::geometry::{Pose, Shape};
+use glam::DVec3;
 use crate::robot::Robot;
 use crate::robot::arm::ArmQ;
 use crate::robot::profile::MAX_ARM_VALUES;
 use crate::toc::{OptimizeResult, Problem};
 use crate::world::{BodyFrame, DofSpec, WorldInstance};
+
+/// What kind of thing the person is on: it names the edges.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SupportKind {
+    Bed,
+    Wheelchair,
+    Other,
+}
+
+/// Half extents of the box about a shape's origin that holds it.
+pub fn local_half_extents(s: &Shape) -> DVec3 {
+    match *s {
+        Shape::Cuboid { half_extents } | Shape::Hull { half_extents, .. } => half_extents,
+        Shape::Sphere { radius } => DVec3::splat(radius),
+        Shape::Cylinder {
+            radius,
+            half_height,
+        } => DVec3::new(radius, radius, half_height),
+        Shape::Capsule {
+            radius,
+            half_height,
+        } => DVec3::new(radius, radius, half_height + radius),
+    }
+}
 
 /// One configuration of the result, ready to draw.
 #[derive(Debug, Clone)]
@@ -175,7 +200,7 @@ pub struct ShareScene {
     pub world: WorldInstance,
     /// The name of the object the person is on, its kind and its floor pose.
     pub support: String,
-    pub support_kind: super::instructions::SupportKind,
+    pub support_kind: SupportKind,
     pub support_pose: Pose,
     pub configs: Vec<ConfigView>,
     pub goals: Vec<GoalView>,
@@ -374,11 +399,11 @@ impl ShareScene {
             floor = *p;
         }
         let support_kind = match object.kind {
-            crate::world::ObjectKind::Bed { .. } => super::instructions::SupportKind::Bed,
+            crate::world::ObjectKind::Bed { .. } => SupportKind::Bed,
             crate::world::ObjectKind::Wheelchair { .. } => {
-                super::instructions::SupportKind::Wheelchair
+                SupportKind::Wheelchair
             }
-            _ => super::instructions::SupportKind::Other,
+            _ => SupportKind::Other,
         };
         Ok(ShareScene {
             support_kind,
