@@ -29,6 +29,10 @@ pub trait Dialogs {
     fn save_png(&mut self, suggested: &str) -> Option<PathBuf>;
     fn save_json(&mut self, suggested: &str) -> Option<PathBuf>;
     fn open_json(&mut self) -> Option<PathBuf>;
+    /// Where File → Share… writes the page (cancelled unless a desktop dialog answers).
+    fn save_html(&mut self, _suggested: &str) -> Option<PathBuf> {
+        None
+    }
 }
 
 /// No dialogs: every request is cancelled (tests, headless runs).
@@ -85,6 +89,9 @@ impl Dialogs for NativeDialogs {
     }
     fn open_json(&mut self) -> Option<PathBuf> {
         dialog("Load result JSON", "JSON", "json").pick_file()
+    }
+    fn save_html(&mut self, suggested: &str) -> Option<PathBuf> {
+        save_dialog("Share placement as a web page", "Web page", "html", suggested)
     }
 }
 
@@ -182,6 +189,8 @@ pub struct StudioApp {
     style_done: bool,
     /// Duration of the last `ui` call (ms), for tests and the status bar.
     pub last_ui_ms: f64,
+    /// File → Share… writing its page in the background: the message it ends with.
+    share_job: Option<std::sync::mpsc::Receiver<Result<String, String>>>,
 }
 
 const RECENT_KEY: &str = "toc_studio_recent_files";
@@ -219,6 +228,7 @@ impl StudioApp {
             }),
             style_done: false,
             last_ui_ms: 0.0,
+            share_job: None,
         }
     }
 
@@ -624,6 +634,86 @@ impl StudioApp {
         }
     }
 
+    /// File → Share…: the result's page (3D view, table, placement instructions) written by
+    /// a background thread, as `toc-studio share` writes it; the GUI never waits for it.
+    fn share_page(&mut self) {
+        if self.share_job.is_some() {
+            self.state.info("A page is already being written".into());
+            return;
+        }
+        let Some(o) = &self.state.layout().outcome else {
+            self.state
+                .info("Run TOC first: there is no result to share".into());
+            return;
+        };
+        let suggested = format!("{}-{}.html", sanitize(&self.state.scene().name), o.task);
+        let (result, document, task) = ((*o.result).clone(), o.document.clone(), o.task.clone());
+        let scene_path = self.state.layout().path.clone();
+        let Some(path) = self.dialogs.save_html(&suggested) else {
+            return;
+        };
+        let (tx, rx) = std::sync::mpsc::channel();
+        let repaint = self.repaint.clone();
+        std::thread::spawn(move || {
+            let write = || -> Result<String, String> {
+                let problem = engine::problem(
+                    &document.scene,
+                    scene_path.as_ref(),
+                    &task,
+                    document.person_offset,
+                )?;
+                let name = format!("{} ({task})", document.scene.name);
+                let mut shared = crate::share::ShareScene::new(&problem, &result, &name)
+                    .map_err(|e| e.to_string())?;
+                // A robot whose mesh licence forbids handing the meshes on is drawn from
+                // its collision primitives.
+                let opts = crate::share::GlbOptions {
+                    boxes_only: !shared.robot.profile.redistribute_meshes,
+                };
+                let parts = crate::share::page::build_page(
+                    &problem,
+                    &result,
+                    &mut shared,
+                    &name,
+                    &opts,
+                    0.1,
+                    None,
+                    None,
+                )
+                .map_err(|e| e.to_string())?;
+                export::write_atomic(&path, parts.html.as_bytes())
+                    .map_err(|e| format!("{e:#}"))?;
+                Ok(format!("Shared as {}", path.display()))
+            };
+            let _ = tx.send(write());
+            if let Some(ctx) = repaint.get() {
+                ctx.request_repaint();
+            }
+        });
+        self.share_job = Some(rx);
+        self.state.info("Writing the shared page…".into());
+    }
+
+    /// Reports a finished File → Share….
+    fn poll_share(&mut self) {
+        let Some(rx) = &self.share_job else { return };
+        match rx.try_recv() {
+            Ok(Ok(msg)) => {
+                self.share_job = None;
+                self.state.info(msg);
+            }
+            Ok(Err(e)) => {
+                self.share_job = None;
+                self.state.error(format!("Share failed: {e}"));
+            }
+            Err(std::sync::mpsc::TryRecvError::Empty) => {}
+            Err(std::sync::mpsc::TryRecvError::Disconnected) => {
+                self.share_job = None;
+                self.state.error("Share failed: the page writer stopped".into());
+            }
+        }
+    }
+
     fn load_json(&mut self) {
         if let Some(p) = self.dialogs.open_json()
             && let Err(e) = self.state.load_result_json(&p)
@@ -635,6 +725,7 @@ impl StudioApp {
     // ----- panels -----
 
     fn menu_bar(&mut self, ui: &mut egui::Ui) {
+        self.poll_share();
         egui::Panel::top("menu").show(ui, |ui| {
             egui::MenuBar::new().ui(ui, |ui| {
                 ui.menu_button("File", |ui| {
@@ -670,6 +761,13 @@ impl StudioApp {
                     }
                     if ui.button("Load result JSON…").clicked() {
                         self.load_json();
+                    }
+                    if ui
+                        .button("Share…")
+                        .on_hover_text("One web page with the 3D scene, the task's table and placement instructions, for people who install nothing")
+                        .clicked()
+                    {
+                        self.share_page();
                     }
                     ui.separator();
                     if ui.button("Quit").clicked() {

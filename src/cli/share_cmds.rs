@@ -8,7 +8,7 @@ use std::time::Instant;
 use anyhow::{Context, Result, bail};
 
 use super::toc_cmds::{ScoringOpts, default_scoring, load_problem, load_result};
-use crate::share::{self, GlbOptions, PageInputs, ShareScene, SharedHeatmap};
+use crate::share::{self, GlbOptions, ShareScene, SharedHeatmap};
 use crate::toc::{OptimizeResult, Problem};
 
 /// The options `export` takes for a GLB.
@@ -288,113 +288,6 @@ fn picture(scene: &Path, result: &Path) -> Option<Vec<u8>> {
     }
 }
 
-/// Everything `share` writes, from loaded inputs: shared by the command and the app.
-pub struct PageParts {
-    pub html: String,
-    pub glb_bytes: usize,
-    pub export_seconds: f64,
-}
-
-/// Builds the page of a result placed in its scene.
-#[allow(clippy::too_many_arguments)]
-pub fn build_page(
-    problem: &Problem,
-    result: &OptimizeResult,
-    shared: &mut ShareScene,
-    result_name: &str,
-    opts: &GlbOptions,
-    heatmap_resolution: f64,
-    survey_trials: Option<usize>,
-    picture_png: Option<Vec<u8>>,
-) -> Result<PageParts> {
-    let viewer = share::viewer_script(&share::web_dir())?;
-    if shared.heatmap.is_none() && heatmap_resolution > 0.0 {
-        let at = result
-            .configs
-            .first()
-            .map(|c| c.to_config(problem))
-            .unwrap_or_else(|| crate::toc::Config {
-                x: 0.0,
-                y: 0.0,
-                yaw: 0.0,
-                torso: 0.5 * (problem.config_bounds().lower[3] + problem.config_bounds().upper[3]),
-                dofs: problem.dofs.iter().map(|d| d.default).collect(),
-            });
-        let spec = crate::eval::heatmap::HeatmapSpec {
-            resolution: heatmap_resolution,
-            yaw_step_deg: 45.0,
-            torso: at.torso,
-            dofs: at.dofs.clone(),
-            x: None,
-            y: None,
-        };
-        let h = crate::eval::heatmap::base_heatmap(
-            problem,
-            &spec,
-            &std::sync::atomic::AtomicBool::new(false),
-            &|_, _| {},
-        )
-        .map_err(|e| anyhow::anyhow!("heatmap: {e}"))?;
-        shared.heatmap = Some(SharedHeatmap::from_heatmap(&h));
-    }
-    let t0 = Instant::now();
-    let glb = share::write_glb(shared, opts)?;
-    let export_seconds = t0.elapsed().as_secs_f64();
-    let heatmap_png = shared
-        .heatmap
-        .as_ref()
-        .map(|h| share::page::heatmap_png(shared, h))
-        .transpose()?;
-    let success = match survey_trials {
-        Some(trials) if !result.configs.is_empty() => {
-            let configs: Vec<_> = result.configs.iter().map(|c| c.to_config(problem)).collect();
-            let mut mc = crate::eval::monte_carlo::McParams::default();
-            mc.trials = trials;
-            let m = crate::eval::monte_carlo::monte_carlo(problem, &configs, &mc)?;
-            let wins = m.successes.iter().filter(|s| **s).count();
-            Some((
-                m.success_rate,
-                crate::eval::stats::wilson_interval(
-                    wins,
-                    m.successes.len(),
-                    crate::eval::stats::Z95,
-                ),
-                m.successes.len(),
-            ))
-        }
-        _ => None,
-    };
-    let unreached: Vec<String> =
-        crate::eval::reasons::unreached_report(problem, result, result_name)
-            .map(|(_, text)| {
-                text.lines()
-                    .filter(|l| l.trim_start().starts_with("goal "))
-                    .map(|l| l.trim().to_string())
-                    .collect()
-            })
-            .unwrap_or_default();
-    let instructions = share::instructions(shared);
-    let html = share::page_html(&PageInputs {
-        scene: shared,
-        result_name: result_name.to_string(),
-        reachability: result.reachability,
-        manipulability: result.manipulability,
-        objective: result.objective,
-        success,
-        unreached,
-        glb: &glb,
-        heatmap_png,
-        picture_png,
-        instructions: &instructions,
-        viewer_js: &viewer,
-    });
-    Ok(PageParts {
-        html,
-        glb_bytes: glb.len(),
-        export_seconds,
-    })
-}
-
 /// `share SCENE --result R.json --out PLACEMENT.html [--pdf OUT.pdf]`.
 pub fn share_cmd(a: &ShareArgs) -> Result<()> {
     check_folder(&a.out, "--out")?;
@@ -426,7 +319,7 @@ pub fn share_cmd(a: &ShareArgs) -> Result<()> {
     } else {
         picture(&a.scene, &a.result)
     };
-    let parts = build_page(
+    let parts = share::page::build_page(
         &problem,
         &result,
         &mut shared,

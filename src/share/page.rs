@@ -388,6 +388,117 @@ pub fn heatmap_png(scene: &ShareScene, h: &super::SharedHeatmap) -> Result<Vec<u
     Ok(png)
 }
 
+/// The page and what went into it: shared by the `share` command and the app's File → Share….
+pub struct PageParts {
+    pub html: String,
+    pub glb_bytes: usize,
+    pub export_seconds: f64,
+}
+
+/// Builds the page of a result placed in its scene: the viewer from the web folder, the
+/// heatmap (computed at `heatmap_resolution` when the scene has none; 0: none), the GLB, the
+/// Monte-Carlo success when `survey_trials` is given, the goals not reached and why, the
+/// placement instructions.
+#[allow(clippy::too_many_arguments)]
+pub fn build_page(
+    problem: &crate::toc::Problem,
+    result: &crate::toc::OptimizeResult,
+    shared: &mut ShareScene,
+    result_name: &str,
+    opts: &super::GlbOptions,
+    heatmap_resolution: f64,
+    survey_trials: Option<usize>,
+    picture_png: Option<Vec<u8>>,
+) -> Result<PageParts, ShareError> {
+    let viewer = viewer_script(&web_dir())?;
+    if shared.heatmap.is_none() && heatmap_resolution > 0.0 {
+        let at = result
+            .configs
+            .first()
+            .map(|c| c.to_config(problem))
+            .unwrap_or_else(|| crate::toc::Config {
+                x: 0.0,
+                y: 0.0,
+                yaw: 0.0,
+                torso: 0.5 * (problem.config_bounds().lower[3] + problem.config_bounds().upper[3]),
+                dofs: problem.dofs.iter().map(|d| d.default).collect(),
+            });
+        let spec = crate::eval::heatmap::HeatmapSpec {
+            resolution: heatmap_resolution,
+            yaw_step_deg: 45.0,
+            torso: at.torso,
+            dofs: at.dofs.clone(),
+            x: None,
+            y: None,
+        };
+        let h = crate::eval::heatmap::base_heatmap(
+            problem,
+            &spec,
+            &std::sync::atomic::AtomicBool::new(false),
+            &|_, _| {},
+        )
+        .map_err(|e| ShareError::new(format!("heatmap: {e}")))?;
+        shared.heatmap = Some(super::SharedHeatmap::from_heatmap(&h));
+    }
+    let t0 = std::time::Instant::now();
+    let glb = super::write_glb(shared, opts)?;
+    let export_seconds = t0.elapsed().as_secs_f64();
+    let heatmap_png = shared
+        .heatmap
+        .as_ref()
+        .map(|h| heatmap_png(shared, h))
+        .transpose()?;
+    let success = match survey_trials {
+        Some(trials) if !result.configs.is_empty() => {
+            let configs: Vec<_> = result.configs.iter().map(|c| c.to_config(problem)).collect();
+            let mut mc = crate::eval::monte_carlo::McParams::default();
+            mc.trials = trials;
+            let m = crate::eval::monte_carlo::monte_carlo(problem, &configs, &mc)
+                .map_err(|e| ShareError::new(format!("Monte-Carlo evaluation: {e}")))?;
+            let wins = m.successes.iter().filter(|s| **s).count();
+            Some((
+                m.success_rate,
+                crate::eval::stats::wilson_interval(
+                    wins,
+                    m.successes.len(),
+                    crate::eval::stats::Z95,
+                ),
+                m.successes.len(),
+            ))
+        }
+        _ => None,
+    };
+    let unreached: Vec<String> =
+        crate::eval::reasons::unreached_report(problem, result, result_name)
+            .map(|(_, text)| {
+                text.lines()
+                    .filter(|l| l.trim_start().starts_with("goal "))
+                    .map(|l| l.trim().to_string())
+                    .collect()
+            })
+            .unwrap_or_default();
+    let instructions = super::instructions(shared);
+    let html = page_html(&PageInputs {
+        scene: shared,
+        result_name: result_name.to_string(),
+        reachability: result.reachability,
+        manipulability: result.manipulability,
+        objective: result.objective,
+        success,
+        unreached,
+        glb: &glb,
+        heatmap_png,
+        picture_png,
+        instructions: &instructions,
+        viewer_js: &viewer,
+    });
+    Ok(PageParts {
+        html,
+        glb_bytes: glb.len(),
+        export_seconds,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
