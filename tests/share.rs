@@ -76,14 +76,20 @@ fn the_glb_reads_back_with_named_nodes_a_y_up_root_shared_meshes_and_animations(
     let (_, r, _) = roots[0].transform().decomposed();
     let s = std::f32::consts::FRAC_1_SQRT_2;
     assert!(
-        (r[0] + s).abs() < 1e-6 && r[1].abs() < 1e-6 && r[2].abs() < 1e-6 && (r[3] - s).abs() < 1e-6,
+        (r[0] + s).abs() < 1e-6
+            && r[1].abs() < 1e-6
+            && r[2].abs() < 1e-6
+            && (r[3] - s).abs() < 1e-6,
         "the root turns Z-up to Y-up: {r:?}"
     );
     let names: Vec<String> = doc
         .nodes()
         .filter_map(|n| n.name().map(str::to_string))
         .collect();
-    assert!(doc.nodes().all(|n| n.name().is_some()), "every node is named");
+    assert!(
+        doc.nodes().all(|n| n.name().is_some()),
+        "every node is named"
+    );
     let result = json(&root().join(PATHS_RESULT));
     let configs = result["configs"].as_array().unwrap();
     for (k, c) in configs.iter().enumerate() {
@@ -99,16 +105,21 @@ fn the_glb_reads_back_with_named_nodes_a_y_up_root_shared_meshes_and_animations(
             c["base"][1].as_f64().unwrap(),
             c["base"][2].as_f64().unwrap(),
         );
-        assert!((t[0] as f64 - x).abs() < 1e-5 && (t[1] as f64 - y).abs() < 1e-5, "{t:?}");
+        assert!(
+            (t[0] as f64 - x).abs() < 1e-5 && (t[1] as f64 - y).abs() < 1e-5,
+            "{t:?}"
+        );
         let got_yaw = 2.0 * (q[2] as f64).atan2(q[3] as f64);
         let d = (got_yaw - yaw).rem_euclid(std::f64::consts::TAU);
-        assert!(d.min(std::f64::consts::TAU - d) < 1e-4, "{got_yaw} vs {yaw}");
+        assert!(
+            d.min(std::f64::consts::TAU - d) < 1e-4,
+            "{got_yaw} vs {yaw}"
+        );
         for g in c["goals_reached"].as_array().unwrap() {
             let g = g.as_u64().unwrap();
             assert!(
-                names
-                    .iter()
-                    .any(|n| n.starts_with(&format!("goal {g} (")) && n.ends_with(&format!("reached from configuration {}", k + 1))),
+                names.iter().any(|n| n.starts_with(&format!("goal {g} ("))
+                    && n.ends_with(&format!("reached from configuration {}", k + 1))),
                 "goal {g}: {names:?}"
             );
         }
@@ -135,7 +146,11 @@ fn the_glb_reads_back_with_named_nodes_a_y_up_root_shared_meshes_and_animations(
         .find(|m| m.name().is_some_and(|n| n.starts_with("heatmap")))
         .expect("a heatmap material");
     assert!(heat.unlit());
-    let tex = heat.pbr_metallic_roughness().base_color_texture().unwrap().texture();
+    let tex = heat
+        .pbr_metallic_roughness()
+        .base_color_texture()
+        .unwrap()
+        .texture();
     assert_eq!(
         tex.sampler().mag_filter(),
         Some(gltf::texture::MagFilter::Nearest)
@@ -151,7 +166,13 @@ fn the_glb_reads_back_with_named_nodes_a_y_up_root_shared_meshes_and_animations(
     for (i, a) in doc.animations().enumerate() {
         assert_eq!(
             a.name(),
-            Some(format!("configuration {} motion", motions[i]["config"].as_u64().unwrap() + 1).as_str())
+            Some(
+                format!(
+                    "configuration {} motion",
+                    motions[i]["config"].as_u64().unwrap() + 1
+                )
+                .as_str()
+            )
         );
         let targets: Vec<String> = a
             .channels()
@@ -227,7 +248,10 @@ fn the_stated_distances_put_each_base_back_within_a_centimetre_and_a_degree() {
     for (scene, result) in [
         (BED_WALL, PATHS_RESULT),
         (BED_WALL, "screenshots/data/bed_wall_shaving.json"),
-        ("scenes/wheelchair.ron", "screenshots/data/wheelchair_feeding.json"),
+        (
+            "scenes/wheelchair.ron",
+            "screenshots/data/wheelchair_feeding.json",
+        ),
     ] {
         let (r, s) = shared(scene, result);
         let ins = share::instructions(&s);
@@ -368,11 +392,18 @@ fn bad_input_gives_clear_errors_and_writes_nothing() {
     // export without a target says what to give.
     let o = run(&["export", PATHS_RESULT]);
     assert!(!o.status.success());
-    assert!(stderr(&o).contains("--ros2") && stderr(&o).contains("--glb"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("--ros2") && stderr(&o).contains("--glb"),
+        "{}",
+        stderr(&o)
+    );
     // Help explains both forms.
     let o = run(&["export", "--help"]);
     let help = String::from_utf8_lossy(&o.stdout);
-    assert!(help.contains("--ros2 DIR") && help.contains("--glb OUT.glb"), "{help}");
+    assert!(
+        help.contains("--ros2 DIR") && help.contains("--glb OUT.glb"),
+        "{help}"
+    );
     // Nothing half-written was left in the folder.
     let left: Vec<_> = std::fs::read_dir(dir.path())
         .unwrap()
@@ -401,7 +432,9 @@ fn browser_missing() -> Option<String> {
         return Some("node is not installed".into());
     }
     if chromium().is_none() {
-        return Some("Chromium is not installed (Debian package `chromium`: scripts/setup.sh)".into());
+        return Some(
+            "Chromium is not installed (Debian package `chromium`: scripts/setup.sh)".into(),
+        );
     }
     for m in ["playwright-core", "@google/model-viewer", "gltf-validator"] {
         if !web.join("node_modules").join(m).is_dir() {
@@ -440,9 +473,8 @@ fn node(script: &str, args: &[&str]) -> serde_json::Value {
         "{script}: {}",
         String::from_utf8_lossy(&o.stderr)
     );
-    serde_json::from_slice(&o.stdout).unwrap_or_else(|e| {
-        panic!("{script}: {e}: {}", String::from_utf8_lossy(&o.stdout))
-    })
+    serde_json::from_slice(&o.stdout)
+        .unwrap_or_else(|e| panic!("{script}: {e}: {}", String::from_utf8_lossy(&o.stdout)))
 }
 
 fn make_page(result: &Path, out: &Path, extra: &[&str]) {
@@ -523,7 +555,11 @@ fn the_page_opens_offline_loads_the_model_and_shows_the_robot_where_the_result_p
         .collect();
     let out = check_page(&page, Some([base[0], base[1], base[2]]), dir.path());
     assert_eq!(out["loaded"], true, "{out}");
-    assert_eq!(out["blocked"], serde_json::json!([]), "the page asked the network");
+    assert_eq!(
+        out["blocked"],
+        serde_json::json!([]),
+        "the page asked the network"
+    );
     assert_eq!(out["page_errors"], serde_json::json!([]), "{out}");
     eprintln!("page open → model loaded: {} ms", out["load_ms"]);
     // The robot: magenta in the middle of a view straight down at its base. The base is
@@ -556,7 +592,10 @@ fn the_page_opens_offline_loads_the_model_and_shows_the_robot_where_the_result_p
     ] {
         let shown = num(&cells["summary"][field]);
         let want = result[key].as_f64().unwrap();
-        assert!((shown - want).abs() <= 0.0005 + 1e-12, "{field}: {shown} vs {want}");
+        assert!(
+            (shown - want).abs() <= 0.0005 + 1e-12,
+            "{field}: {shown} vs {want}"
+        );
     }
     let rows = cells["configs"].as_array().unwrap();
     let configs = result["configs"].as_array().unwrap();
@@ -564,9 +603,7 @@ fn the_page_opens_offline_loads_the_model_and_shows_the_robot_where_the_result_p
     for (row, c) in rows.iter().zip(configs) {
         assert!((num(&row["x"]) - c["base"][0].as_f64().unwrap()).abs() <= 0.0005);
         assert!((num(&row["y"]) - c["base"][1].as_f64().unwrap()).abs() <= 0.0005);
-        assert!(
-            (num(&row["yaw_deg"]) - c["base"][2].as_f64().unwrap().to_degrees()).abs() <= 0.05
-        );
+        assert!((num(&row["yaw_deg"]) - c["base"][2].as_f64().unwrap().to_degrees()).abs() <= 0.05);
         assert!((num(&row["torso"]) - c["torso"].as_f64().unwrap()).abs() <= 0.0005);
         let goals: Vec<String> = c["goals_reached"]
             .as_array()
@@ -583,22 +620,35 @@ fn the_page_opens_offline_loads_the_model_and_shows_the_robot_where_the_result_p
     assert_eq!(cells["steps"].as_array().unwrap().len(), configs.len());
     // The printed sheet is one A4 page tall (794 × 1123 CSS pixels at 96 dpi).
     let print_height = out["print_height"].as_f64().unwrap();
-    assert!(print_height <= 1123.0 + 1.0, "print layout is {print_height} px tall");
+    assert!(
+        print_height <= 1123.0 + 1.0,
+        "print layout is {print_height} px tall"
+    );
     if std::env::var("TOC_SAVE_SHARE_SCREENSHOTS").is_ok_and(|v| v == "1") {
-        for (from, to) in [("screen.png", "share_page.png"), ("print.png", "share_print.png")] {
+        for (from, to) in [
+            ("screen.png", "share_page.png"),
+            ("print.png", "share_print.png"),
+        ] {
             std::fs::copy(dir.path().join(from), root().join("screenshots").join(to)).unwrap();
         }
     }
 
     // The empty room, the same camera: no robot colour anywhere.
     let empty = dir.path().join("empty.html");
-    make_page(&empty_result(dir.path()), &empty, &["--heatmap-resolution", "0"]);
+    make_page(
+        &empty_result(dir.path()),
+        &empty,
+        &["--heatmap-resolution", "0"],
+    );
     let shots = dir.path().join("empty");
     std::fs::create_dir(&shots).unwrap();
     let out = check_page(&empty, Some([base[0], base[1], base[2]]), &shots);
     assert_eq!(out["loaded"], true, "{out}");
     let (centre, all) = magenta(&shots.join("view.png"), half);
-    assert!(centre == 0.0 && all < 0.001, "robot colour in the empty room: {centre} {all}");
+    assert!(
+        centre == 0.0 && all < 0.001,
+        "robot colour in the empty room: {centre} {all}"
+    );
 }
 
 #[test]
@@ -607,7 +657,8 @@ fn names_with_markup_quotes_and_unicode_render_as_text() {
         return;
     }
     let dir = tempfile::tempdir().unwrap();
-    let evil = r#"bed <script>window.__xss=1</script><img src=x onerror="window.__xss=2"> 'Zoë' 床 & co"#;
+    let evil =
+        r#"bed <script>window.__xss=1</script><img src=x onerror="window.__xss=2"> 'Zoë' 床 & co"#;
     let ron_name = evil.replace('\\', "\\\\").replace('"', "\\\"");
     let scene_text = std::fs::read_to_string(root().join(BED_WALL))
         .unwrap()
@@ -643,15 +694,26 @@ fn names_with_markup_quotes_and_unicode_render_as_text() {
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let html = std::fs::read_to_string(&page).unwrap();
-    assert!(!html.contains("<script>window.__xss"), "a name became markup");
+    assert!(
+        !html.contains("<script>window.__xss"),
+        "a name became markup"
+    );
     assert!(!html.contains("<b>bold</b>"));
     let out = check_page(&page, None, dir.path());
     assert_eq!(out["loaded"], true, "{out}");
-    assert_eq!(out["xss"], serde_json::Value::Null, "a script from a name ran");
+    assert_eq!(
+        out["xss"],
+        serde_json::Value::Null,
+        "a script from a name ran"
+    );
     assert_eq!(out["dialogs"], serde_json::json!([]));
     let text = out["text"].as_str().unwrap();
     assert!(text.contains(evil), "the name is not shown as text");
-    assert!(text.contains("room <b>bold</b> \"q\""), "{}", &text[..300.min(text.len())]);
+    assert!(
+        text.contains("room <b>bold</b> \"q\""),
+        "{}",
+        &text[..300.min(text.len())]
+    );
 }
 
 #[test]
@@ -660,9 +722,19 @@ fn the_glb_passes_the_khronos_validator() {
         return;
     }
     let dir = tempfile::tempdir().unwrap();
-    for (name, extra) in [("full", vec!["--heatmap", HEATMAP]), ("boxes", vec!["--boxes-only"])] {
+    for (name, extra) in [
+        ("full", vec!["--heatmap", HEATMAP]),
+        ("boxes", vec!["--boxes-only"]),
+    ] {
         let glb = dir.path().join(format!("{name}.glb"));
-        let mut args = vec!["export", BED_WALL, "--result", PATHS_RESULT, "--glb", glb.to_str().unwrap()];
+        let mut args = vec![
+            "export",
+            BED_WALL,
+            "--result",
+            PATHS_RESULT,
+            "--glb",
+            glb.to_str().unwrap(),
+        ];
         args.extend(extra);
         let o = run(&args);
         assert!(o.status.success(), "{}", stderr(&o));
@@ -686,7 +758,13 @@ fn the_pdf_is_one_printed_page() {
     make_page(
         &root().join(PATHS_RESULT),
         &page,
-        &["--heatmap", HEATMAP, "--no-picture", "--pdf", pdf.to_str().unwrap()],
+        &[
+            "--heatmap",
+            HEATMAP,
+            "--no-picture",
+            "--pdf",
+            pdf.to_str().unwrap(),
+        ],
     );
     let bytes = std::fs::read(&pdf).unwrap();
     assert!(bytes.starts_with(b"%PDF"), "not a PDF");

@@ -91,7 +91,12 @@ impl Dialogs for NativeDialogs {
         dialog("Load result JSON", "JSON", "json").pick_file()
     }
     fn save_html(&mut self, suggested: &str) -> Option<PathBuf> {
-        save_dialog("Share placement as a web page", "Web page", "html", suggested)
+        save_dialog(
+            "Share placement as a web page",
+            "Web page",
+            "html",
+            suggested,
+        )
     }
 }
 
@@ -681,8 +686,7 @@ impl StudioApp {
                     None,
                 )
                 .map_err(|e| e.to_string())?;
-                export::write_atomic(&path, parts.html.as_bytes())
-                    .map_err(|e| format!("{e:#}"))?;
+                export::write_atomic(&path, parts.html.as_bytes()).map_err(|e| format!("{e:#}"))?;
                 Ok(format!("Shared as {}", path.display()))
             };
             let _ = tx.send(write());
@@ -709,7 +713,8 @@ impl StudioApp {
             Err(std::sync::mpsc::TryRecvError::Empty) => {}
             Err(std::sync::mpsc::TryRecvError::Disconnected) => {
                 self.share_job = None;
-                self.state.error("Share failed: the page writer stopped".into());
+                self.state
+                    .error("Share failed: the page writer stopped".into());
             }
         }
     }

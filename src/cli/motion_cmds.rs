@@ -285,7 +285,8 @@ pub struct ExportArgs {
     /// configuration, in the layout `ros2 topic echo` prints.
     #[arg(long, conflicts_with = "glb")]
     pub ros2: Option<PathBuf>,
-    /// With `--ros2`: the robot profile the result must come from (default: the result's own).
+    /// `--ros2`: the robot profile the result must come from (default: the result's own).
+    /// `--glb`: the profile `optimize --robot` put in the scene (default: the scene's robot).
     #[arg(long)]
     pub robot: Option<String>,
     #[command(flatten)]
@@ -295,7 +296,7 @@ pub struct ExportArgs {
 /// `export R.json --ros2 DIR` or `export SCENE --result R.json --glb OUT.glb`.
 pub fn export_cmd(a: &ExportArgs) -> Result<()> {
     if a.glb.glb.is_some() {
-        return super::share_cmds::export_glb(&a.input, &a.glb);
+        return super::share_cmds::export_glb(&a.input, &a.glb, a.robot.as_deref());
     }
     let Some(ros2) = &a.ros2 else {
         bail!(

@@ -117,7 +117,10 @@ pub fn load_shared(
     if let Some(h) = heatmap {
         let text =
             std::fs::read_to_string(h).with_context(|| format!("reading {}", h.display()))?;
-        shared.heatmap = Some(SharedHeatmap::from_json_str(&text, &h.display().to_string())?);
+        shared.heatmap = Some(SharedHeatmap::from_json_str(
+            &text,
+            &h.display().to_string(),
+        )?);
     }
     Ok((problem, result, shared))
 }
@@ -140,7 +143,7 @@ fn glb_options(shared: &ShareScene, boxes_only: bool) -> Result<GlbOptions> {
 }
 
 /// `export SCENE --result R.json --glb OUT.glb`.
-pub fn export_glb(scene: &Path, a: &GlbArgs) -> Result<()> {
+pub fn export_glb(scene: &Path, a: &GlbArgs, robot: Option<&str>) -> Result<()> {
     let Some(out) = &a.glb else {
         bail!("export: --glb OUT.glb is missing");
     };
@@ -152,7 +155,7 @@ pub fn export_glb(scene: &Path, a: &GlbArgs) -> Result<()> {
     };
     check_folder(out, "--glb")?;
     let t0 = Instant::now();
-    let (_, _, shared) = load_shared(scene, result, None, a.heatmap.as_deref())?;
+    let (_, _, shared) = load_shared(scene, result, robot, a.heatmap.as_deref())?;
     let t_load = t0.elapsed().as_secs_f64();
     let opts = glb_options(&shared, a.boxes_only)?;
     let t1 = Instant::now();
@@ -206,10 +209,9 @@ pub fn print_pdf(page: &Path, pdf: &Path) -> Result<()> {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
         _ => PathBuf::from("."),
     };
-    let name = pdf.file_name().map_or_else(
-        || "out.pdf".into(),
-        |n| n.to_string_lossy().into_owned(),
-    );
+    let name = pdf
+        .file_name()
+        .map_or_else(|| "out.pdf".into(), |n| n.to_string_lossy().into_owned());
     let tmp = dir.join(format!(".{name}.tmp{}.pdf", std::process::id()));
     let profile = tempfile_dir()?;
     let status = std::process::Command::new(&exe)
@@ -255,7 +257,10 @@ fn tempfile_dir() -> Result<PathBuf> {
             return Ok(d);
         }
     }
-    bail!("could not create a browser profile folder in {}", base.display())
+    bail!(
+        "could not create a browser profile folder in {}",
+        base.display()
+    )
 }
 
 /// A still picture of the scene (the offscreen renderer), for the printed sheet; `None` with
@@ -311,8 +316,12 @@ pub fn share_cmd(a: &ShareArgs) -> Result<()> {
     // Before any work: without the viewer there is no page.
     share::viewer_script(&share::web_dir())?;
     let t0 = Instant::now();
-    let (problem, result, mut shared) =
-        load_shared(&a.scene, &a.result, a.robot.as_deref(), a.heatmap.as_deref())?;
+    let (problem, result, mut shared) = load_shared(
+        &a.scene,
+        &a.result,
+        a.robot.as_deref(),
+        a.heatmap.as_deref(),
+    )?;
     let opts = glb_options(&shared, a.boxes_only)?;
     let picture = if a.no_picture {
         None

@@ -124,8 +124,12 @@ impl Builder {
         }
     }
 
-    fn view(&mut self, bytes: &[u8], target: Option<json::buffer::Target>) -> json::Index<json::buffer::View> {
-        while self.bin.len() % 4 != 0 {
+    fn view(
+        &mut self,
+        bytes: &[u8],
+        target: Option<json::buffer::Target>,
+    ) -> json::Index<json::buffer::View> {
+        while !self.bin.len().is_multiple_of(4) {
             self.bin.push(0);
         }
         let offset = self.bin.len();
@@ -224,8 +228,9 @@ impl Builder {
             GeomKey::Quad => quad(),
             GeomKey::Capsule(r, h) => capsule(f64::from_bits(r), f64::from_bits(h), 12, 24),
             GeomKey::Hull(id) => {
-                let hull = crate::geometry::hulls::get(id)
-                    .ok_or_else(|| ShareError::new(format!("convex hull {id} is not registered")))?;
+                let hull = crate::geometry::hulls::get(id).ok_or_else(|| {
+                    ShareError::new(format!("convex hull {id} is not registered"))
+                })?;
                 let (points, tris) = hull.poly.to_trimesh();
                 Tess {
                     positions: points
@@ -250,7 +255,8 @@ impl Builder {
         let positions = self.floats(&t.positions, Type::Vec3, true, Some(ArrayBuffer));
         let normals = (!t.normals.is_empty())
             .then(|| self.floats(&t.normals, Type::Vec3, false, Some(ArrayBuffer)));
-        let uv = (!t.uv.is_empty()).then(|| self.floats(&t.uv, Type::Vec2, false, Some(ArrayBuffer)));
+        let uv =
+            (!t.uv.is_empty()).then(|| self.floats(&t.uv, Type::Vec2, false, Some(ArrayBuffer)));
         let indices = self.indices(&t.tris);
         let g = Geom {
             positions,
@@ -303,7 +309,10 @@ impl Builder {
             return *m;
         }
         let mut attributes = std::collections::BTreeMap::new();
-        attributes.insert(Checked::Valid(json::mesh::Semantic::Positions), geom.positions);
+        attributes.insert(
+            Checked::Valid(json::mesh::Semantic::Positions),
+            geom.positions,
+        );
         if let Some(n) = geom.normals {
             attributes.insert(Checked::Valid(json::mesh::Semantic::Normals), n);
         }
@@ -365,7 +374,12 @@ impl Builder {
         Ok(self.root.push(n))
     }
 
-    fn group(&mut self, name: &str, pose: &Pose, children: Vec<json::Index<json::Node>>) -> json::Index<json::Node> {
+    fn group(
+        &mut self,
+        name: &str,
+        pose: &Pose,
+        children: Vec<json::Index<json::Node>>,
+    ) -> json::Index<json::Node> {
         let mut n = node(name);
         set_pose(&mut n, pose);
         if !children.is_empty() {
@@ -416,7 +430,12 @@ fn cube() -> Tess {
 /// top row is the heatmap's largest y).
 fn quad() -> Tess {
     Tess {
-        positions: vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]],
+        positions: vec![
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [1.0, 1.0, 0.0],
+            [0.0, 1.0, 0.0],
+        ],
         normals: vec![[0.0, 0.0, 1.0]; 4],
         uv: vec![[0.0, 1.0], [1.0, 1.0], [1.0, 0.0], [0.0, 0.0]],
         tris: vec![[0, 1, 2], [0, 2, 3]],
@@ -429,7 +448,11 @@ fn sphere_rings(rings: &[(f64, f64)], stacks: usize, slices: usize) -> Tess {
     let default: Vec<(f64, f64)> = (0..=stacks)
         .map(|i| (std::f64::consts::PI * i as f64 / stacks as f64, 0.0))
         .collect();
-    let rings = if rings.is_empty() { &default[..] } else { rings };
+    let rings = if rings.is_empty() {
+        &default[..]
+    } else {
+        rings
+    };
     let mut t = Tess {
         positions: Vec::new(),
         normals: Vec::new(),
@@ -439,7 +462,11 @@ fn sphere_rings(rings: &[(f64, f64)], stacks: usize, slices: usize) -> Tess {
     for &(theta, dz) in rings {
         for j in 0..=slices {
             let phi = std::f64::consts::TAU * j as f64 / slices as f64;
-            let n = [theta.sin() * phi.cos(), theta.sin() * phi.sin(), theta.cos()];
+            let n = [
+                theta.sin() * phi.cos(),
+                theta.sin() * phi.sin(),
+                theta.cos(),
+            ];
             t.normals.push(n.map(|v| v as f32));
             t.positions
                 .push([n[0] as f32, n[1] as f32, (n[2] + dz) as f32]);
@@ -462,10 +489,16 @@ fn capsule(r: f64, h: f64, stacks: usize, slices: usize) -> Tess {
     let half = stacks / 2;
     let mut rings = Vec::new();
     for i in 0..=half {
-        rings.push((std::f64::consts::PI * i as f64 / stacks as f64, h / r.max(1e-9)));
+        rings.push((
+            std::f64::consts::PI * i as f64 / stacks as f64,
+            h / r.max(1e-9),
+        ));
     }
     for i in half..=stacks {
-        rings.push((std::f64::consts::PI * i as f64 / stacks as f64, -h / r.max(1e-9)));
+        rings.push((
+            std::f64::consts::PI * i as f64 / stacks as f64,
+            -h / r.max(1e-9),
+        ));
     }
     let mut t = sphere_rings(&rings, stacks, slices);
     for p in &mut t.positions {
@@ -513,7 +546,11 @@ fn frustum(r0: f64, r1: f64, slices: usize) -> Tess {
         }
         for j in 0..slices as u32 {
             let (a, b) = (centre + 1 + j, centre + 2 + j);
-            t.tris.push(if z > 0.0 { [centre, a, b] } else { [centre, b, a] });
+            t.tris.push(if z > 0.0 {
+                [centre, a, b]
+            } else {
+                [centre, b, a]
+            });
         }
     }
     t
@@ -614,7 +651,10 @@ fn robot_nodes(
     let mut children: Vec<Vec<json::Index<json::Node>>> = vec![Vec::new(); model.links.len()];
     for (li, link) in model.links.iter().enumerate().rev() {
         let mut kids = std::mem::take(&mut children[li]);
-        let color0 = link.visuals.first().map_or(palette::ROBOT_DEFAULT, |v| v.color);
+        let color0 = link
+            .visuals
+            .first()
+            .map_or(palette::ROBOT_DEFAULT, |v| v.color);
         let material = format!("robot: {}", link.name);
         if opts.boxes_only {
             for (vi, s) in link.collisions.iter().enumerate() {
@@ -654,7 +694,9 @@ fn robot_nodes(
                         n.mesh = Some(m);
                         b.root.push(n)
                     }
-                    None => b.shape_node(name, &v.shape.shape, &v.shape.pose, (&material, v.color))?,
+                    None => {
+                        b.shape_node(name, &v.shape.shape, &v.shape.pose, (&material, v.color))?
+                    }
                 };
                 kids.push(node);
             }
@@ -662,7 +704,11 @@ fn robot_nodes(
         let pose = match link.parent_joint {
             Some(j) => {
                 let joint = &model.joints[j];
-                let v = joint.q_index.and_then(|i| c.q.get(i)).copied().unwrap_or(0.0);
+                let v = joint
+                    .q_index
+                    .and_then(|i| c.q.get(i))
+                    .copied()
+                    .unwrap_or(0.0);
                 joint.transform(v)
             }
             None => Pose::IDENTITY,
@@ -727,10 +773,15 @@ fn motion_animation(
         let Some(j) = link.parent_joint else { continue };
         let joint = &model.joints[j];
         let Some(qi) = joint.q_index else { continue };
-        let vals: Vec<f64> = m.q.iter().map(|q| q.get(qi).copied().unwrap_or(0.0)).collect();
+        let vals: Vec<f64> =
+            m.q.iter()
+                .map(|q| q.get(qi).copied().unwrap_or(0.0))
+                .collect();
         let (lo, hi) = vals
             .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(*v), b.max(*v)));
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                (a.min(*v), b.max(*v))
+            });
         if hi - lo < 1e-9 {
             continue;
         }
@@ -748,10 +799,9 @@ fn motion_animation(
             add(b, links[li], json::animation::Property::Rotation, acc);
         }
     }
-    let moves = m
-        .root
-        .windows(2)
-        .any(|w| (w[0].translation - w[1].translation).length() > 1e-9 || w[0].angle_to(&w[1]) > 1e-9);
+    let moves = m.root.windows(2).any(|w| {
+        (w[0].translation - w[1].translation).length() > 1e-9 || w[0].angle_to(&w[1]) > 1e-9
+    });
     if moves {
         let out: Vec<[f32; 3]> = m
             .root
@@ -811,7 +861,13 @@ fn heatmap_image(h: &super::view::SharedHeatmap) -> image::RgbaImage {
     })
 }
 
-fn heatmap_node(b: &mut Builder, h: &super::view::SharedHeatmap) -> Result<json::Index<json::Node>, ShareError> {
+// The extension struct's fields depend on gltf-json's features (another crate may turn on
+// more), so its `..Default::default()` stays.
+#[allow(clippy::needless_update)]
+fn heatmap_node(
+    b: &mut Builder,
+    h: &super::view::SharedHeatmap,
+) -> Result<json::Index<json::Node>, ShareError> {
     let img = heatmap_image(h);
     let mut png = Vec::new();
     img.write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
@@ -965,12 +1021,20 @@ pub fn write_glb(scene: &ShareScene, opts: &GlbOptions) -> Result<Vec<u8>, Share
         let mat = b.material(mat_name, color);
         let cone_mesh = b.mesh(GeomKey::Cone, cone_geom, mat, mat_name);
         let mut cone = node(format!("goal {} ({}) head", g.index, g.frame.name()));
-        set_pose(&mut cone, &Pose::new(g.pose.translation - dir * (head / 2.0), rot));
+        set_pose(
+            &mut cone,
+            &Pose::new(g.pose.translation - dir * (head / 2.0), rot),
+        );
         cone.scale = Some([0.014, 0.014, (head / 2.0) as f32]);
         cone.mesh = Some(cone_mesh);
         let cone = b.root.push(cone);
         let label = match g.reached_by {
-            Some(k) => format!("goal {} ({}), reached from configuration {}", g.index, g.frame.name(), k + 1),
+            Some(k) => format!(
+                "goal {} ({}), reached from configuration {}",
+                g.index,
+                g.frame.name(),
+                k + 1
+            ),
             None => format!("goal {} ({}), not reached", g.index, g.frame.name()),
         };
         goals.push(b.group(&label, &Pose::IDENTITY, vec![s, cone]));
@@ -982,7 +1046,10 @@ pub fn write_glb(scene: &ShareScene, opts: &GlbOptions) -> Result<Vec<u8>, Share
     // Z-up → Y-up: −90° about x.
     let up = Pose::from_rotation(DQuat::from_rotation_x(-std::f64::consts::FRAC_PI_2));
     let root = b.group(
-        &format!("{} — {} (Z-up world turned to Y-up)", scene.scene_name, scene.task),
+        &format!(
+            "{} — {} (Z-up world turned to Y-up)",
+            scene.scene_name, scene.task
+        ),
         &up,
         top,
     );
@@ -993,7 +1060,7 @@ pub fn write_glb(scene: &ShareScene, opts: &GlbOptions) -> Result<Vec<u8>, Share
         nodes: vec![root],
     });
     b.root.scene = Some(s);
-    while b.bin.len() % 4 != 0 {
+    while !b.bin.len().is_multiple_of(4) {
         b.bin.push(0);
     }
     b.root.push(json::Buffer {

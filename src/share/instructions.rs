@@ -6,8 +6,8 @@
 
 use glam::DVec3;
 
-pub use super::view::SupportKind;
 use super::view::ShareScene;
+pub use super::view::SupportKind;
 use crate::geometry::Pose;
 use crate::world::WorldInstance;
 
@@ -77,7 +77,12 @@ impl EdgeMeasure {
             Edge::MinY => (fp.y[0], -1.0),
             Edge::MaxY => (fp.y[1], 1.0),
         };
-        line + out * if self.outside { self.distance } else { -self.distance }
+        line + out
+            * if self.outside {
+                self.distance
+            } else {
+                -self.distance
+            }
     }
 }
 
@@ -338,7 +343,7 @@ mod tests {
     #[test]
     fn settings_read_as_people_say_them() {
         assert_eq!(
-            setting("bed.headrest", "rad", 0.5236),
+            setting("bed.headrest", "rad", 30f64.to_radians()),
             ("the bed's head-rest angle".to_string(), "30°".to_string())
         );
         assert_eq!(

@@ -33,7 +33,10 @@ pub fn web_dir() -> PathBuf {
         return PathBuf::from(d).join("toc-studio").join("web");
     }
     match std::env::var_os("HOME").filter(|d| !d.is_empty()) {
-        Some(h) => PathBuf::from(h).join(".cache").join("toc-studio").join("web"),
+        Some(h) => PathBuf::from(h)
+            .join(".cache")
+            .join("toc-studio")
+            .join("web"),
         None => PathBuf::from(".cache").join("toc-studio").join("web"),
     }
 }
@@ -351,7 +354,13 @@ pub fn heatmap_png(scene: &ShareScene, h: &super::SharedHeatmap) -> Result<Vec<u
         .values
         .iter()
         .enumerate()
-        .map(|(i, &v)| if h.blocked.get(i).copied().unwrap_or(false) { f64::NAN } else { v })
+        .map(|(i, &v)| {
+            if h.blocked.get(i).copied().unwrap_or(false) {
+                f64::NAN
+            } else {
+                v
+            }
+        })
         .collect();
     let plot = HeatmapPlot {
         title: format!("{} · {}", scene.scene_name, scene.task),
@@ -363,7 +372,11 @@ pub fn heatmap_png(scene: &ShareScene, h: &super::SharedHeatmap) -> Result<Vec<u
         vmin: h.vmin,
         vmax: h.vmax,
         colorbar_label: h.label.clone(),
-        nan_label: if h.blocked.is_empty() { "no data" } else { "base collides" },
+        nan_label: if h.blocked.is_empty() {
+            "no data"
+        } else {
+            "base collides"
+        },
         outlines: crate::eval::report::floor_outlines(&scene.world),
         markers: scene
             .configs
@@ -450,9 +463,15 @@ pub fn build_page(
         .transpose()?;
     let success = match survey_trials {
         Some(trials) if !result.configs.is_empty() => {
-            let configs: Vec<_> = result.configs.iter().map(|c| c.to_config(problem)).collect();
-            let mut mc = crate::eval::monte_carlo::McParams::default();
-            mc.trials = trials;
+            let configs: Vec<_> = result
+                .configs
+                .iter()
+                .map(|c| c.to_config(problem))
+                .collect();
+            let mc = crate::eval::monte_carlo::McParams {
+                trials,
+                ..Default::default()
+            };
             let m = crate::eval::monte_carlo::monte_carlo(problem, &configs, &mc)
                 .map_err(|e| ShareError::new(format!("Monte-Carlo evaluation: {e}")))?;
             let wins = m.successes.iter().filter(|s| **s).count();

@@ -4,12 +4,12 @@ use std::sync::Arc;
 
 use super::ShareError;
 use crate::geometry::{Pose, Shape};
-use glam::DVec3;
 use crate::robot::Robot;
 use crate::robot::arm::ArmQ;
 use crate::robot::profile::MAX_ARM_VALUES;
 use crate::toc::{OptimizeResult, Problem};
 use crate::world::{BodyFrame, DofSpec, WorldInstance};
+use glam::DVec3;
 
 /// What kind of thing the person is on: it names the edges.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -113,7 +113,7 @@ impl SharedHeatmap {
     pub fn from_json_str(text: &str, source: &str) -> Result<SharedHeatmap, ShareError> {
         let h: HeatmapFile = serde_json::from_str(text)
             .map_err(|e| ShareError(format!("{source}: not a heatmap file: {e}")))?;
-        let n = h.nx.checked_mul(h.ny).unwrap_or(usize::MAX);
+        let n = h.nx.saturating_mul(h.ny);
         if h.nx == 0 || h.ny == 0 || h.nx > 4096 || h.ny > 4096 {
             return Err(ShareError(format!(
                 "{source}: nx = {}, ny = {} must be 1…4096",
@@ -175,7 +175,11 @@ impl SharedHeatmap {
             ny: h.ny,
             values: h.values.clone(),
             vmin: h.vmin,
-            vmax: if h.vmax > h.vmin { h.vmax } else { h.vmin + 1.0 },
+            vmax: if h.vmax > h.vmin {
+                h.vmax
+            } else {
+                h.vmin + 1.0
+            },
             label: h.label.clone(),
             blocked: h.blocked.clone(),
         }
@@ -400,9 +404,7 @@ impl ShareScene {
         }
         let support_kind = match object.kind {
             crate::world::ObjectKind::Bed { .. } => SupportKind::Bed,
-            crate::world::ObjectKind::Wheelchair { .. } => {
-                SupportKind::Wheelchair
-            }
+            crate::world::ObjectKind::Wheelchair { .. } => SupportKind::Wheelchair,
             _ => SupportKind::Other,
         };
         Ok(ShareScene {
