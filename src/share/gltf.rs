@@ -192,19 +192,28 @@ impl Builder {
         })
     }
 
+    /// Triangle indices, as u16 when every index fits (half the bytes).
     fn indices(&mut self, tris: &[[u32; 3]]) -> json::Index<json::Accessor> {
-        let bytes: Vec<u8> = tris
-            .iter()
-            .flat_map(|t| t.iter().flat_map(|i| i.to_le_bytes()))
-            .collect();
+        let small = tris.iter().flatten().all(|&i| i < u32::from(u16::MAX));
+        let bytes: Vec<u8> = if small {
+            tris.iter()
+                .flat_map(|t| t.iter().flat_map(|&i| (i as u16).to_le_bytes()))
+                .collect()
+        } else {
+            tris.iter()
+                .flat_map(|t| t.iter().flat_map(|i| i.to_le_bytes()))
+                .collect()
+        };
         let view = self.view(&bytes, Some(json::buffer::Target::ElementArrayBuffer));
         self.root.push(json::Accessor {
             buffer_view: Some(view),
             byte_offset: None,
             count: USize64::from(tris.len() * 3),
-            component_type: Checked::Valid(json::accessor::GenericComponentType(
-                json::accessor::ComponentType::U32,
-            )),
+            component_type: Checked::Valid(json::accessor::GenericComponentType(if small {
+                json::accessor::ComponentType::U16
+            } else {
+                json::accessor::ComponentType::U32
+            })),
             extensions: None,
             extras: Default::default(),
             type_: Checked::Valid(json::accessor::Type::Scalar),
@@ -395,6 +404,32 @@ struct Tess {
     normals: Vec<[f32; 3]>,
     uv: Vec<[f32; 2]>,
     tris: Vec<[u32; 3]>,
+}
+
+/// One vertex per distinct position (mesh files often repeat a vertex for every triangle that
+/// uses it); degenerate triangles dropped. The meshes carry no normals (viewers shade them
+/// flat), so nothing is lost, and a GLB of meshes is several times smaller.
+fn weld(positions: &[[f32; 3]], tris: &[[u32; 3]]) -> (Vec<[f32; 3]>, Vec<[u32; 3]>) {
+    let mut index: HashMap<[u32; 3], u32> = HashMap::new();
+    let mut out = Vec::new();
+    let mut remap = Vec::with_capacity(positions.len());
+    for p in positions {
+        let key = p.map(|c| if c == 0.0 { 0 } else { c.to_bits() });
+        let i = *index.entry(key).or_insert_with(|| {
+            out.push(*p);
+            (out.len() - 1) as u32
+        });
+        remap.push(i);
+    }
+    let tris = tris
+        .iter()
+        .filter_map(|t| {
+            let [a, b, c] = t.map(|i| remap.get(i as usize).copied());
+            let (a, b, c) = (a?, b?, c?);
+            (a != b && b != c && a != c).then_some([a, b, c])
+        })
+        .collect();
+    (out, tris)
 }
 
 /// A unit cube (half extent 0.5), flat faces.
@@ -678,11 +713,12 @@ fn robot_nodes(
                         let geom = match b.geoms.get(&key) {
                             Some(g) => *g,
                             None => {
+                                let (positions, tris) = weld(&mesh.positions, &mesh.triangles);
                                 let t = Tess {
-                                    positions: mesh.positions.clone(),
+                                    positions,
                                     normals: Vec::new(),
                                     uv: Vec::new(),
-                                    tris: mesh.triangles.clone(),
+                                    tris,
                                 };
                                 b.store(key, &t)
                             }
