@@ -151,6 +151,37 @@ footer { margin-top: 16px; font-size: 0.8rem; color: #666; }
 }
 "#;
 
+/// Where the 3D view first looks (glTF's Y-up frame) and from how far: the furniture (walls
+/// aside, they may run far beyond it), the person and the robots, framed by a 30° view.
+fn camera_focus(s: &ShareScene) -> ([f64; 3], f64) {
+    use glam::DVec3;
+    let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+    let mut add = |p: DVec3, r: f64| {
+        lo = lo.min(p - DVec3::splat(r));
+        hi = hi.max(p + DVec3::splat(r));
+    };
+    for o in &s.world.obstacles {
+        if o.category == crate::world::Category::Wall {
+            continue;
+        }
+        for part in &o.parts {
+            add(part.pose.translation, part.shape.bounding_radius());
+        }
+    }
+    for (_, part) in &s.world.person.parts {
+        add(part.pose.translation, part.shape.bounding_radius());
+    }
+    for c in &s.configs {
+        add(c.root.translation + DVec3::Z * 0.6, 0.6);
+    }
+    if !lo.x.is_finite() {
+        return ([0.0, 0.5, 0.0], 5.0);
+    }
+    let c = 0.5 * (lo + hi);
+    let r = (0.5 * (hi - lo).length()).max(0.5);
+    ([c.x, c.z, -c.y], 0.95 * r / 15f64.to_radians().sin())
+}
+
 /// Seconds and metres as the page prints them.
 fn m(v: f64) -> String {
     format!("{v:.3}")
@@ -193,10 +224,17 @@ pub fn page_html(p: &PageInputs<'_>) -> String {
         s.goals.len()
     );
     // The 3D view.
+    let (target, radius) = camera_focus(s);
     let _ = writeln!(
         h,
         "<model-viewer id=\"viewer\" camera-controls interaction-prompt=\"none\" \
-         shadow-intensity=\"0\" exposure=\"1\" alt=\"{} in 3D\"></model-viewer>",
+         shadow-intensity=\"0\" exposure=\"1\" field-of-view=\"30deg\" \
+         min-camera-orbit=\"auto auto 0.3m\" camera-target=\"{:.3}m {:.3}m {:.3}m\" \
+         camera-orbit=\"40deg 60deg {:.2}m\" alt=\"{} in 3D\"></model-viewer>",
+        target[0],
+        target[1],
+        target[2],
+        radius,
         esc(&title)
     );
     h.push_str("<div class=\"controls screen-only\">Drag to turn, scroll or pinch to zoom. ");
