@@ -772,3 +772,96 @@ fn the_pdf_is_one_printed_page() {
     let pages = text.matches("/Type /Page").count() - text.matches("/Type /Pages").count();
     assert_eq!(pages, 1, "the sheet prints on {pages} pages");
 }
+
+// ---------------------------------------------------------------------------------------
+// The app.
+
+#[cfg(feature = "gui")]
+mod app {
+    use super::*;
+    use egui_kittest::Harness;
+    use egui_kittest::kittest::Queryable;
+    use toc_studio::app::{Dialogs, StudioApp};
+
+    /// Dialogs that answer "save the page here".
+    struct SaveHere(PathBuf);
+
+    impl Dialogs for SaveHere {
+        fn open_scene(&mut self) -> Option<PathBuf> {
+            None
+        }
+        fn save_scene(&mut self, _: &str) -> Option<PathBuf> {
+            None
+        }
+        fn save_png(&mut self, _: &str) -> Option<PathBuf> {
+            None
+        }
+        fn save_json(&mut self, _: &str) -> Option<PathBuf> {
+            None
+        }
+        fn open_json(&mut self) -> Option<PathBuf> {
+            None
+        }
+        fn save_html(&mut self, _: &str) -> Option<PathBuf> {
+            Some(self.0.clone())
+        }
+    }
+
+    #[test]
+    fn file_share_writes_the_page_in_the_background() {
+        if browser_missing().is_some_and(|w| w.contains("node_modules/@google")) {
+            // The page needs the viewer; that case is `bad_input_…`'s.
+            eprintln!("skipped file_share: the viewer is not installed");
+            return;
+        }
+        let dir = tempfile::tempdir().unwrap();
+        let page = dir.path().join("shared.html");
+        let app = StudioApp::new(
+            Some(Path::new(BED_WALL)),
+            None,
+            Box::new(SaveHere(page.clone())),
+        );
+        let mut h = Harness::builder()
+            .with_size([1400.0, 900.0])
+            .build_ui_state(|ui, app: &mut StudioApp| app.ui(ui), app);
+        h.run();
+        h.state_mut()
+            .state
+            .load_result_json(&root().join(PATHS_RESULT))
+            .unwrap();
+        h.run();
+        h.get_by_label("File").click();
+        h.run();
+        h.get_by_label("Share…").click();
+        // The click returns at once: the page is written by a thread.
+        let t = std::time::Instant::now();
+        h.step();
+        assert!(
+            t.elapsed().as_secs_f64() < 2.0,
+            "the GUI waited for the page"
+        );
+        let deadline = std::time::Instant::now() + std::time::Duration::from_secs(120);
+        loop {
+            h.step();
+            let msg = h
+                .state()
+                .state
+                .message
+                .clone()
+                .map(|m| m.text)
+                .unwrap_or_default();
+            if msg.starts_with("Shared as") || msg.starts_with("Share failed") {
+                assert!(msg.starts_with("Shared as"), "{msg}");
+                break;
+            }
+            assert!(std::time::Instant::now() < deadline, "no answer: {msg}");
+            std::thread::sleep(std::time::Duration::from_millis(50));
+        }
+        let html = std::fs::read_to_string(&page).unwrap();
+        assert!(html.contains("<model-viewer id=\"viewer\""));
+        assert!(
+            html.contains("Configuration 2."),
+            "both configurations' instructions"
+        );
+    }
+}

@@ -332,10 +332,10 @@ pub fn share_cmd(a: &ShareArgs) -> Result<()> {
         &problem,
         &result,
         &mut shared,
-        &a
-            .result
-            .file_name()
-            .map_or_else(|| a.result.display().to_string(), |n| n.to_string_lossy().into_owned()),
+        &a.result.file_name().map_or_else(
+            || a.result.display().to_string(),
+            |n| n.to_string_lossy().into_owned(),
+        ),
         &opts,
         a.heatmap_resolution,
         a.survey.then_some(a.trials),
