@@ -151,6 +151,52 @@ footer { margin-top: 16px; font-size: 0.8rem; color: #666; }
 }
 "#;
 
+/// The light the 3D view is lit by: a small sky-over-floor panorama (Radiance RGBE,
+/// equirectangular, 64 × 32) with a brighter patch where a window would be. The viewer's
+/// default lighting renders a room and filters it on the GPU, which in software WebGL (a
+/// machine without a GPU) takes seconds before the first picture; this small image takes a
+/// fraction of that. (The viewer reads it as HDR only when the URL ends in `.hdr`, hence the
+/// fragment; an 8-bit PNG would go through its gain-map decoder and light nothing.)
+fn environment_hdr() -> Vec<u8> {
+    let (w, h) = (64usize, 32usize);
+    let mut out = format!("#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y {h} +X {w}\n").into_bytes();
+    let rgbe = |v: [f64; 3]| -> [u8; 4] {
+        let m = v[0].max(v[1]).max(v[2]);
+        if m < 1e-30 {
+            return [0; 4];
+        }
+        // m = f · 2^e with f in [0.5, 1).
+        let e = m.log2().floor() as i32 + 1;
+        let scale = 256.0 / 2f64.powi(e);
+        [
+            (v[0] * scale).min(255.0) as u8,
+            (v[1] * scale).min(255.0) as u8,
+            (v[2] * scale).min(255.0) as u8,
+            (e + 128).clamp(0, 255) as u8,
+        ]
+    };
+    let (wa, we) = (0.8f64, 0.75f64);
+    for y in 0..h {
+        for x in 0..w {
+            let azimuth = (x as f64 + 0.5) / w as f64 * std::f64::consts::TAU;
+            let elevation =
+                std::f64::consts::FRAC_PI_2 - (y as f64 + 0.5) / h as f64 * std::f64::consts::PI;
+            let sky = if elevation > 0.0 {
+                0.75 + 0.6 * elevation.sin()
+            } else {
+                0.4 + 0.15 * (1.0 + elevation.sin())
+            };
+            let d = (elevation.sin() * we.sin()
+                + elevation.cos() * we.cos() * (azimuth - wa).cos())
+            .clamp(-1.0, 1.0)
+            .acos();
+            let v = sky + 1.2 * (-(d / 0.45).powi(2)).exp();
+            out.extend_from_slice(&rgbe([v * 0.98, v * 0.97, v * 0.94]));
+        }
+    }
+    out
+}
+
 /// Where the 3D view first looks (glTF's Y-up frame) and from how far: the furniture (walls
 /// aside, they may run far beyond it), the person and the robots, framed by a 30° view.
 fn camera_focus(s: &ShareScene) -> ([f64; 3], f64) {
@@ -230,11 +276,13 @@ pub fn page_html(p: &PageInputs<'_>) -> String {
         "<model-viewer id=\"viewer\" camera-controls interaction-prompt=\"none\" \
          shadow-intensity=\"0\" exposure=\"1\" field-of-view=\"30deg\" \
          min-camera-orbit=\"auto auto 0.3m\" camera-target=\"{:.3}m {:.3}m {:.3}m\" \
-         camera-orbit=\"40deg 60deg {:.2}m\" alt=\"{} in 3D\"></model-viewer>",
+         camera-orbit=\"40deg 60deg {:.2}m\" environment-image=\"data:image/vnd.radiance;base64,{}#.hdr\" \
+         alt=\"{} in 3D\"></model-viewer>",
         target[0],
         target[1],
         target[2],
         radius,
+        b64.encode(environment_hdr()),
         esc(&title)
     );
     h.push_str("<div class=\"controls screen-only\">Drag to turn, scroll or pinch to zoom. ");
