@@ -226,7 +226,7 @@ pub fn print_pdf(page: &Path, pdf: &Path) -> Result<()> {
             "--disable-sync",
             "--no-pdf-header-footer",
             "--run-all-compositor-stages-before-draw",
-            "--virtual-time-budget=5000",
+            "--virtual-time-budget=2000",
         ])
         .arg(format!("--user-data-dir={}", profile.display()))
         .arg(format!("--print-to-pdf={}", tmp.display()))
