@@ -618,6 +618,19 @@ fn the_page_opens_offline_loads_the_model_and_shows_the_robot_where_the_result_p
         assert_eq!(shown.matches(" (").count(), goals.len(), "{shown}");
     }
     assert_eq!(cells["steps"].as_array().unwrap().len(), configs.len());
+    // The motions play in the viewer: one animation per configuration's motion.
+    for m in result["motions"].as_array().unwrap() {
+        let name = format!("configuration {} motion", m["config"].as_u64().unwrap() + 1);
+        assert!(
+            out["animations"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .any(|a| a == &serde_json::json!(name)),
+            "{name} not in {}",
+            out["animations"]
+        );
+    }
     // The printed sheet is one A4 page tall (794 × 1123 CSS pixels at 96 dpi).
     let print_height = out["print_height"].as_f64().unwrap();
     assert!(

@@ -62,6 +62,7 @@ async function main() {
       const v = document.getElementById('viewer');
       return v.model ? v.model.materials.map((m) => m.name) : [];
     });
+    out.animations = await page.evaluate(() => document.getElementById('viewer').availableAnimations);
     if (spec.screenshot) {
       await page.screenshot({ path: spec.screenshot, fullPage: true });
     }
@@ -112,7 +113,6 @@ async function main() {
   } finally {
     await browser.close();
   }
-  delete out.text_full;
   process.stdout.write(JSON.stringify(out));
 }
 
