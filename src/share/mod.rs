@@ -1,5 +1,5 @@
 //! Sharing a placement with people who install nothing: the scene as glTF 2.0 binary
-//! ([`gltf`]), tape-measure placement instructions ([`instructions`]) and one self-contained
+//! ([`gltf`]), tape-measure placement instructions ([`mod@instructions`]) and one self-contained
 //! HTML page with the 3D view, the task's table and the instructions ([`page`]).
 //!
 //! Everything here is built from the core's own geometry (the world's obstacles and person,
@@ -10,7 +10,7 @@
 //! - [`view`]: a result placed in its scene ([`ShareScene`]): the world, each configuration's
 //!   link poses, the goals, the motions; it refuses a result from another scene or robot.
 //! - [`gltf`]: [`ShareScene`] → GLB (`gltf-json` types), with meshes stored once.
-//! - [`instructions`]: each base pose as distances from named edges of the person's bed or
+//! - [`mod@instructions`]: each base pose as distances from named edges of the person's bed or
 //!   chair, and back (the test of the instructions).
 //! - [`page`]: the HTML page (viewer inlined, GLB embedded, every name escaped).
 
