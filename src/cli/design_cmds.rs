@@ -8,7 +8,8 @@ use std::sync::atomic::AtomicBool;
 use anyhow::{Context, Result, bail};
 use serde::{Deserialize, Serialize};
 
-use super::eval_cmds::{McOpts, task_list};
+use super::eval_cmds::McOpts;
+use super::flags::TaskListOpts;
 use super::toc_cmds::{ScoringOpts, SearchOpts, load_engine, progress_bar};
 use crate::eval::design::{
     Criterion, Design, DesignCache, DesignSetup, LayoutRecord, Move, apply_layout, assemble,
@@ -35,12 +36,12 @@ would have (see scripts/slurm/README.md). With --cache DIR, finished layout × t
 kept and reused by the next run.";
 
 #[derive(clap::Args, Debug)]
+#[command(mut_arg("tasks", |a| a.default_value("shaving,feeding")))]
 pub struct DesignArgs {
     /// Scene file (RON) with at least one object's `placement`.
     pub scene: PathBuf,
-    /// "all" or a comma-separated list of task names.
-    #[arg(long, default_value = "shaving,feeding")]
-    pub tasks: String,
+    #[command(flatten)]
+    pub tasks: TaskListOpts,
     /// Room score: mean | worst | configs (fewest configurations, then mean) |
     /// weighted:TASK=W,TASK=W (success weighted per task).
     #[arg(long, default_value = "mean")]
@@ -93,7 +94,7 @@ pub fn design_cmd(a: &DesignArgs) -> Result<()> {
     let start = std::time::Instant::now();
     let mut scene = Scene::load(&a.scene)?;
     let flagged = a.scoring.apply_robot(&mut scene)?;
-    let tasks = task_list(&a.tasks);
+    let tasks = a.tasks.names();
     if tasks.is_empty() {
         bail!("--tasks names no task");
     }

@@ -5,6 +5,7 @@ use std::sync::atomic::AtomicBool;
 
 use anyhow::{Context, Result, bail};
 
+use super::flags::{TaskListOpts, TaskOpt};
 use super::toc_cmds::{
     ErrorOpts, ScoringOpts, SearchOpts, emit_json, load_problem, load_result,
     optimize_with_progress, progress_bar,
@@ -89,9 +90,8 @@ fn heatmap_at(
 pub struct HeatmapArgs {
     /// Scene file (RON).
     pub scene: PathBuf,
-    /// Task name or task file.
-    #[arg(long)]
-    pub task: String,
+    #[command(flatten)]
+    pub task: TaskOpt,
     /// Cell size (m).
     #[arg(long, default_value_t = 0.05)]
     pub resolution: f64,
@@ -155,7 +155,7 @@ fn parse_dofs(problem: &Problem, text: &str) -> Result<Vec<f64>> {
 }
 
 pub fn heatmap_cmd(a: &HeatmapArgs) -> Result<()> {
-    let problem = load_problem(&a.scene, &a.task, &a.scoring)?;
+    let problem = load_problem(&a.scene, a.task.as_str(), &a.scoring)?;
     let result = a.result.as_deref().map(load_result).transpose()?;
     let first = result
         .as_ref()
@@ -211,9 +211,8 @@ pub fn heatmap_cmd(a: &HeatmapArgs) -> Result<()> {
 pub struct RobustnessArgs {
     /// Scene file (RON).
     pub scene: PathBuf,
-    /// Task name or task file.
-    #[arg(long)]
-    pub task: String,
+    #[command(flatten)]
+    pub task: TaskOpt,
     /// A result from `optimize` (default: optimise now).
     #[arg(long)]
     pub result: Option<PathBuf>,
@@ -236,7 +235,7 @@ pub struct RobustnessArgs {
 }
 
 pub fn robustness_cmd(a: &RobustnessArgs) -> Result<()> {
-    let problem = load_problem(&a.scene, &a.task, &a.scoring)?;
+    let problem = load_problem(&a.scene, a.task.as_str(), &a.scoring)?;
     let result = match &a.result {
         Some(p) => load_result(p)?,
         None => optimize_with_progress(&problem, &a.search, "optimize")?,
@@ -262,9 +261,8 @@ pub struct EvaluateArgs {
     /// Scene files (RON).
     #[arg(required = true)]
     pub scenes: Vec<PathBuf>,
-    /// "all" or a comma-separated list of task names.
-    #[arg(long, default_value = "all")]
-    pub tasks: String,
+    #[command(flatten)]
+    pub tasks: TaskListOpts,
     /// Methods to compare.
     #[arg(
         long,
@@ -329,20 +327,6 @@ fn success_per_body(
         .collect()
 }
 
-pub fn task_list(spec: &str) -> Vec<String> {
-    if spec == "all" {
-        crate::task::builtin_names()
-            .iter()
-            .map(|s| s.to_string())
-            .collect()
-    } else {
-        spec.split(',')
-            .map(|s| s.trim().to_string())
-            .filter(|s| !s.is_empty())
-            .collect()
-    }
-}
-
 /// The pairs the paper leaves out: cleaning the legs in the wheelchair (the overlap table
 /// blocks the thighs) unless asked for by name.
 fn skipped(problem: &Problem, all: bool) -> bool {
@@ -351,8 +335,8 @@ fn skipped(problem: &Problem, all: bool) -> bool {
 
 pub fn evaluate_cmd(a: &EvaluateArgs) -> Result<()> {
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
-    let tasks = task_list(&a.tasks);
-    let all = a.tasks == "all";
+    let tasks = a.tasks.names();
+    let all = a.tasks.is_all();
     let mut rows: Vec<EvalRow> = Vec::new();
     let mut figures = report::ReportFigures::default();
     let mut notes = Vec::new();
@@ -578,9 +562,8 @@ pub struct CompareArgs {
     pub scene_a: PathBuf,
     /// The second layout (scene file).
     pub scene_b: PathBuf,
-    /// Task name or task file.
-    #[arg(long)]
-    pub task: String,
+    #[command(flatten)]
+    pub task: TaskOpt,
     #[command(flatten)]
     pub search: SearchOpts,
     #[command(flatten)]
@@ -602,7 +585,7 @@ pub fn compare_cmd(a: &CompareArgs) -> Result<()> {
     let mut entries = Vec::new();
     let mut plots_data = Vec::new();
     for path in [&a.scene_a, &a.scene_b] {
-        let problem = load_problem(path, &a.task, &a.scoring)?;
+        let problem = load_problem(path, a.task.as_str(), &a.scoring)?;
         let r =
             optimize_with_progress(&problem, &a.search, &format!("optimize {}", path.display()))?;
         let configs = result_configs(&problem, &r);
@@ -676,13 +659,13 @@ pub fn compare_cmd(a: &CompareArgs) -> Result<()> {
 }
 
 #[derive(clap::Args, Debug)]
+#[command(mut_arg("tasks", |a| a.default_value("shaving,feeding")))]
 pub struct PeopleArgs {
     /// Scene files (RON).
     #[arg(required = true)]
     pub scenes: Vec<PathBuf>,
-    /// Comma-separated task names.
-    #[arg(long, default_value = "shaving,feeding")]
-    pub tasks: String,
+    #[command(flatten)]
+    pub tasks: TaskListOpts,
     /// The bodies to plan for and to score on.
     #[arg(long, default_value = "Female5,Male50,Male95")]
     pub people: String,
@@ -711,7 +694,7 @@ pub fn people_cmd(a: &PeopleArgs) -> Result<()> {
     );
     let mut csv =
         String::from("scene,task,planned_for,configs,person,success_rate,ci_low,ci_high\n");
-    let tasks = task_list(&a.tasks);
+    let tasks = a.tasks.names();
     let pb = progress_bar((a.scenes.len() * tasks.len()) as u64, "people");
     for scene_path in &a.scenes {
         for task in &tasks {
@@ -769,9 +752,8 @@ pub fn people_cmd(a: &PeopleArgs) -> Result<()> {
 pub struct SurveyArgs {
     /// Scene file (RON).
     pub scene: PathBuf,
-    /// "all" or a comma-separated list of task names.
-    #[arg(long, default_value = "all")]
-    pub tasks: String,
+    #[command(flatten)]
+    pub tasks: TaskListOpts,
     #[command(flatten)]
     pub search: SearchOpts,
     #[command(flatten)]
@@ -790,7 +772,7 @@ pub struct SurveyArgs {
 /// with its interval, which goals fail and why, and a picture of where the robot stands.
 pub fn survey_cmd(a: &SurveyArgs) -> Result<()> {
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
-    let tasks = task_list(&a.tasks);
+    let tasks = a.tasks.names();
     let mut renderer = if a.no_pictures {
         None
     } else {

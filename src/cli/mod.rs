@@ -7,6 +7,7 @@ use clap::{Parser, Subcommand};
 
 pub mod design_cmds;
 pub mod eval_cmds;
+pub mod flags;
 pub mod fuzz;
 pub mod motion_cmds;
 pub mod render_cmds;

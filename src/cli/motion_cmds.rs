@@ -8,7 +8,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 
-use super::eval_cmds::task_list;
+use super::flags::TaskListOpts;
 use super::toc_cmds::{
     MotionOpts, ScoringOpts, SearchOpts, load_problem, load_result, optimize_with_progress,
 };
@@ -48,7 +48,7 @@ fn scoring_for(robot: &str) -> ScoringOpts {
 }
 
 /// `bench paths`: planning time per leg over the shipped results, or the census.
-pub fn bench_paths(a: &BenchPathsArgs, scenes: &[PathBuf], tasks: &str) -> Result<()> {
+pub fn bench_paths(a: &BenchPathsArgs, scenes: &[PathBuf], tasks: &TaskListOpts) -> Result<()> {
     if a.census {
         return census(a, scenes, tasks);
     }
@@ -65,7 +65,7 @@ pub fn bench_paths(a: &BenchPathsArgs, scenes: &[PathBuf], tasks: &str) -> Resul
     let mut ratios = Vec::new();
     for robot in &a.robots {
         for scene in scenes {
-            for task in task_list(tasks) {
+            for task in tasks.names() {
                 let problem = match load_problem(scene, &task, &scoring_for(robot)) {
                     Ok(p) => p,
                     Err(e) => {
@@ -184,10 +184,10 @@ fn emit_report(report: &str, out: Option<&Path>) -> Result<()> {
 }
 
 /// `bench paths --census`: every shipped scene × task, the paper's answer's motions.
-fn census(a: &BenchPathsArgs, scenes: &[PathBuf], tasks: &str) -> Result<()> {
+fn census(a: &BenchPathsArgs, scenes: &[PathBuf], tasks: &TaskListOpts) -> Result<()> {
     let motion = a.motion.params(a.search.seed)?;
     let robot = a.robots.first().map_or("pr2", String::as_str);
-    let tasks = task_list(tasks);
+    let tasks = tasks.names();
     let mut report = String::new();
     writeln!(
         report,

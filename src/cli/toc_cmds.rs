@@ -9,6 +9,7 @@ use anyhow::{Context, Result, bail};
 use glam::DVec2;
 use indicatif::{ProgressBar, ProgressStyle};
 
+use super::flags::{TaskListOpts, TaskOpt};
 use crate::task::Task;
 use crate::toc::offline::TocModel;
 use crate::toc::people::{Bodies, optimize_for_bodies, parse_people};
@@ -381,9 +382,8 @@ pub enum ObjectiveKind {
 pub struct OptimizeArgs {
     /// Scene file (RON).
     pub scene: PathBuf,
-    /// Task name (see `toc-studio tasks`) or the path of a task file.
-    #[arg(long)]
-    pub task: String,
+    #[command(flatten)]
+    pub task: TaskOpt,
     /// `toc` (the paper's) or `robust` (success under the error model, see --error-model).
     #[arg(long, value_enum, default_value_t = ObjectiveKind::Toc)]
     pub objective: ObjectiveKind,
@@ -467,7 +467,7 @@ pub fn optimize_with_progress(
 }
 
 pub fn optimize_cmd(a: &OptimizeArgs) -> Result<()> {
-    let problem = load_problem(&a.scene, &a.task, &a.scoring)?;
+    let problem = load_problem(&a.scene, a.task.as_str(), &a.scoring)?;
     if let Some(list) = &a.people {
         if a.objective != ObjectiveKind::Toc {
             bail!("--people plans with the paper's objective; leave out --objective robust");
@@ -595,9 +595,8 @@ pub fn optimize_cmd(a: &OptimizeArgs) -> Result<()> {
 pub struct ExplainArgs {
     /// Scene file (RON).
     pub scene: PathBuf,
-    /// Task name or task file.
-    #[arg(long)]
-    pub task: String,
+    #[command(flatten)]
+    pub task: TaskOpt,
     /// A result from `optimize`: explain each of its configurations.
     #[arg(long, conflicts_with = "config")]
     pub result: Option<PathBuf>,
@@ -644,7 +643,7 @@ fn motion_words(planned: &[crate::toc::paths::PlannedConfig], i: usize, g: usize
 
 /// Why each goal is or is not reached: IK solutions, collision-free ones, what blocks them.
 pub fn explain_cmd(a: &ExplainArgs) -> Result<()> {
-    let problem = load_problem(&a.scene, &a.task, &a.scoring)?;
+    let problem = load_problem(&a.scene, a.task.as_str(), &a.scoring)?;
     let configs: Vec<Config> = match (&a.result, &a.config) {
         (Some(path), _) => load_result(path)?
             .configs
@@ -747,9 +746,8 @@ pub fn explain_cmd(a: &ExplainArgs) -> Result<()> {
 pub struct TrainArgs {
     /// Scene file (RON).
     pub scene: PathBuf,
-    /// Task name or task file.
-    #[arg(long)]
-    pub task: String,
+    #[command(flatten)]
+    pub task: TaskOpt,
     /// Person offsets along x (m) to train on.
     #[arg(long, default_value = "-0.05,0,0.05", allow_hyphen_values = true)]
     pub grid_x: String,
@@ -770,7 +768,7 @@ pub struct TrainArgs {
 }
 
 pub fn train_cmd(a: &TrainArgs) -> Result<()> {
-    let problem = load_problem(&a.scene, &a.task, &a.scoring)?;
+    let problem = load_problem(&a.scene, a.task.as_str(), &a.scoring)?;
     let gx = parse_list(&a.grid_x).map_err(|e| anyhow::anyhow!("--grid-x: {e}"))?;
     let gy = parse_list(&a.grid_y).map_err(|e| anyhow::anyhow!("--grid-y: {e}"))?;
     let offsets: Vec<DVec2> = gx
@@ -907,9 +905,8 @@ pub struct BenchTocArgs {
         default_value = "scenes/bed_wall.ron,scenes/wheelchair.ron"
     )]
     pub scenes: Vec<PathBuf>,
-    /// Tasks ("all" for the nine shipped ones).
-    #[arg(long, default_value = "all")]
-    pub tasks: String,
+    #[command(flatten)]
+    pub tasks: TaskListOpts,
     /// `bench toc`: also time the robust objective (paper error model) per task.
     #[arg(long, default_value_t = true, action = clap::ArgAction::Set)]
     pub robust: bool,
@@ -922,17 +919,6 @@ pub struct BenchTocArgs {
     /// `bench grid`: torso step (m).
     #[arg(long, default_value_t = 0.05)]
     pub grid_torso_step: f64,
-}
-
-fn bench_task_names(tasks: &str) -> Vec<String> {
-    if tasks == "all" {
-        crate::task::builtin_names()
-            .iter()
-            .map(|s| s.to_string())
-            .collect()
-    } else {
-        tasks.split(',').map(|s| s.trim().to_string()).collect()
-    }
 }
 
 /// `bench frames`: every scene and task optimised as drawn, turned by 90°, 180° and 270° (the
@@ -950,7 +936,7 @@ pub fn bench_frames(a: &BenchTocArgs) -> Result<()> {
     for scene_path in &a.scenes {
         let scene = Scene::load(scene_path)?;
         let engine = Arc::new(load_engine(&scene, scene_path)?);
-        for name in &bench_task_names(&a.tasks) {
+        for name in &a.tasks.names() {
             let task = Task::resolve(name)?;
             let run = |s: Scene| -> Result<crate::toc::OptimizeResult> {
                 let p = Problem::new(
@@ -1022,7 +1008,7 @@ pub fn bench_grid(a: &BenchTocArgs) -> Result<()> {
     let mut failures = Vec::new();
     let total = Instant::now();
     for scene in &a.scenes {
-        for name in &bench_task_names(&a.tasks) {
+        for name in &a.tasks.names() {
             let p = load_problem(scene, name, &default_scoring())?;
             let t = Instant::now();
             let single = SearchParams {
@@ -1066,11 +1052,14 @@ pub fn bench_grid(a: &BenchTocArgs) -> Result<()> {
 }
 
 pub fn bench_toc(a: &BenchTocArgs) -> Result<()> {
-    let names = bench_task_names(&a.tasks);
+    let names = a.tasks.names();
+    let Some(first) = names.first() else {
+        bail!("--tasks names no task");
+    };
     let threads = rayon::current_num_threads();
     println!("threads: {threads}");
     for scene in &a.scenes {
-        let problem = load_problem(scene, &names[0], &default_scoring())?;
+        let problem = load_problem(scene, first, &default_scoring())?;
         // Objective evaluations per second at the starts (single configuration).
         let starts = crate::toc::search::initial_configs(&problem)?;
         let v = problem.encode(&starts[0..1]);
