@@ -9,7 +9,7 @@ use anyhow::{Context, Result, bail};
 use serde::{Deserialize, Serialize};
 
 use super::eval_cmds::McOpts;
-use super::flags::TaskListOpts;
+use super::flags::{OutDir, TaskListOpts};
 use super::toc_cmds::{ScoringOpts, SearchOpts, load_engine, progress_bar};
 use crate::eval::design::{
     Criterion, Design, DesignCache, DesignSetup, LayoutRecord, Move, apply_layout, assemble,
@@ -37,6 +37,10 @@ kept and reused by the next run.";
 
 #[derive(clap::Args, Debug)]
 #[command(mut_arg("tasks", |a| a.default_value("shaving,feeding")))]
+#[command(mut_arg("out", |a| a.help(
+    "Output folder, created if missing: design.md, design.csv, design.json, the finalists' scenes \
+     and results and the pictures (with --shard: only its shard file)"
+)))]
 pub struct DesignArgs {
     /// Scene file (RON) with at least one object's `placement`.
     pub scene: PathBuf,
@@ -66,9 +70,8 @@ pub struct DesignArgs {
     /// Only this part of the layouts, K/N (1-based): writes OUT/shard-K-of-N.json.
     #[arg(long)]
     pub shard: Option<String>,
-    /// Output folder.
-    #[arg(long)]
-    pub out: PathBuf,
+    #[command(flatten)]
+    pub out: OutDir,
 }
 
 /// What every shard of one design shares; `merge` checks it is the same in all of them.
@@ -165,7 +168,7 @@ pub fn design_cmd(a: &DesignArgs) -> Result<()> {
     if let (Some(c), Some(d)) = (&setup.cache, &a.cache) {
         eprintln!("cache {}: {} entries", d.display(), c.len());
     }
-    std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+    a.out.create()?;
     if a.shard.is_some() {
         let file = ShardFile {
             format: SHARD_FORMAT.into(),
@@ -189,7 +192,7 @@ pub fn design_cmd(a: &DesignArgs) -> Result<()> {
     }
     let design = assemble(records, layouts.len(), a.finalists, &criterion, &tasks)
         .map_err(anyhow::Error::msg)?;
-    write_design(&a.out, &header, &design, a.no_pictures)?;
+    write_design(a.out.path(), &header, &design, a.no_pictures)?;
     eprintln!("design took {:.1} s", start.elapsed().as_secs_f64());
     Ok(())
 }

@@ -5,7 +5,7 @@ use std::sync::atomic::AtomicBool;
 
 use anyhow::{Context, Result, bail};
 
-use super::flags::{TaskListOpts, TaskOpt};
+use super::flags::{OutDir, TaskListOpts, TaskOpt};
 use super::toc_cmds::{
     ErrorOpts, ScoringOpts, SearchOpts, emit_json, load_problem, load_result,
     optimize_with_progress, progress_bar,
@@ -257,6 +257,10 @@ pub fn robustness_cmd(a: &RobustnessArgs) -> Result<()> {
 }
 
 #[derive(clap::Args, Debug)]
+#[command(mut_arg("out", |a| a.help(
+    "Output folder, created if missing: results.json, results.csv, trials.csv, report.md and the \
+     figures (and people.csv with --people)"
+)))]
 pub struct EvaluateArgs {
     /// Scene files (RON).
     #[arg(required = true)]
@@ -293,9 +297,8 @@ pub struct EvaluateArgs {
     /// (Monte-Carlo success per body in people.csv and the report).
     #[arg(long)]
     pub people: Option<String>,
-    /// Output folder (results.json, results.csv, report.md and the figures).
-    #[arg(long)]
-    pub out: PathBuf,
+    #[command(flatten)]
+    pub out: OutDir,
 }
 
 /// One body's Monte-Carlo success: (person, success rate, Wilson 95 % interval).
@@ -334,7 +337,7 @@ fn skipped(problem: &Problem, all: bool) -> bool {
 }
 
 pub fn evaluate_cmd(a: &EvaluateArgs) -> Result<()> {
-    std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+    a.out.create()?;
     let tasks = a.tasks.names();
     let all = a.tasks.is_all();
     let mut rows: Vec<EvalRow> = Vec::new();
@@ -749,6 +752,9 @@ pub fn people_cmd(a: &PeopleArgs) -> Result<()> {
 }
 
 #[derive(clap::Args, Debug)]
+#[command(mut_arg("out", |a| a.help(
+    "Output folder, created if missing: survey.md, survey.csv, the results and the pictures"
+)))]
 pub struct SurveyArgs {
     /// Scene file (RON).
     pub scene: PathBuf,
@@ -763,15 +769,14 @@ pub struct SurveyArgs {
     /// Skip the pictures (one per task of where the robot stands).
     #[arg(long)]
     pub no_pictures: bool,
-    /// Output folder: survey.md, survey.csv, the results and the pictures.
-    #[arg(long)]
-    pub out: PathBuf,
+    #[command(flatten)]
+    pub out: OutDir,
 }
 
 /// `survey`: every task in one room — configurations needed, P_R, P_M, Monte-Carlo success
 /// with its interval, which goals fail and why, and a picture of where the robot stands.
 pub fn survey_cmd(a: &SurveyArgs) -> Result<()> {
-    std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+    a.out.create()?;
     let tasks = a.tasks.names();
     let mut renderer = if a.no_pictures {
         None

@@ -1,10 +1,15 @@
-//! Flag groups several commands share, each written once: the task a command works on and the
-//! task list of a sweep. (The search budget, scoring, Monte-Carlo and motion groups live beside
-//! the code that reads them: `toc_cmds` and `eval_cmds`.)
+//! Flag groups several commands share, each written once: the task a command works on, the
+//! task list of a sweep, and the output folder of a report. (The search budget, scoring,
+//! Monte-Carlo and motion groups live beside the code that reads them: `toc_cmds` and
+//! `eval_cmds`.)
 //!
 //! A command that needs another default or a more precise help than the group's says so on its
 //! own struct with `#[command(mut_arg("tasks", |a| a.default_value(...)))]` (or `.help(...)`),
 //! so the flag's name, parser and meaning stay in one place.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
 
 /// `--task`: the one task a command works on.
 #[derive(clap::Args, Debug, Clone)]
@@ -56,6 +61,39 @@ pub fn task_list(spec: &str) -> Vec<String> {
             .map(|s| s.trim().to_string())
             .filter(|s| !s.is_empty())
             .collect()
+    }
+}
+
+/// `--out DIR`: the folder a command writes its report, tables and figures into (required). The
+/// command's own struct names what it writes there with `mut_arg("out", |a| a.help(...))`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct OutDir {
+    /// Output folder (created if missing).
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+}
+
+impl OutDir {
+    /// Creates the folder (and its parents) and returns it.
+    pub fn create(&self) -> Result<&Path> {
+        std::fs::create_dir_all(&self.out)
+            .with_context(|| format!("creating {}", self.out.display()))?;
+        Ok(&self.out)
+    }
+
+    /// The folder.
+    pub fn path(&self) -> &Path {
+        &self.out
+    }
+
+    /// A file in the folder.
+    pub fn join(&self, file: impl AsRef<Path>) -> PathBuf {
+        self.out.join(file)
+    }
+
+    /// The folder, for messages.
+    pub fn display(&self) -> std::path::Display<'_> {
+        self.out.display()
     }
 }
 
