@@ -228,8 +228,11 @@ pub struct RobustnessArgs {
     pub search: SearchOpts,
     #[command(flatten)]
     pub scoring: ScoringOpts,
+    /// Where to write the PNG (goals reached over the person-offset grid, one panel per
+    /// configuration and one for the set).
     #[arg(long)]
     pub out_png: PathBuf,
+    /// Where to write the robustness map JSON.
     #[arg(long)]
     pub out_json: Option<PathBuf>,
 }
