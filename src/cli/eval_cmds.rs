@@ -216,9 +216,10 @@ pub struct RobustnessArgs {
     /// A result from `optimize` (default: optimise now).
     #[arg(long)]
     pub result: Option<PathBuf>,
-    /// Half width of the person-offset grid along x and y (m).
+    /// Half width of the person-offset grid along x (m).
     #[arg(long, default_value_t = 0.1)]
     pub half_x: f64,
+    /// Half width of the person-offset grid along y (m).
     #[arg(long, default_value_t = 0.15)]
     pub half_y: f64,
     /// Grid step (m).
