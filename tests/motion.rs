@@ -225,8 +225,6 @@ fn swept_edge_checks_agree_with_dense_states() {
                 }
                 None => {
                     free += 1;
-                    // Every state at a tenth of the resolution.
-                    let n = space.steps(&a, &b) * 10;
                     // Every state at a tenth of the resolution: a shape not cleared by its
                     // sweep is checked at states at most δ apart, so only a graze shorter
                     // than δ can lie between them (a run of under ten fine states).
