@@ -255,9 +255,9 @@ pub struct RobustParams {
 
 /// Finalists within this much success of the best of their cardinality are ranked again on
 /// [`RERANK_SAMPLES`] more samples (at most [`RERANK_MAX`] of them per cardinality).
-const RERANK_BAND: f64 = 0.02;
-const RERANK_SAMPLES: usize = 1600;
-const RERANK_MAX: usize = 6;
+const RERANK_BAND: f64 = 0.01;
+const RERANK_SAMPLES: usize = 1000;
+const RERANK_MAX: usize = 4;
 
 /// How much wider the errors of the tie-break are.
 pub const WIDE_ERRORS: f64 = 1.5;
