@@ -258,6 +258,9 @@ pub struct RobustParams {
 const RERANK_BAND: f64 = 0.01;
 const RERANK_SAMPLES: usize = 1000;
 const RERANK_MAX: usize = 4;
+/// An incumbent (TOC's or another method's answer) this close in success to the chosen set is
+/// kept instead: about four of the 1,400 samples.
+const INCUMBENT_TOL: f64 = 0.003;
 
 /// How much wider the errors of the tie-break are.
 pub const WIDE_ERRORS: f64 = 1.5;
@@ -425,18 +428,18 @@ pub struct RobustSummary {
     pub candidates: usize,
 }
 
+/// The same bases (within a micrometre and a microradian), in order.
+fn same_set(a: &[Config], b: &[Config]) -> bool {
+    a.len() == b.len()
+        && a.iter().zip(b).all(|(a, b)| {
+            (a.x - b.x).abs() < 1e-6 && (a.y - b.y).abs() < 1e-6 && (a.yaw - b.yaw).abs() < 1e-6
+        })
+}
+
 fn dedup_sets(sets: &mut Vec<Vec<Config>>) {
     let mut out: Vec<Vec<Config>> = Vec::new();
     for s in sets.drain(..) {
-        let same = |o: &Vec<Config>| {
-            o.len() == s.len()
-                && o.iter().zip(&s).all(|(a, b)| {
-                    (a.x - b.x).abs() < 1e-6
-                        && (a.y - b.y).abs() < 1e-6
-                        && (a.yaw - b.yaw).abs() < 1e-6
-                })
-        };
-        if !out.iter().any(same) {
+        if !out.iter().any(|o| same_set(o, &s)) {
             out.push(s);
         }
     }
@@ -511,12 +514,15 @@ pub fn optimize_robust_among(
     for sets in &found.sets {
         pool.extend(sets.iter().cloned());
     }
-    pool.extend(
+    // Answers not chosen on this search's samples: TOC's and the other methods'.
+    let mut incumbents: Vec<Vec<Config>> = vec![toc_set.clone()];
+    incumbents.extend(
         others
             .iter()
-            .filter(|s| s.len() <= max_n)
+            .filter(|s| !s.is_empty() && s.len() <= max_n)
             .map(|s| s.iter().map(|c| problem.clamp_config(c)).collect()),
     );
+    pool.extend(incumbents.iter().skip(1).cloned());
     pool.retain(|s| !s.is_empty());
     dedup_sets(&mut pool);
     let search = SearchObjective::new(problem, p)?;
@@ -606,7 +612,13 @@ pub fn optimize_robust_among(
                 a.cmp(&b)
             }
         });
-        close.extend(of_n.into_iter().take(RERANK_MAX));
+        let (top, rest) = of_n.split_at(of_n.len().min(RERANK_MAX));
+        close.extend(top);
+        // The incumbents in the band are always ranked again: they may be kept below.
+        close.extend(
+            rest.iter()
+                .filter(|&&i| incumbents.iter().any(|s| same_set(s, &ranked[i].1))),
+        );
     }
     if close.len() > 1 {
         let more = RobustScorer::new(problem, p, more_first, RERANK_SAMPLES)?;
@@ -644,6 +656,23 @@ pub fn optimize_robust_among(
         if c.1.success >= chosen.1.success + p.min_gain {
             chosen = c.clone();
         }
+    }
+    // The winner's curse: the best of many finalists on the same samples is flattered by
+    // them, an incumbent was not chosen on them. The best incumbent within INCUMBENT_TOL of
+    // the chosen set (and with no more configurations) is kept instead.
+    let best_incumbent = ranked
+        .iter()
+        .filter(|(sc, s)| {
+            s.len() <= chosen.2.len()
+                && sc.success >= chosen.1.success - INCUMBENT_TOL
+                && incumbents.iter().any(|i| same_set(i, s))
+        })
+        .fold(None::<&(RobustScore, Vec<Config>)>, |acc, x| match acc {
+            Some(a) if !x.0.better_than(&a.0) => Some(a),
+            _ => Some(x),
+        });
+    if let Some((sc, s)) = best_incumbent {
+        chosen = (s.len(), *sc, s.clone());
     }
     let toc_score = final_score(&toc_set);
     let v = problem.encode(&chosen.2);
