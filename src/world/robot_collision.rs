@@ -674,7 +674,19 @@ impl RobotCollision {
         torso: f64,
         q_arm: &[f64; 7],
     ) -> bool {
-        self.arm_check(world, base, torso, q_arm, |_, _| ())
+        // Neighbouring states (the free-parameter samples of one goal, the states along an
+        // edge) mostly collide through the same shape: it is tried first. Only the order of
+        // the tests changes, never the answer.
+        thread_local! {
+            static LAST_HIT: std::cell::Cell<usize> = const { std::cell::Cell::new(usize::MAX) };
+        }
+        let first = LAST_HIT.with(|h| h.get());
+        let mut hit = None;
+        let collides = self.arm_check(world, base, torso, q_arm, Some(first), |i, _| hit = Some(i));
+        if let Some(i) = hit {
+            LAST_HIT.with(|h| h.set(i));
+        }
+        collides
     }
 
     /// Like [`RobotCollision::arm_collides`], naming the arm link and what it touches: a
@@ -688,7 +700,7 @@ impl RobotCollision {
         q_arm: &[f64; 7],
     ) -> Option<(String, String)> {
         let mut hit = None;
-        self.arm_check(world, base, torso, q_arm, |i, other| {
+        self.arm_check(world, base, torso, q_arm, None, |i, other| {
             let arm_link = self.link_names[self.arm_shapes[i].link].clone();
             let what = match other {
                 Contact::World(item) => world.item_label(item),
@@ -773,40 +785,58 @@ impl RobotCollision {
         base: &Pose,
         torso: f64,
         q: &[f64; 7],
+        first: Option<usize>,
         mut report: impl FnMut(usize, Contact),
     ) -> bool {
         let torso_pose = self.torso_pose(torso);
         let torso_world = base.mul_pose(&torso_pose);
         let seg = self.segments(q);
-        for (i, shape) in self.arm_shapes.iter().enumerate() {
+        let contact = |shape: &ArmShape| -> Option<Contact> {
             let local = seg[shape.segment].mul_pose(&shape.rel);
             if let Some(item) = world.first_hit(&shape.collider, &torso_world.mul_pose(&local)) {
-                report(i, Contact::World(item));
-                return true;
+                return Some(Contact::World(item));
             }
-            if !shape.torso_pairs.is_empty() {
-                let p = shape.collider.placed(&local);
-                if box_overlaps(&shape.torso_box, &p)
-                    && let Some(&j) = shape
-                        .torso_pairs
-                        .iter()
-                        .find(|&&j| p.overlaps(&self.body_placed[j]))
-                {
-                    report(i, Contact::Robot(j));
-                    return true;
+            let on = |pairs: &[usize], bx: &(DVec3, DVec3), p: &Placed| {
+                if pairs.is_empty() || !box_overlaps(bx, p) {
+                    return None;
                 }
+                pairs
+                    .iter()
+                    .find(|&&j| p.overlaps(&self.body_placed[j]))
+                    .map(|&j| Contact::Robot(j))
+            };
+            if !shape.torso_pairs.is_empty()
+                && let Some(c) = on(
+                    &shape.torso_pairs,
+                    &shape.torso_box,
+                    &shape.collider.placed(&local),
+                )
+            {
+                return Some(c);
             }
             if !shape.base_pairs.is_empty() {
-                let p = shape.collider.placed(&torso_pose.mul_pose(&local));
-                if box_overlaps(&shape.base_box, &p)
-                    && let Some(&j) = shape
-                        .base_pairs
-                        .iter()
-                        .find(|&&j| p.overlaps(&self.body_placed[j]))
-                {
-                    report(i, Contact::Robot(j));
-                    return true;
-                }
+                return on(
+                    &shape.base_pairs,
+                    &shape.base_box,
+                    &shape.collider.placed(&torso_pose.mul_pose(&local)),
+                );
+            }
+            None
+        };
+        let first = first.filter(|&i| i < self.arm_shapes.len());
+        if let Some(i) = first
+            && let Some(c) = contact(&self.arm_shapes[i])
+        {
+            report(i, c);
+            return true;
+        }
+        for (i, shape) in self.arm_shapes.iter().enumerate() {
+            if Some(i) == first {
+                continue;
+            }
+            if let Some(c) = contact(shape) {
+                report(i, c);
+                return true;
             }
         }
         false
