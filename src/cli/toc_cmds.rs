@@ -46,6 +46,12 @@ pub struct ScoringOpts {
     /// own; a mounted robot goes on the object the person is on, in its profile's region.
     #[arg(long)]
     pub robot: Option<String>,
+    /// Clearance-aware dexterity: weight each goal's JLWKI by c(d) = 1 − (1 − d/D0)², which
+    /// falls as the arm's closest distance d to the environment or the person (beyond the
+    /// margins) drops below D0 (m), and is 1 beyond. `--clearance` alone: D0 = 0.10 m. Off by
+    /// default (the paper's objective).
+    #[arg(long, value_name = "D0", num_args = 0..=1, default_missing_value = "0.1")]
+    pub clearance: Option<f64>,
 }
 
 impl ScoringOpts {
@@ -66,6 +72,7 @@ impl ScoringOpts {
             head_margin: self.head_margin,
             trunk_margin: self.trunk_margin,
             ik_step: self.ik_step,
+            clearance: self.clearance,
             ..ScoringParams::default()
         }
     }
@@ -1146,6 +1153,7 @@ pub fn default_scoring() -> ScoringOpts {
         offset: None,
         layout: String::new(),
         robot: None,
+        clearance: None,
     }
 }
 

@@ -1,6 +1,11 @@
 //! Task models: a care task is a list of 6-DoF tool goal poses, each relative to a named body
 //! frame of the person, so the goals move with the person, the bed and the neck.
 //!
+//! A goal may leave the tool some freedom ([`Freedom`]): a free roll about the tool axis, the
+//! axis anywhere in a cone, or only the position. Scoring then samples the freedom
+//! ([`Freedom::samples`]) and keeps the best sample; a goal without freedom is scored exactly as
+//! before.
+//!
 //! Tasks are data (`assets/tasks/*.ron`). The nine tasks of the paper are embedded in the binary;
 //! any other task file is loaded by path, so a new task needs no code.
 
@@ -93,6 +98,185 @@ struct GoalFile {
     position: (f64, f64, f64),
     /// x, y, z, w; normalised on load.
     quaternion: (f64, f64, f64, f64),
+    #[serde(default)]
+    freedom: Freedom,
+}
+
+/// Sampling step (degrees) of a free roll about the tool axis: 24 rolls a turn.
+pub const ROLL_STEP_DEG: f64 = 15.0;
+/// Largest angle (degrees) between neighbouring tool axes in a cone: its rings are at most this
+/// far apart in tilt, and a ring's axes at most this far apart along the ring.
+pub const CONE_STEP_DEG: f64 = 10.0;
+/// The coarser steps (degrees) of [`Freedom::Position`], whose samples cover every direction:
+/// axes 30° apart over the sphere and rolls 30° apart (576 samples instead of 13,000 at the
+/// cone's and roll's steps).
+pub const POSITION_STEP_DEG: f64 = 30.0;
+
+/// How much of a goal's orientation is free. The position is always kept.
+///
+/// In a task file: `freedom: AboutToolAxis`, `freedom: Cone(20)`, `freedom: ConeAboutToolAxis(20)`
+/// or `freedom: Position`; without it the goal is a full 6-DoF pose.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub enum Freedom {
+    /// The full pose is required (the paper's goals).
+    #[default]
+    Fixed,
+    /// Any roll about the tool's x (approach) axis: a sponge or a round tool whose turn on
+    /// the skin does not matter.
+    AboutToolAxis,
+    /// The tool axis anywhere within this half-angle (degrees, 0 to 90) of the nominal axis,
+    /// tilted by the smallest rotation: the roll is not free, so `Cone(0)` is the 6-DoF goal.
+    Cone(ConeDeg),
+    /// A cone and a free roll: a tool pressed roughly along the skin's normal, turned any way.
+    ConeAboutToolAxis(ConeDeg),
+    /// Only the position: any orientation.
+    Position,
+}
+
+/// A cone's half-angle in degrees, checked while the file is read so the error names its line:
+/// finite and within [0, 90] (a wider cone would let the tool point away from the skin).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "f64", into = "f64")]
+pub struct ConeDeg(f64);
+
+impl ConeDeg {
+    pub fn new(deg: f64) -> Result<ConeDeg, String> {
+        if deg.is_finite() && (0.0..=90.0).contains(&deg) {
+            Ok(ConeDeg(deg))
+        } else {
+            Err(format!(
+                "freedom: Cone({deg}): a cone's half-angle must be a number of degrees from 0 to 90"
+            ))
+        }
+    }
+
+    pub fn degrees(self) -> f64 {
+        self.0
+    }
+}
+
+impl TryFrom<f64> for ConeDeg {
+    type Error = String;
+    fn try_from(deg: f64) -> Result<ConeDeg, String> {
+        ConeDeg::new(deg)
+    }
+}
+
+impl From<ConeDeg> for f64 {
+    fn from(c: ConeDeg) -> f64 {
+        c.0
+    }
+}
+
+/// One sample of a goal's freedom: the tool turned, in its own frame, by a tilt of the axis
+/// (toward `azimuth_deg` about x, 0 = toward the tool's y) and then a roll about the axis.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct ToolTurn {
+    pub tilt_deg: f64,
+    pub azimuth_deg: f64,
+    pub roll_deg: f64,
+}
+
+impl ToolTurn {
+    pub fn is_nominal(&self) -> bool {
+        self.tilt_deg == 0.0 && self.roll_deg == 0.0
+    }
+
+    /// The rotation to apply on the right of the goal's orientation (tool frame).
+    pub fn rotation(&self) -> DQuat {
+        let (psi, theta) = (self.azimuth_deg.to_radians(), self.tilt_deg.to_radians());
+        // Tilting toward (0, cos ψ, sin ψ) turns about the perpendicular (0, −sin ψ, cos ψ).
+        let tilt = DQuat::from_axis_angle(DVec3::new(0.0, -psi.sin(), psi.cos()), theta);
+        tilt * DQuat::from_rotation_x(self.roll_deg.to_radians())
+    }
+}
+
+impl Freedom {
+    /// The samples scoring tries, nominal first, then coarse to fine: each next sample is the
+    /// one farthest (in rotation angle) from all before it, so a reach test that stops at the
+    /// first reached sample covers the whole freedom early. Steps: rolls [`ROLL_STEP_DEG`]
+    /// apart; cone axes in rings [`CONE_STEP_DEG`] apart in tilt, each ring's axes at most that
+    /// far apart; [`Freedom::Position`] at [`POSITION_STEP_DEG`]. `Fixed` and `Cone(0)` give
+    /// the nominal alone.
+    pub fn samples(&self) -> Vec<ToolTurn> {
+        let (cone, roll) = match *self {
+            Freedom::Fixed => (0.0, false),
+            Freedom::AboutToolAxis => (0.0, true),
+            Freedom::Cone(c) => (c.0, false),
+            Freedom::ConeAboutToolAxis(c) => (c.0, true),
+            Freedom::Position => (180.0, true),
+        };
+        let step = if matches!(self, Freedom::Position) {
+            POSITION_STEP_DEG
+        } else {
+            CONE_STEP_DEG
+        };
+        let roll_step = if matches!(self, Freedom::Position) {
+            POSITION_STEP_DEG
+        } else {
+            ROLL_STEP_DEG
+        };
+        let mut axes = vec![(0.0, 0.0)];
+        let rings = (cone / step).ceil() as usize;
+        for j in 1..=rings {
+            let tilt = cone * j as f64 / rings as f64;
+            let around = 360.0 * tilt.to_radians().sin();
+            let n = ((around / step).ceil() as usize).max(1);
+            for i in 0..n {
+                axes.push((tilt, 360.0 * i as f64 / n as f64));
+            }
+        }
+        let rolls: Vec<f64> = if roll {
+            let n = (360.0 / roll_step).round() as usize;
+            (0..n).map(|i| 360.0 * i as f64 / n as f64).collect()
+        } else {
+            vec![0.0]
+        };
+        let all: Vec<ToolTurn> = axes
+            .iter()
+            .flat_map(|&(tilt_deg, azimuth_deg)| {
+                rolls.iter().map(move |&roll_deg| ToolTurn {
+                    tilt_deg,
+                    azimuth_deg,
+                    roll_deg,
+                })
+            })
+            .collect();
+        coarse_to_fine(all)
+    }
+}
+
+/// Reorders samples (the first kept first) so each next one is the farthest from those before.
+fn coarse_to_fine(mut all: Vec<ToolTurn>) -> Vec<ToolTurn> {
+    let rots: Vec<DQuat> = all.iter().map(|t| t.rotation()).collect();
+    let n = all.len();
+    let mut order = Vec::with_capacity(n);
+    let mut taken = vec![false; n];
+    let mut nearest = vec![f64::INFINITY; n];
+    let mut next = 0;
+    for _ in 0..n {
+        order.push(next);
+        taken[next] = true;
+        let mut best: Option<(f64, usize)> = None;
+        for i in 0..n {
+            if taken[i] {
+                continue;
+            }
+            // 1 − |cos(angle/2)|: increasing in the rotation angle between the two.
+            let d = 1.0 - rots[i].dot(rots[next]).abs();
+            nearest[i] = nearest[i].min(d);
+            if best.is_none_or(|(b, _)| nearest[i] > b + 1e-12) {
+                best = Some((nearest[i], i));
+            }
+        }
+        match best {
+            Some((_, i)) => next = i,
+            None => break,
+        }
+    }
+    let picked: Vec<ToolTurn> = order.iter().map(|&i| all[i]).collect();
+    all.clear();
+    picked
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -111,11 +295,13 @@ struct TaskFile {
     order: Vec<usize>,
 }
 
-/// One tool goal: the pose of the robot's tool frame (x = approach) relative to a body frame.
+/// One tool goal: the pose of the robot's tool frame (x = approach) relative to a body frame,
+/// and how much of its orientation may change.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Goal {
     pub frame: BodyFrame,
     pub pose: Pose,
+    pub freedom: Freedom,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -176,7 +362,11 @@ impl Task {
                     "goals[{i}]: position must be finite and the quaternion finite and non-zero"
                 ))
             })?;
-            goals.push(Goal { frame, pose });
+            goals.push(Goal {
+                frame,
+                pose,
+                freedom: g.freedom,
+            });
         }
         for (i, p) in file.preferences.iter().enumerate() {
             let ok = match p {
@@ -276,6 +466,11 @@ impl Task {
             }
         }
         out
+    }
+
+    /// Does any goal leave some of its orientation free?
+    pub fn has_freedom(&self) -> bool {
+        self.goals.iter().any(|g| g.freedom != Freedom::Fixed)
     }
 
     /// Approach direction (tool x axis) of goal `k` in its body frame.

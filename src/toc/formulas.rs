@@ -1,5 +1,21 @@
 //! The paper's scoring formulas, free of any robot or world: the joint-limit weight t_i,
-//! joint-limit-weighted kinematic isotropy (JLWKI) and the cardinality weight β.
+//! joint-limit-weighted kinematic isotropy (JLWKI) and the cardinality weight β; and one
+//! extension the paper does not have, the clearance factor of clearance-aware dexterity.
+//!
+//! # Clearance factor (not in the paper)
+//!
+//! The paper's dexterity "does not account for environmental constraints". With
+//! `--clearance D0` each goal's JLWKI is multiplied by
+//!
+//! ```text
+//! c(d) = 1 − (1 − d/D0)²   for 0 ≤ d < D0,    c(d) = 1 for d ≥ D0,    c(d) = 0 for d ≤ 0,
+//! ```
+//!
+//! where d is the arm's closest distance (m) to the environment or the person, beyond their
+//! safety margins (one closest-distance query per arm collision shape). c is continuous,
+//! increasing in d, has zero slope at D0 (a goal just beyond D0 and one just inside score
+//! alike) and falls fastest near contact. TC-manipulability becomes the mean of c·F, and the
+//! objective α·P_R + β(n)·P_M is otherwise unchanged; without the flag c ≡ 1 is never computed.
 
 /// Parameters of the joint-limit weighting and of the objective (paper, "Configuration Scoring"
 /// and "Optimization"). Defaults are the paper's values.
@@ -32,6 +48,19 @@ impl Default for FormulaParams {
 }
 
 impl FormulaParams {
+    /// The clearance factor c(d) for a closest distance `d` and the distance `d0` beyond which
+    /// clearance no longer matters (see the module docs): 1 − (1 − d/d0)² below d0, 1 beyond.
+    pub fn clearance_factor(&self, d: f64, d0: f64) -> f64 {
+        if d >= d0 {
+            1.0
+        } else if d <= 0.0 {
+            0.0
+        } else {
+            let r = 1.0 - d / d0;
+            1.0 - r * r
+        }
+    }
+
     /// β(n) = β0 · decay^(n−1) for a set of `n` configurations.
     pub fn beta(&self, n: usize) -> f64 {
         self.beta0 * self.beta_decay.powi(n.saturating_sub(1) as i32)

@@ -69,7 +69,10 @@ pub fn plan_config(
             let world = score.solutions[g]
                 .map_or(0, |(_, b)| b)
                 .min(worlds.len() - 1);
-            let pose = to_solver.mul_pose(&worlds[world].1[g]);
+            // The sample of the goal's freedom TOC reached it with (the nominal pose for a
+            // goal without freedom).
+            let turn = score.solutions[g].map_or(0, |_| score.turns[g]);
+            let pose = to_solver.mul_pose(&problem.turned_goal(g, &worlds[world].1[g], turn));
             engine.solve(&pose, torso, problem.params.ik_step, &mut buf);
             stops.push(Stop {
                 goal: g,

@@ -2,13 +2,18 @@
 //! TC-reachability P_R, TC-manipulability P_M and the objective α·P_R + β(n)·P_M, with a
 //! negative heuristic that pulls the search toward the goals when nothing is reachable.
 //!
-//! Hot path per configuration and goal: solve the full IK set, compute JLWKI for every
-//! solution, collision-check in descending JLWKI order and stop at the first free one.
+//! Hot path per configuration and goal: solve the full IK set (for a goal with freedom, of every
+//! sample of it, see [`crate::task::Freedom::samples`]), compute JLWKI for every solution,
+//! collision-check in descending JLWKI order and stop at the first free one. With clearance-
+//! aware dexterity ([`ScoringParams::clearance`]) a free solution's JLWKI is weighted by its
+//! clearance factor ([`FormulaParams::clearance_factor`]); as the factor is at most 1 the
+//! descending order still bounds the rest, and the search stops once no raw JLWKI can beat the
+//! best weighted one.
 
 use std::cell::RefCell;
 use std::sync::Arc;
 
-use glam::DVec2;
+use glam::{DVec2, DVec3};
 use serde::{Deserialize, Serialize};
 
 use super::formulas::FormulaParams;
@@ -55,6 +60,11 @@ pub struct ScoringParams {
     /// (OpenRAVE ikfast's default free increment); the solver finds every feasible interval
     /// exactly and samples its ends, so no solution family is missed.
     pub ik_step: f64,
+    /// Clearance-aware dexterity: D0 (m), the closest distance between the arm and the world
+    /// (beyond the margins) under which a goal's JLWKI is weighted down (see
+    /// [`FormulaParams::clearance_factor`]). `None`: the paper's objective, unweighted.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub clearance: Option<f64>,
 }
 
 impl Default for ScoringParams {
@@ -65,6 +75,7 @@ impl Default for ScoringParams {
             head_margin: 0.0,
             trunk_margin: 0.0,
             ik_step: SCORING_IK_STEP,
+            clearance: None,
         }
     }
 }
@@ -142,6 +153,9 @@ pub struct ConfigScore {
     pub jlwki: Vec<f64>,
     /// The arm solution achieving F, and the index of the free-parameter sample it used.
     pub solutions: Vec<Option<([f64; 7], usize)>>,
+    /// For each goal, the index of the goal-freedom sample that solution reaches (into
+    /// [`Problem::goal_turns`]; 0 = the nominal pose, always 0 for a goal without freedom).
+    pub turns: Vec<usize>,
     /// The base, torso, head or parked arm collides (or the base is in a keep-out zone).
     pub body_collides: bool,
     /// Negative pull toward the goals, used only when the whole set reaches nothing.
@@ -163,6 +177,9 @@ pub struct GoalDiagnosis {
     /// (arm link, then a scene object or body part in words, "the bed", "the person's chin",
     /// or a robot link name).
     pub blocked_by: Option<(String, String)>,
+    /// For a goal with freedom, the sample of the best collision-free solution.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub turn: Option<crate::task::ToolTurn>,
 }
 
 /// Why a configuration reaches what it reaches.
@@ -197,6 +214,8 @@ struct PreparedWorld {
 #[derive(Default)]
 struct Scratch {
     solutions: Vec<[f64; 7]>,
+    /// The solutions of every sample of a goal's freedom, with the sample's index.
+    candidates: Vec<([f64; 7], usize)>,
     order: Vec<(f64, usize)>,
 }
 
@@ -225,6 +244,9 @@ pub struct Problem {
     keep_out: Vec<([f64; 4], [f64; 2], [f64; 2])>,
     /// When nothing is controllable, the worlds never change: one per neck yaw, built once.
     fixed_worlds: Option<Vec<PreparedWorld>>,
+    /// Per goal, the samples of its freedom (nominal first) and their rotations in the tool
+    /// frame, built once so scoring does not allocate.
+    turns: Vec<Vec<(crate::task::ToolTurn, Pose)>>,
 }
 
 /// Lower and upper bounds of one configuration's coordinates `[x, y, yaw, torso, dofs...]`.
@@ -265,6 +287,13 @@ impl Problem {
                     "{name} = {v} must be a finite number >= 0"
                 )));
             }
+        }
+        if let Some(d0) = params.clearance
+            && !(d0.is_finite() && d0 > 0.0)
+        {
+            return Err(TocError::Invalid(format!(
+                "clearance = {d0} must be a finite distance > 0 (m)"
+            )));
         }
         if !(params.ik_step.is_finite() && params.ik_step > 0.0) {
             return Err(TocError::Invalid(format!(
@@ -323,6 +352,17 @@ impl Problem {
                 )),
             }
         }
+        let turns = task
+            .goals
+            .iter()
+            .map(|g| {
+                g.freedom
+                    .samples()
+                    .into_iter()
+                    .map(|t| (t, Pose::new(DVec3::ZERO, t.rotation())))
+                    .collect()
+            })
+            .collect();
         let mut neck_yaws = scene.free_neck_yaw.clone();
         if neck_yaws.is_empty() {
             neck_yaws.push(0.0);
@@ -339,6 +379,7 @@ impl Problem {
             layout: Vec::new(),
             keep_out,
             fixed_worlds: None,
+            turns,
         })
     }
 
@@ -545,6 +586,39 @@ impl Problem {
         self.task.goals.len()
     }
 
+    /// The samples of goal `k`'s freedom scoring tries, nominal first.
+    pub fn goal_turns(&self, k: usize) -> impl Iterator<Item = crate::task::ToolTurn> + '_ {
+        self.turns[k].iter().map(|(t, _)| *t)
+    }
+
+    /// Goal `k`'s world pose `goal` turned by its freedom sample `turn` (the pose itself for
+    /// the nominal sample, unchanged to the bit).
+    pub fn turned_goal(&self, k: usize, goal: &Pose, turn: usize) -> Pose {
+        if turn == 0 {
+            *goal
+        } else {
+            goal.mul_pose(&self.turns[k][turn].1)
+        }
+    }
+
+    /// The clearance factor of an arm solution ([`FormulaParams::clearance_factor`] of its
+    /// closest distance to the world), 1 when clearance-aware dexterity is off.
+    fn clearance_factor(
+        &self,
+        world: &CollisionWorld,
+        base: &Pose,
+        torso: f64,
+        q: &[f64; 7],
+    ) -> f64 {
+        match self.params.clearance {
+            None => 1.0,
+            Some(d0) => {
+                let d = self.engine.arm_clearance(world, base, torso, q, d0);
+                self.params.formulas.clearance_factor(d, d0)
+            }
+        }
+    }
+
     /// The farthest planar distance (m) from the base's centre at which a goal may still be
     /// reached: the arm's reach from the shoulder-pan axis plus the axis's offset from the
     /// base centre (PR2: 1.0 + 0.2 m), with room to spare.
@@ -677,6 +751,7 @@ impl Problem {
             reached: vec![false; n],
             jlwki: vec![0.0; n],
             solutions: vec![None; n],
+            turns: vec![0; n],
             body_collides: false,
             heuristic: 0.0,
         };
@@ -697,28 +772,43 @@ impl Problem {
                 }
                 any_body_free = true;
                 for (k, goal) in w.goals.iter().enumerate() {
-                    let target = to_base.mul_pose(goal);
-                    engine.solve(&target, torso, self.params.ik_step, &mut s.solutions);
-                    if s.solutions.is_empty() {
+                    s.candidates.clear();
+                    for t in 0..self.turns[k].len() {
+                        let target = to_base.mul_pose(&self.turned_goal(k, goal, t));
+                        engine.solve(&target, torso, self.params.ik_step, &mut s.solutions);
+                        s.candidates.extend(s.solutions.iter().map(|q| (*q, t)));
+                    }
+                    if s.candidates.is_empty() {
                         continue;
                     }
                     s.order.clear();
-                    for (i, q) in s.solutions.iter().enumerate() {
+                    for (i, (q, _)) in s.candidates.iter().enumerate() {
                         s.order.push((f.arm_jlwki(engine, q, torso), i));
                     }
                     s.order
                         .sort_unstable_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
                     for &(value, i) in &s.order {
-                        // Only a better solution than one found for another b can change F.
+                        // Only a better solution than one found for another b can change F
+                        // (weighting by clearance only lowers a value).
                         if score.reached[k] && value <= score.jlwki[k] {
                             break;
                         }
-                        let q = s.solutions[i];
+                        let (q, t) = s.candidates[i];
                         if !engine.solution_collides(&w.collision, &base, torso, &q) {
-                            score.reached[k] = true;
-                            score.jlwki[k] = value;
-                            score.solutions[k] = Some((q, bi));
-                            break;
+                            let weighted = if self.params.clearance.is_some() {
+                                value * self.clearance_factor(&w.collision, &base, torso, &q)
+                            } else {
+                                value
+                            };
+                            if !score.reached[k] || weighted > score.jlwki[k] {
+                                score.reached[k] = true;
+                                score.jlwki[k] = weighted;
+                                score.solutions[k] = Some((q, bi));
+                                score.turns[k] = t;
+                            }
+                            if self.params.clearance.is_none() {
+                                break;
+                            }
                         }
                     }
                 }
@@ -778,15 +868,21 @@ impl Problem {
                     if reached[k] {
                         continue;
                     }
-                    let target = to_base.mul_pose(goal);
-                    engine.solve(&target, torso, self.params.ik_step, &mut s.solutions);
-                    reached[k] = if ignore_arm_collisions {
-                        !s.solutions.is_empty()
-                    } else {
-                        s.solutions
-                            .iter()
-                            .any(|q| !engine.solution_collides(&w.collision, &base, torso, q))
-                    };
+                    // Any sample of the goal's freedom will do: stop at the first reached.
+                    for t in 0..self.turns[k].len() {
+                        let target = to_base.mul_pose(&self.turned_goal(k, goal, t));
+                        engine.solve(&target, torso, self.params.ik_step, &mut s.solutions);
+                        reached[k] = if ignore_arm_collisions {
+                            !s.solutions.is_empty()
+                        } else {
+                            s.solutions
+                                .iter()
+                                .any(|q| !engine.solution_collides(&w.collision, &base, torso, q))
+                        };
+                        if reached[k] {
+                            break;
+                        }
+                    }
                 }
             }
         });
@@ -814,6 +910,7 @@ impl Problem {
                 collision_free: 0,
                 best_jlwki: 0.0,
                 blocked_by: None,
+                turn: None,
             })
             .collect();
         let mut body_hit = None;
@@ -827,30 +924,42 @@ impl Problem {
                 continue;
             }
             for (k, goal) in w.goals.iter().enumerate() {
-                engine.solve(
-                    &to_base.mul_pose(goal),
-                    torso,
-                    self.params.ik_step,
-                    &mut sols,
-                );
+                let free_goal = self.turns[k].len() > 1;
                 let d = &mut goals[k];
-                d.ik_solutions = d.ik_solutions.max(sols.len());
+                let mut count = 0;
                 let mut free = 0;
                 let mut best_blocked: Option<(f64, (String, String))> = None;
-                for q in &sols {
-                    let value = f.arm_jlwki(engine, q, torso);
-                    match engine.solution_hit(&w.collision, &base, torso, q) {
-                        None => {
-                            free += 1;
-                            d.best_jlwki = d.best_jlwki.max(value);
-                        }
-                        Some(hit) => {
-                            if best_blocked.as_ref().is_none_or(|(v, _)| value > *v) {
-                                best_blocked = Some((value, hit));
+                for t in 0..self.turns[k].len() {
+                    engine.solve(
+                        &to_base.mul_pose(&self.turned_goal(k, goal, t)),
+                        torso,
+                        self.params.ik_step,
+                        &mut sols,
+                    );
+                    count += sols.len();
+                    for q in &sols {
+                        let value = f.arm_jlwki(engine, q, torso);
+                        match engine.solution_hit(&w.collision, &base, torso, q) {
+                            None => {
+                                free += 1;
+                                let value =
+                                    value * self.clearance_factor(&w.collision, &base, torso, q);
+                                if value > d.best_jlwki || (free_goal && d.turn.is_none()) {
+                                    d.best_jlwki = d.best_jlwki.max(value);
+                                    if free_goal {
+                                        d.turn = Some(self.turns[k][t].0);
+                                    }
+                                }
+                            }
+                            Some(hit) => {
+                                if best_blocked.as_ref().is_none_or(|(v, _)| value > *v) {
+                                    best_blocked = Some((value, hit));
+                                }
                             }
                         }
                     }
                 }
+                d.ik_solutions = d.ik_solutions.max(count);
                 d.collision_free = d.collision_free.max(free);
                 if d.collision_free == 0 {
                     d.blocked_by = best_blocked.map(|(_, h)| h);

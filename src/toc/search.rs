@@ -58,6 +58,11 @@ pub struct ConfigResult {
     pub jlwki: Vec<f64>,
     /// The left-arm solution used for each goal, if reached.
     pub arm: Vec<Option<[f64; 7]>>,
+    /// For a task with goal freedom: per goal, the sample of it the arm solution reaches
+    /// (tilt, azimuth and roll of the tool from the nominal pose; `None` when unreached).
+    /// Empty, and absent from the JSON, for a task of full 6-DoF goals.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub turns: Vec<Option<crate::task::ToolTurn>>,
 }
 
 impl ConfigResult {
@@ -247,6 +252,17 @@ fn config_result(problem: &Problem, c: &Config, s: &super::scoring::ConfigScore)
         goals_reached: (0..s.reached.len()).filter(|&k| s.reached[k]).collect(),
         jlwki: s.jlwki.clone(),
         arm: s.solutions.iter().map(|o| o.map(|(q, _)| q)).collect(),
+        turns: if problem.task.has_freedom() {
+            (0..s.reached.len())
+                .map(|k| {
+                    s.reached[k]
+                        .then(|| problem.goal_turns(k).nth(s.turns[k]))
+                        .flatten()
+                })
+                .collect()
+        } else {
+            Vec::new()
+        },
     }
 }
 

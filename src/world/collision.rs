@@ -239,6 +239,45 @@ impl Placed {
             .unwrap_or(true)
     }
 
+    /// Distance between the two shapes (0 when they overlap): closed form between swept
+    /// spheres and boxes (a cylinder as its outer capsule, a little short of the truth),
+    /// parry for two boxes or a hull.
+    fn distance(&self, o: &Placed) -> f64 {
+        let hull = self.is_hull() || o.is_hull();
+        if !hull {
+            let (x, _) = self.cores();
+            let (y, _) = o.cores();
+            match (x, y) {
+                (Core::Round { a, b, r }, Core::Round { a: c, b: d, r: s }) => {
+                    return (segment_segment_distance_squared(a, b, c, d).sqrt() - r - s).max(0.0);
+                }
+                (
+                    Core::Round { a, b, r },
+                    Core::Box {
+                        center,
+                        rot_t,
+                        half,
+                    },
+                )
+                | (
+                    Core::Box {
+                        center,
+                        rot_t,
+                        half,
+                    },
+                    Core::Round { a, b, r },
+                ) => {
+                    return (segment_box_distance_squared(a, b, center, rot_t, half).sqrt() - r)
+                        .max(0.0);
+                }
+                (Core::Box { .. }, Core::Box { .. }) => {}
+            }
+        }
+        // Every pair of our primitives is supported; a refusal counts as touching.
+        query::distance(&self.iso, self.parry(), &o.iso, o.parry())
+            .map_or(0.0, |d| d.distance.max(0.0))
+    }
+
     fn is_cylinder(&self) -> bool {
         matches!(self.prim, Prim::Cylinder(_))
     }
@@ -599,6 +638,33 @@ impl CollisionWorld {
             .intersect_aabb(&aabb)
             .map(|i| i as usize)
             .find(|&i| self.items[i].overlaps(q))
+    }
+
+    /// The closest distance (m) between the collider at `pose` and the world's items (their
+    /// inflated surfaces), or `cap` when nothing is nearer than `cap`; 0 when they touch.
+    /// Only items whose boxes come within `cap` are measured.
+    pub fn distance(&self, collider: &Collider, pose: &Pose, cap: f64) -> f64 {
+        self.placed_distance(&collider.placed(pose), cap)
+    }
+
+    pub(crate) fn placed_distance(&self, q: &Placed, cap: f64) -> f64 {
+        let (lo, hi) = (q.min - DVec3::splat(cap), q.max + DVec3::splat(cap));
+        if !(lo.cmple(self.max).all() && self.min.cmple(hi).all()) {
+            return cap;
+        }
+        let mut best = cap;
+        for i in self.bvh.intersect_aabb(&Aabb::new(lo, hi)) {
+            let it = &self.items[i as usize];
+            // Bounding spheres farther apart than the best so far cannot beat it.
+            if it.center.distance(q.center) - it.radius - q.radius >= best {
+                continue;
+            }
+            best = best.min(it.distance(q));
+            if best <= 0.0 {
+                return 0.0;
+            }
+        }
+        best
     }
 
     /// Is a point-like sphere at `p` with radius `r` clear of everything? (For quick probes.)

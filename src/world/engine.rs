@@ -230,6 +230,24 @@ impl Engine {
         }
     }
 
+    /// The arm's closest distance (m) to the world at `q`, capped at `cap` (see
+    /// [`RobotCollision::arm_clearance`]); the base moved by the arm's base values first.
+    pub fn arm_clearance(
+        &self,
+        world: &CollisionWorld,
+        base: &Pose,
+        torso: f64,
+        q: &[f64; 7],
+        cap: f64,
+    ) -> f64 {
+        if self.spec.arm.base_values() > 0 {
+            let moved = base.mul_pose(&self.spec.arm.base_motion(q));
+            self.body.arm_clearance(world, &moved, torso, q, cap)
+        } else {
+            self.body.arm_clearance(world, base, torso, q, cap)
+        }
+    }
+
     /// The mask of every arm shape for [`Engine::arm_sweep`], or `None` when swept checks do
     /// not apply: the base moves with the arm values (its body would sweep too) or the arm
     /// has more shapes than a mask holds.

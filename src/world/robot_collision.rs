@@ -699,6 +699,30 @@ impl RobotCollision {
         hit
     }
 
+    /// The arm's closest distance (m) to the world at `q_arm`, capped at `cap`: one
+    /// closest-distance query per arm collision shape against the world's items (not the
+    /// robot's own body). For clearance-aware dexterity.
+    pub fn arm_clearance(
+        &self,
+        world: &CollisionWorld,
+        base: &Pose,
+        torso: f64,
+        q_arm: &[f64; 7],
+        cap: f64,
+    ) -> f64 {
+        let torso_world = base.mul_pose(&self.torso_pose(torso));
+        let seg = self.segments(q_arm);
+        let mut best = cap;
+        for shape in &self.arm_shapes {
+            let local = seg[shape.segment].mul_pose(&shape.rel);
+            best = best.min(world.distance(&shape.collider, &torso_world.mul_pose(&local), best));
+            if best <= 0.0 {
+                break;
+            }
+        }
+        best
+    }
+
     /// Number of arm shapes: the bits of an [`RobotCollision::arm_sweep`] mask (sweeps need
     /// at most 64).
     pub fn arm_shape_count(&self) -> usize {
