@@ -525,6 +525,45 @@ mod tests {
     }
 
     #[test]
+    fn freedom_samples_are_nominal_first_and_cover_the_freedom() {
+        let cone = |d| ConeDeg::new(d).unwrap();
+        assert_eq!(Freedom::Fixed.samples(), vec![ToolTurn::default()]);
+        assert_eq!(
+            Freedom::Cone(cone(0.0)).samples(),
+            vec![ToolTurn::default()]
+        );
+        let roll = Freedom::AboutToolAxis.samples();
+        assert_eq!(roll.len(), 24);
+        assert!(roll[0].is_nominal());
+        // Coarse to fine: the second sample is the opposite roll, then the quarter turns.
+        assert_eq!(roll[1].roll_deg, 180.0);
+        assert_eq!([roll[2].roll_deg, roll[3].roll_deg], [90.0, 270.0]);
+        let c = Freedom::Cone(cone(20.0)).samples();
+        assert_eq!(c.len(), 1 + 7 + 13);
+        for t in &c {
+            let axis = t.rotation() * DVec3::X;
+            let angle = axis.dot(DVec3::X).clamp(-1.0, 1.0).acos().to_degrees();
+            assert!((angle - t.tilt_deg).abs() < 1e-9 && angle <= 20.0 + 1e-9);
+            assert_eq!(t.roll_deg, 0.0);
+        }
+        assert_eq!(
+            Freedom::ConeAboutToolAxis(cone(20.0)).samples().len(),
+            21 * 24
+        );
+        assert_eq!(Freedom::Position.samples().len(), 48 * 12);
+        for s in [roll, c] {
+            for (i, a) in s.iter().enumerate() {
+                for b in &s[..i] {
+                    assert!(
+                        a.rotation().dot(b.rotation()).abs() < 1.0 - 1e-9,
+                        "{a:?} twice"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
     fn bad_task_files_name_the_problem() {
         let e = Task::from_ron_str("(name: \"x\", goals: [", "t.ron").unwrap_err();
         assert!(matches!(e, TaskError::Parse { line: 1, .. }), "{e}");
@@ -546,6 +585,22 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("at least one goal"), "{e}");
+        for (cone, why) in [
+            ("120", "over 90"),
+            ("-5", "negative"),
+            ("NaN", "not a number"),
+        ] {
+            let text = format!(
+                "(name: \"x\", goals: [\n  (frame: \"head\", position: (0,0,0), quaternion: (0,0,0,1)),\n  (frame: \"head\", position: (0,0,0), quaternion: (0,0,0,1), freedom: Cone({cone})),\n])"
+            );
+            let e = Task::from_ron_str(&text, "t.ron").unwrap_err();
+            assert!(matches!(e, TaskError::Parse { line: 3, .. }), "{why}: {e}");
+            let e = e.to_string();
+            assert!(
+                e.starts_with("t.ron:3:") && e.contains("freedom: Cone(") && e.contains("0 to 90"),
+                "{why}: {e}"
+            );
+        }
         let e = Task::resolve("shavin").unwrap_err().to_string();
         assert!(
             e.contains("unknown task 'shavin'") && e.contains("shaving"),

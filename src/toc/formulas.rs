@@ -132,6 +132,28 @@ fn cholesky_det(a: &[[f64; 6]; 6]) -> Option<f64> {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn clearance_factor_is_monotone_and_one_beyond_d0() {
+        let f = super::FormulaParams::default();
+        let d0 = 0.1;
+        let mut last = f.clearance_factor(-0.01, d0);
+        assert_eq!(last, 0.0);
+        assert_eq!(f.clearance_factor(0.0, d0), 0.0);
+        for i in 1..=400 {
+            let d = i as f64 * 0.0005;
+            let c = f.clearance_factor(d, d0);
+            assert!(c >= last, "not monotone at d = {d}: {c} < {last}");
+            assert!((0.0..=1.0).contains(&c));
+            if d >= d0 {
+                assert_eq!(c, 1.0, "d = {d}");
+            } else {
+                assert!(c < 1.0, "d = {d}");
+            }
+            last = c;
+        }
+        assert_eq!(f.clearance_factor(0.05, d0), 0.75);
+    }
+
     use super::*;
 
     #[test]
