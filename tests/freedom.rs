@@ -197,3 +197,33 @@ fn a_bad_clearance_is_refused() {
         assert!(e.contains("clearance"), "{e}");
     }
 }
+
+#[test]
+fn turning_the_wrist_roll_scores_as_solving_every_roll() {
+    // The PR2's wrist roll turns the tool about its axis: scoring a free roll by turning that
+    // joint must find what solving IK for each of the 24 rolls finds.
+    for (scene_name, task) in [
+        ("bed_wall.ron", "cleaning-arms"),
+        ("wheelchair.ron", "shaving"),
+    ] {
+        let t = with_freedom(&Task::builtin(task).expect("task"), Freedom::AboutToolAxis);
+        let fast = problem(scene_name, t.clone(), ScoringParams::default());
+        assert!(fast.rolls_by_joint(), "the PR2's wrist roll is found");
+        let slow = problem(scene_name, t, ScoringParams::default()).without_roll_shortcut();
+        for c in configs(&fast) {
+            let (a, b) = (fast.score_config(&c), slow.score_config(&c));
+            assert_eq!(a.reached, b.reached, "{scene_name} {task} {c:?}");
+            for k in 0..a.jlwki.len() {
+                assert!(
+                    (a.jlwki[k] - b.jlwki[k]).abs() < 1e-6,
+                    "goal {k}: {a:?} {b:?}"
+                );
+            }
+            let (mut ra, mut rb) = (vec![false; a.reached.len()], vec![false; a.reached.len()]);
+            fast.reached_goals(&c, false, &mut ra);
+            slow.reached_goals(&c, false, &mut rb);
+            assert_eq!(ra, rb);
+            assert_eq!(ra, a.reached);
+        }
+    }
+}

@@ -41,7 +41,7 @@ pub enum Command {
     Fk(robot_cmds::FkArgs),
     /// Inverse kinematics: tool pose → every joint solution (the PR2's left arm, a URDF chain, or a profile's arm with --robot).
     Ik(robot_cmds::IkArgs),
-    /// Benchmarks: `bench ik`, `bench collision`, `bench toc`, `bench render`, `bench grid`, `bench frames`, `bench fuzz`, `bench live`, `bench paths`.
+    /// Benchmarks: `bench ik`, `bench collision`, `bench toc`, `bench render`, `bench grid`, `bench frames`, `bench fuzz`, `bench live`, `bench paths`, `bench tasks`.
     Bench(BenchArgs),
     /// Validate a scene file and print a summary of its objects, DoF and body frames.
     Check(world_cmds::CheckArgs),
@@ -123,6 +123,9 @@ pub enum BenchKind {
     /// Arm motions: planning time per leg over the shipped results, straight and planner
     /// shares, `optimize --paths` against `optimize`; `--census`: the paper's answers checked.
     Paths,
+    /// Goals with freedom: scoring one candidate for a task with a free roll (15° steps) and
+    /// with cone goals, against its 6-DoF version.
+    Tasks,
 }
 
 /// Entry point: parses arguments, runs the command, returns the process exit code.
@@ -144,6 +147,7 @@ pub fn main() -> i32 {
             BenchKind::Render => render_cmds::bench_render(&b.render),
             BenchKind::Fuzz => fuzz::bench_fuzz(&b.fuzz),
             BenchKind::Live => toc_cmds::bench_live(&b.toc),
+            BenchKind::Tasks => toc_cmds::bench_tasks(&b.toc),
             BenchKind::Paths => motion_cmds::bench_paths(&b.paths, &b.toc.scenes, &b.toc.tasks),
         },
         Some(Command::Optimize(a)) => toc_cmds::optimize_cmd(&a),

@@ -882,15 +882,21 @@ pub struct TasksArgs {
 
 pub fn tasks_cmd(a: &TasksArgs) -> Result<()> {
     let tasks = Task::all_builtin()?;
+    let extra = Task::all_extra()?;
     if a.json {
         let v: Vec<_> = tasks
             .iter()
+            .chain(&extra)
             .map(|t| {
-                serde_json::json!({
+                let mut v = serde_json::json!({
                     "name": t.name, "title": t.title, "goals": t.goals.len(),
                     "frames": t.frames().iter().map(|f| f.to_string()).collect::<Vec<_>>(),
                     "description": t.description,
-                })
+                });
+                if t.has_freedom() {
+                    v["freedom"] = freedom_summary(t).into();
+                }
+                v
             })
             .collect();
         return emit_json(&v, None);
@@ -900,7 +906,42 @@ pub fn tasks_cmd(a: &TasksArgs) -> Result<()> {
         let frames: Vec<String> = t.frames().iter().map(|f| f.to_string()).collect();
         println!("{:<26} {:>5}  {}", t.name, t.goals.len(), frames.join(", "));
     }
+    println!();
+    println!("beyond the paper (goals with freedom; run by name, not part of `all`):");
+    for t in &extra {
+        let frames: Vec<String> = t.frames().iter().map(|f| f.to_string()).collect();
+        println!("{:<26} {:>5}  {}", t.name, t.goals.len(), frames.join(", "));
+        println!("{:<26} {:>5}  {}", "", "", freedom_summary(t));
+        if !t.description.is_empty() {
+            println!("{:<26} {:>5}  {}", "", "", t.description);
+        }
+    }
     Ok(())
+}
+
+/// A task's goal freedom in words: "6 goals ConeAboutToolAxis(15°): 384 IK samples each".
+fn freedom_summary(t: &Task) -> String {
+    use crate::task::Freedom;
+    let mut parts: Vec<(String, usize)> = Vec::new();
+    for g in &t.goals {
+        let name = match g.freedom {
+            Freedom::Fixed => "6-DoF".to_string(),
+            Freedom::AboutToolAxis => "free roll".to_string(),
+            Freedom::Cone(c) => format!("axis within {}°", c.degrees()),
+            Freedom::ConeAboutToolAxis(c) => format!("axis within {}°, free roll", c.degrees()),
+            Freedom::Position => "position only".to_string(),
+        };
+        let name = format!("{name} ({} samples)", g.freedom.samples().len());
+        match parts.iter_mut().find(|(n, _)| *n == name) {
+            Some((_, k)) => *k += 1,
+            None => parts.push((name, 1)),
+        }
+    }
+    parts
+        .iter()
+        .map(|(n, k)| format!("{k} goals {n}"))
+        .collect::<Vec<_>>()
+        .join("; ")
 }
 
 #[derive(clap::Args, Debug, Clone)]
@@ -1163,6 +1204,73 @@ fn jitter(v: &[f64], i: usize) -> Vec<f64> {
         .enumerate()
         .map(|(j, x)| x + 0.05 * (((i * 7 + j * 13) % 11) as f64 / 11.0 - 0.5))
         .collect()
+}
+
+/// `bench tasks`: the cost of goal freedom. For each scene and each limb or face task, the
+/// time to score one candidate configuration (TOC's own coarse-map starts, each scored
+/// several times) with the task's goals as 6-DoF poses and with every goal's roll free (24
+/// samples at 15°), and the ratio; then the shipped tasks that use freedom.
+pub fn bench_tasks(a: &BenchTocArgs) -> Result<()> {
+    use crate::task::Freedom;
+    let reps = 5;
+    let time_per_candidate = |p: &Problem, configs: &[Config]| -> (f64, f64) {
+        let t = Instant::now();
+        let mut reached = 0.0;
+        for _ in 0..reps {
+            for c in configs {
+                let s = p.score_config(c);
+                reached += s.reached.iter().filter(|r| **r).count() as f64;
+            }
+        }
+        let n = (reps * configs.len()).max(1) as f64;
+        (
+            t.elapsed().as_secs_f64() * 1e3 / n,
+            reached / n / p.goal_count() as f64,
+        )
+    };
+    println!(
+        "| scene | task | goals | candidates | 6-DoF (ms) | free roll, 24 samples (ms) | ratio | reached: 6-DoF / free roll |"
+    );
+    println!("|---|---|---|---|---|---|---|---|");
+    for scene_path in &a.scenes {
+        for task in ["shaving", "cleaning-arms", "cleaning-legs"] {
+            let p = load_problem(scene_path, task, &default_scoring())?;
+            let mut free_task = p.task.clone();
+            for g in &mut free_task.goals {
+                g.freedom = Freedom::AboutToolAxis;
+            }
+            let q = Problem::new(
+                p.engine.clone(),
+                p.scene.clone(),
+                free_task,
+                p.person_offset,
+                p.params,
+            )?;
+            let configs = crate::toc::search::initial_configs(&p)?;
+            let (fixed, r_fixed) = time_per_candidate(&p, &configs);
+            let (free, r_free) = time_per_candidate(&q, &configs);
+            println!(
+                "| {} | {task} | {} | {} | {fixed:.3} | {free:.3} | {:.2}× | {r_fixed:.2} / {r_free:.2} |",
+                p.scene.name,
+                p.goal_count(),
+                configs.len(),
+                free / fixed
+            );
+        }
+        for task in ["sponge-bath-forearms", "sponge-bath-shins"] {
+            let p = load_problem(scene_path, task, &default_scoring())?;
+            let samples: usize = (0..p.goal_count()).map(|k| p.goal_turns(k).count()).sum();
+            let configs = crate::toc::search::initial_configs(&p)?;
+            let (t, r) = time_per_candidate(&p, &configs);
+            println!(
+                "| {} | {task} | {} ({samples} samples) | {} | – | {t:.3} | – | {r:.2} |",
+                p.scene.name,
+                p.goal_count(),
+                configs.len(),
+            );
+        }
+    }
+    Ok(())
 }
 
 /// `bench live`: what the app does after an edit, on each scene's shaving task (8 goals): the

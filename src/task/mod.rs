@@ -51,6 +51,19 @@ const BUILTIN: [(&str, &str); 9] = [
     ),
 ];
 
+/// Shipped tasks beyond the paper's nine, using goal freedom (not part of `all`, so the
+/// paper's evaluations stay as they were; run them by name).
+const EXTRA: [(&str, &str); 2] = [
+    (
+        "sponge-bath-forearms",
+        include_str!("../../assets/tasks/sponge-bath-forearms.ron"),
+    ),
+    (
+        "sponge-bath-shins",
+        include_str!("../../assets/tasks/sponge-bath-shins.ron"),
+    ),
+];
+
 #[derive(Debug, thiserror::Error)]
 pub enum TaskError {
     #[error("{source_name}:{line}:{column}: {message}")]
@@ -70,7 +83,7 @@ pub enum TaskError {
         path: PathBuf,
         source: std::io::Error,
     },
-    #[error("unknown task '{0}'; known tasks: {known} (or give the path of a task .ron file)", known = builtin_names().join(", "))]
+    #[error("unknown task '{0}'; known tasks: {known} (or give the path of a task .ron file)", known = builtin_names().into_iter().chain(extra_names()).collect::<Vec<_>>().join(", "))]
     Unknown(String),
 }
 
@@ -320,6 +333,11 @@ pub fn builtin_names() -> Vec<&'static str> {
     BUILTIN.iter().map(|(n, _)| *n).collect()
 }
 
+/// Names of the shipped tasks beyond the paper's (goals with freedom).
+pub fn extra_names() -> Vec<&'static str> {
+    EXTRA.iter().map(|(n, _)| *n).collect()
+}
+
 impl Task {
     /// Parses a task file's text; `source_name` names it in errors.
     pub fn from_ron_str(text: &str, source_name: &str) -> Result<Task, TaskError> {
@@ -438,14 +456,20 @@ impl Task {
     pub fn builtin(name: &str) -> Result<Task, TaskError> {
         let (n, text) = BUILTIN
             .iter()
+            .chain(&EXTRA)
             .find(|(n, _)| *n == name)
             .ok_or_else(|| TaskError::Unknown(name.to_string()))?;
         Task::from_ron_str(text, &format!("assets/tasks/{n}.ron"))
     }
 
-    /// All shipped tasks.
+    /// All shipped tasks of the paper.
     pub fn all_builtin() -> Result<Vec<Task>, TaskError> {
         BUILTIN.iter().map(|(n, _)| Task::builtin(n)).collect()
+    }
+
+    /// The shipped tasks beyond the paper's (see [`extra_names`]).
+    pub fn all_extra() -> Result<Vec<Task>, TaskError> {
+        EXTRA.iter().map(|(n, _)| Task::builtin(n)).collect()
     }
 
     /// A shipped task name, or the path of a task file (anything ending in `.ron`).
@@ -500,6 +524,32 @@ mod tests {
                 assert!((g.pose.rotation.length() - 1.0).abs() < 1e-12);
             }
         }
+    }
+
+    #[test]
+    fn sponge_bath_tasks_leave_the_roll_and_a_cone_free() {
+        let tasks = Task::all_extra().unwrap();
+        let counts: Vec<(&str, usize)> = tasks
+            .iter()
+            .map(|t| (t.name.as_str(), t.goals.len()))
+            .collect();
+        assert_eq!(
+            counts,
+            [("sponge-bath-forearms", 6), ("sponge-bath-shins", 4)]
+        );
+        for t in &tasks {
+            assert!(t.has_freedom());
+            for g in &t.goals {
+                assert_eq!(g.freedom, Freedom::ConeAboutToolAxis(ConeDeg(15.0)));
+                assert!((g.pose.rotation * DVec3::X + DVec3::Y).length() < 1e-9);
+            }
+        }
+        assert!(
+            Task::all_builtin()
+                .unwrap()
+                .iter()
+                .all(|t| !t.has_freedom())
+        );
     }
 
     #[test]

@@ -247,6 +247,18 @@ pub struct Problem {
     /// Per goal, the samples of its freedom (nominal first) and their rotations in the tool
     /// frame, built once so scoring does not allocate.
     turns: Vec<Vec<(crate::task::ToolTurn, Pose)>>,
+    /// Per goal with freedom, its samples grouped by tool axis: the axis's tilt (a rotation in
+    /// the tool frame) and the samples rolled about it (index into `turns`, roll in rad), both
+    /// in coarse-to-fine order. Used when [`Problem::roll_joint`] is set.
+    axis_groups: Vec<Vec<(Pose, Vec<(usize, f64)>)>>,
+    /// The arm's last joint when it is a continuous roll about the tool's x axis through the
+    /// tool point (the PR2's wrist roll): then a rolled goal's IK solutions are the nominal
+    /// ones with that joint turned, their JLWKI unchanged (the Jacobian only turns about the
+    /// tool axis; continuous joints have weight 1), and a free roll costs collision checks,
+    /// not IK solves.
+    /// With it, the first arm segment that joint moves: the shapes before it are checked
+    /// once per solution, only the rest once per roll.
+    roll_joint: Option<(usize, usize)>,
 }
 
 /// Lower and upper bounds of one configuration's coordinates `[x, y, yaw, torso, dofs...]`.
@@ -352,7 +364,7 @@ impl Problem {
                 )),
             }
         }
-        let turns = task
+        let turns: Vec<Vec<(crate::task::ToolTurn, Pose)>> = task
             .goals
             .iter()
             .map(|g| {
@@ -363,6 +375,8 @@ impl Problem {
                     .collect()
             })
             .collect();
+        let axis_groups = turns.iter().map(|t| axis_groups(t)).collect();
+        let roll_joint = roll_joint(&engine);
         let mut neck_yaws = scene.free_neck_yaw.clone();
         if neck_yaws.is_empty() {
             neck_yaws.push(0.0);
@@ -380,6 +394,8 @@ impl Problem {
             keep_out,
             fixed_worlds: None,
             turns,
+            axis_groups,
+            roll_joint,
         })
     }
 
@@ -586,6 +602,19 @@ impl Problem {
         self.task.goals.len()
     }
 
+    /// Does scoring turn the arm's last joint for a free roll instead of solving IK per roll
+    /// (see `roll_joint`)?
+    pub fn rolls_by_joint(&self) -> bool {
+        self.roll_joint.is_some()
+    }
+
+    /// The same problem solving IK for every freedom sample, for tests of the roll shortcut.
+    #[doc(hidden)]
+    pub fn without_roll_shortcut(mut self) -> Problem {
+        self.roll_joint = None;
+        self
+    }
+
     /// The samples of goal `k`'s freedom scoring tries, nominal first.
     pub fn goal_turns(&self, k: usize) -> impl Iterator<Item = crate::task::ToolTurn> + '_ {
         self.turns[k].iter().map(|(t, _)| *t)
@@ -772,6 +801,15 @@ impl Problem {
                 }
                 any_body_free = true;
                 for (k, goal) in w.goals.iter().enumerate() {
+                    if self.turns[k].len() > 1
+                        && self.params.clearance.is_none()
+                        && let Some(j) = self.roll_joint
+                    {
+                        self.score_rolled_goal(
+                            s, &mut score, k, j, goal, &to_base, w, bi, &base, torso,
+                        );
+                        continue;
+                    }
                     s.candidates.clear();
                     for t in 0..self.turns[k].len() {
                         let target = to_base.mul_pose(&self.turned_goal(k, goal, t));
@@ -820,6 +858,114 @@ impl Problem {
         score
     }
 
+    /// [`Problem::score_config`]'s goal `k` (with freedom) on an arm whose joint `j` rolls the
+    /// tool: one IK solve per tool axis, then the solutions in descending JLWKI, each tried
+    /// at the axis's rolls coarse to fine; the first collision-free one is the best.
+    #[allow(clippy::too_many_arguments)]
+    fn score_rolled_goal(
+        &self,
+        s: &mut Scratch,
+        score: &mut ConfigScore,
+        k: usize,
+        (j, moved): (usize, usize),
+        goal: &Pose,
+        to_base: &Pose,
+        w: &PreparedWorld,
+        bi: usize,
+        base: &Pose,
+        torso: f64,
+    ) {
+        let engine = &*self.engine;
+        let f = &self.params.formulas;
+        s.candidates.clear();
+        for (gi, (tilt, _)) in self.axis_groups[k].iter().enumerate() {
+            let target = to_base.mul_pose(&goal.mul_pose(tilt));
+            engine.solve(&target, torso, self.params.ik_step, &mut s.solutions);
+            s.candidates.extend(s.solutions.iter().map(|q| (*q, gi)));
+        }
+        s.order.clear();
+        for (i, (q, _)) in s.candidates.iter().enumerate() {
+            s.order.push((f.arm_jlwki(engine, q, torso), i));
+        }
+        s.order
+            .sort_unstable_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+        for &(value, i) in &s.order {
+            if score.reached[k] && value <= score.jlwki[k] {
+                return;
+            }
+            let (q, gi) = s.candidates[i];
+            // What the roll does not move collides alike at every roll.
+            if engine
+                .body
+                .arm_part_collides(&w.collision, base, torso, &q, 0..moved)
+            {
+                continue;
+            }
+            for &(t, roll) in &self.axis_groups[k][gi].1 {
+                let q = rolled(q, j, roll);
+                if !engine
+                    .body
+                    .arm_part_collides(&w.collision, base, torso, &q, moved..usize::MAX)
+                {
+                    score.reached[k] = true;
+                    score.jlwki[k] = value;
+                    score.solutions[k] = Some((q, bi));
+                    score.turns[k] = t;
+                    return;
+                }
+            }
+        }
+    }
+
+    /// [`Problem::reach_more_goals`]'s goal `k` (with freedom) on an arm whose joint `j` rolls
+    /// the tool: one IK solve per tool axis, each solution tried at the axis's rolls.
+    #[allow(clippy::too_many_arguments)]
+    fn reach_rolled_goal(
+        &self,
+        s: &mut Scratch,
+        k: usize,
+        (j, moved): (usize, usize),
+        goal: &Pose,
+        to_base: &Pose,
+        w: &PreparedWorld,
+        base: &Pose,
+        torso: f64,
+        ignore_arm_collisions: bool,
+    ) -> bool {
+        let engine = &*self.engine;
+        for (tilt, rolls) in &self.axis_groups[k] {
+            let target = to_base.mul_pose(&goal.mul_pose(tilt));
+            engine.solve(&target, torso, self.params.ik_step, &mut s.solutions);
+            if ignore_arm_collisions {
+                if !s.solutions.is_empty() {
+                    return true;
+                }
+                continue;
+            }
+            for q in &s.solutions {
+                if engine
+                    .body
+                    .arm_part_collides(&w.collision, base, torso, q, 0..moved)
+                {
+                    continue;
+                }
+                for &(_, roll) in rolls {
+                    let q = rolled(*q, j, roll);
+                    if !engine.body.arm_part_collides(
+                        &w.collision,
+                        base,
+                        torso,
+                        &q,
+                        moved..usize::MAX,
+                    ) {
+                        return true;
+                    }
+                }
+            }
+        }
+        false
+    }
+
     /// W alone, goal by goal: `reached[k]` is set when goal k has a collision-free IK solution
     /// at some free-parameter sample (no JLWKI, the first free solution will do), or, with
     /// `ignore_arm_collisions`, any IK solution from a base that does not collide. Cheaper than
@@ -866,6 +1012,22 @@ impl Problem {
                 any_body_free = true;
                 for (k, goal) in w.goals.iter().enumerate() {
                     if reached[k] {
+                        continue;
+                    }
+                    if self.turns[k].len() > 1
+                        && let Some(j) = self.roll_joint
+                    {
+                        reached[k] = self.reach_rolled_goal(
+                            s,
+                            k,
+                            j,
+                            goal,
+                            &to_base,
+                            w,
+                            &base,
+                            torso,
+                            ignore_arm_collisions,
+                        );
                         continue;
                     }
                     // Any sample of the goal's freedom will do: stop at the first reached.
@@ -1098,4 +1260,89 @@ impl Problem {
             .collect();
         self.score_set(&scores).objective
     }
+}
+
+/// `q` with joint `j` turned by `roll` (rad), wrapped into (−π, π] as the solvers report
+/// continuous joints.
+fn rolled(mut q: [f64; 7], j: usize, roll: f64) -> [f64; 7] {
+    if roll != 0.0 {
+        let t = std::f64::consts::TAU;
+        let mut a = (q[j] + roll).rem_euclid(t);
+        if a > std::f64::consts::PI {
+            a -= t;
+        }
+        q[j] = a;
+    }
+    q
+}
+
+/// A goal's freedom samples grouped by tool axis (see `Problem::axis_groups`): groups in the
+/// order their first sample appears, each group's rolls in sample order.
+fn axis_groups(turns: &[(crate::task::ToolTurn, Pose)]) -> Vec<(Pose, Vec<(usize, f64)>)> {
+    let mut groups: Vec<((f64, f64), Pose, Vec<(usize, f64)>)> = Vec::new();
+    for (i, (t, _)) in turns.iter().enumerate() {
+        let key = (
+            t.tilt_deg,
+            if t.tilt_deg == 0.0 {
+                0.0
+            } else {
+                t.azimuth_deg
+            },
+        );
+        let roll = t.roll_deg.to_radians();
+        match groups.iter_mut().find(|(k, _, _)| *k == key) {
+            Some((_, _, rolls)) => rolls.push((i, roll)),
+            None => {
+                let axis = crate::task::ToolTurn {
+                    roll_deg: 0.0,
+                    ..*t
+                };
+                groups.push((
+                    key,
+                    Pose::new(DVec3::ZERO, axis.rotation()),
+                    vec![(i, roll)],
+                ));
+            }
+        }
+    }
+    groups.into_iter().map(|(_, p, r)| (p, r)).collect()
+}
+
+/// The arm's last joint if it is continuous and turning it by φ turns the tool by φ about its
+/// own x axis, fixing the tool point (checked on a few configurations to 1e-9).
+fn roll_joint(engine: &Engine) -> Option<(usize, usize)> {
+    let n = engine.arm_dof();
+    let j = n.checked_sub(1)?;
+    // A robot whose base moves with the arm values checks its body too: not split.
+    if !engine.continuous()[j] || engine.spec.arm.base_values() > 0 {
+        return None;
+    }
+    let moved = engine.body.first_segment_moved_by(j)?;
+    let limits = engine.limits();
+    for s in 0..4 {
+        let mut q = [0.0; 7];
+        for (i, v) in q.iter_mut().enumerate().take(n) {
+            let (lo, hi) = limits[i];
+            let (lo, hi) = if lo.is_finite() && hi.is_finite() {
+                (lo, hi)
+            } else {
+                (-std::f64::consts::PI, std::f64::consts::PI)
+            };
+            let u = ((i * 7 + s * 3) % 10) as f64 / 10.0 + 0.05;
+            *v = lo + (hi - lo) * u;
+        }
+        let a = engine.fk(&q, 0.0);
+        for roll in [0.7, -2.1] {
+            let mut r = q;
+            r[j] += roll;
+            let b = engine.fk(&r, 0.0);
+            let want = a.mul_pose(&Pose::new(DVec3::ZERO, glam::DQuat::from_rotation_x(roll)));
+            if (b.translation - want.translation).length() > 1e-9
+                || b.rotation.dot(want.rotation).abs() < 1.0 - 1e-12
+            {
+                return None;
+            }
+        }
+    }
+    Some((j, moved))
 }

@@ -674,7 +674,27 @@ impl RobotCollision {
         torso: f64,
         q_arm: &[f64; 7],
     ) -> bool {
-        self.arm_check(world, base, torso, q_arm, |_, _| ())
+        self.arm_check(world, base, torso, q_arm, 0..usize::MAX, |_, _| ())
+    }
+
+    /// The first arm segment that arm value `slot` moves (the arm's own segments are
+    /// numbered from the shoulder), or `None` when it moves none.
+    pub fn first_segment_moved_by(&self, slot: usize) -> Option<usize> {
+        self.arm[..self.n_arm].iter().position(|a| a.slot == slot)
+    }
+
+    /// [`RobotCollision::arm_collides`] for the shapes on the arm segments in `segments` only:
+    /// a check split at [`RobotCollision::first_segment_moved_by`] tests what a joint moves
+    /// apart from what it does not.
+    pub fn arm_part_collides(
+        &self,
+        world: &CollisionWorld,
+        base: &Pose,
+        torso: f64,
+        q_arm: &[f64; 7],
+        segments: std::ops::Range<usize>,
+    ) -> bool {
+        self.arm_check(world, base, torso, q_arm, segments, |_, _| ())
     }
 
     /// Like [`RobotCollision::arm_collides`], naming the arm link and what it touches: a
@@ -688,7 +708,7 @@ impl RobotCollision {
         q_arm: &[f64; 7],
     ) -> Option<(String, String)> {
         let mut hit = None;
-        self.arm_check(world, base, torso, q_arm, |i, other| {
+        self.arm_check(world, base, torso, q_arm, 0..usize::MAX, |i, other| {
             let arm_link = self.link_names[self.arm_shapes[i].link].clone();
             let what = match other {
                 Contact::World(item) => world.item_label(item),
@@ -797,12 +817,16 @@ impl RobotCollision {
         base: &Pose,
         torso: f64,
         q: &[f64; 7],
+        segments: std::ops::Range<usize>,
         mut report: impl FnMut(usize, Contact),
     ) -> bool {
         let torso_pose = self.torso_pose(torso);
         let torso_world = base.mul_pose(&torso_pose);
         let seg = self.segments(q);
         for (i, shape) in self.arm_shapes.iter().enumerate() {
+            if !segments.contains(&shape.segment) {
+                continue;
+            }
             let local = seg[shape.segment].mul_pose(&shape.rel);
             if let Some(item) = world.first_hit(&shape.collider, &torso_world.mul_pose(&local)) {
                 report(i, Contact::World(item));
