@@ -10,8 +10,9 @@
 //!      meshes, ArmChain, ArmSolver: PR2 analytic | closed-form 6R | sampled 7R |
 //!      translations + 3R wrist | numerical) ──► world::Engine, world::RobotCollision
 //!                                  │
-//!  toc::Problem (scene + task + h) ─┴─► toc::scoring: per configuration, IK set → JLWKI →
-//!      collision check in JLWKI order → W, F per goal → P_R, P_M, objective
+//!  toc::Problem (scene + task + h) ─┴─► toc::scoring: per configuration, IK set (of every
+//!      sample of a goal's freedom) → JLWKI → collision check in JLWKI order (× clearance
+//!      factor with --clearance) → W, F per goal → P_R, P_M, objective
 //!  world::Engine (robot + IK + collision in the frames that place it) ──► motion: edge checks
 //!      with a point-travel bound, RRT-Connect with goal sets, a task's motion over layered IK
 //!      sets ──► toc::paths (path-aware TOC, motions in results)
@@ -37,7 +38,8 @@
 //! - [`motion`]: arm motions on the engine alone (no tasks or scores): edges checked so that no
 //!   point moves more than 1 cm between checked states, RRT-Connect with goal sets, a
 //!   configuration's motion ready → goals → ready, timing from velocity limits.
-//! - [`task`]: task goal poses relative to the person's body frames.
+//! - [`task`]: task goal poses relative to the person's body frames, each optionally leaving
+//!   the tool's roll, its axis within a cone, or its whole orientation free.
 //! - [`toc`]: the paper's formulas, scoring, the search's starts and CMA-ES, robust TOC and the
 //!   error models, plans for several bodies, path-aware TOC (`paths`), result files,
 //!   offline/online, background jobs.

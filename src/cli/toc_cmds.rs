@@ -48,9 +48,16 @@ pub struct ScoringOpts {
     pub robot: Option<String>,
     /// Clearance-aware dexterity: weight each goal's JLWKI by c(d) = 1 − (1 − d/D0)², which
     /// falls as the arm's closest distance d to the environment or the person (beyond the
-    /// margins) drops below D0 (m), and is 1 beyond. `--clearance` alone: D0 = 0.10 m. Off by
-    /// default (the paper's objective).
-    #[arg(long, value_name = "D0", num_args = 0..=1, default_missing_value = "0.1")]
+    /// margins) drops below D0 (m), and is 1 beyond. `--clearance` alone: D0 = 0.10 m;
+    /// `--clearance=0.05` another D0 (the `=` keeps a following scene path from being read as
+    /// D0). Off by default (the paper's objective).
+    #[arg(
+        long,
+        value_name = "D0",
+        num_args = 0..=1,
+        require_equals = true,
+        default_missing_value = "0.1"
+    )]
     pub clearance: Option<f64>,
 }
 
@@ -715,14 +722,22 @@ pub fn explain_cmd(a: &ExplainArgs) -> Result<()> {
             } else {
                 String::new()
             };
+            // A goal with freedom: the sample of it the best free solution reaches.
+            let turn = g.turn.map_or(String::new(), |t| {
+                format!(
+                    "; tool tilted {:.0}° (toward {:.0}°), rolled {:.0}°",
+                    t.tilt_deg, t.azimuth_deg, t.roll_deg
+                )
+            });
             println!(
-                "  {:>4} {:<18} {:>6} {:>6} {:>6.3}  {}{}",
+                "  {:>4} {:<18} {:>6} {:>6} {:>6.3}  {}{}{}",
                 g.goal,
                 g.frame,
                 g.ik_solutions,
                 g.collision_free,
                 g.best_jlwki,
                 why,
+                turn,
                 if motion.is_empty() {
                     String::new()
                 } else {

@@ -223,6 +223,10 @@ thread_local! {
     static SCRATCH: RefCell<Scratch> = RefCell::new(Scratch::default());
 }
 
+/// The samples of a goal's freedom that share a tool axis: the axis's tilt (a rotation in the
+/// tool frame) and each sample's index and roll (rad).
+type AxisGroup = (Pose, Vec<(usize, f64)>);
+
 /// One scoring problem: scene, task, the uncontrollable parameters h, and the parameters.
 pub struct Problem {
     pub engine: Arc<Engine>,
@@ -250,7 +254,7 @@ pub struct Problem {
     /// Per goal with freedom, its samples grouped by tool axis: the axis's tilt (a rotation in
     /// the tool frame) and the samples rolled about it (index into `turns`, roll in rad), both
     /// in coarse-to-fine order. Used when [`Problem::roll_joint`] is set.
-    axis_groups: Vec<Vec<(Pose, Vec<(usize, f64)>)>>,
+    axis_groups: Vec<Vec<AxisGroup>>,
     /// The arm's last joint when it is a continuous roll about the tool's x axis through the
     /// tool point (the PR2's wrist roll): then a rolled goal's IK solutions are the nominal
     /// ones with that joint turned, their JLWKI unchanged (the Jacobian only turns about the
@@ -1278,8 +1282,8 @@ fn rolled(mut q: [f64; 7], j: usize, roll: f64) -> [f64; 7] {
 
 /// A goal's freedom samples grouped by tool axis (see `Problem::axis_groups`): groups in the
 /// order their first sample appears, each group's rolls in sample order.
-fn axis_groups(turns: &[(crate::task::ToolTurn, Pose)]) -> Vec<(Pose, Vec<(usize, f64)>)> {
-    let mut groups: Vec<((f64, f64), Pose, Vec<(usize, f64)>)> = Vec::new();
+fn axis_groups(turns: &[(crate::task::ToolTurn, Pose)]) -> Vec<AxisGroup> {
+    let mut groups: Vec<((f64, f64), AxisGroup)> = Vec::new();
     for (i, (t, _)) in turns.iter().enumerate() {
         let key = (
             t.tilt_deg,
@@ -1290,22 +1294,19 @@ fn axis_groups(turns: &[(crate::task::ToolTurn, Pose)]) -> Vec<(Pose, Vec<(usize
             },
         );
         let roll = t.roll_deg.to_radians();
-        match groups.iter_mut().find(|(k, _, _)| *k == key) {
-            Some((_, _, rolls)) => rolls.push((i, roll)),
+        match groups.iter_mut().find(|(k, _)| *k == key) {
+            Some((_, (_, rolls))) => rolls.push((i, roll)),
             None => {
                 let axis = crate::task::ToolTurn {
                     roll_deg: 0.0,
                     ..*t
                 };
-                groups.push((
-                    key,
-                    Pose::new(DVec3::ZERO, axis.rotation()),
-                    vec![(i, roll)],
-                ));
+                let tilt = Pose::new(DVec3::ZERO, axis.rotation());
+                groups.push((key, (tilt, vec![(i, roll)])));
             }
         }
     }
-    groups.into_iter().map(|(_, p, r)| (p, r)).collect()
+    groups.into_iter().map(|(_, g)| g).collect()
 }
 
 /// The arm's last joint if it is continuous and turning it by φ turns the tool by φ about its
