@@ -160,7 +160,7 @@ fn train_then_query_returns_the_nearest_sample_fast() {
 }
 
 #[test]
-fn tasks_lists_the_nine_shipped_tasks() {
+fn tasks_lists_the_nine_shipped_tasks_then_the_sponge_baths() {
     let o = run(&["tasks", "--json"]);
     assert!(o.status.success());
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
@@ -181,9 +181,22 @@ fn tasks_lists_the_nine_shipped_tasks() {
             "scratch-left-upper-arm",
             "scratch-right-upper-arm",
             "scratch-left-knee",
-            "scratch-right-knee"
+            "scratch-right-knee",
+            "sponge-bath-forearms",
+            "sponge-bath-shins"
         ]
     );
+    // The tasks beyond the paper say what their goals leave free.
+    let arr = v.as_array().unwrap();
+    assert!(arr[..9].iter().all(|t| t.get("freedom").is_none()));
+    for (t, goals) in arr[9..].iter().zip([6, 4]) {
+        assert_eq!(t["goals"], goals, "{t}");
+        let f = t["freedom"].as_str().unwrap();
+        assert!(
+            f.contains("axis within 15°, free roll (384 samples)"),
+            "{f}"
+        );
+    }
 }
 
 #[test]

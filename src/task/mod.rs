@@ -158,7 +158,7 @@ impl ConeDeg {
             Ok(ConeDeg(deg))
         } else {
             Err(format!(
-                "freedom: Cone({deg}): a cone's half-angle must be a number of degrees from 0 to 90"
+                "freedom: a cone's half-angle of {deg}° is not a number of degrees from 0 to 90"
             ))
         }
     }
@@ -647,7 +647,9 @@ mod tests {
             assert!(matches!(e, TaskError::Parse { line: 3, .. }), "{why}: {e}");
             let e = e.to_string();
             assert!(
-                e.starts_with("t.ron:3:") && e.contains("freedom: Cone(") && e.contains("0 to 90"),
+                e.starts_with("t.ron:3:")
+                    && e.contains("freedom: a cone's half-angle of")
+                    && e.contains("0 to 90"),
                 "{why}: {e}"
             );
         }
