@@ -1224,7 +1224,8 @@ fn jitter(v: &[f64], i: usize) -> Vec<f64> {
 /// `bench tasks`: the cost of goal freedom. For each scene and each limb or face task, the
 /// time to score one candidate configuration (TOC's own coarse-map starts, each scored
 /// several times) with the task's goals as 6-DoF poses and with every goal's roll free (24
-/// samples at 15°), and the ratio; then the shipped tasks that use freedom.
+/// samples at 15°), and the ratio (fastest of three alternating rounds each); then the shipped
+/// tasks that use freedom.
 pub fn bench_tasks(a: &BenchTocArgs) -> Result<()> {
     use crate::task::Freedom;
     let reps = 5;
@@ -1244,9 +1245,9 @@ pub fn bench_tasks(a: &BenchTocArgs) -> Result<()> {
         )
     };
     println!(
-        "| scene | task | goals | candidates | 6-DoF (ms) | free roll, 24 samples (ms) | ratio | reached: 6-DoF / free roll |"
+        "| scene | task | goals | candidates | 6-DoF (ms) | free roll, 24 samples (ms) | ratio | IK per roll (ms) | ratio | reached: 6-DoF / free roll |"
     );
-    println!("|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|");
     for scene_path in &a.scenes {
         for task in ["shaving", "cleaning-arms", "cleaning-legs"] {
             let p = load_problem(scene_path, task, &default_scoring())?;
@@ -1261,15 +1262,34 @@ pub fn bench_tasks(a: &BenchTocArgs) -> Result<()> {
                 p.person_offset,
                 p.params,
             )?;
+            // The same without turning the wrist roll: what an arm whose last joint does not
+            // roll the tool pays (an IK solve per roll).
+            let slow = Problem::new(
+                p.engine.clone(),
+                p.scene.clone(),
+                q.task.clone(),
+                p.person_offset,
+                p.params,
+            )?
+            .without_roll_shortcut();
             let configs = crate::toc::search::initial_configs(&p)?;
-            let (fixed, r_fixed) = time_per_candidate(&p, &configs);
-            let (free, r_free) = time_per_candidate(&q, &configs);
+            // Alternating rounds, the fastest of each: warm-up and other load cancel out.
+            let (mut fixed, mut free, mut r_fixed, mut r_free) =
+                (f64::INFINITY, f64::INFINITY, 0.0, 0.0);
+            for _ in 0..3 {
+                let (t, r) = time_per_candidate(&p, &configs);
+                (fixed, r_fixed) = (fixed.min(t), r);
+                let (t, r) = time_per_candidate(&q, &configs);
+                (free, r_free) = (free.min(t), r);
+            }
+            let (per_roll, _) = time_per_candidate(&slow, &configs);
             println!(
-                "| {} | {task} | {} | {} | {fixed:.3} | {free:.3} | {:.2}× | {r_fixed:.2} / {r_free:.2} |",
+                "| {} | {task} | {} | {} | {fixed:.3} | {free:.3} | {:.2}× | {per_roll:.3} | {:.2}× | {r_fixed:.2} / {r_free:.2} |",
                 p.scene.name,
                 p.goal_count(),
                 configs.len(),
-                free / fixed
+                free / fixed,
+                per_roll / fixed
             );
         }
         for task in ["sponge-bath-forearms", "sponge-bath-shins"] {
@@ -1278,7 +1298,7 @@ pub fn bench_tasks(a: &BenchTocArgs) -> Result<()> {
             let configs = crate::toc::search::initial_configs(&p)?;
             let (t, r) = time_per_candidate(&p, &configs);
             println!(
-                "| {} | {task} | {} ({samples} samples) | {} | – | {t:.3} | – | {r:.2} |",
+                "| {} | {task} | {} ({samples} samples) | {} | – | {t:.3} | – | – | – | {r:.2} |",
                 p.scene.name,
                 p.goal_count(),
                 configs.len(),

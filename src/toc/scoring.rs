@@ -805,6 +805,8 @@ impl Problem {
                 }
                 any_body_free = true;
                 for (k, goal) in w.goals.iter().enumerate() {
+                    // The roll shortcut stops at the first free solution; clearance weighting
+                    // needs the general loop's bound instead.
                     if self.turns[k].len() > 1
                         && self.params.clearance.is_none()
                         && let Some(j) = self.roll_joint
