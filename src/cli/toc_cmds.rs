@@ -725,8 +725,11 @@ pub fn explain_cmd(a: &ExplainArgs) -> Result<()> {
             // A goal with freedom: the sample of it the best free solution reaches.
             let turn = g.turn.map_or(String::new(), |t| {
                 format!(
-                    "; tool tilted {:.0}° (toward {:.0}°), rolled {:.0}°",
-                    t.tilt_deg, t.azimuth_deg, t.roll_deg
+                    "{}tool tilted {:.0}° (toward {:.0}°), rolled {:.0}°",
+                    if why.is_empty() { "" } else { "; " },
+                    t.tilt_deg,
+                    t.azimuth_deg,
+                    t.roll_deg
                 )
             });
             println!(

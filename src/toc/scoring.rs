@@ -1112,7 +1112,14 @@ impl Problem {
                                 free += 1;
                                 let value =
                                     value * self.clearance_factor(&w.collision, &base, torso, q);
-                                if value > d.best_jlwki || (free_goal && d.turn.is_none()) {
+                                // Samples that tie (rolls of one solution differ by
+                                // rounding only) go to the coarser one, as in scoring.
+                                let better = if free_goal {
+                                    d.turn.is_none() || value > d.best_jlwki + 1e-9
+                                } else {
+                                    value > d.best_jlwki
+                                };
+                                if better {
                                     d.best_jlwki = d.best_jlwki.max(value);
                                     if free_goal {
                                         d.turn = Some(self.turns[k][t].0);
