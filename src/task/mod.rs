@@ -1,6 +1,11 @@
 //! Task models: a care task is a list of 6-DoF tool goal poses, each relative to a named body
 //! frame of the person, so the goals move with the person, the bed and the neck.
 //!
+//! A goal may leave the tool some freedom ([`Freedom`]): a free roll about the tool axis, the
+//! axis anywhere in a cone, or only the position. Scoring then samples the freedom
+//! ([`Freedom::samples`]) and keeps the best sample; a goal without freedom is scored exactly as
+//! before.
+//!
 //! Tasks are data (`assets/tasks/*.ron`). The nine tasks of the paper are embedded in the binary;
 //! any other task file is loaded by path, so a new task needs no code.
 
@@ -46,6 +51,19 @@ const BUILTIN: [(&str, &str); 9] = [
     ),
 ];
 
+/// Shipped tasks beyond the paper's nine, using goal freedom (not part of `all`, so the
+/// paper's evaluations stay as they were; run them by name).
+const EXTRA: [(&str, &str); 2] = [
+    (
+        "sponge-bath-forearms",
+        include_str!("../../assets/tasks/sponge-bath-forearms.ron"),
+    ),
+    (
+        "sponge-bath-shins",
+        include_str!("../../assets/tasks/sponge-bath-shins.ron"),
+    ),
+];
+
 #[derive(Debug, thiserror::Error)]
 pub enum TaskError {
     #[error("{source_name}:{line}:{column}: {message}")]
@@ -65,7 +83,7 @@ pub enum TaskError {
         path: PathBuf,
         source: std::io::Error,
     },
-    #[error("unknown task '{0}'; known tasks: {known} (or give the path of a task .ron file)", known = builtin_names().join(", "))]
+    #[error("unknown task '{0}'; known tasks: {known} (or give the path of a task .ron file)", known = builtin_names().into_iter().chain(extra_names()).collect::<Vec<_>>().join(", "))]
     Unknown(String),
 }
 
@@ -93,6 +111,185 @@ struct GoalFile {
     position: (f64, f64, f64),
     /// x, y, z, w; normalised on load.
     quaternion: (f64, f64, f64, f64),
+    #[serde(default)]
+    freedom: Freedom,
+}
+
+/// Sampling step (degrees) of a free roll about the tool axis: 24 rolls a turn.
+pub const ROLL_STEP_DEG: f64 = 15.0;
+/// Largest angle (degrees) between neighbouring tool axes in a cone: its rings are at most this
+/// far apart in tilt, and a ring's axes at most this far apart along the ring.
+pub const CONE_STEP_DEG: f64 = 10.0;
+/// The coarser steps (degrees) of [`Freedom::Position`], whose samples cover every direction:
+/// axes 30° apart over the sphere and rolls 30° apart (576 samples instead of 13,000 at the
+/// cone's and roll's steps).
+pub const POSITION_STEP_DEG: f64 = 30.0;
+
+/// How much of a goal's orientation is free. The position is always kept.
+///
+/// In a task file: `freedom: AboutToolAxis`, `freedom: Cone(20)`, `freedom: ConeAboutToolAxis(20)`
+/// or `freedom: Position`; without it the goal is a full 6-DoF pose.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub enum Freedom {
+    /// The full pose is required (the paper's goals).
+    #[default]
+    Fixed,
+    /// Any roll about the tool's x (approach) axis: a sponge or a round tool whose turn on
+    /// the skin does not matter.
+    AboutToolAxis,
+    /// The tool axis anywhere within this half-angle (degrees, 0 to 90) of the nominal axis,
+    /// tilted by the smallest rotation: the roll is not free, so `Cone(0)` is the 6-DoF goal.
+    Cone(ConeDeg),
+    /// A cone and a free roll: a tool pressed roughly along the skin's normal, turned any way.
+    ConeAboutToolAxis(ConeDeg),
+    /// Only the position: any orientation.
+    Position,
+}
+
+/// A cone's half-angle in degrees, checked while the file is read so the error names its line:
+/// finite and within [0, 90] (a wider cone would let the tool point away from the skin).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "f64", into = "f64")]
+pub struct ConeDeg(f64);
+
+impl ConeDeg {
+    pub fn new(deg: f64) -> Result<ConeDeg, String> {
+        if deg.is_finite() && (0.0..=90.0).contains(&deg) {
+            Ok(ConeDeg(deg))
+        } else {
+            Err(format!(
+                "freedom: a cone's half-angle of {deg}° is not a number of degrees from 0 to 90"
+            ))
+        }
+    }
+
+    pub fn degrees(self) -> f64 {
+        self.0
+    }
+}
+
+impl TryFrom<f64> for ConeDeg {
+    type Error = String;
+    fn try_from(deg: f64) -> Result<ConeDeg, String> {
+        ConeDeg::new(deg)
+    }
+}
+
+impl From<ConeDeg> for f64 {
+    fn from(c: ConeDeg) -> f64 {
+        c.0
+    }
+}
+
+/// One sample of a goal's freedom: the tool turned, in its own frame, by a tilt of the axis
+/// (toward `azimuth_deg` about x, 0 = toward the tool's y) and then a roll about the axis.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct ToolTurn {
+    pub tilt_deg: f64,
+    pub azimuth_deg: f64,
+    pub roll_deg: f64,
+}
+
+impl ToolTurn {
+    pub fn is_nominal(&self) -> bool {
+        self.tilt_deg == 0.0 && self.roll_deg == 0.0
+    }
+
+    /// The rotation to apply on the right of the goal's orientation (tool frame).
+    pub fn rotation(&self) -> DQuat {
+        let (psi, theta) = (self.azimuth_deg.to_radians(), self.tilt_deg.to_radians());
+        // Tilting toward (0, cos ψ, sin ψ) turns about the perpendicular (0, −sin ψ, cos ψ).
+        let tilt = DQuat::from_axis_angle(DVec3::new(0.0, -psi.sin(), psi.cos()), theta);
+        tilt * DQuat::from_rotation_x(self.roll_deg.to_radians())
+    }
+}
+
+impl Freedom {
+    /// The samples scoring tries, nominal first, then coarse to fine: each next sample is the
+    /// one farthest (in rotation angle) from all before it, so a reach test that stops at the
+    /// first reached sample covers the whole freedom early. Steps: rolls [`ROLL_STEP_DEG`]
+    /// apart; cone axes in rings [`CONE_STEP_DEG`] apart in tilt, each ring's axes at most that
+    /// far apart; [`Freedom::Position`] at [`POSITION_STEP_DEG`]. `Fixed` and `Cone(0)` give
+    /// the nominal alone.
+    pub fn samples(&self) -> Vec<ToolTurn> {
+        let (cone, roll) = match *self {
+            Freedom::Fixed => (0.0, false),
+            Freedom::AboutToolAxis => (0.0, true),
+            Freedom::Cone(c) => (c.0, false),
+            Freedom::ConeAboutToolAxis(c) => (c.0, true),
+            Freedom::Position => (180.0, true),
+        };
+        let step = if matches!(self, Freedom::Position) {
+            POSITION_STEP_DEG
+        } else {
+            CONE_STEP_DEG
+        };
+        let roll_step = if matches!(self, Freedom::Position) {
+            POSITION_STEP_DEG
+        } else {
+            ROLL_STEP_DEG
+        };
+        let mut axes = vec![(0.0, 0.0)];
+        let rings = (cone / step).ceil() as usize;
+        for j in 1..=rings {
+            let tilt = cone * j as f64 / rings as f64;
+            let around = 360.0 * tilt.to_radians().sin();
+            let n = ((around / step).ceil() as usize).max(1);
+            for i in 0..n {
+                axes.push((tilt, 360.0 * i as f64 / n as f64));
+            }
+        }
+        let rolls: Vec<f64> = if roll {
+            let n = (360.0 / roll_step).round() as usize;
+            (0..n).map(|i| 360.0 * i as f64 / n as f64).collect()
+        } else {
+            vec![0.0]
+        };
+        let all: Vec<ToolTurn> = axes
+            .iter()
+            .flat_map(|&(tilt_deg, azimuth_deg)| {
+                rolls.iter().map(move |&roll_deg| ToolTurn {
+                    tilt_deg,
+                    azimuth_deg,
+                    roll_deg,
+                })
+            })
+            .collect();
+        coarse_to_fine(all)
+    }
+}
+
+/// Reorders samples (the first kept first) so each next one is the farthest from those before.
+fn coarse_to_fine(mut all: Vec<ToolTurn>) -> Vec<ToolTurn> {
+    let rots: Vec<DQuat> = all.iter().map(|t| t.rotation()).collect();
+    let n = all.len();
+    let mut order = Vec::with_capacity(n);
+    let mut taken = vec![false; n];
+    let mut nearest = vec![f64::INFINITY; n];
+    let mut next = 0;
+    for _ in 0..n {
+        order.push(next);
+        taken[next] = true;
+        let mut best: Option<(f64, usize)> = None;
+        for i in 0..n {
+            if taken[i] {
+                continue;
+            }
+            // 1 − |cos(angle/2)|: increasing in the rotation angle between the two.
+            let d = 1.0 - rots[i].dot(rots[next]).abs();
+            nearest[i] = nearest[i].min(d);
+            if best.is_none_or(|(b, _)| nearest[i] > b + 1e-12) {
+                best = Some((nearest[i], i));
+            }
+        }
+        match best {
+            Some((_, i)) => next = i,
+            None => break,
+        }
+    }
+    let picked: Vec<ToolTurn> = order.iter().map(|&i| all[i]).collect();
+    all.clear();
+    picked
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -111,11 +308,13 @@ struct TaskFile {
     order: Vec<usize>,
 }
 
-/// One tool goal: the pose of the robot's tool frame (x = approach) relative to a body frame.
+/// One tool goal: the pose of the robot's tool frame (x = approach) relative to a body frame,
+/// and how much of its orientation may change.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Goal {
     pub frame: BodyFrame,
     pub pose: Pose,
+    pub freedom: Freedom,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -132,6 +331,11 @@ pub struct Task {
 /// Names of the shipped tasks (the paper's nine).
 pub fn builtin_names() -> Vec<&'static str> {
     BUILTIN.iter().map(|(n, _)| *n).collect()
+}
+
+/// Names of the shipped tasks beyond the paper's (goals with freedom).
+pub fn extra_names() -> Vec<&'static str> {
+    EXTRA.iter().map(|(n, _)| *n).collect()
 }
 
 impl Task {
@@ -176,7 +380,11 @@ impl Task {
                     "goals[{i}]: position must be finite and the quaternion finite and non-zero"
                 ))
             })?;
-            goals.push(Goal { frame, pose });
+            goals.push(Goal {
+                frame,
+                pose,
+                freedom: g.freedom,
+            });
         }
         for (i, p) in file.preferences.iter().enumerate() {
             let ok = match p {
@@ -248,14 +456,20 @@ impl Task {
     pub fn builtin(name: &str) -> Result<Task, TaskError> {
         let (n, text) = BUILTIN
             .iter()
+            .chain(&EXTRA)
             .find(|(n, _)| *n == name)
             .ok_or_else(|| TaskError::Unknown(name.to_string()))?;
         Task::from_ron_str(text, &format!("assets/tasks/{n}.ron"))
     }
 
-    /// All shipped tasks.
+    /// All shipped tasks of the paper.
     pub fn all_builtin() -> Result<Vec<Task>, TaskError> {
         BUILTIN.iter().map(|(n, _)| Task::builtin(n)).collect()
+    }
+
+    /// The shipped tasks beyond the paper's (see [`extra_names`]).
+    pub fn all_extra() -> Result<Vec<Task>, TaskError> {
+        EXTRA.iter().map(|(n, _)| Task::builtin(n)).collect()
     }
 
     /// A shipped task name, or the path of a task file (anything ending in `.ron`).
@@ -276,6 +490,11 @@ impl Task {
             }
         }
         out
+    }
+
+    /// Does any goal leave some of its orientation free?
+    pub fn has_freedom(&self) -> bool {
+        self.goals.iter().any(|g| g.freedom != Freedom::Fixed)
     }
 
     /// Approach direction (tool x axis) of goal `k` in its body frame.
@@ -308,6 +527,32 @@ mod tests {
     }
 
     #[test]
+    fn sponge_bath_tasks_leave_the_roll_and_a_cone_free() {
+        let tasks = Task::all_extra().unwrap();
+        let counts: Vec<(&str, usize)> = tasks
+            .iter()
+            .map(|t| (t.name.as_str(), t.goals.len()))
+            .collect();
+        assert_eq!(
+            counts,
+            [("sponge-bath-forearms", 6), ("sponge-bath-shins", 4)]
+        );
+        for t in &tasks {
+            assert!(t.has_freedom());
+            for g in &t.goals {
+                assert_eq!(g.freedom, Freedom::ConeAboutToolAxis(ConeDeg(15.0)));
+                assert!((g.pose.rotation * DVec3::X + DVec3::Y).length() < 1e-9);
+            }
+        }
+        assert!(
+            Task::all_builtin()
+                .unwrap()
+                .iter()
+                .all(|t| !t.has_freedom())
+        );
+    }
+
+    #[test]
     fn limb_goals_point_down_onto_the_limb() {
         // L = Rz(-90°)·Rx(90°): the tool's x axis is the limb frame's -y.
         let t = Task::builtin("cleaning-arms").unwrap();
@@ -326,6 +571,45 @@ mod tests {
             let p = t.goals[k].pose.translation;
             // The tool points roughly from its position back toward the head centre.
             assert!(t.approach(k).dot(-p.normalize()) > 0.5, "goal {k}");
+        }
+    }
+
+    #[test]
+    fn freedom_samples_are_nominal_first_and_cover_the_freedom() {
+        let cone = |d| ConeDeg::new(d).unwrap();
+        assert_eq!(Freedom::Fixed.samples(), vec![ToolTurn::default()]);
+        assert_eq!(
+            Freedom::Cone(cone(0.0)).samples(),
+            vec![ToolTurn::default()]
+        );
+        let roll = Freedom::AboutToolAxis.samples();
+        assert_eq!(roll.len(), 24);
+        assert!(roll[0].is_nominal());
+        // Coarse to fine: the second sample is the opposite roll, then the quarter turns.
+        assert_eq!(roll[1].roll_deg, 180.0);
+        assert_eq!([roll[2].roll_deg, roll[3].roll_deg], [90.0, 270.0]);
+        let c = Freedom::Cone(cone(20.0)).samples();
+        assert_eq!(c.len(), 1 + 7 + 13);
+        for t in &c {
+            let axis = t.rotation() * DVec3::X;
+            let angle = axis.dot(DVec3::X).clamp(-1.0, 1.0).acos().to_degrees();
+            assert!((angle - t.tilt_deg).abs() < 1e-9 && angle <= 20.0 + 1e-9);
+            assert_eq!(t.roll_deg, 0.0);
+        }
+        assert_eq!(
+            Freedom::ConeAboutToolAxis(cone(20.0)).samples().len(),
+            21 * 24
+        );
+        assert_eq!(Freedom::Position.samples().len(), 48 * 12);
+        for s in [roll, c] {
+            for (i, a) in s.iter().enumerate() {
+                for b in &s[..i] {
+                    assert!(
+                        a.rotation().dot(b.rotation()).abs() < 1.0 - 1e-9,
+                        "{a:?} twice"
+                    );
+                }
+            }
         }
     }
 
@@ -351,6 +635,24 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("at least one goal"), "{e}");
+        for (cone, why) in [
+            ("120", "over 90"),
+            ("-5", "negative"),
+            ("NaN", "not a number"),
+        ] {
+            let text = format!(
+                "(name: \"x\", goals: [\n  (frame: \"head\", position: (0,0,0), quaternion: (0,0,0,1)),\n  (frame: \"head\", position: (0,0,0), quaternion: (0,0,0,1), freedom: Cone({cone})),\n])"
+            );
+            let e = Task::from_ron_str(&text, "t.ron").unwrap_err();
+            assert!(matches!(e, TaskError::Parse { line: 3, .. }), "{why}: {e}");
+            let e = e.to_string();
+            assert!(
+                e.starts_with("t.ron:3:")
+                    && e.contains("freedom: a cone's half-angle of")
+                    && e.contains("0 to 90"),
+                "{why}: {e}"
+            );
+        }
         let e = Task::resolve("shavin").unwrap_err().to_string();
         assert!(
             e.contains("unknown task 'shavin'") && e.contains("shaving"),

@@ -2,13 +2,18 @@
 //! TC-reachability P_R, TC-manipulability P_M and the objective α·P_R + β(n)·P_M, with a
 //! negative heuristic that pulls the search toward the goals when nothing is reachable.
 //!
-//! Hot path per configuration and goal: solve the full IK set, compute JLWKI for every
-//! solution, collision-check in descending JLWKI order and stop at the first free one.
+//! Hot path per configuration and goal: solve the full IK set (for a goal with freedom, of every
+//! sample of it, see [`crate::task::Freedom::samples`]), compute JLWKI for every solution,
+//! collision-check in descending JLWKI order and stop at the first free one. With clearance-
+//! aware dexterity ([`ScoringParams::clearance`]) a free solution's JLWKI is weighted by its
+//! clearance factor ([`FormulaParams::clearance_factor`]); as the factor is at most 1 the
+//! descending order still bounds the rest, and the search stops once no raw JLWKI can beat the
+//! best weighted one.
 
 use std::cell::RefCell;
 use std::sync::Arc;
 
-use glam::DVec2;
+use glam::{DVec2, DVec3};
 use serde::{Deserialize, Serialize};
 
 use super::formulas::FormulaParams;
@@ -55,6 +60,11 @@ pub struct ScoringParams {
     /// (OpenRAVE ikfast's default free increment); the solver finds every feasible interval
     /// exactly and samples its ends, so no solution family is missed.
     pub ik_step: f64,
+    /// Clearance-aware dexterity: D0 (m), the closest distance between the arm and the world
+    /// (beyond the margins) under which a goal's JLWKI is weighted down (see
+    /// [`FormulaParams::clearance_factor`]). `None`: the paper's objective, unweighted.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub clearance: Option<f64>,
 }
 
 impl Default for ScoringParams {
@@ -65,6 +75,7 @@ impl Default for ScoringParams {
             head_margin: 0.0,
             trunk_margin: 0.0,
             ik_step: SCORING_IK_STEP,
+            clearance: None,
         }
     }
 }
@@ -142,6 +153,9 @@ pub struct ConfigScore {
     pub jlwki: Vec<f64>,
     /// The arm solution achieving F, and the index of the free-parameter sample it used.
     pub solutions: Vec<Option<([f64; 7], usize)>>,
+    /// For each goal, the index of the goal-freedom sample that solution reaches (into
+    /// [`Problem::goal_turns`]; 0 = the nominal pose, always 0 for a goal without freedom).
+    pub turns: Vec<usize>,
     /// The base, torso, head or parked arm collides (or the base is in a keep-out zone).
     pub body_collides: bool,
     /// Negative pull toward the goals, used only when the whole set reaches nothing.
@@ -163,6 +177,9 @@ pub struct GoalDiagnosis {
     /// (arm link, then a scene object or body part in words, "the bed", "the person's chin",
     /// or a robot link name).
     pub blocked_by: Option<(String, String)>,
+    /// For a goal with freedom, the sample of the best collision-free solution.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub turn: Option<crate::task::ToolTurn>,
 }
 
 /// Why a configuration reaches what it reaches.
@@ -197,12 +214,18 @@ struct PreparedWorld {
 #[derive(Default)]
 struct Scratch {
     solutions: Vec<[f64; 7]>,
+    /// The solutions of every sample of a goal's freedom, with the sample's index.
+    candidates: Vec<([f64; 7], usize)>,
     order: Vec<(f64, usize)>,
 }
 
 thread_local! {
     static SCRATCH: RefCell<Scratch> = RefCell::new(Scratch::default());
 }
+
+/// The samples of a goal's freedom that share a tool axis: the axis's tilt (a rotation in the
+/// tool frame) and each sample's index and roll (rad).
+type AxisGroup = (Pose, Vec<(usize, f64)>);
 
 /// One scoring problem: scene, task, the uncontrollable parameters h, and the parameters.
 pub struct Problem {
@@ -225,6 +248,21 @@ pub struct Problem {
     keep_out: Vec<([f64; 4], [f64; 2], [f64; 2])>,
     /// When nothing is controllable, the worlds never change: one per neck yaw, built once.
     fixed_worlds: Option<Vec<PreparedWorld>>,
+    /// Per goal, the samples of its freedom (nominal first) and their rotations in the tool
+    /// frame, built once so scoring does not allocate.
+    turns: Vec<Vec<(crate::task::ToolTurn, Pose)>>,
+    /// Per goal with freedom, its samples grouped by tool axis: the axis's tilt (a rotation in
+    /// the tool frame) and the samples rolled about it (index into `turns`, roll in rad), both
+    /// in coarse-to-fine order. Used when [`Problem::roll_joint`] is set.
+    axis_groups: Vec<Vec<AxisGroup>>,
+    /// The arm's last joint when it is a continuous roll about the tool's x axis through the
+    /// tool point (the PR2's wrist roll): then a rolled goal's IK solutions are the nominal
+    /// ones with that joint turned, their JLWKI unchanged (the Jacobian only turns about the
+    /// tool axis; continuous joints have weight 1), and a free roll costs collision checks,
+    /// not IK solves.
+    /// With it, the first arm segment that joint moves: the shapes before it are checked
+    /// once per solution, only the rest once per roll.
+    roll_joint: Option<(usize, usize)>,
 }
 
 /// Lower and upper bounds of one configuration's coordinates `[x, y, yaw, torso, dofs...]`.
@@ -265,6 +303,13 @@ impl Problem {
                     "{name} = {v} must be a finite number >= 0"
                 )));
             }
+        }
+        if let Some(d0) = params.clearance
+            && !(d0.is_finite() && d0 > 0.0)
+        {
+            return Err(TocError::Invalid(format!(
+                "clearance = {d0} must be a finite distance > 0 (m)"
+            )));
         }
         if !(params.ik_step.is_finite() && params.ik_step > 0.0) {
             return Err(TocError::Invalid(format!(
@@ -323,6 +368,19 @@ impl Problem {
                 )),
             }
         }
+        let turns: Vec<Vec<(crate::task::ToolTurn, Pose)>> = task
+            .goals
+            .iter()
+            .map(|g| {
+                g.freedom
+                    .samples()
+                    .into_iter()
+                    .map(|t| (t, Pose::new(DVec3::ZERO, t.rotation())))
+                    .collect()
+            })
+            .collect();
+        let axis_groups = turns.iter().map(|t| axis_groups(t)).collect();
+        let roll_joint = roll_joint(&engine);
         let mut neck_yaws = scene.free_neck_yaw.clone();
         if neck_yaws.is_empty() {
             neck_yaws.push(0.0);
@@ -339,6 +397,9 @@ impl Problem {
             layout: Vec::new(),
             keep_out,
             fixed_worlds: None,
+            turns,
+            axis_groups,
+            roll_joint,
         })
     }
 
@@ -545,6 +606,52 @@ impl Problem {
         self.task.goals.len()
     }
 
+    /// Does scoring turn the arm's last joint for a free roll instead of solving IK per roll
+    /// (see `roll_joint`)?
+    pub fn rolls_by_joint(&self) -> bool {
+        self.roll_joint.is_some()
+    }
+
+    /// The same problem solving IK for every freedom sample, for tests of the roll shortcut.
+    #[doc(hidden)]
+    pub fn without_roll_shortcut(mut self) -> Problem {
+        self.roll_joint = None;
+        self
+    }
+
+    /// The samples of goal `k`'s freedom scoring tries, nominal first.
+    pub fn goal_turns(&self, k: usize) -> impl Iterator<Item = crate::task::ToolTurn> + '_ {
+        self.turns[k].iter().map(|(t, _)| *t)
+    }
+
+    /// Goal `k`'s world pose `goal` turned by its freedom sample `turn` (the pose itself for
+    /// the nominal sample, unchanged to the bit).
+    pub fn turned_goal(&self, k: usize, goal: &Pose, turn: usize) -> Pose {
+        if turn == 0 {
+            *goal
+        } else {
+            goal.mul_pose(&self.turns[k][turn].1)
+        }
+    }
+
+    /// The clearance factor of an arm solution ([`FormulaParams::clearance_factor`] of its
+    /// closest distance to the world), 1 when clearance-aware dexterity is off.
+    fn clearance_factor(
+        &self,
+        world: &CollisionWorld,
+        base: &Pose,
+        torso: f64,
+        q: &[f64; 7],
+    ) -> f64 {
+        match self.params.clearance {
+            None => 1.0,
+            Some(d0) => {
+                let d = self.engine.arm_clearance(world, base, torso, q, d0);
+                self.params.formulas.clearance_factor(d, d0)
+            }
+        }
+    }
+
     /// The farthest planar distance (m) from the base's centre at which a goal may still be
     /// reached: the arm's reach from the shoulder-pan axis plus the axis's offset from the
     /// base centre (PR2: 1.0 + 0.2 m), with room to spare.
@@ -677,6 +784,7 @@ impl Problem {
             reached: vec![false; n],
             jlwki: vec![0.0; n],
             solutions: vec![None; n],
+            turns: vec![0; n],
             body_collides: false,
             heuristic: 0.0,
         };
@@ -697,28 +805,54 @@ impl Problem {
                 }
                 any_body_free = true;
                 for (k, goal) in w.goals.iter().enumerate() {
-                    let target = to_base.mul_pose(goal);
-                    engine.solve(&target, torso, self.params.ik_step, &mut s.solutions);
-                    if s.solutions.is_empty() {
+                    // The roll shortcut stops at the first free solution; clearance weighting
+                    // needs the general loop's bound instead.
+                    if self.turns[k].len() > 1
+                        && self.params.clearance.is_none()
+                        && let Some(j) = self.roll_joint
+                    {
+                        self.score_rolled_goal(
+                            s, &mut score, k, j, goal, &to_base, w, bi, &base, torso,
+                        );
+                        continue;
+                    }
+                    s.candidates.clear();
+                    for t in 0..self.turns[k].len() {
+                        let target = to_base.mul_pose(&self.turned_goal(k, goal, t));
+                        engine.solve(&target, torso, self.params.ik_step, &mut s.solutions);
+                        s.candidates.extend(s.solutions.iter().map(|q| (*q, t)));
+                    }
+                    if s.candidates.is_empty() {
                         continue;
                     }
                     s.order.clear();
-                    for (i, q) in s.solutions.iter().enumerate() {
+                    for (i, (q, _)) in s.candidates.iter().enumerate() {
                         s.order.push((f.arm_jlwki(engine, q, torso), i));
                     }
                     s.order
                         .sort_unstable_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
                     for &(value, i) in &s.order {
-                        // Only a better solution than one found for another b can change F.
+                        // Only a better solution than one found for another b can change F
+                        // (weighting by clearance only lowers a value).
                         if score.reached[k] && value <= score.jlwki[k] {
                             break;
                         }
-                        let q = s.solutions[i];
+                        let (q, t) = s.candidates[i];
                         if !engine.solution_collides(&w.collision, &base, torso, &q) {
-                            score.reached[k] = true;
-                            score.jlwki[k] = value;
-                            score.solutions[k] = Some((q, bi));
-                            break;
+                            let weighted = if self.params.clearance.is_some() {
+                                value * self.clearance_factor(&w.collision, &base, torso, &q)
+                            } else {
+                                value
+                            };
+                            if !score.reached[k] || weighted > score.jlwki[k] {
+                                score.reached[k] = true;
+                                score.jlwki[k] = weighted;
+                                score.solutions[k] = Some((q, bi));
+                                score.turns[k] = t;
+                            }
+                            if self.params.clearance.is_none() {
+                                break;
+                            }
                         }
                     }
                 }
@@ -728,6 +862,114 @@ impl Problem {
         score.heuristic =
             self.heuristic(c, worlds.first().map(|w| &w.goals[..]), score.body_collides);
         score
+    }
+
+    /// [`Problem::score_config`]'s goal `k` (with freedom) on an arm whose joint `j` rolls the
+    /// tool: one IK solve per tool axis, then the solutions in descending JLWKI, each tried
+    /// at the axis's rolls coarse to fine; the first collision-free one is the best.
+    #[allow(clippy::too_many_arguments)]
+    fn score_rolled_goal(
+        &self,
+        s: &mut Scratch,
+        score: &mut ConfigScore,
+        k: usize,
+        (j, moved): (usize, usize),
+        goal: &Pose,
+        to_base: &Pose,
+        w: &PreparedWorld,
+        bi: usize,
+        base: &Pose,
+        torso: f64,
+    ) {
+        let engine = &*self.engine;
+        let f = &self.params.formulas;
+        s.candidates.clear();
+        for (gi, (tilt, _)) in self.axis_groups[k].iter().enumerate() {
+            let target = to_base.mul_pose(&goal.mul_pose(tilt));
+            engine.solve(&target, torso, self.params.ik_step, &mut s.solutions);
+            s.candidates.extend(s.solutions.iter().map(|q| (*q, gi)));
+        }
+        s.order.clear();
+        for (i, (q, _)) in s.candidates.iter().enumerate() {
+            s.order.push((f.arm_jlwki(engine, q, torso), i));
+        }
+        s.order
+            .sort_unstable_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+        for &(value, i) in &s.order {
+            if score.reached[k] && value <= score.jlwki[k] {
+                return;
+            }
+            let (q, gi) = s.candidates[i];
+            // What the roll does not move collides alike at every roll.
+            if engine
+                .body
+                .arm_part_collides(&w.collision, base, torso, &q, 0..moved)
+            {
+                continue;
+            }
+            for &(t, roll) in &self.axis_groups[k][gi].1 {
+                let q = rolled(q, j, roll);
+                if !engine
+                    .body
+                    .arm_part_collides(&w.collision, base, torso, &q, moved..usize::MAX)
+                {
+                    score.reached[k] = true;
+                    score.jlwki[k] = value;
+                    score.solutions[k] = Some((q, bi));
+                    score.turns[k] = t;
+                    return;
+                }
+            }
+        }
+    }
+
+    /// [`Problem::reach_more_goals`]'s goal `k` (with freedom) on an arm whose joint `j` rolls
+    /// the tool: one IK solve per tool axis, each solution tried at the axis's rolls.
+    #[allow(clippy::too_many_arguments)]
+    fn reach_rolled_goal(
+        &self,
+        s: &mut Scratch,
+        k: usize,
+        (j, moved): (usize, usize),
+        goal: &Pose,
+        to_base: &Pose,
+        w: &PreparedWorld,
+        base: &Pose,
+        torso: f64,
+        ignore_arm_collisions: bool,
+    ) -> bool {
+        let engine = &*self.engine;
+        for (tilt, rolls) in &self.axis_groups[k] {
+            let target = to_base.mul_pose(&goal.mul_pose(tilt));
+            engine.solve(&target, torso, self.params.ik_step, &mut s.solutions);
+            if ignore_arm_collisions {
+                if !s.solutions.is_empty() {
+                    return true;
+                }
+                continue;
+            }
+            for q in &s.solutions {
+                if engine
+                    .body
+                    .arm_part_collides(&w.collision, base, torso, q, 0..moved)
+                {
+                    continue;
+                }
+                for &(_, roll) in rolls {
+                    let q = rolled(*q, j, roll);
+                    if !engine.body.arm_part_collides(
+                        &w.collision,
+                        base,
+                        torso,
+                        &q,
+                        moved..usize::MAX,
+                    ) {
+                        return true;
+                    }
+                }
+            }
+        }
+        false
     }
 
     /// W alone, goal by goal: `reached[k]` is set when goal k has a collision-free IK solution
@@ -778,15 +1020,37 @@ impl Problem {
                     if reached[k] {
                         continue;
                     }
-                    let target = to_base.mul_pose(goal);
-                    engine.solve(&target, torso, self.params.ik_step, &mut s.solutions);
-                    reached[k] = if ignore_arm_collisions {
-                        !s.solutions.is_empty()
-                    } else {
-                        s.solutions
-                            .iter()
-                            .any(|q| !engine.solution_collides(&w.collision, &base, torso, q))
-                    };
+                    if self.turns[k].len() > 1
+                        && let Some(j) = self.roll_joint
+                    {
+                        reached[k] = self.reach_rolled_goal(
+                            s,
+                            k,
+                            j,
+                            goal,
+                            &to_base,
+                            w,
+                            &base,
+                            torso,
+                            ignore_arm_collisions,
+                        );
+                        continue;
+                    }
+                    // Any sample of the goal's freedom will do: stop at the first reached.
+                    for t in 0..self.turns[k].len() {
+                        let target = to_base.mul_pose(&self.turned_goal(k, goal, t));
+                        engine.solve(&target, torso, self.params.ik_step, &mut s.solutions);
+                        reached[k] = if ignore_arm_collisions {
+                            !s.solutions.is_empty()
+                        } else {
+                            s.solutions
+                                .iter()
+                                .any(|q| !engine.solution_collides(&w.collision, &base, torso, q))
+                        };
+                        if reached[k] {
+                            break;
+                        }
+                    }
                 }
             }
         });
@@ -814,6 +1078,7 @@ impl Problem {
                 collision_free: 0,
                 best_jlwki: 0.0,
                 blocked_by: None,
+                turn: None,
             })
             .collect();
         let mut body_hit = None;
@@ -827,30 +1092,49 @@ impl Problem {
                 continue;
             }
             for (k, goal) in w.goals.iter().enumerate() {
-                engine.solve(
-                    &to_base.mul_pose(goal),
-                    torso,
-                    self.params.ik_step,
-                    &mut sols,
-                );
+                let free_goal = self.turns[k].len() > 1;
                 let d = &mut goals[k];
-                d.ik_solutions = d.ik_solutions.max(sols.len());
+                let mut count = 0;
                 let mut free = 0;
                 let mut best_blocked: Option<(f64, (String, String))> = None;
-                for q in &sols {
-                    let value = f.arm_jlwki(engine, q, torso);
-                    match engine.solution_hit(&w.collision, &base, torso, q) {
-                        None => {
-                            free += 1;
-                            d.best_jlwki = d.best_jlwki.max(value);
-                        }
-                        Some(hit) => {
-                            if best_blocked.as_ref().is_none_or(|(v, _)| value > *v) {
-                                best_blocked = Some((value, hit));
+                for t in 0..self.turns[k].len() {
+                    engine.solve(
+                        &to_base.mul_pose(&self.turned_goal(k, goal, t)),
+                        torso,
+                        self.params.ik_step,
+                        &mut sols,
+                    );
+                    count += sols.len();
+                    for q in &sols {
+                        let value = f.arm_jlwki(engine, q, torso);
+                        match engine.solution_hit(&w.collision, &base, torso, q) {
+                            None => {
+                                free += 1;
+                                let value =
+                                    value * self.clearance_factor(&w.collision, &base, torso, q);
+                                // Samples that tie (rolls of one solution differ by
+                                // rounding only) go to the coarser one, as in scoring.
+                                let better = if free_goal {
+                                    d.turn.is_none() || value > d.best_jlwki + 1e-9
+                                } else {
+                                    value > d.best_jlwki
+                                };
+                                if better {
+                                    d.best_jlwki = d.best_jlwki.max(value);
+                                    if free_goal {
+                                        d.turn = Some(self.turns[k][t].0);
+                                    }
+                                }
+                            }
+                            Some(hit) => {
+                                if best_blocked.as_ref().is_none_or(|(v, _)| value > *v) {
+                                    best_blocked = Some((value, hit));
+                                }
                             }
                         }
                     }
                 }
+                d.ik_solutions = d.ik_solutions.max(count);
                 d.collision_free = d.collision_free.max(free);
                 if d.collision_free == 0 {
                     d.blocked_by = best_blocked.map(|(_, h)| h);
@@ -989,4 +1273,86 @@ impl Problem {
             .collect();
         self.score_set(&scores).objective
     }
+}
+
+/// `q` with joint `j` turned by `roll` (rad), wrapped into (−π, π] as the solvers report
+/// continuous joints.
+fn rolled(mut q: [f64; 7], j: usize, roll: f64) -> [f64; 7] {
+    if roll != 0.0 {
+        let t = std::f64::consts::TAU;
+        let mut a = (q[j] + roll).rem_euclid(t);
+        if a > std::f64::consts::PI {
+            a -= t;
+        }
+        q[j] = a;
+    }
+    q
+}
+
+/// A goal's freedom samples grouped by tool axis (see `Problem::axis_groups`): groups in the
+/// order their first sample appears, each group's rolls in sample order.
+fn axis_groups(turns: &[(crate::task::ToolTurn, Pose)]) -> Vec<AxisGroup> {
+    let mut groups: Vec<((f64, f64), AxisGroup)> = Vec::new();
+    for (i, (t, _)) in turns.iter().enumerate() {
+        let key = (
+            t.tilt_deg,
+            if t.tilt_deg == 0.0 {
+                0.0
+            } else {
+                t.azimuth_deg
+            },
+        );
+        let roll = t.roll_deg.to_radians();
+        match groups.iter_mut().find(|(k, _)| *k == key) {
+            Some((_, (_, rolls))) => rolls.push((i, roll)),
+            None => {
+                let axis = crate::task::ToolTurn {
+                    roll_deg: 0.0,
+                    ..*t
+                };
+                let tilt = Pose::new(DVec3::ZERO, axis.rotation());
+                groups.push((key, (tilt, vec![(i, roll)])));
+            }
+        }
+    }
+    groups.into_iter().map(|(_, g)| g).collect()
+}
+
+/// The arm's last joint if it is continuous and turning it by φ turns the tool by φ about its
+/// own x axis, fixing the tool point (checked on a few configurations to 1e-9).
+fn roll_joint(engine: &Engine) -> Option<(usize, usize)> {
+    let n = engine.arm_dof();
+    let j = n.checked_sub(1)?;
+    // A robot whose base moves with the arm values checks its body too: not split.
+    if !engine.continuous()[j] || engine.spec.arm.base_values() > 0 {
+        return None;
+    }
+    let moved = engine.body.first_segment_moved_by(j)?;
+    let limits = engine.limits();
+    for s in 0..4 {
+        let mut q = [0.0; 7];
+        for (i, v) in q.iter_mut().enumerate().take(n) {
+            let (lo, hi) = limits[i];
+            let (lo, hi) = if lo.is_finite() && hi.is_finite() {
+                (lo, hi)
+            } else {
+                (-std::f64::consts::PI, std::f64::consts::PI)
+            };
+            let u = ((i * 7 + s * 3) % 10) as f64 / 10.0 + 0.05;
+            *v = lo + (hi - lo) * u;
+        }
+        let a = engine.fk(&q, 0.0);
+        for roll in [0.7, -2.1] {
+            let mut r = q;
+            r[j] += roll;
+            let b = engine.fk(&r, 0.0);
+            let want = a.mul_pose(&Pose::new(DVec3::ZERO, glam::DQuat::from_rotation_x(roll)));
+            if (b.translation - want.translation).length() > 1e-9
+                || b.rotation.dot(want.rotation).abs() < 1.0 - 1e-12
+            {
+                return None;
+            }
+        }
+    }
+    Some((j, moved))
 }

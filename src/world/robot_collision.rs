@@ -682,11 +682,39 @@ impl RobotCollision {
         }
         let first = LAST_HIT.with(|h| h.get());
         let mut hit = None;
-        let collides = self.arm_check(world, base, torso, q_arm, Some(first), |i, _| hit = Some(i));
+        let collides = self.arm_check(
+            world,
+            base,
+            torso,
+            q_arm,
+            0..usize::MAX,
+            Some(first),
+            |i, _| hit = Some(i),
+        );
         if let Some(i) = hit {
             LAST_HIT.with(|h| h.set(i));
         }
         collides
+    }
+
+    /// The first arm segment that arm value `slot` moves (the arm's own segments are
+    /// numbered from the shoulder), or `None` when it moves none.
+    pub fn first_segment_moved_by(&self, slot: usize) -> Option<usize> {
+        self.arm[..self.n_arm].iter().position(|a| a.slot == slot)
+    }
+
+    /// [`RobotCollision::arm_collides`] for the shapes on the arm segments in `segments` only:
+    /// a check split at [`RobotCollision::first_segment_moved_by`] tests what a joint moves
+    /// apart from what it does not.
+    pub fn arm_part_collides(
+        &self,
+        world: &CollisionWorld,
+        base: &Pose,
+        torso: f64,
+        q_arm: &[f64; 7],
+        segments: std::ops::Range<usize>,
+    ) -> bool {
+        self.arm_check(world, base, torso, q_arm, segments, None, |_, _| ())
     }
 
     /// Like [`RobotCollision::arm_collides`], naming the arm link and what it touches: a
@@ -700,15 +728,47 @@ impl RobotCollision {
         q_arm: &[f64; 7],
     ) -> Option<(String, String)> {
         let mut hit = None;
-        self.arm_check(world, base, torso, q_arm, None, |i, other| {
-            let arm_link = self.link_names[self.arm_shapes[i].link].clone();
-            let what = match other {
-                Contact::World(item) => world.item_label(item),
-                Contact::Robot(j) => self.link_names[self.body[j].link].clone(),
-            };
-            hit = Some((arm_link, what));
-        });
+        self.arm_check(
+            world,
+            base,
+            torso,
+            q_arm,
+            0..usize::MAX,
+            None,
+            |i, other| {
+                let arm_link = self.link_names[self.arm_shapes[i].link].clone();
+                let what = match other {
+                    Contact::World(item) => world.item_label(item),
+                    Contact::Robot(j) => self.link_names[self.body[j].link].clone(),
+                };
+                hit = Some((arm_link, what));
+            },
+        );
         hit
+    }
+
+    /// The arm's closest distance (m) to the world at `q_arm`, capped at `cap`: one
+    /// closest-distance query per arm collision shape against the world's items (not the
+    /// robot's own body). For clearance-aware dexterity.
+    pub fn arm_clearance(
+        &self,
+        world: &CollisionWorld,
+        base: &Pose,
+        torso: f64,
+        q_arm: &[f64; 7],
+        cap: f64,
+    ) -> f64 {
+        let torso_world = base.mul_pose(&self.torso_pose(torso));
+        let seg = self.segments(q_arm);
+        let mut best = cap;
+        for shape in &self.arm_shapes {
+            let local = seg[shape.segment].mul_pose(&shape.rel);
+            best = best.min(world.distance(&shape.collider, &torso_world.mul_pose(&local), best));
+            if best <= 0.0 {
+                break;
+            }
+        }
+        best
     }
 
     /// Number of arm shapes: the bits of an [`RobotCollision::arm_sweep`] mask (sweeps need
@@ -785,6 +845,7 @@ impl RobotCollision {
         base: &Pose,
         torso: f64,
         q: &[f64; 7],
+        segments: std::ops::Range<usize>,
         first: Option<usize>,
         mut report: impl FnMut(usize, Contact),
     ) -> bool {
@@ -823,7 +884,9 @@ impl RobotCollision {
             }
             None
         };
-        let first = first.filter(|&i| i < self.arm_shapes.len());
+        let first = first.filter(|&i| {
+            i < self.arm_shapes.len() && segments.contains(&self.arm_shapes[i].segment)
+        });
         if let Some(i) = first
             && let Some(c) = contact(&self.arm_shapes[i])
         {
@@ -831,7 +894,7 @@ impl RobotCollision {
             return true;
         }
         for (i, shape) in self.arm_shapes.iter().enumerate() {
-            if Some(i) == first {
+            if Some(i) == first || !segments.contains(&shape.segment) {
                 continue;
             }
             if let Some(c) = contact(shape) {
