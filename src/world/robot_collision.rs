@@ -838,7 +838,10 @@ impl RobotCollision {
         Some(open)
     }
 
+    /// Checks the arm's shapes on `segments` (`first`, if given, before the others),
+    /// reporting the first contact.
     #[inline]
+    #[allow(clippy::too_many_arguments)]
     fn arm_check(
         &self,
         world: &CollisionWorld,
