@@ -635,45 +635,8 @@ pub fn optimize_robust_among(
             ranked[i].0 = merged;
         }
     }
-    let mut by_n: Vec<(usize, RobustScore, Vec<Config>)> = Vec::new();
-    for n in 1..=max_n {
-        let best = ranked.iter().filter(|(_, s)| s.len() == n).fold(
-            None::<&(RobustScore, Vec<Config>)>,
-            |acc, x| match acc {
-                Some(a) if !x.0.better_than(&a.0) => Some(a),
-                _ => Some(x),
-            },
-        );
-        if let Some((sc, s)) = best {
-            by_n.push((n, *sc, s.clone()));
-        }
-    }
-    let mut chosen = by_n
-        .first()
-        .cloned()
+    let (by_n, chosen) = choose(&ranked, &incumbents, max_n, p.min_gain)
         .ok_or_else(|| TocError::Invalid("robust search: no candidate set".into()))?;
-    for c in &by_n[1..] {
-        if c.1.success >= chosen.1.success + p.min_gain {
-            chosen = c.clone();
-        }
-    }
-    // The winner's curse: the best of many finalists on the same samples is flattered by
-    // them, an incumbent was not chosen on them. The best incumbent within INCUMBENT_TOL of
-    // the chosen set (and with no more configurations) is kept instead.
-    let best_incumbent = ranked
-        .iter()
-        .filter(|(sc, s)| {
-            s.len() <= chosen.2.len()
-                && sc.success >= chosen.1.success - INCUMBENT_TOL
-                && incumbents.iter().any(|i| same_set(i, s))
-        })
-        .fold(None::<&(RobustScore, Vec<Config>)>, |acc, x| match acc {
-            Some(a) if !x.0.better_than(&a.0) => Some(a),
-            _ => Some(x),
-        });
-    if let Some((sc, s)) = best_incumbent {
-        chosen = (s.len(), *sc, s.clone());
-    }
     let toc_score = final_score(&toc_set);
     let v = problem.encode(&chosen.2);
     let described = search::describe_set(problem, &v, chosen.1.objective(p), 0, vec![], true);
@@ -715,6 +678,52 @@ pub fn optimize_robust_among(
         candidates: ranked.len(),
     };
     Ok((result, summary))
+}
+
+/// The best set of each cardinality, and the choice: the fewest configurations unless more
+/// raise the success by `min_gain`; then the winner's curse: the best of many finalists on
+/// the same samples is flattered by them, an incumbent (TOC's or another method's answer) was
+/// not chosen on them, so the best incumbent within [`INCUMBENT_TOL`] of the choice (and with no
+/// more configurations) is kept instead. `None` without candidates.
+#[allow(clippy::type_complexity)]
+fn choose(
+    ranked: &[(RobustScore, Vec<Config>)],
+    incumbents: &[Vec<Config>],
+    max_n: usize,
+    min_gain: f64,
+) -> Option<(
+    Vec<(usize, RobustScore, Vec<Config>)>,
+    (usize, RobustScore, Vec<Config>),
+)> {
+    fn best_of<'a>(
+        it: impl Iterator<Item = &'a (RobustScore, Vec<Config>)>,
+    ) -> Option<&'a (RobustScore, Vec<Config>)> {
+        it.fold(None, |acc, x| match acc {
+            Some(a) if !x.0.better_than(&a.0) => Some(a),
+            _ => Some(x),
+        })
+    }
+    let mut by_n: Vec<(usize, RobustScore, Vec<Config>)> = Vec::new();
+    for n in 1..=max_n {
+        if let Some((sc, s)) = best_of(ranked.iter().filter(|(_, s)| s.len() == n)) {
+            by_n.push((n, *sc, s.clone()));
+        }
+    }
+    let mut chosen = by_n.first().cloned()?;
+    for c in &by_n[1..] {
+        if c.1.success >= chosen.1.success + min_gain {
+            chosen = c.clone();
+        }
+    }
+    let best_incumbent = best_of(ranked.iter().filter(|(sc, s)| {
+        s.len() <= chosen.2.len()
+            && sc.success >= chosen.1.success - INCUMBENT_TOL
+            && incumbents.iter().any(|i| same_set(i, s))
+    }));
+    if let Some((sc, s)) = best_incumbent {
+        chosen = (s.len(), *sc, s.clone());
+    }
+    Some((by_n, chosen))
 }
 
 /// The search's objective: the robust score on the search samples, plus a little of the
@@ -831,4 +840,75 @@ fn refine(
         }
     }
     Ok(out.iter().map(|v| problem.decode(v)).collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn set(xs: &[f64]) -> Vec<Config> {
+        xs.iter()
+            .map(|&x| Config {
+                x,
+                y: 0.0,
+                yaw: 0.0,
+                torso: 0.1,
+                dofs: vec![],
+            })
+            .collect()
+    }
+
+    fn score(success: f64) -> RobustScore {
+        RobustScore {
+            success,
+            wide_success: 0.0,
+            fraction: success,
+            manipulability: 0.3,
+            samples: 1400,
+        }
+    }
+
+    #[test]
+    fn an_incumbent_close_to_the_search_s_best_is_kept_and_a_worse_one_is_not() {
+        let search = set(&[1.0]);
+        let toc = set(&[2.0]);
+        let baseline = set(&[3.0]);
+        let ranked = vec![
+            (score(0.999), search.clone()),
+            (score(0.997), toc.clone()),
+            (score(0.998), baseline.clone()),
+        ];
+        let incumbents = vec![toc.clone(), baseline.clone()];
+        // Both incumbents are within 0.3 points: the better of them is kept.
+        let (_, chosen) = choose(&ranked, &incumbents, 2, 0.01).unwrap();
+        assert!(same_set(&chosen.2, &baseline));
+        // Without incumbents the search's own best.
+        let (_, chosen) = choose(&ranked, &[], 2, 0.01).unwrap();
+        assert!(same_set(&chosen.2, &search));
+        // An incumbent half a point below is not kept.
+        let ranked = vec![(score(0.999), search.clone()), (score(0.994), toc.clone())];
+        let (_, chosen) = choose(&ranked, std::slice::from_ref(&toc), 2, 0.01).unwrap();
+        assert!(same_set(&chosen.2, &search));
+    }
+
+    #[test]
+    fn a_second_configuration_must_gain_a_point_and_an_incumbent_never_adds_one() {
+        let one = set(&[1.0]);
+        let two = set(&[1.0, 5.0]);
+        let ranked = vec![(score(0.95), one.clone()), (score(0.955), two.clone())];
+        let (by_n, chosen) = choose(&ranked, &[], 2, 0.01).unwrap();
+        assert_eq!(by_n.len(), 2);
+        assert!(
+            same_set(&chosen.2, &one),
+            "half a point does not pay for a second base"
+        );
+        let ranked = vec![(score(0.95), one.clone()), (score(0.97), two.clone())];
+        let (_, chosen) = choose(&ranked, &[], 2, 0.01).unwrap();
+        assert!(same_set(&chosen.2, &two));
+        // A one-configuration choice does not become a two-configuration incumbent.
+        let ranked = vec![(score(0.97), one.clone()), (score(0.969), two.clone())];
+        let (_, chosen) = choose(&ranked, std::slice::from_ref(&two), 2, 0.01).unwrap();
+        assert!(same_set(&chosen.2, &one));
+        assert!(choose(&[], &[], 2, 0.01).is_none());
+    }
 }
