@@ -173,12 +173,13 @@ enum Core<'a> {
     },
 }
 
-/// Squared distance test between two cores: do they overlap (touching counts)?
+/// Two cores as (squared distance between their skeletons, sum of their radii): the
+/// closed-form part of both the overlap test and the distance; `None` for two boxes.
 #[inline]
-fn cores_overlap(x: Core, y: Core) -> Option<bool> {
+fn core_separation(x: Core, y: Core) -> Option<(f64, f64)> {
     match (x, y) {
         (Core::Round { a, b, r }, Core::Round { a: c, b: d, r: s }) => {
-            Some(segment_segment_distance_squared(a, b, c, d) <= (r + s) * (r + s))
+            Some((segment_segment_distance_squared(a, b, c, d), r + s))
         }
         (
             Core::Round { a, b, r },
@@ -195,9 +196,15 @@ fn cores_overlap(x: Core, y: Core) -> Option<bool> {
                 half,
             },
             Core::Round { a, b, r },
-        ) => Some(segment_box_distance_squared(a, b, center, rot_t, half) <= r * r),
+        ) => Some((segment_box_distance_squared(a, b, center, rot_t, half), r)),
         (Core::Box { .. }, Core::Box { .. }) => None,
     }
+}
+
+/// Squared distance test between two cores: do they overlap (touching counts)?
+#[inline]
+fn cores_overlap(x: Core, y: Core) -> Option<bool> {
+    core_separation(x, y).map(|(d2, r)| d2 <= r * r)
 }
 
 impl Placed {
@@ -247,30 +254,8 @@ impl Placed {
         if !hull {
             let (x, _) = self.cores();
             let (y, _) = o.cores();
-            match (x, y) {
-                (Core::Round { a, b, r }, Core::Round { a: c, b: d, r: s }) => {
-                    return (segment_segment_distance_squared(a, b, c, d).sqrt() - r - s).max(0.0);
-                }
-                (
-                    Core::Round { a, b, r },
-                    Core::Box {
-                        center,
-                        rot_t,
-                        half,
-                    },
-                )
-                | (
-                    Core::Box {
-                        center,
-                        rot_t,
-                        half,
-                    },
-                    Core::Round { a, b, r },
-                ) => {
-                    return (segment_box_distance_squared(a, b, center, rot_t, half).sqrt() - r)
-                        .max(0.0);
-                }
-                (Core::Box { .. }, Core::Box { .. }) => {}
+            if let Some((d2, r)) = core_separation(x, y) {
+                return (d2.sqrt() - r).max(0.0);
             }
         }
         // Every pair of our primitives is supported; a refusal counts as touching.
