@@ -138,30 +138,11 @@ pub fn parse_result(text: &str, source: &str) -> Result<ResultFile> {
     Ok(r)
 }
 
-#[derive(Debug, Deserialize)]
-struct HeatmapFile {
-    x: [f64; 2],
-    y: [f64; 2],
-    nx: usize,
-    ny: usize,
-    /// `null` = no data (JSON has no NaN).
-    values: Vec<Option<f64>>,
-    #[serde(default)]
-    vmin: Option<f64>,
-    #[serde(default)]
-    vmax: Option<f64>,
-    #[serde(default)]
-    label: Option<String>,
-    /// Cells where the robot's base cannot stand at all (drawn in red), if given.
-    #[serde(default)]
-    blocked: Option<Vec<bool>>,
-}
-
 /// Parses a heatmap JSON into a floor heatmap; `vmin`/`vmax` default to the data range.
 /// `null` values are drawn as no data, cells flagged in an optional `blocked` array in red
 /// (the base collides there).
 pub fn parse_heatmap(text: &str, source: &str) -> Result<FloorHeatmap> {
-    let h: HeatmapFile =
+    let h: crate::eval::heatmap::HeatmapFile =
         serde_json::from_str(text).with_context(|| format!("{source}: not a heatmap file"))?;
     let mut values: Vec<f64> = h.values.iter().map(|v| v.unwrap_or(f64::NAN)).collect();
     if let Some(blocked) = &h.blocked {

@@ -24,6 +24,27 @@ pub struct HeatmapSpec {
     pub y: Option<[f64; 2]>,
 }
 
+/// A heatmap JSON as read back (by `render --heatmap` and `share --heatmap`): only the grid
+/// and its values are needed, `null` = no data (JSON has no NaN); the rest is optional so a
+/// hand-made file will do.
+#[derive(Debug, Deserialize)]
+pub struct HeatmapFile {
+    pub x: [f64; 2],
+    pub y: [f64; 2],
+    pub nx: usize,
+    pub ny: usize,
+    pub values: Vec<Option<f64>>,
+    #[serde(default)]
+    pub vmin: Option<f64>,
+    #[serde(default)]
+    pub vmax: Option<f64>,
+    #[serde(default)]
+    pub label: Option<String>,
+    /// Cells where the robot's base cannot stand at all, if given.
+    #[serde(default)]
+    pub blocked: Option<Vec<bool>>,
+}
+
 /// A computed heatmap. Grids are row-major with x fastest: `values[j * nx + i]` is the cell
 /// centred at (x0 + (i + ½)·res, y0 + (j + ½)·res).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -91,27 +91,10 @@ pub struct SharedHeatmap {
     pub blocked: Vec<bool>,
 }
 
-#[derive(serde::Deserialize)]
-struct HeatmapFile {
-    x: [f64; 2],
-    y: [f64; 2],
-    nx: usize,
-    ny: usize,
-    values: Vec<Option<f64>>,
-    #[serde(default)]
-    vmin: Option<f64>,
-    #[serde(default)]
-    vmax: Option<f64>,
-    #[serde(default)]
-    label: Option<String>,
-    #[serde(default)]
-    blocked: Option<Vec<bool>>,
-}
-
 impl SharedHeatmap {
     /// Parses heatmap JSON; errors name `source` and the field.
     pub fn from_json_str(text: &str, source: &str) -> Result<SharedHeatmap, ShareError> {
-        let h: HeatmapFile = serde_json::from_str(text)
+        let h: crate::eval::heatmap::HeatmapFile = serde_json::from_str(text)
             .map_err(|e| ShareError(format!("{source}: not a heatmap file: {e}")))?;
         let n = h.nx.saturating_mul(h.ny);
         if h.nx == 0 || h.ny == 0 || h.nx > 4096 || h.ny > 4096 {
