@@ -219,6 +219,18 @@ struct Scratch {
     order: Vec<(f64, usize)>,
 }
 
+impl Scratch {
+    /// `order` = the candidates by descending JLWKI (ties in candidate order).
+    fn rank_by_jlwki(&mut self, f: &FormulaParams, engine: &Engine, torso: f64) {
+        self.order.clear();
+        for (i, (q, _)) in self.candidates.iter().enumerate() {
+            self.order.push((f.arm_jlwki(engine, q, torso), i));
+        }
+        self.order
+            .sort_unstable_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+    }
+}
+
 thread_local! {
     static SCRATCH: RefCell<Scratch> = RefCell::new(Scratch::default());
 }
@@ -825,12 +837,7 @@ impl Problem {
                     if s.candidates.is_empty() {
                         continue;
                     }
-                    s.order.clear();
-                    for (i, (q, _)) in s.candidates.iter().enumerate() {
-                        s.order.push((f.arm_jlwki(engine, q, torso), i));
-                    }
-                    s.order
-                        .sort_unstable_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+                    s.rank_by_jlwki(f, engine, torso);
                     for &(value, i) in &s.order {
                         // Only a better solution than one found for another b can change F
                         // (weighting by clearance only lowers a value).
@@ -889,12 +896,7 @@ impl Problem {
             engine.solve(&target, torso, self.params.ik_step, &mut s.solutions);
             s.candidates.extend(s.solutions.iter().map(|q| (*q, gi)));
         }
-        s.order.clear();
-        for (i, (q, _)) in s.candidates.iter().enumerate() {
-            s.order.push((f.arm_jlwki(engine, q, torso), i));
-        }
-        s.order
-            .sort_unstable_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+        s.rank_by_jlwki(f, engine, torso);
         for &(value, i) in &s.order {
             if score.reached[k] && value <= score.jlwki[k] {
                 return;
