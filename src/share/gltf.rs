@@ -594,7 +594,7 @@ fn frustum(r0: f64, r1: f64, slices: usize) -> Tess {
 /// An axis-aligned box (in the object's frame) of one part: for colouring beds as the
 /// renderer does.
 fn part_box(p: &PlacedShape) -> (DVec3, DVec3) {
-    let h = super::view::local_half_extents(&p.shape);
+    let h = p.shape.half_extents();
     let mut lo = DVec3::splat(f64::INFINITY);
     let mut hi = DVec3::splat(f64::NEG_INFINITY);
     for k in 0..8 {

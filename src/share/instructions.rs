@@ -101,7 +101,7 @@ pub fn footprint(world: &WorldInstance, object: &str, frame: &Pose) -> Option<Fo
     let mut y = [f64::INFINITY, f64::NEG_INFINITY];
     for o in world.obstacles.iter().filter(|o| o.name == object) {
         for p in &o.parts {
-            let h = super::view::local_half_extents(&p.shape);
+            let h = p.shape.half_extents();
             for k in 0..8 {
                 let c = DVec3::new(
                     if k & 1 == 0 { -h.x } else { h.x },

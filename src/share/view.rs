@@ -3,13 +3,12 @@
 use std::sync::Arc;
 
 use super::ShareError;
-use crate::geometry::{Pose, Shape};
+use crate::geometry::Pose;
 use crate::robot::Robot;
 use crate::robot::arm::ArmQ;
 use crate::robot::profile::MAX_ARM_VALUES;
 use crate::toc::{OptimizeResult, Problem};
 use crate::world::{BodyFrame, DofSpec, WorldInstance};
-use glam::DVec3;
 
 /// What kind of thing the person is on: it names the edges.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -17,22 +16,6 @@ pub enum SupportKind {
     Bed,
     Wheelchair,
     Other,
-}
-
-/// Half extents of the box about a shape's origin that holds it.
-pub fn local_half_extents(s: &Shape) -> DVec3 {
-    match *s {
-        Shape::Cuboid { half_extents } | Shape::Hull { half_extents, .. } => half_extents,
-        Shape::Sphere { radius } => DVec3::splat(radius),
-        Shape::Cylinder {
-            radius,
-            half_height,
-        } => DVec3::new(radius, radius, half_height),
-        Shape::Capsule {
-            radius,
-            half_height,
-        } => DVec3::new(radius, radius, half_height + radius),
-    }
 }
 
 /// One configuration of the result, ready to draw.
