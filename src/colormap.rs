@@ -1,5 +1,39 @@
 //! The viridis colour map (perceptually uniform, colour-blind friendly), shared by the 2-D
-//! plots and the 3-D renderer so a score has the same colour in both.
+//! plots and the 3-D renderer so a score has the same colour in both; and the scene palette,
+//! shared by the renderer and the glTF export so a room looks the same in both.
+
+/// Scene colours (RGBA, as the renderer draws them).
+pub mod palette {
+    use crate::world::BodyFrame;
+
+    pub const WALL: [f32; 4] = [0.93, 0.91, 0.87, 1.0];
+    pub const BED_BASE: [f32; 4] = [0.42, 0.43, 0.46, 1.0];
+    pub const BED_FRAME: [f32; 4] = [0.62, 0.63, 0.66, 1.0];
+    pub const MATTRESS: [f32; 4] = [0.64, 0.79, 0.93, 1.0];
+    pub const WHEELCHAIR: [f32; 4] = [0.24, 0.25, 0.28, 1.0];
+    pub const TYRE: [f32; 4] = [0.09, 0.09, 0.10, 1.0];
+    pub const TRAY: [f32; 4] = [0.80, 0.80, 0.78, 1.0];
+    pub const WOOD: [f32; 4] = [0.66, 0.47, 0.30, 1.0];
+    pub const SKIN: [f32; 4] = [0.91, 0.71, 0.58, 1.0];
+    pub const SHIRT: [f32; 4] = [0.38, 0.62, 0.58, 1.0];
+    pub const TROUSERS: [f32; 4] = [0.30, 0.36, 0.52, 1.0];
+    pub const SOCKS: [f32; 4] = [0.92, 0.92, 0.90, 1.0];
+
+    /// A body part's colour: skin, shirt, trousers or socks.
+    pub fn person(f: BodyFrame) -> [f32; 4] {
+        use BodyFrame as F;
+        match f {
+            F::Head | F::Mouth | F::Chin | F::Neck => SKIN,
+            F::LeftForearm | F::RightForearm | F::LeftHand | F::RightHand => SKIN,
+            F::LeftElbow | F::RightElbow => SKIN,
+            F::Torso | F::Hips | F::LeftShoulder | F::RightShoulder => SHIRT,
+            F::LeftUpperArm | F::RightUpperArm => SHIRT,
+            F::LeftThigh | F::RightThigh | F::LeftKnee | F::RightKnee => TROUSERS,
+            F::LeftShin | F::RightShin => TROUSERS,
+            F::LeftFoot | F::RightFoot => SOCKS,
+        }
+    }
+}
 
 /// The viridis colour map (matplotlib's, by Smith & van der Walt, CC0), 256 entries.
 #[rustfmt::skip]

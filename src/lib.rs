@@ -27,7 +27,7 @@
 //! ```
 //!
 //! Each layer imports only those above it:
-//! - [`geometry`]: poses, primitive shapes and mesh hulls shared by everyone; [`colormap`]: viridis;
+//! - [`geometry`]: poses, primitive shapes and mesh hulls shared by everyone; [`colormap`]: viridis and the scene palette;
 //!   [`util`]: atomic writes and the shard files of split sweeps.
 //! - [`robot`]: robot profiles, URDF model with its meshes, forward kinematics, Jacobians,
 //!   the arm of any profile, and its IK: the PR2's analytic solver, closed-form subproblem

@@ -4,24 +4,11 @@
 use super::{Arrow, Bounds, DrawList, FloorHeatmap, FloorRect};
 use crate::geometry::{PlacedShape, Pose, Shape};
 use crate::robot::RobotModel;
-use crate::world::{BodyFrame, Category, Obstacle, PersonInstance, WorldInstance};
+use crate::world::{Category, Obstacle, PersonInstance, WorldInstance};
 use glam::DVec3;
 
 /// Scene colours (sRGB). One place to tune what each thing looks like.
-pub mod palette {
-    pub const WALL: [f32; 4] = [0.93, 0.91, 0.87, 1.0];
-    pub const BED_BASE: [f32; 4] = [0.42, 0.43, 0.46, 1.0];
-    pub const BED_FRAME: [f32; 4] = [0.62, 0.63, 0.66, 1.0];
-    pub const MATTRESS: [f32; 4] = [0.64, 0.79, 0.93, 1.0];
-    pub const WHEELCHAIR: [f32; 4] = [0.24, 0.25, 0.28, 1.0];
-    pub const TYRE: [f32; 4] = [0.09, 0.09, 0.10, 1.0];
-    pub const TRAY: [f32; 4] = [0.80, 0.80, 0.78, 1.0];
-    pub const WOOD: [f32; 4] = [0.66, 0.47, 0.30, 1.0];
-    pub const SKIN: [f32; 4] = [0.91, 0.71, 0.58, 1.0];
-    pub const SHIRT: [f32; 4] = [0.38, 0.62, 0.58, 1.0];
-    pub const TROUSERS: [f32; 4] = [0.30, 0.36, 0.52, 1.0];
-    pub const SOCKS: [f32; 4] = [0.92, 0.92, 0.90, 1.0];
-}
+pub use crate::colormap::palette;
 
 /// How a robot configuration is drawn.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -222,18 +209,8 @@ fn bed_part_color(i: usize, boxes: &[Bounds]) -> [f32; 4] {
 /// The person's solids: skin for head, neck, forearms and hands, a shirt on the trunk and
 /// upper arms, trousers on the legs, socks on the feet.
 pub fn add_person(list: &mut DrawList, person: &PersonInstance) {
-    use BodyFrame as F;
     for (frame, part) in &person.parts {
-        let color = match frame {
-            F::Head | F::Mouth | F::Chin | F::Neck => palette::SKIN,
-            F::LeftForearm | F::RightForearm | F::LeftHand | F::RightHand => palette::SKIN,
-            F::LeftElbow | F::RightElbow => palette::SKIN,
-            F::Torso | F::Hips | F::LeftShoulder | F::RightShoulder => palette::SHIRT,
-            F::LeftUpperArm | F::RightUpperArm => palette::SHIRT,
-            F::LeftThigh | F::RightThigh | F::LeftKnee | F::RightKnee => palette::TROUSERS,
-            F::LeftShin | F::RightShin => palette::TROUSERS,
-            F::LeftFoot | F::RightFoot => palette::SOCKS,
-        };
+        let color = palette::person(*frame);
         list.push(*part, color);
     }
 }

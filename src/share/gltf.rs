@@ -16,7 +16,7 @@ use json::validation::{Checked, USize64};
 use super::ShareError;
 use super::view::ShareScene;
 use crate::geometry::{PlacedShape, Pose, Shape};
-use crate::world::{BodyFrame, Category, Obstacle};
+use crate::world::{Category, Obstacle};
 
 /// What to write.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -26,20 +26,9 @@ pub struct GlbOptions {
     pub boxes_only: bool,
 }
 
-/// Scene colours (sRGB): the renderer's palette, kept here because the core does not import
-/// the renderer.
+/// The scene palette the renderer uses, and the colours only the glTF adds.
 mod palette {
-    pub const WALL: [f32; 4] = [0.93, 0.91, 0.87, 1.0];
-    pub const BED_BASE: [f32; 4] = [0.42, 0.43, 0.46, 1.0];
-    pub const BED_FRAME: [f32; 4] = [0.62, 0.63, 0.66, 1.0];
-    pub const MATTRESS: [f32; 4] = [0.64, 0.79, 0.93, 1.0];
-    pub const WHEELCHAIR: [f32; 4] = [0.24, 0.25, 0.28, 1.0];
-    pub const TYRE: [f32; 4] = [0.09, 0.09, 0.10, 1.0];
-    pub const WOOD: [f32; 4] = [0.66, 0.47, 0.30, 1.0];
-    pub const SKIN: [f32; 4] = [0.91, 0.71, 0.58, 1.0];
-    pub const SHIRT: [f32; 4] = [0.38, 0.62, 0.58, 1.0];
-    pub const TROUSERS: [f32; 4] = [0.30, 0.36, 0.52, 1.0];
-    pub const SOCKS: [f32; 4] = [0.92, 0.92, 0.90, 1.0];
+    pub use crate::colormap::palette::*;
     pub const FLOOR: [f32; 4] = [0.80, 0.80, 0.78, 1.0];
     pub const REACHED: [f32; 4] = [0.12, 0.72, 0.26, 1.0];
     pub const NOT_REACHED: [f32; 4] = [0.86, 0.16, 0.13, 1.0];
@@ -649,20 +638,6 @@ fn obstacle_colors(o: &Obstacle) -> Vec<[f32; 4]> {
         .collect()
 }
 
-fn person_color(f: BodyFrame) -> [f32; 4] {
-    use BodyFrame as F;
-    match f {
-        F::Head | F::Mouth | F::Chin | F::Neck => palette::SKIN,
-        F::LeftForearm | F::RightForearm | F::LeftHand | F::RightHand => palette::SKIN,
-        F::LeftElbow | F::RightElbow => palette::SKIN,
-        F::Torso | F::Hips | F::LeftShoulder | F::RightShoulder => palette::SHIRT,
-        F::LeftUpperArm | F::RightUpperArm => palette::SHIRT,
-        F::LeftThigh | F::RightThigh | F::LeftKnee | F::RightKnee => palette::TROUSERS,
-        F::LeftShin | F::RightShin => palette::TROUSERS,
-        F::LeftFoot | F::RightFoot => palette::SOCKS,
-    }
-}
-
 /// The rotation turning +z onto `dir`.
 fn z_to(dir: DVec3) -> DQuat {
     DQuat::from_rotation_arc(DVec3::Z, dir.normalize_or(DVec3::Z))
@@ -1020,7 +995,7 @@ pub fn write_glb(scene: &ShareScene, opts: &GlbOptions) -> Result<Vec<u8>, Share
             format!("person: {}", f.name()),
             &p.shape,
             &p.pose,
-            (&format!("person: {}", f.name()), person_color(*f)),
+            (&format!("person: {}", f.name()), palette::person(*f)),
         )?);
     }
     top.push(b.group("person", &Pose::IDENTITY, person));
