@@ -717,7 +717,11 @@ pub fn explain_cmd(a: &ExplainArgs) -> Result<()> {
         );
         for g in &d.goals {
             let why = super::unreachable::goal_reason(g);
-            let motion = if g.collision_free > 0 {
+            let followed = g
+                .stroke
+                .as_ref()
+                .is_none_or(|st| st.followed == st.waypoints);
+            let motion = if g.collision_free > 0 && followed {
                 motion_words(&planned, i, g.goal)
             } else {
                 String::new()
@@ -747,6 +751,14 @@ pub fn explain_cmd(a: &ExplainArgs) -> Result<()> {
                     format!("; {motion}")
                 }
             );
+            if let Some(st) = &g.stroke
+                && st.followed == st.waypoints
+            {
+                println!(
+                    "  {:>4} {:<18} stroke '{}' followed to its end: {} waypoints, worst JLWKI {:.3}",
+                    "", "", st.name, st.waypoints, g.best_jlwki
+                );
+            }
         }
         if let Some(p) = planned.get(i) {
             let back = p.motion.legs.iter().find(|l| l.to_goal.is_none());
@@ -907,31 +919,72 @@ pub fn tasks_cmd(a: &TasksArgs) -> Result<()> {
             .chain(&extra)
             .map(|t| {
                 let mut v = serde_json::json!({
-                    "name": t.name, "title": t.title, "goals": t.goals.len(),
+                    "name": t.name, "title": t.title,
+                    "goals": t.goals.len() - t.strokes.len(),
+                    "strokes": t.strokes.len(),
                     "frames": t.frames().iter().map(|f| f.to_string()).collect::<Vec<_>>(),
                     "description": t.description,
                 });
                 if t.has_freedom() {
                     v["freedom"] = freedom_summary(t).into();
                 }
+                if t.has_strokes() {
+                    v["stroke_list"] = t
+                        .strokes
+                        .iter()
+                        .map(|s| serde_json::json!({
+                            "name": s.name,
+                            "frames": s.frames().iter().map(|f| f.to_string()).collect::<Vec<_>>(),
+                            "length_m": s.nominal_length(),
+                        }))
+                        .collect::<Vec<_>>()
+                        .into();
+                }
                 v
             })
             .collect();
         return emit_json(&v, None);
     }
-    println!("{:<26} {:>5}  frames", "task", "goals");
-    for t in &tasks {
+    let row = |t: &Task| {
         let frames: Vec<String> = t.frames().iter().map(|f| f.to_string()).collect();
-        println!("{:<26} {:>5}  {}", t.name, t.goals.len(), frames.join(", "));
+        println!(
+            "{:<26} {:>5} {:>7}  {}",
+            t.name,
+            t.goals.len() - t.strokes.len(),
+            t.strokes.len(),
+            frames.join(", ")
+        );
+    };
+    println!("{:<26} {:>5} {:>7}  frames", "task", "goals", "strokes");
+    for t in &tasks {
+        row(t);
     }
     println!();
-    println!("beyond the paper (goals with freedom; run by name, not part of `all`):");
+    println!("beyond the paper (goals with freedom, strokes; run by name, not part of `all`):");
     for t in &extra {
-        let frames: Vec<String> = t.frames().iter().map(|f| f.to_string()).collect();
-        println!("{:<26} {:>5}  {}", t.name, t.goals.len(), frames.join(", "));
-        println!("{:<26} {:>5}  {}", "", "", freedom_summary(t));
+        row(t);
+        if t.has_freedom() {
+            println!("{:<26} {:>5} {:>7}  {}", "", "", "", freedom_summary(t));
+        }
+        for s in &t.strokes {
+            println!(
+                "{:<26} {:>5} {:>7}  stroke '{}': {:.2} m through {}, followed at waypoints {} cm and {}° apart",
+                "",
+                "",
+                "",
+                s.name,
+                s.nominal_length(),
+                s.frames()
+                    .iter()
+                    .map(|f| f.to_string())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                crate::task::STROKE_STEP * 100.0,
+                crate::task::STROKE_TURN_DEG
+            );
+        }
         if !t.description.is_empty() {
-            println!("{:<26} {:>5}  {}", "", "", t.description);
+            println!("{:<26} {:>5} {:>7}  {}", "", "", "", t.description);
         }
     }
     Ok(())
@@ -1305,6 +1358,106 @@ pub fn bench_tasks(a: &BenchTocArgs) -> Result<()> {
                 p.scene.name,
                 p.goal_count(),
                 configs.len(),
+            );
+        }
+    }
+    bench_strokes(a)
+}
+
+/// A 30-waypoint stroke (0.29 m along the left forearm, past the wrist and the elbow) as one
+/// task.
+const BENCH_STROKE: &str = "(name: \"bench-stroke\", strokes: [(name: \"left forearm\", path: [Line(frame: \"left_forearm\", from: (0.27, 0.11, 0.0), to: (-0.02, 0.11, 0.0), quaternion: (0.5, -0.5, -0.5, 0.5))])])";
+
+/// `bench tasks`' strokes: scoring one candidate for a 30-waypoint stroke (target ≤ 2 ms),
+/// over TOC's coarse-map starts and over those that follow it to the end, against the same
+/// waypoints as 30 separate 6-DoF goals.
+fn bench_strokes(a: &BenchTocArgs) -> Result<()> {
+    use crate::task::{Freedom, Goal};
+    let tasks = [
+        Task::from_ron_str(BENCH_STROKE, "bench stroke")?,
+        Task::builtin("wiping-forearms")?,
+        Task::builtin("pulling-sleeves")?,
+    ];
+    println!();
+    println!(
+        "| scene | task | stroke waypoints | candidates | followed | per candidate (ms) | per following candidate (ms) | as separate goals (ms) | ratio |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|");
+    for scene_path in &a.scenes {
+        let base = load_problem(scene_path, "cleaning-arms", &default_scoring())?;
+        for task in &tasks {
+            let p = Problem::new(
+                base.engine.clone(),
+                base.scene.clone(),
+                task.clone(),
+                base.person_offset,
+                base.params,
+            )?;
+            let defaults: Vec<f64> = p.dofs.iter().map(|d| d.default).collect();
+            // Every stroke's waypoints as separate goals, in the frame the stroke starts in.
+            let world = p.world_instance(&defaults)?;
+            let mut goals = Vec::new();
+            for (si, st) in task.strokes.iter().enumerate() {
+                let frame = world.person.frame(st.frame()).inverse();
+                for w in p.stroke_waypoints(&defaults, si)? {
+                    goals.push(Goal {
+                        frame: st.frame(),
+                        pose: frame.mul_pose(&w),
+                        freedom: Freedom::Fixed,
+                        stroke: None,
+                    });
+                }
+            }
+            let waypoints = goals.len();
+            let mut goals_task = task.clone();
+            goals_task.strokes.clear();
+            goals_task.order = (0..goals.len()).collect();
+            goals_task.goals = goals;
+            let q = Problem::new(
+                base.engine.clone(),
+                base.scene.clone(),
+                goals_task,
+                base.person_offset,
+                base.params,
+            )?;
+            // TOC's coarse-map starts and its answer's configurations.
+            let mut configs = crate::toc::search::initial_configs(&p)?;
+            let cancel = AtomicBool::new(false);
+            let r = optimize(&p, &SearchParams::default(), &cancel, &mut |_| {})?;
+            configs.extend(r.configs.iter().map(|c| c.to_config(&p)));
+            let following: Vec<Config> = configs
+                .iter()
+                .filter(|c| p.score_config(c).reached.iter().any(|r| *r))
+                .cloned()
+                .collect();
+            let time = |p: &Problem, cs: &[Config]| -> f64 {
+                let mut best = f64::INFINITY;
+                for _ in 0..3 {
+                    let t = Instant::now();
+                    for c in cs {
+                        std::hint::black_box(p.score_config(c));
+                    }
+                    best = best.min(t.elapsed().as_secs_f64() * 1e3 / cs.len().max(1) as f64);
+                }
+                best
+            };
+            let all = time(&p, &configs);
+            let (follow, separate, ratio) = if following.is_empty() {
+                ("–".to_string(), "–".to_string(), "–".to_string())
+            } else {
+                let (f, g) = (time(&p, &following), time(&q, &following));
+                (
+                    format!("{f:.3}"),
+                    format!("{g:.3}"),
+                    format!("{:.2}×", f / g),
+                )
+            };
+            println!(
+                "| {} | {} | {waypoints} | {} | {} | {all:.3} | {follow} | {separate} | {ratio} |",
+                p.scene.name,
+                task.name,
+                configs.len(),
+                following.len(),
             );
         }
     }

@@ -6,6 +6,19 @@ use crate::toc::{OptimizeResult, Problem};
 
 /// Why one goal is or is not reached from one configuration ("" when it is reached).
 pub fn goal_reason(g: &GoalDiagnosis) -> String {
+    if let Some(st) = &g.stroke {
+        if st.followed == st.waypoints {
+            return String::new();
+        }
+        return format!(
+            "stroke '{}' followed {:.0} % ({} of {} waypoints): {}",
+            st.name,
+            st.fraction * 100.0,
+            st.followed,
+            st.waypoints,
+            st.why.as_deref().unwrap_or("lost")
+        );
+    }
     match (&g.blocked_by, g.ik_solutions, g.collision_free) {
         (_, 0, _) => "out of the arm's reach (no IK solution)".to_string(),
         (_, _, n) if n > 0 => String::new(),

@@ -16,11 +16,13 @@
 pub mod edge;
 pub mod plan;
 pub mod sequence;
+pub mod stroke;
 pub mod trajectory;
 
 pub use edge::{ArmSpace, DEFAULT_RESOLUTION, EdgeHit};
 pub use plan::{Planned, PlannerParams, plan};
 pub use sequence::{Leg, Sequence, SequenceParams, Stop, sequence};
+pub use stroke::{MAX_JOINT_STEP, StrokeFollow, StrokeLoss, StrokeScratch};
 pub use trajectory::{ConfigMotion, TrajectoryPoint, waypoint_times};
 
 use serde::{Deserialize, Serialize};

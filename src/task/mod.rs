@@ -17,6 +17,9 @@ use serde::{Deserialize, Serialize};
 use crate::geometry::Pose;
 use crate::world::BodyFrame;
 
+pub mod stroke;
+pub use stroke::{STROKE_STEP, STROKE_TURN_DEG, Stroke};
+
 /// The shipped tasks, in the order the paper lists them.
 const BUILTIN: [(&str, &str); 9] = [
     ("shaving", include_str!("../../assets/tasks/shaving.ron")),
@@ -53,7 +56,7 @@ const BUILTIN: [(&str, &str); 9] = [
 
 /// Shipped tasks beyond the paper's nine, using goal freedom (not part of `all`, so the
 /// paper's evaluations stay as they were; run them by name).
-const EXTRA: [(&str, &str); 2] = [
+const EXTRA: [(&str, &str); 4] = [
     (
         "sponge-bath-forearms",
         include_str!("../../assets/tasks/sponge-bath-forearms.ron"),
@@ -61,6 +64,14 @@ const EXTRA: [(&str, &str); 2] = [
     (
         "sponge-bath-shins",
         include_str!("../../assets/tasks/sponge-bath-shins.ron"),
+    ),
+    (
+        "wiping-forearms",
+        include_str!("../../assets/tasks/wiping-forearms.ron"),
+    ),
+    (
+        "pulling-sleeves",
+        include_str!("../../assets/tasks/pulling-sleeves.ron"),
     ),
 ];
 
@@ -299,7 +310,11 @@ struct TaskFile {
     title: String,
     #[serde(default)]
     description: String,
+    #[serde(default)]
     goals: Vec<GoalFile>,
+    /// Tool paths followed continuously, after the goals in the goal numbering.
+    #[serde(default)]
+    strokes: Vec<Stroke>,
     #[serde(default)]
     preferences: Vec<Preference>,
     /// The order the arm visits the goals in (0-based goal indices, each once); default: the
@@ -309,12 +324,15 @@ struct TaskFile {
 }
 
 /// One tool goal: the pose of the robot's tool frame (x = approach) relative to a body frame,
-/// and how much of its orientation may change.
+/// and how much of its orientation may change. A stroke is a goal too (reached only when
+/// followed to its end): then `stroke` indexes [`Task::strokes`] and `frame` and `pose` are
+/// the stroke's start.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Goal {
     pub frame: BodyFrame,
     pub pose: Pose,
     pub freedom: Freedom,
+    pub stroke: Option<usize>,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -322,7 +340,10 @@ pub struct Task {
     pub name: String,
     pub title: String,
     pub description: String,
+    /// The goals, then one per stroke.
     pub goals: Vec<Goal>,
+    /// The strokes, in file order (goal `goals.len() - strokes.len() + i` is stroke `i`).
+    pub strokes: Vec<Stroke>,
     pub preferences: Vec<Preference>,
     /// The order the arm visits the goals in: every goal index once.
     pub order: Vec<usize>,
@@ -357,8 +378,10 @@ impl Task {
         if file.name.trim().is_empty() {
             return Err(invalid("name is empty".into()));
         }
-        if file.goals.is_empty() {
-            return Err(invalid("goals: a task needs at least one goal".into()));
+        if file.goals.is_empty() && file.strokes.is_empty() {
+            return Err(invalid(
+                "goals: a task needs at least one goal or stroke".into(),
+            ));
         }
         let mut goals = Vec::with_capacity(file.goals.len());
         for (i, g) in file.goals.iter().enumerate() {
@@ -384,6 +407,15 @@ impl Task {
                 frame,
                 pose,
                 freedom: g.freedom,
+                stroke: None,
+            });
+        }
+        for (i, st) in file.strokes.iter().enumerate() {
+            goals.push(Goal {
+                frame: st.frame(),
+                pose: st.start(),
+                freedom: Freedom::Fixed,
+                stroke: Some(i),
             });
         }
         for (i, p) in file.preferences.iter().enumerate() {
@@ -440,6 +472,7 @@ impl Task {
             name: file.name,
             description: file.description,
             goals,
+            strokes: file.strokes,
             preferences: file.preferences,
         })
     }
@@ -481,15 +514,31 @@ impl Task {
         }
     }
 
-    /// The distinct body frames the goals refer to, in first-use order.
+    /// The distinct body frames the goals and strokes refer to, in first-use order.
     pub fn frames(&self) -> Vec<BodyFrame> {
         let mut out: Vec<BodyFrame> = Vec::new();
         for g in &self.goals {
-            if !out.contains(&g.frame) {
-                out.push(g.frame);
+            let frames = match g.stroke {
+                Some(i) => self.strokes[i].frames(),
+                None => vec![g.frame],
+            };
+            for f in frames {
+                if !out.contains(&f) {
+                    out.push(f);
+                }
             }
         }
         out
+    }
+
+    /// The stroke goal `k` is, if it is one.
+    pub fn stroke_of(&self, k: usize) -> Option<&Stroke> {
+        self.goals[k].stroke.map(|i| &self.strokes[i])
+    }
+
+    /// Does the task contain strokes?
+    pub fn has_strokes(&self) -> bool {
+        !self.strokes.is_empty()
     }
 
     /// Does any goal leave some of its orientation free?

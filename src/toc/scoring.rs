@@ -18,6 +18,8 @@ use serde::{Deserialize, Serialize};
 
 use super::formulas::FormulaParams;
 use crate::geometry::Pose;
+use crate::motion::stroke::{self as stroke_follow, StrokeFollow, StrokeScratch};
+use crate::motion::{ArmSpace, DEFAULT_RESOLUTION};
 use crate::task::{Preference, Task};
 use crate::world::engine::{Engine, EngineError};
 use crate::world::{BodyFrame, CollisionWorld, DofSpec, EnvState, Scene};
@@ -180,6 +182,29 @@ pub struct GoalDiagnosis {
     /// For a goal with freedom, the sample of the best collision-free solution.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub turn: Option<crate::task::ToolTurn>,
+    /// For a stroke: how far it is followed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stroke: Option<StrokeDiagnosis>,
+}
+
+/// How far a stroke is followed from a configuration, and where and why it is lost.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StrokeDiagnosis {
+    pub name: String,
+    /// Waypoints of the placed stroke (at most 1 cm and 5° apart).
+    pub waypoints: usize,
+    /// Waypoints followed from its start.
+    pub followed: usize,
+    /// The fraction of its steps followed (1: to the end).
+    pub fraction: f64,
+    /// The first waypoint no chain reaches (0-based), and why, in words.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lost_at: Option<usize>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub why: Option<String>,
+    /// The arm's states along the followed part, one per waypoint (for motions and pictures).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub path: Vec<[f64; 7]>,
 }
 
 /// Why a configuration reaches what it reaches.
@@ -208,6 +233,8 @@ pub struct SetScore {
 struct PreparedWorld {
     collision: CollisionWorld,
     goals: Vec<Pose>,
+    /// Each stroke's waypoints in the world (see [`crate::task::Stroke::place`]).
+    strokes: Vec<Vec<Pose>>,
 }
 
 /// Reused buffers, one per thread: the hot path does not allocate after warm-up.
@@ -217,6 +244,9 @@ struct Scratch {
     /// The solutions of every sample of a goal's freedom, with the sample's index.
     candidates: Vec<([f64; 7], usize)>,
     order: Vec<(f64, usize)>,
+    /// Stroke waypoints in the solver's frame, and the stroke follower's buffers.
+    targets: Vec<Pose>,
+    stroke: StrokeScratch,
 }
 
 impl Scratch {
@@ -589,9 +619,16 @@ impl Problem {
             BodyFrame::Neck | BodyFrame::Torso => trunk,
             _ => m,
         };
+        let strokes = self
+            .task
+            .strokes
+            .iter()
+            .map(|st| st.place(&inst.person))
+            .collect();
         Ok(PreparedWorld {
             collision: CollisionWorld::with_part_margins(&inst, m, &person_margin),
             goals,
+            strokes,
         })
     }
 
@@ -817,6 +854,18 @@ impl Problem {
                 }
                 any_body_free = true;
                 for (k, goal) in w.goals.iter().enumerate() {
+                    // A stroke's F comes from the first head pose it is followed in.
+                    if let Some(si) = self.task.goals[k].stroke {
+                        if !score.reached[k]
+                            && let Some((q0, worst)) =
+                                self.follow_stroke(s, w, si, &to_base, &base, torso, true)
+                        {
+                            score.reached[k] = true;
+                            score.jlwki[k] = worst;
+                            score.solutions[k] = Some((q0, bi));
+                        }
+                        continue;
+                    }
                     // The roll shortcut stops at the first free solution; clearance weighting
                     // needs the general loop's bound instead.
                     if self.turns[k].len() > 1
@@ -869,6 +918,89 @@ impl Problem {
         score.heuristic =
             self.heuristic(c, worlds.first().map(|w| &w.goals[..]), score.body_collides);
         score
+    }
+
+    /// Follows stroke `si` in world `w` ([`crate::motion::stroke::follow`]): the chain's first
+    /// state and, with `score`, its worst JLWKI (weighted by clearance when that is on; 0
+    /// without `score`), when the stroke is followed to its end.
+    #[allow(clippy::too_many_arguments)]
+    fn follow_stroke(
+        &self,
+        s: &mut Scratch,
+        w: &PreparedWorld,
+        si: usize,
+        to_base: &Pose,
+        base: &Pose,
+        torso: f64,
+        score: bool,
+    ) -> Option<([f64; 7], f64)> {
+        let engine = &*self.engine;
+        let space = ArmSpace::new(engine, &w.collision, *base, torso, DEFAULT_RESOLUTION);
+        s.targets.clear();
+        s.targets
+            .extend(w.strokes[si].iter().map(|p| to_base.mul_pose(p)));
+        if !stroke_follow::follow(&space, &s.targets, self.params.ik_step, &mut s.stroke) {
+            return None;
+        }
+        let q0 = *s.stroke.path.first()?;
+        if !score {
+            return Some((q0, 0.0));
+        }
+        let f = &self.params.formulas;
+        let worst = s
+            .stroke
+            .path
+            .iter()
+            .map(|q| {
+                f.arm_jlwki(engine, q, torso) * self.clearance_factor(&w.collision, base, torso, q)
+            })
+            .fold(f64::INFINITY, f64::min);
+        Some((q0, worst))
+    }
+
+    /// Stroke `si` followed from configuration `c` in its first world in which it is followed
+    /// to the end (else in the first world, as far as it goes), for explanations and motions:
+    /// the follow, and the world's index.
+    pub fn stroke_follow(&self, c: &Config, si: usize) -> Option<(StrokeFollow, usize)> {
+        let engine = &*self.engine;
+        let base = engine.root_pose(c.x, c.y, c.yaw, c.torso);
+        let to_base = engine.ik_frame_pose(c.x, c.y, c.yaw, c.torso).inverse();
+        let torso = engine.torso_joint_value(c.torso);
+        let mut built = Vec::new();
+        let worlds = self.worlds_at(&c.dofs, &mut built);
+        let mut first: Option<(StrokeFollow, usize)> = None;
+        let mut scratch = StrokeScratch::default();
+        for (bi, w) in worlds.iter().enumerate() {
+            if engine.body.body_collides(&w.collision, &base, torso) {
+                continue;
+            }
+            let space = ArmSpace::new(engine, &w.collision, base, torso, DEFAULT_RESOLUTION);
+            let targets: Vec<Pose> = w
+                .strokes
+                .get(si)?
+                .iter()
+                .map(|p| to_base.mul_pose(p))
+                .collect();
+            let f =
+                stroke_follow::follow_detail(&space, &targets, self.params.ik_step, &mut scratch);
+            if f.complete() {
+                return Some((f, bi));
+            }
+            if first.as_ref().is_none_or(|(g, _)| f.followed > g.followed) {
+                first = Some((f, bi));
+            }
+        }
+        first
+    }
+
+    /// Stroke `si`'s waypoints in the world at these DoF values (first head pose).
+    pub fn stroke_waypoints(&self, dofs: &[f64], si: usize) -> Result<Vec<Pose>, TocError> {
+        Ok(self
+            .prepare_world(dofs, self.neck_yaws[0])?
+            .strokes
+            .get(si)
+            .cloned()
+            .unwrap_or_default())
     }
 
     /// [`Problem::score_config`]'s goal `k` (with freedom) on an arm whose joint `j` rolls the
@@ -1022,6 +1154,23 @@ impl Problem {
                     if reached[k] {
                         continue;
                     }
+                    if let Some(si) = self.task.goals[k].stroke {
+                        reached[k] = if ignore_arm_collisions {
+                            w.strokes[si].iter().all(|p| {
+                                engine.solve(
+                                    &to_base.mul_pose(p),
+                                    torso,
+                                    self.params.ik_step,
+                                    &mut s.solutions,
+                                );
+                                !s.solutions.is_empty()
+                            })
+                        } else {
+                            self.follow_stroke(s, w, si, &to_base, &base, torso, false)
+                                .is_some()
+                        };
+                        continue;
+                    }
                     if self.turns[k].len() > 1
                         && let Some(j) = self.roll_joint
                     {
@@ -1081,6 +1230,7 @@ impl Problem {
                 best_jlwki: 0.0,
                 blocked_by: None,
                 turn: None,
+                stroke: None,
             })
             .collect();
         let mut body_hit = None;
@@ -1094,6 +1244,9 @@ impl Problem {
                 continue;
             }
             for (k, goal) in w.goals.iter().enumerate() {
+                if self.task.goals[k].stroke.is_some() {
+                    continue;
+                }
                 let free_goal = self.turns[k].len() > 1;
                 let d = &mut goals[k];
                 let mut count = 0;
@@ -1144,6 +1297,50 @@ impl Problem {
                     d.blocked_by = None;
                 }
             }
+        }
+        for (k, g) in self.task.goals.iter().enumerate() {
+            let Some(si) = g.stroke else { continue };
+            let Some((follow, bi)) = self.stroke_follow(c, si) else {
+                continue;
+            };
+            let d = &mut goals[k];
+            if let Ok(w) =
+                self.prepare_world(&c.dofs, self.neck_yaws[bi.min(self.neck_yaws.len() - 1)])
+            {
+                if let Some(start) = w.strokes[si].first() {
+                    engine.solve(
+                        &to_base.mul_pose(start),
+                        torso,
+                        self.params.ik_step,
+                        &mut sols,
+                    );
+                    d.ik_solutions = sols.len();
+                    d.collision_free = sols
+                        .iter()
+                        .filter(|q| !engine.solution_collides(&w.collision, &base, torso, q))
+                        .count();
+                }
+                if follow.complete() {
+                    d.best_jlwki = follow
+                        .path
+                        .iter()
+                        .map(|q| {
+                            f.arm_jlwki(engine, q, torso)
+                                * self.clearance_factor(&w.collision, &base, torso, q)
+                        })
+                        .fold(f64::INFINITY, f64::min);
+                }
+            }
+            d.blocked_by = follow.lost.as_ref().and_then(|l| l.blocked_by.clone());
+            d.stroke = Some(StrokeDiagnosis {
+                name: self.task.strokes[si].name.clone(),
+                waypoints: follow.waypoints,
+                followed: follow.followed,
+                fraction: follow.fraction(),
+                lost_at: follow.lost.as_ref().map(|l| l.waypoint),
+                why: follow.lost.map(|l| l.why),
+                path: follow.path,
+            });
         }
         if goals.iter().any(|g| g.ik_solutions > 0) {
             body_hit = None;
