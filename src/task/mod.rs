@@ -577,7 +577,11 @@ mod tests {
 
     #[test]
     fn sponge_bath_tasks_leave_the_roll_and_a_cone_free() {
-        let tasks = Task::all_extra().unwrap();
+        let tasks: Vec<Task> = Task::all_extra()
+            .unwrap()
+            .into_iter()
+            .filter(|t| t.name.starts_with("sponge"))
+            .collect();
         let counts: Vec<(&str, usize)> = tasks
             .iter()
             .map(|t| (t.name.as_str(), t.goals.len()))
@@ -598,6 +602,43 @@ mod tests {
                 .unwrap()
                 .iter()
                 .all(|t| !t.has_freedom())
+        );
+    }
+
+    #[test]
+    fn stroke_tasks_have_one_goal_per_stroke_on_their_limbs() {
+        for (name, frames) in [
+            (
+                "wiping-forearms",
+                vec![vec!["left_forearm"], vec!["right_forearm"]],
+            ),
+            (
+                "pulling-sleeves",
+                vec![
+                    vec!["left_hand", "left_forearm", "left_upper_arm"],
+                    vec!["right_hand", "right_forearm", "right_upper_arm"],
+                ],
+            ),
+        ] {
+            let t = Task::builtin(name).unwrap();
+            assert_eq!(t.goals.len(), t.strokes.len(), "{name}");
+            assert!(t.has_strokes() && !t.has_freedom());
+            for (i, (g, s)) in t.goals.iter().zip(&t.strokes).enumerate() {
+                assert_eq!(g.stroke, Some(i));
+                assert_eq!((g.frame, g.pose), (s.frame(), s.start()));
+                let f: Vec<String> = s.frames().iter().map(|f| f.to_string()).collect();
+                assert_eq!(f, frames[i], "{name}");
+                // Every pose points the tool onto the limb (-y of its frame).
+                for (_, p) in &s.waypoints {
+                    assert!((p.rotation * DVec3::X + DVec3::Y).length() < 1e-9);
+                }
+            }
+        }
+        assert!(
+            Task::all_builtin()
+                .unwrap()
+                .iter()
+                .all(|t| !t.has_strokes())
         );
     }
 
