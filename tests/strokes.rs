@@ -258,3 +258,39 @@ fn the_command_line_refuses_a_bad_stroke_file_with_its_name_and_line() {
         "{err}"
     );
 }
+
+#[test]
+fn a_stroke_s_motion_comes_in_follows_it_and_leaves() {
+    let p = problem(scene("bed_wall.ron"), "wiping-forearms");
+    let c = following_config(&p, 0);
+    let (follow, _) = p.stroke_follow(&c, 0).expect("followed");
+    let planned = toc_studio::toc::paths::plan_config(
+        &p,
+        &c,
+        &[0],
+        &toc_studio::motion::MotionParams::default(),
+        0,
+    )
+    .expect("plans");
+    let m = &planned.motion;
+    let into = m.leg_to(0).expect("a leg into the stroke");
+    assert!(into.ok, "{:?}", into.reason);
+    assert!(m.complete, "back to ready too");
+    // The stroke's chain appears in the motion, state after state (continuous joints may
+    // be whole turns off).
+    let pts: Vec<&[f64]> = m.points.iter().map(|p| &p.positions[..]).collect();
+    let same = |a: &[f64], b: &[f64; 7]| {
+        a.iter().zip(b).all(|(x, y)| {
+            let d = (x - y).rem_euclid(std::f64::consts::TAU);
+            d.min(std::f64::consts::TAU - d) < 1e-9
+        })
+    };
+    let start = (0..pts.len())
+        .find(|&i| same(pts[i], &follow.path[0]))
+        .expect("the stroke's start is in the motion");
+    for (j, q) in follow.path.iter().enumerate() {
+        assert!(same(pts[start + j], q), "state {j} of the stroke");
+    }
+    // Times increase along the motion.
+    assert!(m.points.windows(2).all(|w| w[1].time >= w[0].time));
+}

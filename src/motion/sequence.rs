@@ -42,6 +42,10 @@ pub struct Stop {
     pub world: usize,
     /// Every IK solution of the goal (checked lazily).
     pub solutions: Vec<[f64; 7]>,
+    /// For a stroke: the chain that follows it (see [`super::stroke`]), whose first state is
+    /// the stop's only solution; the arm comes in to its start, follows it and leaves from
+    /// its end. Empty for a goal.
+    pub follow: Vec<[f64; 7]>,
 }
 
 /// Settings of a sequence.
@@ -90,7 +94,8 @@ pub struct Sequence {
 #[derive(Debug, Clone)]
 enum NodeState {
     Unknown,
-    /// Approach states from its start (5 cm back) to the goal state, and their travel.
+    /// Approach states from its start (5 cm back) to the goal state, and their travel. For
+    /// a stroke: the approach to its start, the stroke and the retreat from its end.
     Ok(Vec<[f64; 7]>, f64),
     Bad(String),
 }
@@ -146,6 +151,8 @@ pub fn sequence(
     let mut blocked_into: HashMap<usize, ([f64; 7], [f64; 7], usize)> = HashMap::new();
     let mut leg_time: HashMap<usize, f64> = HashMap::new();
     let world_of = |layers: &[Layer], li: usize| layers[li].stop.map(|s| stops[s].world);
+    let is_stroke =
+        |layers: &[Layer], li: usize| layers[li].stop.is_some_and(|s| !stops[s].follow.is_empty());
 
     let pre = |layers: &[Layer], li: usize, v: usize| -> [f64; 7] {
         match &layers[li].state[v] {
@@ -153,8 +160,17 @@ pub fn sequence(
             _ => layers[li].nodes[v],
         }
     };
+    // Where the arm leaves a node from: back where it came in, or a stroke's retreat.
+    let post = |layers: &[Layer], li: usize, v: usize| -> [f64; 7] {
+        match &layers[li].state[v] {
+            NodeState::Ok(a, _) if is_stroke(layers, li) => a[a.len() - 1],
+            NodeState::Ok(a, _) => a[0],
+            _ => layers[li].nodes[v],
+        }
+    };
     let node_cost = |layers: &[Layer], li: usize, v: usize| -> f64 {
         match &layers[li].state[v] {
+            NodeState::Ok(_, t) if is_stroke(layers, li) => *t,
             NodeState::Ok(_, t) => 2.0 * t,
             NodeState::Bad(_) => f64::INFINITY,
             NodeState::Unknown => 0.0,
@@ -190,7 +206,7 @@ pub fn sequence(
                         Some(EdgeState::Straight(c)) | Some(EdgeState::Planned(_, c)) => *c,
                         Some(EdgeState::Blocked) => continue,
                         None => {
-                            let pu = pre(&layers, lu, u);
+                            let pu = post(&layers, lu, u);
                             joint_travel(&pu, &nearest_turn(&pu, &pv, &continuous, n), n)
                         }
                     };
@@ -287,7 +303,7 @@ pub fn sequence(
                     .or_else(|| world_of(&layers, lu))
                     .unwrap_or(0);
                 let space = &spaces[w];
-                let from = pre(&layers, lu, u);
+                let from = post(&layers, lu, u);
                 let to = nearest_turn(&from, &pre(&layers, lv, v), &continuous, n);
                 if space.state_free(&from) && space.edge_free(&from, &to) {
                     edges.insert(
@@ -399,16 +415,47 @@ fn check_node(space: &ArmSpace, stop: &Stop, q: &[f64; 7], params: &SequencePara
             robot_or_world(&what)
         ));
     }
-    if params.approach <= 0.0 {
-        return NodeState::Ok(vec![*q], 0.0);
-    }
-    match approach_path(space, &stop.pose, q, params.approach) {
-        Ok(path) => {
-            let t = path_travel(&path, space.dof());
-            NodeState::Ok(path, t)
+    let mut visit = if params.approach <= 0.0 {
+        vec![*q]
+    } else {
+        match approach_path(space, &stop.pose, q, params.approach) {
+            Ok(path) => path,
+            Err(e) => return NodeState::Bad(e),
         }
-        Err(e) => NodeState::Bad(e),
+    };
+    if let Some(end) = stop.follow.last() {
+        // The stroke (its edges checked again at this space's resolution), then the retreat
+        // from its end along the tool axis.
+        for w in stop.follow.windows(2) {
+            if let Some(hit) = space.edge_hit(&w[0], &w[1]) {
+                return NodeState::Bad(format!(
+                    "along the stroke the {} would touch {}",
+                    hit.link,
+                    robot_or_world(&hit.what)
+                ));
+            }
+        }
+        visit.extend_from_slice(&stop.follow[1..]);
+        let approach = visit.len() - stop.follow.len();
+        // As long as the approach, so the stroke's start can be found in the visit; where
+        // the straight retreat is blocked (the end of a wipe next to the body), the arm
+        // leaves from the stroke's end itself, staying put for the retreat's states.
+        let end_pose = space.engine.fk(end, space.torso);
+        let back = if params.approach > 0.0 {
+            approach_path(space, &end_pose, end, params.approach).ok()
+        } else {
+            None
+        };
+        match back {
+            Some(mut back) if back.len() == approach + 1 => {
+                back.reverse();
+                visit.extend(back.into_iter().skip(1));
+            }
+            _ => visit.extend(std::iter::repeat_n(*end, approach)),
+        }
     }
+    let t = path_travel(&visit, space.dof());
+    NodeState::Ok(visit, t)
 }
 
 /// The straight approach into `goal` along its tool x axis, from `distance` back: the states
@@ -523,6 +570,13 @@ fn solve6(mut a: [[f64; 6]; 6], mut b: [f64; 6]) -> Option<[f64; 6]> {
     Some(x)
 }
 
+/// Index of a stroke's start in its visit of `visit_len` states (approach, stroke of
+/// `stroke_len` states, retreat as long as the approach).
+fn approach_states(visit_len: usize, stroke_len: usize) -> usize {
+    // visit = approach (k + 1) + stroke (s − 1) + retreat (k): k = (len − s) / 2.
+    (visit_len + 1).saturating_sub(stroke_len) / 2
+}
+
 /// Σ|Δq| along a path.
 pub fn path_travel(path: &[[f64; 7]], n: usize) -> f64 {
     path.windows(2).map(|w| joint_travel(&w[0], &w[1], n)).sum()
@@ -590,9 +644,11 @@ fn assemble(
         let (u, v) = (chosen[ai - 1], chosen[ai]);
         let start = path.len() - 1;
         let before = path_travel(&path, n);
-        // Retreat along the approach of the goal left.
+        // Retreat along the approach of the goal left (a stroke's visit ends with its own).
+        let left_stroke = layers[lu].stop.is_some_and(|s| !stops[s].follow.is_empty());
         if let NodeState::Ok(a, _) = &layers[lu].state[u]
             && layers[lu].stop.is_some()
+            && !left_stroke
         {
             let cur = *path.last().unwrap_or(&a[0]);
             let mut back = shifted(a, &cur, continuous, n);
@@ -614,14 +670,19 @@ fn assemble(
                 path.push(nearest_turn(&cur, &to, continuous, n));
             }
         }
+        // States of the visit after the goal state: a stroke and its retreat.
+        let mut after = 0;
         if let NodeState::Ok(a, _) = &layers[lv].state[v]
-            && layers[lv].stop.is_some()
+            && let Some(s) = layers[lv].stop
         {
             let cur = *path.last().unwrap_or(&a[0]);
             path.extend(shifted(a, &cur, continuous, n).into_iter().skip(1));
+            if !stops[s].follow.is_empty() {
+                after = a.len() - 1 - approach_states(a.len(), stops[s].follow.len());
+            }
         }
         if let Some(g) = goal_of(lv) {
-            goal_states.push((g, path.len() - 1));
+            goal_states.push((g, path.len() - 1 - after));
         }
         legs.push(Leg {
             from_goal: last_goal,

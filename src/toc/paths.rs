@@ -65,6 +65,23 @@ pub fn plan_config(
         let mut stops = Vec::new();
         let mut buf = Vec::new();
         for &g in &ordered {
+            if let Some(si) = problem.task.goals[g].stroke {
+                // A stroke: the chain that follows it, in the world it is followed in.
+                let (follow, world) = match problem.stroke_follow(c, si) {
+                    Some((f, w)) if f.complete() => (f.path, w.min(worlds.len() - 1)),
+                    _ => (Vec::new(), 0),
+                };
+                stops.push(Stop {
+                    goal: g,
+                    pose: follow
+                        .first()
+                        .map_or(crate::geometry::Pose::IDENTITY, |q| engine.fk(q, torso)),
+                    world,
+                    solutions: follow.first().copied().into_iter().collect(),
+                    follow,
+                });
+                continue;
+            }
             // The world (head pose) TOC reached the goal in; the first one otherwise.
             let world = score.solutions[g]
                 .map_or(0, |(_, b)| b)
@@ -79,6 +96,7 @@ pub fn plan_config(
                 pose,
                 world,
                 solutions: buf.clone(),
+                follow: Vec::new(),
             });
         }
         let seq = sequence(
