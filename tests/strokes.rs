@@ -187,9 +187,7 @@ fn bad_strokes_name_the_field_and_the_line() {
             "zero length",
         ),
         (
-            format!(
-                "Waypoints(frame: \"left_forearm\", poses: [((0.2, 0.11, 0), (0.5, -0.5, -0.5, 0.5)), ((0.05, 0.11, 0), (0.5, -0.5, -0.5, 0.5)), ((0.1, 0.11, 0), (0.5, -0.5, -0.5, 0.5))])"
-            ),
+            "Waypoints(frame: \"left_forearm\", poses: [((0.2, 0.11, 0), (0.5, -0.5, -0.5, 0.5)), ((0.05, 0.11, 0), (0.5, -0.5, -0.5, 0.5)), ((0.1, 0.11, 0), (0.5, -0.5, -0.5, 0.5))])".to_string(),
             "poses[2] goes back along the stroke",
         ),
         (
