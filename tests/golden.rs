@@ -213,6 +213,7 @@ fn render_command_writes_the_png() {
         size: (200, 150),
         no_robot: false,
         caption: Some("test".into()),
+        close_up: false,
         out: out.clone(),
     })
     .unwrap();
@@ -230,6 +231,7 @@ fn render_command_writes_the_png() {
         size: (64, 48),
         no_robot: true,
         caption: None,
+        close_up: false,
         out: dir.path().join("x.png"),
     })
     .unwrap_err();

@@ -8,13 +8,15 @@ use super::engine::ConfigResult;
 use super::state::{Layout, Selection};
 use crate::geometry::{PlacedShape, Pose, Shape};
 use crate::render::scene::{RobotStyle, add_obstacle, add_person, add_robot, pr2_display_q};
+use crate::render::scene::{add_freedom, add_stroke, segment};
 use crate::render::{Bounds, DrawList, FloorHeatmap, FloorRect};
 use crate::robot::{Robot, RobotModel};
+use crate::task::Task;
 use crate::world::{BodyFrame, Category, EnvState, WorldInstance};
 
 /// Colours (sRGB). One place to tune the look of the scene.
 pub mod palette {
-    pub const GOAL_PENDING: [f32; 4] = [0.96, 0.62, 0.10, 1.0];
+    pub const GOAL_PENDING: [f32; 4] = crate::render::scene::GOAL_PENDING;
     pub const SEARCH_BOX: [f32; 4] = [0.18, 0.45, 0.85, 1.0];
     pub const SELECTED: [f32; 3] = [1.0, 0.55, 0.10];
 }
@@ -97,13 +99,17 @@ fn shown_config(layout: &Layout) -> Option<&ConfigResult> {
     )
 }
 
-/// Builds the draw list of a layout. `goals` are the task's goals relative to body frames.
+/// Builds the draw list of a layout: the room, the robot and the task's goals (strokes as
+/// polylines on the body, goal freedom as a ring or a cone).
 pub fn build(
     layout: &Layout,
     robot: Option<&Robot>,
-    goals: &[(BodyFrame, Pose)],
+    task: Option<&Task>,
     opts: &DrawOptions,
 ) -> Result<SceneView, String> {
+    let goals: Vec<(BodyFrame, Pose)> = task
+        .map(|t| t.goals.iter().map(|g| (g.frame, g.pose)).collect())
+        .unwrap_or_default();
     let scene = &layout.doc.scene;
     let state = shown_state(layout);
     let world = scene.instantiate(&state).map_err(|e| e.to_string())?;
@@ -176,7 +182,14 @@ pub fn build(
                 Some(_) => crate::render::scene::NOT_REACHED,
                 None => palette::GOAL_PENDING,
             };
+            let color = a.color;
             list.arrows.push(a);
+            if let Some(t) = task {
+                add_freedom(&mut list, g, t.goals[k].freedom, color);
+            }
+        }
+        if let Some(t) = task {
+            add_strokes(&mut list, t, &world, layout, reached.as_deref());
         }
     }
 
@@ -333,22 +346,41 @@ fn tool_point(robot: &Robot, c: &ConfigResult, arm: &[f64]) -> DVec3 {
 const TRACE: [f32; 4] = [0.10, 0.75, 0.95, 1.0];
 const NO_MOTION: [f32; 4] = [0.90, 0.15, 0.12, 1.0];
 
-fn segment(list: &mut DrawList, a: DVec3, b: DVec3, radius: f64, color: [f32; 4]) {
-    let d = b - a;
-    let len = d.length();
-    if len < 1e-6 {
-        return;
+/// Each stroke as a polyline on the body: green as far as the result's configurations follow
+/// it, red beyond (the whole of it by the live re-score while the layout is edited, which
+/// says only reached or not), grey before any result.
+fn add_strokes(
+    list: &mut DrawList,
+    task: &Task,
+    world: &WorldInstance,
+    layout: &Layout,
+    reached: Option<&[bool]>,
+) {
+    for (k, g) in task.goals.iter().enumerate() {
+        let Some(si) = g.stroke else { continue };
+        let pts = task.strokes[si].place(&world.person);
+        let steps = pts.len().saturating_sub(1).max(1);
+        // Steps followed: the best of the result's configurations, scaled to these waypoints.
+        let followed: Option<usize> = match reached {
+            None => None,
+            Some(r) if r.get(k) == Some(&true) => Some(steps),
+            Some(_) if layout.live_score().is_some() => Some(0),
+            Some(_) => Some(
+                layout
+                    .outcome
+                    .iter()
+                    .flat_map(|o| o.result.configs.iter())
+                    .flat_map(|c| c.strokes.iter().filter(|p| p.goal == k))
+                    .map(|p| {
+                        let of = p.waypoints.saturating_sub(1).max(1);
+                        (p.followed.saturating_sub(1) * steps).div_ceil(of)
+                    })
+                    .max()
+                    .unwrap_or(0),
+            ),
+        };
+        add_stroke(list, &pts, followed);
     }
-    list.items.push(crate::render::DrawItem {
-        shape: PlacedShape {
-            shape: Shape::Capsule {
-                radius,
-                half_height: 0.5 * len,
-            },
-            pose: Pose::new(0.5 * (a + b), DQuat::from_rotation_arc(DVec3::Z, d / len)),
-        },
-        color,
-    });
 }
 
 /// The tool tip's path along the shown motion (sampled every 0.1 s), and a red line into each
@@ -523,7 +555,7 @@ mod tests {
     #[test]
     fn default_scene_draws_room_person_and_search_box() {
         let layout = Layout::new("A", builtin_default_scene(), None);
-        let v = build(&layout, None, &[], &DrawOptions::default()).expect("draws");
+        let v = build(&layout, None, None, &DrawOptions::default()).expect("draws");
         v.list.validate().expect("valid draw list");
         // Wall (1 part) + bed (8 parts) + person + 4 search-box bars.
         assert!(
@@ -538,7 +570,7 @@ mod tests {
     #[test]
     fn picking_finds_the_bed_from_above() {
         let layout = Layout::new("A", builtin_default_scene(), None);
-        let v = build(&layout, None, &[], &DrawOptions::default()).unwrap();
+        let v = build(&layout, None, None, &DrawOptions::default()).unwrap();
         let down = Ray {
             origin: DVec3::new(1.8, 0.3, 5.0),
             dir: -DVec3::Z,

@@ -13,12 +13,11 @@ use std::sync::{Arc, Mutex, OnceLock};
 use glam::DVec2;
 
 use crate::eval::heatmap::{HeatmapSpec, base_heatmap};
-use crate::geometry::Pose;
 use crate::task::Task;
 use crate::toc::job::{JobEvent, JobHandle, spawn_job};
 use crate::toc::{Problem, ScoringParams};
 use crate::world::Engine;
-use crate::world::{BodyFrame, Scene};
+use crate::world::Scene;
 
 pub use crate::toc::search::{ConfigResult, OptimizeResult, Progress, SearchParams};
 
@@ -101,10 +100,19 @@ pub fn task_names() -> Vec<String> {
         .collect()
 }
 
-/// A shipped task's goals, relative to body frames.
-pub fn task_goals(task: &str) -> Result<Vec<(BodyFrame, Pose)>, String> {
-    let t = Task::builtin(task).map_err(|e| e.to_string())?;
-    Ok(t.goals.iter().map(|g| (g.frame, g.pose)).collect())
+/// The shipped tasks the app offers: the paper's nine, then those beyond it (goals with
+/// freedom, strokes).
+pub fn all_task_names() -> Vec<String> {
+    crate::task::builtin_names()
+        .into_iter()
+        .chain(crate::task::extra_names())
+        .map(str::to_string)
+        .collect()
+}
+
+/// A shipped task, for drawing its goals and strokes.
+pub fn task_model(task: &str) -> Result<Arc<Task>, String> {
+    Task::builtin(task).map(Arc::new).map_err(|e| e.to_string())
 }
 
 /// The scoring engine for a scene's robot: the shipped PR2 (built once) or its URDF.

@@ -53,6 +53,11 @@ pub fn run_controls(
                         let label = t.clone();
                         ui.selectable_value(&mut state.task, t, label);
                     }
+                    ui.separator();
+                    ui.label(egui::RichText::new("beyond the paper").small().weak());
+                    for t in crate::task::extra_names() {
+                        ui.selectable_value(&mut state.task, t.to_string(), t);
+                    }
                 })
                 .response
                 .labelled_by(l.id);

@@ -1031,7 +1031,7 @@ impl AppState {
     /// just been computed for the current document.
     pub fn show_result(&mut self, result: OptimizeResult) {
         let task = result.task.clone();
-        if super::engine::task_names().contains(&task) {
+        if super::engine::all_task_names().contains(&task) {
             self.task = task.clone();
         }
         let l = self.layout_mut();

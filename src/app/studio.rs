@@ -17,10 +17,8 @@ use super::panels;
 use super::run_panel::{self, RunAction};
 use super::state::{AppState, Level, Selection};
 use super::viewport::{self, ViewportState};
-use crate::geometry::Pose;
 use crate::render::{CameraPreset, DrawList, OffscreenRenderer};
 use crate::robot::{Robot, RobotModel};
-use crate::world::BodyFrame;
 
 /// Native file dialogs, behind a trait so tests never open one.
 pub trait Dialogs {
@@ -184,7 +182,7 @@ pub struct StudioApp {
     /// Robots for drawing, by profile name or URDF path (None: the shipped PR2).
     robots: HashMap<Option<String>, RobotSlot>,
     robots_loaded: u64,
-    goals: HashMap<String, Vec<(BodyFrame, Pose)>>,
+    tasks: HashMap<String, Option<Arc<crate::task::Task>>>,
     views: [Option<CachedView>; 2],
     next_list_revision: u64,
     dialogs: Box<dyn Dialogs>,
@@ -218,7 +216,7 @@ impl StudioApp {
             gpu,
             robots: HashMap::new(),
             robots_loaded: 0,
-            goals: HashMap::new(),
+            tasks: HashMap::new(),
             views: [None, None],
             next_list_revision: 1,
             dialogs,
@@ -255,7 +253,7 @@ impl StudioApp {
             }
             app.state.recent.truncate(super::state::MAX_RECENT);
             if let Some(task) = eframe::get_value::<String>(storage, TASK_KEY)
-                && engine::task_names().contains(&task)
+                && engine::all_task_names().contains(&task)
             {
                 app.state.task = task;
             }
@@ -339,11 +337,11 @@ impl StudioApp {
         }
     }
 
-    fn task_goals(&mut self) -> Vec<(BodyFrame, Pose)> {
+    fn task_model(&mut self) -> Option<Arc<crate::task::Task>> {
         let task = self.state.task.clone();
-        self.goals
+        self.tasks
             .entry(task.clone())
-            .or_insert_with(|| engine::task_goals(&task).unwrap_or_default())
+            .or_insert_with(|| engine::task_model(&task).ok())
             .clone()
     }
 
@@ -370,8 +368,13 @@ impl StudioApp {
             return Some((c.view.clone(), c.list.clone(), c.revision));
         }
         let robot = self.robot_for(i);
-        let goals = self.task_goals();
-        match draw::build(&self.state.layouts[i], robot.as_deref(), &goals, &options) {
+        let task = self.task_model();
+        match draw::build(
+            &self.state.layouts[i],
+            robot.as_deref(),
+            task.as_deref(),
+            &options,
+        ) {
             Ok(v) => {
                 let list = Arc::new(v.list.clone());
                 let view = Arc::new(v);

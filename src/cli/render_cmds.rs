@@ -41,6 +41,9 @@ pub struct RenderArgs {
     /// A caption written in the top-left corner.
     #[arg(long)]
     pub caption: Option<String>,
+    /// Frame the task's goals and strokes (with 0.3 m around them) instead of the whole scene.
+    #[arg(long)]
+    pub close_up: bool,
     /// Output PNG file.
     #[arg(long)]
     pub out: PathBuf,
@@ -88,6 +91,9 @@ pub struct ResultConfig {
     /// The left-arm solution per goal (IK joint order), `null` when unreached.
     #[serde(default)]
     pub arm: Vec<Option<[f64; 7]>>,
+    /// How far each stroke is followed (tasks with strokes).
+    #[serde(default)]
+    pub strokes: Vec<crate::toc::search::StrokeProgress>,
 }
 
 /// The parts of an `optimize` result that `render` draws.
@@ -276,6 +282,35 @@ fn default_robot_base(scene: &Scene, world: &WorldInstance) -> Option<Pose> {
     None
 }
 
+/// Each stroke's waypoints in the world and, with a result, the steps its configurations
+/// follow (the best of them, scaled to these waypoints).
+fn stroke_lines(
+    task: &Task,
+    world: &WorldInstance,
+    result: Option<&ResultFile>,
+) -> Vec<(Vec<Pose>, Option<usize>)> {
+    task.goals
+        .iter()
+        .enumerate()
+        .filter_map(|(k, g)| {
+            let pts = task.strokes[g.stroke?].place(&world.person);
+            let steps = pts.len().saturating_sub(1).max(1);
+            let followed = result.map(|r| {
+                r.configs
+                    .iter()
+                    .flat_map(|c| c.strokes.iter().filter(|p| p.goal == k))
+                    .map(|p| {
+                        let of = p.waypoints.saturating_sub(1).max(1);
+                        (p.followed.saturating_sub(1) * steps).div_ceil(of)
+                    })
+                    .max()
+                    .unwrap_or(0)
+            });
+            Some((pts, followed))
+        })
+        .collect()
+}
+
 /// The task's goal poses in the world (goal pose relative to its body frame).
 fn task_goal_poses(task: &Task, world: &WorldInstance) -> Vec<Pose> {
     task.goals
@@ -293,6 +328,8 @@ pub struct SceneDrawing {
     pub head: Pose,
     pub configs: usize,
     pub goals: usize,
+    /// The goals and strokes with 0.3 m around them (`--close-up`), when there are any.
+    pub task_focus: Option<Bounds>,
 }
 
 /// What to draw of a scene (the file options of `render`).
@@ -446,18 +483,24 @@ pub fn scene_drawing_of(
         .task
         .map(str::to_string)
         .or_else(|| result.as_ref().and_then(|r| r.task.clone()));
+    let mut freedoms = Vec::new();
+    let mut strokes = Vec::new();
     let goals: Vec<(Pose, bool)> = match &task_spec {
         Some(spec) => match Task::resolve(spec) {
-            Ok(task) => task_goal_poses(&task, &world)
-                .into_iter()
-                .enumerate()
-                .map(|(k, p)| {
-                    let reached = result
-                        .as_ref()
-                        .is_some_and(|r| r.configs.iter().any(|c| c.goals_reached.contains(&k)));
-                    (p, reached)
-                })
-                .collect(),
+            Ok(task) => {
+                freedoms = task.goals.iter().map(|g| g.freedom).collect();
+                strokes = stroke_lines(&task, &world, result.as_ref());
+                task_goal_poses(&task, &world)
+                    .into_iter()
+                    .enumerate()
+                    .map(|(k, p)| {
+                        let reached = result.as_ref().is_some_and(|r| {
+                            r.configs.iter().any(|c| c.goals_reached.contains(&k))
+                        });
+                        (p, reached)
+                    })
+                    .collect()
+            }
             // Asked for by the user: an error. Named only by the result: draw without arrows.
             Err(e) if inputs.task.is_some() => bail!("{e}"),
             Err(e) => {
@@ -472,6 +515,8 @@ pub fn scene_drawing_of(
         world: &world,
         robot: (!configs.is_empty()).then_some((&model, configs.as_slice())),
         goals: &goals,
+        freedoms: &freedoms,
+        strokes: &strokes,
         heatmap: heatmap.as_ref(),
         floor: Some(FloorRect {
             x: room.floor_x,
@@ -480,7 +525,17 @@ pub fn scene_drawing_of(
     };
     let list = build_draw_list(&view);
     let focus = focus_bounds(&view).context("nothing to draw")?;
+    let mut task_focus = Bounds::EMPTY;
+    for p in goals.iter().map(|(g, _)| g.translation).chain(
+        strokes
+            .iter()
+            .flat_map(|(s, _)| s.iter().map(|p| p.translation)),
+    ) {
+        task_focus.include_point(p - DVec3::splat(0.3));
+        task_focus.include_point(p + DVec3::splat(0.3));
+    }
     Ok(SceneDrawing {
+        task_focus: task_focus.is_valid().then_some(task_focus),
         list,
         focus,
         head: world.person.frame(BodyFrame::Head),
@@ -507,7 +562,13 @@ pub fn render_cmd(a: &RenderArgs) -> Result<()> {
         },
     )?;
     let (w, h) = a.size;
-    let cam = scene_camera(&d, a.camera, w, h)?;
+    let cam = match (a.close_up, d.task_focus) {
+        (true, Some(f)) => a.camera.camera(&f, w as f64 / h as f64, Some(&d.head)),
+        (true, None) => {
+            bail!("--close-up: the picture has no goals to frame (give --task or --result)")
+        }
+        _ => scene_camera(&d, a.camera, w, h)?,
+    };
     let mut r = OffscreenRenderer::new()?;
     let mut img = r.render(&d.list, &cam, w, h)?;
     if let Some(c) = &a.caption {

@@ -4,8 +4,9 @@
 use super::{Arrow, Bounds, DrawList, FloorHeatmap, FloorRect};
 use crate::geometry::{PlacedShape, Pose, Shape};
 use crate::robot::RobotModel;
+use crate::task::Freedom;
 use crate::world::{Category, Obstacle, PersonInstance, WorldInstance};
-use glam::DVec3;
+use glam::{DQuat, DVec3};
 
 /// Scene colours (sRGB). One place to tune what each thing looks like.
 pub use crate::colormap::palette;
@@ -79,6 +80,8 @@ pub const REACHED: [f32; 4] = [0.12, 0.72, 0.26, 1.0];
 pub const NOT_REACHED: [f32; 4] = [0.86, 0.16, 0.13, 1.0];
 /// Length of a goal arrow (m).
 pub const GOAL_ARROW_LENGTH: f64 = 0.12;
+/// Goals and strokes before any result.
+pub const GOAL_PENDING: [f32; 4] = [0.96, 0.62, 0.10, 1.0];
 
 /// A goal pose as an arrow ending at the goal position and pointing along the goal's
 /// approach axis (the tool frame's +x, the PR2 gripper's pointing direction).
@@ -106,6 +109,10 @@ pub struct SceneView<'a> {
     pub robot: Option<(&'a RobotModel, &'a [RobotPose])>,
     /// Goal poses in the world with "reached" flags.
     pub goals: &'a [(Pose, bool)],
+    /// Each goal's freedom (drawn as a ring or a cone; empty: none).
+    pub freedoms: &'a [crate::task::Freedom],
+    /// Strokes: waypoints in the world and the steps followed (`None`: no result).
+    pub strokes: &'a [(Vec<Pose>, Option<usize>)],
     pub heatmap: Option<&'a FloorHeatmap>,
     /// The room's floor; `None` draws the footprint plus a margin.
     pub floor: Option<FloorRect>,
@@ -151,7 +158,100 @@ pub fn build_draw_list(view: &SceneView<'_>) -> DrawList {
             .iter()
             .map(|(g, reached)| goal_arrow(g, *reached)),
     );
+    for ((g, reached), f) in view.goals.iter().zip(view.freedoms) {
+        add_freedom(
+            &mut list,
+            g,
+            *f,
+            if *reached { REACHED } else { NOT_REACHED },
+        );
+    }
+    for (pts, followed) in view.strokes {
+        add_stroke(&mut list, pts, *followed);
+    }
     list
+}
+
+/// A capsule from `a` to `b` (nothing when they coincide).
+pub fn segment(list: &mut DrawList, a: DVec3, b: DVec3, radius: f64, color: [f32; 4]) {
+    let d = b - a;
+    let len = d.length();
+    if len < 1e-6 {
+        return;
+    }
+    list.items.push(crate::render::DrawItem {
+        shape: PlacedShape {
+            shape: Shape::Capsule {
+                radius,
+                half_height: 0.5 * len,
+            },
+            pose: Pose::new(0.5 * (a + b), DQuat::from_rotation_arc(DVec3::Z, d / len)),
+        },
+        color,
+    });
+}
+
+/// A goal's freedom around its arrow: a ring about the tool axis for a free roll, the cone
+/// the axis may lie in, both for a cone with a free roll, three rings for a free orientation.
+pub fn add_freedom(list: &mut DrawList, goal: &Pose, freedom: Freedom, color: [f32; 4]) {
+    const RING: f64 = 0.03;
+    let axis = goal.transform_vector(DVec3::X);
+    let (u, v) = (
+        goal.transform_vector(DVec3::Y),
+        goal.transform_vector(DVec3::Z),
+    );
+    let ring = |list: &mut DrawList, centre: DVec3, a: DVec3, b: DVec3, r: f64| {
+        let n = 20;
+        for i in 0..n {
+            let (t0, t1) = (
+                std::f64::consts::TAU * i as f64 / n as f64,
+                std::f64::consts::TAU * (i + 1) as f64 / n as f64,
+            );
+            let p = |t: f64| centre + (a * t.cos() + b * t.sin()) * r;
+            segment(list, p(t0), p(t1), 0.0025, color);
+        }
+    };
+    let back = goal.translation - axis * 0.5 * GOAL_ARROW_LENGTH;
+    match freedom {
+        Freedom::Fixed => {}
+        Freedom::AboutToolAxis => ring(list, back, u, v, RING),
+        Freedom::Cone(c) | Freedom::ConeAboutToolAxis(c) => {
+            // The cone's surface lines from the goal back along the axis, and its rim.
+            let half = c.degrees().to_radians();
+            let len = GOAL_ARROW_LENGTH;
+            let (r, h) = (len * half.sin(), len * half.cos());
+            let rim = goal.translation - axis * h;
+            for i in 0..8 {
+                let t = std::f64::consts::TAU * i as f64 / 8.0;
+                let p = rim + (u * t.cos() + v * t.sin()) * r;
+                segment(list, goal.translation, p, 0.002, color);
+            }
+            if r > 1e-4 {
+                ring(list, rim, u, v, r);
+            }
+            if matches!(freedom, Freedom::ConeAboutToolAxis(_)) {
+                ring(list, back, u, v, RING);
+            }
+        }
+        Freedom::Position => {
+            for (a, b) in [(u, v), (axis, u), (axis, v)] {
+                ring(list, goal.translation, a, b, RING);
+            }
+        }
+    }
+}
+
+/// A stroke as a polyline through its waypoints: green over the first `followed` steps, red
+/// beyond; grey (`None`) before any result.
+pub fn add_stroke(list: &mut DrawList, pts: &[Pose], followed: Option<usize>) {
+    for (i, w) in pts.windows(2).enumerate() {
+        let color = match followed {
+            None => GOAL_PENDING,
+            Some(f) if i < f => REACHED,
+            Some(_) => NOT_REACHED,
+        };
+        segment(list, w[0].translation, w[1].translation, 0.006, color);
+    }
 }
 
 /// An obstacle's parts coloured by category. Beds: the base on the floor dark grey, the

@@ -63,6 +63,19 @@ pub struct ConfigResult {
     /// Empty, and absent from the JSON, for a task of full 6-DoF goals.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub turns: Vec<Option<crate::task::ToolTurn>>,
+    /// For a task with strokes: how far this configuration follows each (absent otherwise).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub strokes: Vec<StrokeProgress>,
+}
+
+/// How far a configuration follows one stroke.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct StrokeProgress {
+    /// The stroke's goal index.
+    pub goal: usize,
+    /// Waypoints of the placed stroke, and those followed from its start.
+    pub waypoints: usize,
+    pub followed: usize,
 }
 
 impl ConfigResult {
@@ -263,6 +276,21 @@ fn config_result(problem: &Problem, c: &Config, s: &super::scoring::ConfigScore)
         } else {
             Vec::new()
         },
+        strokes: problem
+            .task
+            .goals
+            .iter()
+            .enumerate()
+            .filter_map(|(k, g)| {
+                let si = g.stroke?;
+                let (f, _) = problem.stroke_follow(c, si)?;
+                Some(StrokeProgress {
+                    goal: k,
+                    waypoints: f.waypoints,
+                    followed: f.followed,
+                })
+            })
+            .collect(),
     }
 }
 
