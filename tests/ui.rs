@@ -1071,3 +1071,113 @@ fn screenshot_of_a_task_being_played() {
             .expect("saves the screenshot");
     }
 }
+
+const STROKE_RESULT: &str = "screenshots/data/bed_wall_wiping_forearms_motions.json";
+
+/// Capsules of the strokes' polylines (radius 5 mm), green and red.
+fn stroke_segments(view: &toc_studio::app::draw::SceneView) -> (usize, usize) {
+    let is_stroke = |i: &&toc_studio::render::DrawItem| matches!(i.shape.shape, toc_studio::geometry::Shape::Capsule { radius, .. } if (radius - 0.005).abs() < 1e-9);
+    let items: Vec<_> = view.list.items.iter().filter(is_stroke).collect();
+    let green = items
+        .iter()
+        .filter(|i| i.color == toc_studio::render::scene::REACHED)
+        .count();
+    let red = items
+        .iter()
+        .filter(|i| i.color == toc_studio::render::scene::NOT_REACHED)
+        .count();
+    (green, red)
+}
+
+#[test]
+fn a_stroke_task_is_drawn_on_the_body_and_its_motion_plays() {
+    let mut h = harness(app());
+    h.state_mut()
+        .state
+        .load_result_json(Path::new(STROKE_RESULT))
+        .expect("loads");
+    h.run();
+    assert_eq!(h.state().state.task, "wiping-forearms");
+    let view = h.state_mut().scene_view(0).expect("a view");
+    // Both strokes followed to their ends (one per configuration): green all along.
+    let (green, red) = stroke_segments(&view);
+    assert!(green >= 40 && red == 0, "{green} green, {red} red");
+    // A result whose second stroke is followed only half way: the rest of it turns red.
+    let mut r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(STROKE_RESULT).expect("result"))
+            .expect("json");
+    for c in r["configs"].as_array_mut().expect("configs") {
+        c["goals_reached"] = serde_json::json!([0]);
+        for s in c["strokes"].as_array_mut().expect("strokes") {
+            if s["goal"] == 1 {
+                s["followed"] = (s["waypoints"].as_u64().unwrap_or(2) / 2).into();
+            }
+        }
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("half.json");
+    std::fs::write(&p, serde_json::to_string(&r).expect("json")).unwrap();
+    h.state_mut().state.load_result_json(&p).expect("loads");
+    h.run();
+    let view = h.state_mut().scene_view(0).expect("a view");
+    let (green2, red2) = stroke_segments(&view);
+    assert!(red2 >= 8 && green2 >= 28, "{green2} green, {red2} red");
+    // Play: the motion runs through the stroke.
+    h.state_mut()
+        .state
+        .load_result_json(Path::new(STROKE_RESULT))
+        .expect("loads");
+    h.run();
+    let m = h
+        .state()
+        .state
+        .layout()
+        .shown_motion()
+        .expect("the result carries motions")
+        .clone();
+    assert!(m.complete);
+    h.get_by_label("▶ Play").click();
+    h.run_steps(3);
+    assert!(h.state().state.layout().playback.playing);
+}
+
+#[test]
+fn screenshot_of_a_stroke_being_followed() {
+    let Some(mut h) = gpu_harness(|gpu| {
+        let mut a = StudioApp::new(Some(&default_scene()), gpu, Box::new(NoDialogs));
+        a.ui_state.show_timing = false;
+        a
+    }) else {
+        return;
+    };
+    h.state_mut()
+        .state
+        .load_result_json(Path::new(STROKE_RESULT))
+        .expect("loads");
+    h.run();
+    let m = h
+        .state()
+        .state
+        .layout()
+        .shown_motion()
+        .expect("motion")
+        .clone();
+    // Midway along the stroke: the leg into it ends with the stroke (21 states) and the
+    // retreat (11).
+    let leg = &m.legs[0];
+    let t = m.time_at(leg.end.saturating_sub(21));
+    h.state_mut().state.layout_mut().playback.t = Some(t);
+    h.state_mut().state.layout_mut().output_revision += 1;
+    h.run();
+    let image = h.render().expect("renders");
+    let mut colours = std::collections::HashSet::new();
+    for p in image.pixels().step_by(97) {
+        colours.insert(p.0);
+    }
+    assert!(colours.len() > 50, "{} colours", colours.len());
+    if std::env::var("SAVE_SCREENSHOTS").as_deref() == Ok("1") {
+        image
+            .save("screenshots/app_stroke.png")
+            .expect("saves the screenshot");
+    }
+}

@@ -250,7 +250,7 @@ pub fn add_stroke(list: &mut DrawList, pts: &[Pose], followed: Option<usize>) {
             Some(f) if i < f => REACHED,
             Some(_) => NOT_REACHED,
         };
-        segment(list, w[0].translation, w[1].translation, 0.006, color);
+        segment(list, w[0].translation, w[1].translation, 0.005, color);
     }
 }
 
