@@ -5,17 +5,18 @@
 //! ```text
 //!  scenes/*.ron ──► world::Scene ──instantiate(EnvState)──► world::WorldInstance
 //!                                                          (obstacles, person + body frames)
-//!  assets/tasks/*.ron ──► task::Task (goals relative to body frames)
+//!  assets/tasks/*.ron ──► task::Task (goals relative to body frames; strokes: paths on the body)
 //!  assets/robots/<name>/robot.ron ──► robot::Robot (profile, RobotModel from its URDF and
 //!      meshes, ArmChain, ArmSolver: PR2 analytic | closed-form 6R | sampled 7R |
 //!      translations + 3R wrist | numerical) ──► world::Engine, world::RobotCollision
 //!                                  │
 //!  toc::Problem (scene + task + h) ─┴─► toc::scoring: per configuration, IK set (of every
 //!      sample of a goal's freedom) → JLWKI → collision check in JLWKI order (× clearance
-//!      factor with --clearance) → W, F per goal → P_R, P_M, objective
+//!      factor with --clearance) → W, F per goal → P_R, P_M, objective; a stroke: its placed
+//!      waypoints followed by motion::stroke (W: to the end; F: the worst JLWKI along it)
 //!  world::Engine (robot + IK + collision in the frames that place it) ──► motion: edge checks
 //!      with a point-travel bound, RRT-Connect with goal sets, a task's motion over layered IK
-//!      sets ──► toc::paths (path-aware TOC, motions in results)
+//!      sets, strokes followed over layers of IK sets ──► toc::paths (path-aware TOC, motions in results)
 //!  toc::starts (coarse map in the support's frame → diverse singles, complementary pairs)
 //!  toc::search (CMA-ES over 1 or 2 configurations from those starts) ──► toc::OptimizeResult
 //!  toc::robust (error models; success under sampled errors, warm-started from TOC)
@@ -37,9 +38,12 @@
 //!   ([`world::Engine`]: a robot profile ready for IK, FK and collision queries).
 //! - [`motion`]: arm motions on the engine alone (no tasks or scores): edges checked so that no
 //!   point moves more than 1 cm between checked states, RRT-Connect with goal sets, a
-//!   configuration's motion ready → goals → ready, timing from velocity limits.
+//!   configuration's motion ready → goals → ready, strokes followed without reconfiguring
+//!   (a lazy chain of least joint motion over the waypoints' IK sets), timing from velocity
+//!   limits.
 //! - [`task`]: task goal poses relative to the person's body frames, each optionally leaving
-//!   the tool's roll, its axis within a cone, or its whole orientation free.
+//!   the tool's roll, its axis within a cone, or its whole orientation free; strokes (lines,
+//!   waypoints, arcs in body frames) placed on a person at most 1 cm and 5° apart.
 //! - [`toc`]: the paper's formulas, scoring, the search's starts and CMA-ES, robust TOC and the
 //!   error models, plans for several bodies, path-aware TOC (`paths`), result files,
 //!   offline/online, background jobs.
