@@ -227,3 +227,50 @@ fn turning_the_wrist_roll_scores_as_solving_every_roll() {
         }
     }
 }
+
+/// Without `--clearance` the objective is the paper's, to the bit: the results kept in
+/// `screenshots/data` (made by earlier versions, seed 1234) come out of the search today
+/// exactly as they were saved, every field but the time taken (and those added since).
+#[test]
+fn shipped_results_are_found_again_to_the_bit_without_clearance() {
+    fn strip(v: &mut serde_json::Value) {
+        match v {
+            serde_json::Value::Object(m) => {
+                m.remove("seconds");
+                m.values_mut().for_each(strip);
+            }
+            serde_json::Value::Array(a) => a.iter_mut().for_each(strip),
+            _ => {}
+        }
+    }
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    // Written before goal freedom, clearance and strokes existed (the wheelchair's result
+    // there is older than the search's present starts, so it is not compared).
+    for name in ["bed_wall_shaving.json"] {
+        let text =
+            std::fs::read_to_string(root.join("screenshots/data").join(name)).expect("result");
+        let mut saved: serde_json::Value = serde_json::from_str(&text).expect(name);
+        let scene_name = format!("{}.ron", saved["scene"].as_str().expect("scene"));
+        let task = saved["task"].as_str().expect("task").to_string();
+        let p = problem(
+            &scene_name,
+            Task::builtin(&task).expect("task"),
+            ScoringParams::default(),
+        );
+        assert!(p.params.clearance.is_none());
+        let params = toc_studio::toc::SearchParams {
+            seed: saved["seed"].as_u64().expect("seed"),
+            ..Default::default()
+        };
+        let cancel = std::sync::atomic::AtomicBool::new(false);
+        let r = toc_studio::toc::optimize(&p, &params, &cancel, &mut |_| {}).expect("optimizes");
+        let mut fresh = serde_json::to_value(&r).expect("json");
+        strip(&mut fresh);
+        strip(&mut saved);
+        // Fields added to results since the file was written (the robot, its joint names).
+        if let (Some(f), Some(s)) = (fresh.as_object_mut(), saved.as_object()) {
+            f.retain(|k, _| s.contains_key(k));
+        }
+        assert_eq!(fresh, saved, "{name}");
+    }
+}
