@@ -246,7 +246,8 @@ fn shipped_results_are_found_again_to_the_bit_without_clearance() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     // Written before goal freedom, clearance and strokes existed (the wheelchair's result
     // there is older than the search's present starts, so it is not compared).
-    for name in ["bed_wall_shaving.json"] {
+    {
+        let name = "bed_wall_shaving.json";
         let text =
             std::fs::read_to_string(root.join("screenshots/data").join(name)).expect("result");
         let mut saved: serde_json::Value = serde_json::from_str(&text).expect(name);
