@@ -124,6 +124,12 @@ fn a_stroke_through_a_planted_obstacle_is_followed_only_up_to_it() {
     let q = problem(blocked, "wiping-forearms");
     let score = q.score_config(&c);
     assert!(!score.reached[0], "a stroke cut short is not reached");
+    // The reach test of robust TOC and the Monte-Carlo trials agrees.
+    let mut reached = vec![false; 2];
+    q.reached_goals(&c, false, &mut reached);
+    assert_eq!(reached, score.reached);
+    p.reached_goals(&c, false, &mut reached);
+    assert!(reached[0], "without the post it is followed");
     let d = q.diagnose(&c);
     let st = d.goals[0].stroke.as_ref().expect("stroke diagnosis");
     assert!(
@@ -291,4 +297,54 @@ fn a_stroke_s_motion_comes_in_follows_it_and_leaves() {
     }
     // Times increase along the motion.
     assert!(m.points.windows(2).all(|w| w[1].time >= w[0].time));
+}
+
+#[test]
+fn evaluate_and_survey_take_stroke_tasks() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let run = |args: &[&str]| {
+        let out = Command::new(env!("CARGO_BIN_EXE_toc-studio"))
+            .args(args)
+            .output()
+            .expect("runs");
+        assert!(
+            out.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    };
+    let scene = root.join("scenes/wheelchair.ron");
+    let eval_dir = dir.path().join("eval");
+    run(&[
+        "evaluate",
+        scene.to_str().expect("path"),
+        "--tasks",
+        "wiping-forearms",
+        "--methods",
+        "toc,ik",
+        "--trials",
+        "20",
+        "--out",
+        eval_dir.to_str().expect("path"),
+    ]);
+    let csv = std::fs::read_to_string(eval_dir.join("results.csv")).expect("results.csv");
+    let rows: Vec<&str> = csv
+        .lines()
+        .filter(|l| l.contains("wiping-forearms"))
+        .collect();
+    assert_eq!(rows.len(), 2, "{csv}");
+    let survey_dir = dir.path().join("survey");
+    run(&[
+        "survey",
+        scene.to_str().expect("path"),
+        "--tasks",
+        "wiping-forearms",
+        "--trials",
+        "20",
+        "--out",
+        survey_dir.to_str().expect("path"),
+    ]);
+    let md = std::fs::read_to_string(survey_dir.join("survey.md")).expect("survey.md");
+    assert!(md.contains("| wiping-forearms | 2 | 1.000 |"), "{md}");
 }
