@@ -247,9 +247,40 @@ struct Scratch {
     /// Stroke waypoints in the solver's frame, and the stroke follower's buffers.
     targets: Vec<Pose>,
     stroke: StrokeScratch,
+    /// Per goal, the index of the solution last found free (see
+    /// [`Scratch::any_free_solution`]).
+    free_hint: Vec<u32>,
 }
 
 impl Scratch {
+    /// Is any of `solutions` free? Tried from the index found free last time for goal `k`
+    /// outward (its neighbours in the solver's order are the most alike): the error samples
+    /// of robust TOC and the trials move a goal a little, and the same branch is usually
+    /// free again. Only the order of the checks changes, never the answer.
+    fn any_free_solution(&mut self, k: usize, mut free: impl FnMut(&[f64; 7]) -> bool) -> bool {
+        let n = self.solutions.len();
+        if n == 0 {
+            return false;
+        }
+        if self.free_hint.len() <= k {
+            self.free_hint.resize(k + 1, 0);
+        }
+        let h = (self.free_hint[k] as usize).min(n - 1);
+        // h, h + 1, h − 1, h + 2, h − 2, ...: every index once.
+        for d in 0..n {
+            for (j, i) in [h + d, h.wrapping_sub(d)].into_iter().enumerate() {
+                if i >= n || (d == 0 && j == 1) {
+                    continue;
+                }
+                if free(&self.solutions[i]) {
+                    self.free_hint[k] = i as u32;
+                    return true;
+                }
+            }
+        }
+        false
+    }
+
     /// `order` = the candidates by descending JLWKI (ties in candidate order).
     fn rank_by_jlwki(&mut self, f: &FormulaParams, engine: &Engine, torso: f64) {
         self.order.clear();
@@ -1194,9 +1225,9 @@ impl Problem {
                         reached[k] = if ignore_arm_collisions {
                             !s.solutions.is_empty()
                         } else {
-                            s.solutions
-                                .iter()
-                                .any(|q| !engine.solution_collides(&w.collision, &base, torso, q))
+                            s.any_free_solution(k, |q| {
+                                !engine.solution_collides(&w.collision, &base, torso, q)
+                            })
                         };
                         if reached[k] {
                             break;
