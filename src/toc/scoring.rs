@@ -247,38 +247,46 @@ struct Scratch {
     /// Stroke waypoints in the solver's frame, and the stroke follower's buffers.
     targets: Vec<Pose>,
     stroke: StrokeScratch,
-    /// Per goal, the index of the solution last found free (see
-    /// [`Scratch::any_free_solution`]).
-    free_hint: Vec<u32>,
+    /// Per goal, where the solution last found free was (see [`Scratch::any_free_solution`]),
+    /// and the pans it solves.
+    free_hint: Vec<f64>,
+    pans: Vec<f64>,
 }
 
 impl Scratch {
-    /// Is any of `solutions` free? Tried from the index found free last time for goal `k`
-    /// outward (its neighbours in the solver's order are the most alike): the error samples
-    /// of robust TOC and the trials move a goal a little, and the same branch is usually
-    /// free again. Only the order of the checks changes, never the answer.
-    fn any_free_solution(&mut self, k: usize, mut free: impl FnMut(&[f64; 7]) -> bool) -> bool {
-        let n = self.solutions.len();
-        if n == 0 {
-            return false;
-        }
+    /// Is any of goal `k`'s IK solutions at `target` free? Solved and tried from the branch
+    /// found free last time for that goal outward ([`Engine::solve_first`]): the error
+    /// samples of robust TOC and the trials move a goal a little, and the same branch is
+    /// usually free again, so most reach tests solve one pan of the PR2's arm instead of
+    /// all of them. Only the work changes, never the answer.
+    fn any_free_solution(
+        &mut self,
+        k: usize,
+        mut free: impl FnMut(&[f64; 7]) -> bool,
+        engine: &Engine,
+        target: &Pose,
+        torso: f64,
+        step: f64,
+    ) -> bool {
         if self.free_hint.len() <= k {
-            self.free_hint.resize(k + 1, 0);
+            self.free_hint.resize(k + 1, f64::NAN);
         }
-        let h = (self.free_hint[k] as usize).min(n - 1);
-        // h, h + 1, h − 1, h + 2, h − 2, ...: every index once.
-        for d in 0..n {
-            for (j, i) in [h + d, h.wrapping_sub(d)].into_iter().enumerate() {
-                if i >= n || (d == 0 && j == 1) {
-                    continue;
-                }
-                if free(&self.solutions[i]) {
-                    self.free_hint[k] = i as u32;
-                    return true;
-                }
+        let hint = self.free_hint[k];
+        match engine.solve_first(
+            target,
+            torso,
+            step,
+            if hint.is_finite() { hint } else { 0.0 },
+            &mut self.pans,
+            &mut self.solutions,
+            &mut free,
+        ) {
+            Some(h) => {
+                self.free_hint[k] = h;
+                true
             }
+            None => false,
         }
-        false
     }
 
     /// `order` = the candidates by descending JLWKI (ties in candidate order).
@@ -1221,13 +1229,13 @@ impl Problem {
                     // Any sample of the goal's freedom will do: stop at the first reached.
                     for t in 0..self.turns[k].len() {
                         let target = to_base.mul_pose(&self.turned_goal(k, goal, t));
-                        engine.solve(&target, torso, self.params.ik_step, &mut s.solutions);
                         reached[k] = if ignore_arm_collisions {
+                            engine.solve(&target, torso, self.params.ik_step, &mut s.solutions);
                             !s.solutions.is_empty()
                         } else {
                             s.any_free_solution(k, |q| {
                                 !engine.solution_collides(&w.collision, &base, torso, q)
-                            })
+                            }, engine, &target, torso, self.params.ik_step)
                         };
                         if reached[k] {
                             break;

@@ -168,6 +168,39 @@ impl Engine {
         self.solve_sets(target, torso, step, false, out)
     }
 
+    /// Is one of [`Engine::solve`]'s solutions accepted? For the PR2 solved pan by pan from
+    /// the pan nearest `hint` outward, stopping at the first accepted; other solvers solve the
+    /// whole set and try it from index `hint` outward. Returns the hint for next time (the
+    /// accepted solution's pan or index): reach tests over many nearby poses (robust TOC, the
+    /// trials) find the free branch at once. The answer is [`Engine::solve`]'s, only the work
+    /// differs. `pans` and `buf` are scratch.
+    #[allow(clippy::too_many_arguments)]
+    pub fn solve_first(
+        &self,
+        target: &Pose,
+        torso: f64,
+        step: f64,
+        hint: f64,
+        pans: &mut Vec<f64>,
+        buf: &mut Vec<[f64; 7]>,
+        accept: &mut dyn FnMut(&[f64; 7]) -> bool,
+    ) -> Option<f64> {
+        if let ArmSolver::Pr2 { ik, .. } = &self.spec.solver {
+            return ik.solve_first(target, torso, step, hint, pans, buf, accept);
+        }
+        self.solve(target, torso, step, buf);
+        let n = buf.len();
+        let h = (hint.max(0.0) as usize).min(n.checked_sub(1)?);
+        for d in 0..n {
+            for (j, i) in [h + d, h.wrapping_sub(d)].into_iter().enumerate() {
+                if i < n && !(d == 0 && j == 1) && accept(&buf[i]) {
+                    return Some(i as f64);
+                }
+            }
+        }
+        None
+    }
+
     /// As [`Engine::solve`], plus, for a sampled 7R arm, the solutions at the folds of the
     /// sampled joint's parametrisation between two samples, where a branch within the limits
     /// for less than a step ends: the complete set `ik` prints and the round trip checks.

@@ -344,13 +344,20 @@ impl Pr2ArmIk {
         let Some(t) = self.prepare(target, torso) else {
             return 0;
         };
+        self.each_pan(&t, step, |q1| self.solve_at_pan(&t, q1, out));
+        out.len()
+    }
+
+    /// The shoulder-pan values [`Pr2ArmIk::solve`] samples, in its order: per feasible pan
+    /// interval its inset ends and the grid points `step` apart between them.
+    fn each_pan(&self, t: &Target, step: f64, mut f: impl FnMut(f64)) {
         let mut iv = [(0.0, 0.0); MAX_INTERVALS];
-        let n = self.pan_intervals(&t, &mut iv);
+        let n = self.pan_intervals(t, &mut iv);
         let lo = self.limits[0].0;
         for &(ia, ib) in &iv[..n] {
             let inset = END_INSET.min(0.5 * (ib - ia));
             let (first, last) = (ia + inset, ib - inset);
-            self.solve_at_pan(&t, first, out);
+            f(first);
             let gap = 0.25 * step;
             let k0 = ((ia - lo) / step).ceil().max(0.0) as i64;
             let k1 = ((ib - lo) / step).floor() as i64;
@@ -358,18 +365,54 @@ impl Pr2ArmIk {
             for k in k0..=k1 {
                 let q1 = lo + k as f64 * step;
                 if q1 - first > gap && last - q1 > gap {
-                    self.solve_at_pan(&t, q1, out);
+                    f(q1);
                     grid_samples += 1;
                 }
             }
             if grid_samples == 0 && last - first > 1e-6 {
-                self.solve_at_pan(&t, 0.5 * (ia + ib), out);
+                f(0.5 * (ia + ib));
             }
             if last > first {
-                self.solve_at_pan(&t, last, out);
+                f(last);
             }
         }
-        out.len()
+    }
+
+    /// Is one of [`Pr2ArmIk::solve`]'s solutions accepted? The same solutions, solved pan
+    /// by pan from the sampled pan nearest `hint` outward and stopped at the first accepted
+    /// (whose pan is returned): a reach test need not solve every pan. `pans` and `buf` are
+    /// scratch.
+    pub fn solve_first(
+        &self,
+        target: &Pose,
+        torso: f64,
+        step: f64,
+        hint: f64,
+        pans: &mut Vec<f64>,
+        buf: &mut Vec<[f64; 7]>,
+        accept: &mut dyn FnMut(&[f64; 7]) -> bool,
+    ) -> Option<f64> {
+        pans.clear();
+        if !(step.is_finite() && step > 0.0) {
+            return None;
+        }
+        let t = self.prepare(target, torso)?;
+        self.each_pan(&t, step, |q1| pans.push(q1));
+        let n = pans.len();
+        let h = (0..n).min_by(|&a, &b| (pans[a] - hint).abs().total_cmp(&(pans[b] - hint).abs()))?;
+        for d in 0..n {
+            for (j, i) in [h + d, h.wrapping_sub(d)].into_iter().enumerate() {
+                if i >= n || (d == 0 && j == 1) {
+                    continue;
+                }
+                buf.clear();
+                self.solve_at_pan(&t, pans[i], buf);
+                if buf.iter().any(|q| accept(q)) {
+                    return Some(pans[i]);
+                }
+            }
+        }
+        None
     }
 
     /// The solutions with the pan fixed at `pan` (at most 2×2×2 before limit filtering).
