@@ -104,7 +104,9 @@ fn step_to(a: &[f64; 7], b: &[f64; 7], continuous: &[bool; 7], n: usize) -> (f64
 }
 
 impl StrokeScratch {
-    fn solve_layers(&mut self, space: &ArmSpace, targets: &[Pose], ik_step: f64) {
+    /// Solves every waypoint's IK set; false (and stops) at the first waypoint without one:
+    /// then no chain can run through.
+    fn solve_layers(&mut self, space: &ArmSpace, targets: &[Pose], ik_step: f64) -> bool {
         let m = targets.len();
         if self.layers.len() < m {
             self.layers.resize_with(m, Vec::new);
@@ -119,8 +121,14 @@ impl StrokeScratch {
             let len = self.layers[i].len();
             self.states[i].clear();
             self.states[i].resize(len, Check::Unknown);
+            if len == 0 {
+                // The layers after it are left as they were: no chain reaches them.
+                self.edges.clear();
+                return false;
+            }
         }
         self.edges.clear();
+        true
     }
 
     fn edge_known(&self, i: usize, b: usize, a: usize) -> Option<bool> {
@@ -216,7 +224,9 @@ pub fn follow(
     if m == 0 {
         return false;
     }
-    scratch.solve_layers(space, targets, ik_step);
+    if !scratch.solve_layers(space, targets, ik_step) {
+        return false;
+    }
     let n = space.dof();
     let continuous = *space.engine.continuous();
     loop {

@@ -1233,9 +1233,14 @@ impl Problem {
                             engine.solve(&target, torso, self.params.ik_step, &mut s.solutions);
                             !s.solutions.is_empty()
                         } else {
-                            s.any_free_solution(k, |q| {
-                                !engine.solution_collides(&w.collision, &base, torso, q)
-                            }, engine, &target, torso, self.params.ik_step)
+                            s.any_free_solution(
+                                k,
+                                |q| !engine.solution_collides(&w.collision, &base, torso, q),
+                                engine,
+                                &target,
+                                torso,
+                                self.params.ik_step,
+                            )
                         };
                         if reached[k] {
                             break;

@@ -399,7 +399,8 @@ impl Pr2ArmIk {
         let t = self.prepare(target, torso)?;
         self.each_pan(&t, step, |q1| pans.push(q1));
         let n = pans.len();
-        let h = (0..n).min_by(|&a, &b| (pans[a] - hint).abs().total_cmp(&(pans[b] - hint).abs()))?;
+        let h =
+            (0..n).min_by(|&a, &b| (pans[a] - hint).abs().total_cmp(&(pans[b] - hint).abs()))?;
         for d in 0..n {
             for (j, i) in [h + d, h.wrapping_sub(d)].into_iter().enumerate() {
                 if i >= n || (d == 0 && j == 1) {
