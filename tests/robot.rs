@@ -1214,3 +1214,46 @@ fn non_manifold_meshes_are_errors_unless_accepted_and_a_bad_file_is_named() {
         .to_string();
     assert!(e.contains("junk.stl") && e.contains("link 'arm'"), "{e}");
 }
+
+/// `solve_first` answers as the whole set does: some solution is accepted exactly when one of
+/// `solve`'s is, whatever the hint, and the accepted one is of that set.
+#[test]
+fn solve_first_accepts_exactly_what_the_whole_set_would() {
+    let m = pr2();
+    let ik = Pr2ArmIk::new(&m, ArmSide::Left).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(23);
+    let (mut pans, mut buf, mut all) = (Vec::new(), Vec::new(), Vec::new());
+    let mut both = [0usize; 2];
+    for _ in 0..300 {
+        let q = random_arm(&mut rng, &ik);
+        let torso = rng.random_range(0.0..=0.3);
+        let target = ik.fk(&q, torso);
+        let hint = rng.random_range(-0.7..2.3);
+        // Accept a changing part of the set: an elbow bent more than a threshold.
+        let bend = rng.random_range(-2.0..-0.2);
+        ik.solve(&target, torso, 0.05, &mut all);
+        let want = all.iter().any(|s| s[3] < bend);
+        let mut seen = None;
+        let got = ik.solve_first(&target, torso, 0.05, hint, &mut pans, &mut buf, &mut |s| {
+            let ok = s[3] < bend;
+            if ok {
+                seen = Some(*s);
+            }
+            ok
+        });
+        assert_eq!(got.is_some(), want);
+        if let Some(s) = seen {
+            assert!(
+                all.iter().any(|a| a == &s),
+                "an accepted solution is one of solve's"
+            );
+            assert!(
+                (s[0] - got.unwrap_or(f64::NAN)).abs() < 1e-9,
+                "its pan is returned"
+            );
+        }
+        both[usize::from(want)] += 1;
+    }
+    // Both answers occur, so the check can fail either way.
+    assert!(both[0] > 20 && both[1] > 20, "{both:?}");
+}

@@ -382,6 +382,7 @@ impl Pr2ArmIk {
     /// by pan from the sampled pan nearest `hint` outward and stopped at the first accepted
     /// (whose pan is returned): a reach test need not solve every pan. `pans` and `buf` are
     /// scratch.
+    #[allow(clippy::too_many_arguments)]
     pub fn solve_first(
         &self,
         target: &Pose,
@@ -408,7 +409,7 @@ impl Pr2ArmIk {
                 }
                 buf.clear();
                 self.solve_at_pan(&t, pans[i], buf);
-                if buf.iter().any(|q| accept(q)) {
+                if buf.iter().any(&mut *accept) {
                     return Some(pans[i]);
                 }
             }
