@@ -70,9 +70,28 @@ pub fn mix_seed(seed: u64, index: u64) -> u64 {
     z ^ (z >> 31)
 }
 
+/// The indices `0..n` from `h` outward: h, h + 1, h − 1, h + 2, h − 2, ... (each once; `h` is
+/// clamped into the range). For trying first what worked last time, then its neighbours.
+pub fn outward(h: usize, n: usize) -> impl Iterator<Item = usize> {
+    let h = h.min(n.saturating_sub(1));
+    (0..n).flat_map(move |d| {
+        let up = (h + d < n).then_some(h + d);
+        let down = (d > 0 && d <= h).then(|| h - d);
+        up.into_iter().chain(down)
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn outward_visits_every_index_once_from_the_hint() {
+        assert_eq!(outward(2, 5).collect::<Vec<_>>(), [2, 3, 1, 4, 0]);
+        assert_eq!(outward(0, 3).collect::<Vec<_>>(), [0, 1, 2]);
+        assert_eq!(outward(9, 3).collect::<Vec<_>>(), [2, 1, 0]);
+        assert_eq!(outward(0, 0).count(), 0);
+    }
 
     #[test]
     fn shard_specs_parse_or_explain() {

@@ -389,11 +389,7 @@ impl Task {
                 invalid(format!(
                     "goals[{i}].frame: unknown body frame '{}'; known frames: {}",
                     g.frame,
-                    BodyFrame::ALL
-                        .iter()
-                        .map(|f| f.to_string())
-                        .collect::<Vec<_>>()
-                        .join(", ")
+                    BodyFrame::known_names()
                 ))
             })?;
             let (x, y, z) = g.position;

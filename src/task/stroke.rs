@@ -149,11 +149,7 @@ impl TryFrom<PieceFile> for Piece {
         let frame: BodyFrame = name.parse().map_err(|_| {
             format!(
                 "stroke {kind}: unknown body frame '{name}'; known frames: {}",
-                BodyFrame::ALL
-                    .iter()
-                    .map(|f| f.to_string())
-                    .collect::<Vec<_>>()
-                    .join(", ")
+                BodyFrame::known_names()
             )
         })?;
         let err = |m: String| format!("stroke {kind} in {frame}: {m}");
@@ -241,6 +237,16 @@ impl TryFrom<PieceFile> for Piece {
     }
 }
 
+impl Piece {
+    /// Its length (m) in its frame.
+    fn length(&self) -> f64 {
+        self.poses
+            .windows(2)
+            .map(|w| w[0].translation.distance(w[1].translation))
+            .sum()
+    }
+}
+
 impl From<Piece> for PieceFile {
     fn from(p: Piece) -> PieceFile {
         p.file
@@ -283,25 +289,11 @@ impl TryFrom<StrokeFile> for Stroke {
             .collect();
         // Zero length: measured on the Male50 frames at rest would need a person; within
         // each piece's frame is enough (pieces in different frames are apart by construction).
-        let length: f64 = file
-            .path
-            .iter()
-            .map(|p| {
-                p.poses
-                    .windows(2)
-                    .map(|w| w[0].translation.distance(w[1].translation))
-                    .sum::<f64>()
-            })
-            .sum();
+        let length: f64 = file.path.iter().map(Piece::length).sum();
         let turn: f64 = file
             .path
             .iter()
-            .map(|p| {
-                p.poses
-                    .windows(2)
-                    .map(|w| w[0].angle_to(&w[1]))
-                    .sum::<f64>()
-            })
+            .flat_map(|p| p.poses.windows(2).map(|w| w[0].angle_to(&w[1])))
             .sum();
         let frames_change = file.path.windows(2).any(|w| w[0].frame != w[1].frame);
         if length < 1e-3 && turn < 1f64.to_radians() && !frames_change {
@@ -392,15 +384,7 @@ impl Stroke {
     /// The stroke's length (m) as written (the 50th-percentile male's frames, each piece
     /// in its own frame; the short joins between frames left out).
     pub fn nominal_length(&self) -> f64 {
-        self.pieces
-            .iter()
-            .map(|p| {
-                p.poses
-                    .windows(2)
-                    .map(|w| w[0].translation.distance(w[1].translation))
-                    .sum::<f64>()
-            })
-            .sum()
+        self.pieces.iter().map(Piece::length).sum()
     }
 
     /// The stroke's length (m) on a person: the sum of its placed steps.

@@ -190,15 +190,9 @@ impl Engine {
         }
         self.solve(target, torso, step, buf);
         let n = buf.len();
-        let h = (hint.max(0.0) as usize).min(n.checked_sub(1)?);
-        for d in 0..n {
-            for (j, i) in [h + d, h.wrapping_sub(d)].into_iter().enumerate() {
-                if i < n && !(d == 0 && j == 1) && accept(&buf[i]) {
-                    return Some(i as f64);
-                }
-            }
-        }
-        None
+        crate::util::outward(hint.max(0.0) as usize, n)
+            .find(|&i| accept(&buf[i]))
+            .map(|i| i as f64)
     }
 
     /// As [`Engine::solve`], plus, for a sampled 7R arm, the solutions at the folds of the

@@ -63,6 +63,15 @@ pub enum BodyFrame {
 }
 
 impl BodyFrame {
+    /// Every frame's name, comma-separated: for errors about an unknown frame.
+    pub fn known_names() -> String {
+        BodyFrame::ALL
+            .iter()
+            .map(|f| f.to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+
     /// Every frame, in the order [`PersonInstance::frames`] lists them.
     pub const ALL: [BodyFrame; 24] = [
         BodyFrame::Head,

@@ -402,16 +402,11 @@ impl Pr2ArmIk {
         let n = pans.len();
         let h =
             (0..n).min_by(|&a, &b| (pans[a] - hint).abs().total_cmp(&(pans[b] - hint).abs()))?;
-        for d in 0..n {
-            for (j, i) in [h + d, h.wrapping_sub(d)].into_iter().enumerate() {
-                if i >= n || (d == 0 && j == 1) {
-                    continue;
-                }
-                buf.clear();
-                self.solve_at_pan(&t, pans[i], buf);
-                if buf.iter().any(&mut *accept) {
-                    return Some(pans[i]);
-                }
+        for i in crate::util::outward(h, n) {
+            buf.clear();
+            self.solve_at_pan(&t, pans[i], buf);
+            if buf.iter().any(&mut *accept) {
+                return Some(pans[i]);
             }
         }
         None
