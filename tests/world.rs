@@ -800,6 +800,7 @@ fn the_person_lies_on_the_mattress_not_inside_the_frame() {
                     name: "frame".into(),
                     category: Category::Bed,
                     parts: frame[..4].to_vec(),
+                    mesh: None,
                 }],
                 person: empty_person(),
             };

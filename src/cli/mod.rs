@@ -12,6 +12,7 @@ pub mod fuzz;
 pub mod motion_cmds;
 pub mod render_cmds;
 pub mod robot_cmds;
+pub mod room_cmds;
 pub mod share_cmds;
 pub mod toc_cmds;
 /// Why goals are not reached (shared with the app, so it lives in `eval`).
@@ -77,6 +78,9 @@ pub enum Command {
     Export(motion_cmds::ExportArgs),
     /// One HTML file for people who install nothing: the 3D scene, the task's table, placement instructions (`--pdf`: printed).
     Share(share_cmds::ShareArgs),
+    /// Write a scene's fixed furniture as a triangle mesh (OBJ, PLY, GLB), clean or scan-like, and the scene that reads it.
+    #[command(long_about = room_cmds::ROOM_MESH_LONG_ABOUT)]
+    RoomMesh(room_cmds::RoomMeshArgs),
     /// Render a scene (with a result and a heatmap) to a PNG, headless.
     Render(render_cmds::RenderArgs),
     /// Open the desktop app (the default with no command) on a scene file.
@@ -165,6 +169,7 @@ pub fn main() -> i32 {
         Some(Command::Compare(a)) => eval_cmds::compare_cmd(&a),
         Some(Command::Design(a)) => design_cmds::design_cmd(&a),
         Some(Command::Merge(a)) => design_cmds::merge_cmd(&a),
+        Some(Command::RoomMesh(a)) => room_cmds::room_mesh_cmd(&a),
     };
     match result {
         Ok(()) => 0,

@@ -100,7 +100,7 @@ pub fn floor_outlines(world: &WorldInstance) -> Vec<Outline> {
             Category::Wall => [250, 250, 250],
             Category::Bed => [255, 255, 255],
             Category::Wheelchair => [255, 255, 255],
-            Category::Furniture => [255, 200, 140],
+            Category::Furniture | Category::Room => [255, 200, 140],
         };
         out.push(Outline {
             points: convex_hull(pts),

@@ -170,7 +170,7 @@ pub fn add_obstacle(list: &mut DrawList, o: &Obstacle) {
     for (i, part) in o.parts.iter().enumerate() {
         let color = match o.category {
             Category::Wall => palette::WALL,
-            Category::Furniture => palette::WOOD,
+            Category::Furniture | Category::Room => palette::WOOD,
             Category::Bed => bed_part_color(i, &boxes),
             Category::Wheelchair => match part.shape {
                 Shape::Cylinder { .. } => palette::TYRE,

@@ -606,7 +606,7 @@ fn obstacle_colors(o: &Obstacle) -> Vec<[f32; 4]> {
         .enumerate()
         .map(|(i, part)| match o.category {
             Category::Wall => palette::WALL,
-            Category::Furniture => palette::WOOD,
+            Category::Furniture | Category::Room => palette::WOOD,
             Category::Wheelchair => match part.shape {
                 Shape::Cylinder { .. } => palette::TYRE,
                 _ => palette::WHEELCHAIR,

@@ -453,6 +453,93 @@ pub(crate) fn segment_segment_distance_squared(p1: DVec3, q1: DVec3, p2: DVec3, 
     c1.distance_squared(c2)
 }
 
+/// Does the shape `q`, grown by `m`, meet the room solid? See [`super::room`] for the method
+/// and its guarantee. No allocation.
+pub(crate) fn room_overlaps(room: &super::room::RoomSolid, q: &Placed, m: f64) -> bool {
+    let r = q.radius + m;
+    let cell = room.cell(q.center);
+    if let Some(i) = cell {
+        if room.is_interior(i) {
+            return true;
+        }
+        if room.clear_any(i) > r {
+            return false;
+        }
+    }
+    let grow = DVec3::splat(m);
+    let (lo, hi) = (q.min - grow, q.max + grow);
+    if !(lo.cmple(room.max).all() && room.min.cmple(hi).all()) {
+        return false;
+    }
+    let hit = room.any_triangle_near(lo, hi, |t| {
+        let c = (t[0] + t[1] + t[2]) / 3.0;
+        let tr = t.iter().map(|p| p.distance(c)).fold(0.0, f64::max);
+        if c.distance(q.center) > tr + r {
+            return false;
+        }
+        let tri = pshape::Triangle::new(t[0], t[1], t[2]);
+        match query::closest_points(&q.iso, q.parry(), &Iso::IDENTITY, &tri, m) {
+            Ok(query::ClosestPoints::Disjoint) => false,
+            // Touching, within the margin, or unsupported (counted as a hit).
+            _ => true,
+        }
+    });
+    if hit {
+        return true;
+    }
+    let Some(i) = cell else {
+        return false;
+    };
+    let near_interior = room.clear_interior(i) <= r;
+    let check_voxels = room.in_band(i) || m < super::room::sealed_hole_width(room.voxel()) / 2.0;
+    if near_interior && check_voxels {
+        let half = room.voxel() / 2.0;
+        let cube = Collider::new(&Shape::Cuboid {
+            half_extents: DVec3::splat(half + m),
+        });
+        let reach = r + half * 3f64.sqrt();
+        return room.any_interior_in(lo, hi, |c| {
+            c.distance(q.center) <= reach && cube.placed(&Pose::from_translation(c)).overlaps(q)
+        });
+    }
+    false
+}
+
+/// Distance (m) from `q` to the room's surface grown by `m`, or `cap` if nothing is nearer.
+fn room_distance(room: &super::room::RoomSolid, q: &Placed, m: f64, cap: f64) -> f64 {
+    let r = q.radius + m;
+    if let Some(i) = room.cell(q.center) {
+        if room.is_interior(i) {
+            return 0.0;
+        }
+        if room.clear_any(i) - r >= cap {
+            return cap;
+        }
+    }
+    let grow = DVec3::splat(m + cap);
+    let (lo, hi) = (q.min - grow, q.max + grow);
+    if !(lo.cmple(room.max).all() && room.min.cmple(hi).all()) {
+        return cap;
+    }
+    let mut best = cap;
+    room.any_triangle_near(lo, hi, |t| {
+        let c = (t[0] + t[1] + t[2]) / 3.0;
+        let tr = t.iter().map(|p| p.distance(c)).fold(0.0, f64::max);
+        if c.distance(q.center) - tr - r >= best {
+            return false;
+        }
+        let tri = pshape::Triangle::new(t[0], t[1], t[2]);
+        let d =
+            query::distance(&q.iso, q.parry(), &Iso::IDENTITY, &tri).map_or(0.0, |d| d.distance);
+        best = best.min((d - m).max(0.0));
+        best <= 0.0
+    });
+    if best > 0.0 && room_overlaps(room, q, m) {
+        return 0.0;
+    }
+    best
+}
+
 /// What a world item belongs to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ItemOwner {
@@ -475,6 +562,9 @@ pub struct Hit {
 #[derive(Debug, Clone)]
 pub struct CollisionWorld {
     items: Vec<Placed>,
+    /// Mesh rooms (obstacle index, solid), checked after the primitives; item index
+    /// `items.len() + k`.
+    rooms: Vec<(usize, std::sync::Arc<super::room::RoomSolid>)>,
     owners: Vec<ItemOwner>,
     names: Vec<(String, Category)>,
     bvh: Bvh,
@@ -489,6 +579,7 @@ impl CollisionWorld {
     pub fn empty() -> CollisionWorld {
         CollisionWorld {
             items: Vec::new(),
+            rooms: Vec::new(),
             owners: Vec::new(),
             names: Vec::new(),
             bvh: Bvh::from_leaves(BvhBuildStrategy::Binned, &[]),
@@ -540,8 +631,18 @@ impl CollisionWorld {
             min = min.min(it.min);
             max = max.max(it.max);
         }
+        let mut rooms = Vec::new();
+        for (i, o) in world.obstacles.iter().enumerate() {
+            if let Some(m) = &o.mesh {
+                owners.push(ItemOwner::Obstacle(i));
+                min = min.min(m.0.min - DVec3::splat(environment_margin));
+                max = max.max(m.0.max + DVec3::splat(environment_margin));
+                rooms.push((i, m.0.clone()));
+            }
+        }
         CollisionWorld {
             items,
+            rooms,
             owners,
             names: world
                 .obstacles
@@ -560,13 +661,18 @@ impl CollisionWorld {
         self.margin
     }
 
-    /// Number of solids (obstacle parts + body parts).
+    /// Number of solids (obstacle parts + body parts + mesh rooms).
     pub fn len(&self) -> usize {
-        self.items.len()
+        self.items.len() + self.rooms.len()
     }
 
     pub fn is_empty(&self) -> bool {
-        self.items.is_empty()
+        self.items.is_empty() && self.rooms.is_empty()
+    }
+
+    /// The mesh rooms in this world.
+    pub fn rooms(&self) -> impl Iterator<Item = &super::room::RoomSolid> {
+        self.rooms.iter().map(|(_, r)| r.as_ref())
     }
 
     /// Does the collider at `pose` overlap anything?
@@ -588,6 +694,13 @@ impl CollisionWorld {
     /// Item `i` in words, for messages: "the bed", "the person's left forearm".
     pub fn item_label(&self, i: usize) -> String {
         match self.owners.get(i) {
+            Some(ItemOwner::Obstacle(o)) if i >= self.items.len() => {
+                let file = &self.rooms[i - self.items.len()].1.file;
+                let short = std::path::Path::new(file)
+                    .file_name()
+                    .map_or(file.clone(), |f| f.to_string_lossy().into_owned());
+                format!("the room mesh {short} (\"{}\")", self.names[*o].0)
+            }
             Some(ItemOwner::Obstacle(o)) => format!("the {}", self.names[*o].0),
             Some(ItemOwner::Person(f)) => format!("the person's {}", f.name().replace('_', " ")),
             None => "the room".to_string(),
@@ -619,10 +732,18 @@ impl CollisionWorld {
             return None;
         }
         let aabb = Aabb::new(q.min, q.max);
-        self.bvh
+        if let Some(i) = self
+            .bvh
             .intersect_aabb(&aabb)
             .map(|i| i as usize)
             .find(|&i| self.items[i].overlaps(q))
+        {
+            return Some(i);
+        }
+        self.rooms
+            .iter()
+            .position(|(_, r)| room_overlaps(r, q, self.margin))
+            .map(|k| self.items.len() + k)
     }
 
     /// The closest distance (m) between the collider at `pose` and the world's items (their
@@ -645,6 +766,12 @@ impl CollisionWorld {
                 continue;
             }
             best = best.min(it.distance(q));
+            if best <= 0.0 {
+                return 0.0;
+            }
+        }
+        for (_, r) in &self.rooms {
+            best = best.min(room_distance(r, q, self.margin, best));
             if best <= 0.0 {
                 return 0.0;
             }

@@ -8,6 +8,7 @@
 use glam::{DQuat, DVec3};
 use serde::{Deserialize, Serialize};
 
+use super::room::{ExcludeBox, FloorMode, MeshUnits, RoomSolid, UpAxis};
 use crate::geometry::{PlacedShape, Pose, Shape};
 
 /// What an object is, with its size. Every box-like kind stands on the floor, centred on its
@@ -46,6 +47,50 @@ pub enum ObjectKind {
         #[serde(default = "default_true")]
         overlap_table: bool,
     },
+    /// A triangle mesh from a file (a scanned or CAD room, or one piece of furniture):
+    /// `Mesh(file: "room.glb", units: Metres, up: Y)`. `file` is relative to the scene file;
+    /// OBJ, STL, PLY, GLB and glTF are read. The mesh is made solid (see [`super::room`]):
+    /// hollow furniture and holes narrower than two voxels are closed. Its floor is fitted
+    /// and levelled to z = 0 (`floor: Keep` uses the file's z = 0); `exclude` drops the
+    /// triangles whose centres fall in world-frame boxes (the scan's own bed where the
+    /// parametric one replaces it); `seed` is a point of open air (default: the robot's base
+    /// region); `voxel` the grid's edge (m).
+    Mesh {
+        file: String,
+        #[serde(default)]
+        units: MeshUnits,
+        #[serde(default)]
+        up: UpAxis,
+        #[serde(default = "default_one", skip_serializing_if = "is_one")]
+        scale: f64,
+        #[serde(default, skip_serializing_if = "is_fit")]
+        floor: FloorMode,
+        #[serde(default, skip_serializing_if = "Vec::is_empty")]
+        exclude: Vec<ExcludeBox>,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        seed: Option<[f64; 3]>,
+        #[serde(default = "default_voxel")]
+        voxel: f64,
+        /// The file's path resolved against the scene file (set when the scene is loaded).
+        #[serde(skip)]
+        resolved: Option<std::path::PathBuf>,
+    },
+}
+
+fn default_one() -> f64 {
+    1.0
+}
+
+fn is_one(v: &f64) -> bool {
+    *v == 1.0
+}
+
+fn is_fit(f: &FloorMode) -> bool {
+    *f == FloorMode::Fit
+}
+
+fn default_voxel() -> f64 {
+    super::room::DEFAULT_VOXEL
 }
 
 fn default_true() -> bool {
@@ -62,6 +107,7 @@ impl ObjectKind {
             ObjectKind::Dresser { .. } => "Dresser",
             ObjectKind::Bed { .. } => "Bed",
             ObjectKind::Wheelchair { .. } => "Wheelchair",
+            ObjectKind::Mesh { .. } => "Mesh",
         }
     }
 }
@@ -98,6 +144,18 @@ pub enum Category {
     Furniture,
     Bed,
     Wheelchair,
+    /// A mesh room or mesh furniture.
+    Room,
+}
+
+/// A shared room solid, compared by identity.
+#[derive(Debug, Clone)]
+pub struct RoomRef(pub std::sync::Arc<RoomSolid>);
+
+impl PartialEq for RoomRef {
+    fn eq(&self, o: &RoomRef) -> bool {
+        std::sync::Arc::ptr_eq(&self.0, &o.0)
+    }
 }
 
 /// One scene object as solids in the world frame.
@@ -106,6 +164,8 @@ pub struct Obstacle {
     pub name: String,
     pub category: Category,
     pub parts: Vec<PlacedShape>,
+    /// A mesh object's solid (its `parts` are empty).
+    pub mesh: Option<RoomRef>,
 }
 
 /// An axis-aligned box in the object's frame from its min and max corners.
@@ -163,6 +223,8 @@ pub fn build(name: &str, kind: &ObjectKind, pose: &Pose, height: f64, headrest: 
         ObjectKind::Wheelchair { overlap_table } => {
             (Category::Wheelchair, wheelchair_parts(*overlap_table))
         }
+        // The solid is attached by the instance (it needs the scene's seeds).
+        ObjectKind::Mesh { .. } => (Category::Room, Vec::new()),
     };
     Obstacle {
         name: name.to_string(),
@@ -174,6 +236,7 @@ pub fn build(name: &str, kind: &ObjectKind, pose: &Pose, height: f64, headrest: 
                 shape: p.shape,
             })
             .collect(),
+        mesh: None,
     }
 }
 

@@ -20,6 +20,71 @@ enum BedDof {
 }
 
 impl Scene {
+    /// What decides the solid of mesh object `i` (None for other kinds): its file, axes,
+    /// pose, and the flood fill's seeds (its `seed`, or points over the robot's base region).
+    pub fn room_params(&self, i: usize) -> Option<super::room::RoomParams> {
+        let o = self.objects.get(i)?;
+        let ObjectKind::Mesh {
+            file,
+            units,
+            up,
+            scale,
+            floor,
+            exclude,
+            seed,
+            voxel,
+            resolved,
+        } = &o.kind
+        else {
+            return None;
+        };
+        let seeds = match seed {
+            Some(p) => super::room::Seeds::Point(glam::DVec3::from_array(*p)),
+            None => super::room::Seeds::Candidates(self.base_region_seeds()),
+        };
+        Some(super::room::RoomParams {
+            file: resolved
+                .clone()
+                .unwrap_or_else(|| std::path::PathBuf::from(file)),
+            units: *units,
+            up: *up,
+            scale: *scale,
+            floor: *floor,
+            exclude: exclude.clone(),
+            pose: [o.pose.x, o.pose.y, o.pose.yaw_deg.to_radians()],
+            voxel: *voxel,
+            seeds,
+        })
+    }
+
+    /// Points over the robot's base region at a few heights: flood-fill seeds for mesh rooms.
+    fn base_region_seeds(&self) -> Vec<glam::DVec3> {
+        let r = &self.robot;
+        let steps = |a: [f64; 2]| ((a[1] - a[0]) / 0.1).ceil().clamp(1.0, 40.0) as usize;
+        let (nu, nv) = (steps(r.base_x), steps(r.base_y));
+        let mut out = Vec::new();
+        for iu in 0..=nu {
+            for iv in 0..=nv {
+                let u = r.base_x[0] + (r.base_x[1] - r.base_x[0]) * iu as f64 / nu as f64;
+                let v = r.base_y[0] + (r.base_y[1] - r.base_y[0]) * iv as f64 / nv as f64;
+                let (x, y) = r.region_to_world(u, v);
+                for z in [0.15, 0.45, 0.75, 1.05, 1.35] {
+                    out.push(glam::DVec3::new(x, y, z));
+                }
+            }
+        }
+        out
+    }
+
+    /// Resolves mesh files against the scene file's folder.
+    pub fn resolve_mesh_files(&mut self, scene_path: &std::path::Path) {
+        for o in &mut self.objects {
+            if let ObjectKind::Mesh { file, resolved, .. } = &mut o.kind {
+                *resolved = Some(super::room::resolve(Some(scene_path), file));
+            }
+        }
+    }
+
     /// The controllable DoF of every object, in object order (bed: height, then head-rest).
     pub fn controllable_dofs(&self) -> Vec<DofSpec> {
         self.dof_map()
@@ -217,7 +282,16 @@ impl Scene {
                 _ => (0.0, 0.0),
             };
             let pose = floor.pose();
-            let obstacle = furniture::build(&o.name, &o.kind, &pose, height, headrest);
+            let mut obstacle = furniture::build(&o.name, &o.kind, &pose, height, headrest);
+            if let Some(params) = self.room_params(i) {
+                let solid = super::room::load(&params).map_err(|message| {
+                    WorldError::Scene(SceneError::Invalid {
+                        file: self.display_name(),
+                        message: format!("objects[{i}] \"{}\": {message}", o.name),
+                    })
+                })?;
+                obstacle.mesh = Some(furniture::RoomRef(solid));
+            }
             if o.name == self.person.on {
                 person_support = match o.kind {
                     ObjectKind::Bed { .. } => Some((

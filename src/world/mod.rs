@@ -9,6 +9,11 @@
 //!   with ANSUR II anthropometry (presets Female5, Female50, Male95, or measurements).
 //! - [`person`]: a body as a jointed skeleton of capsules and boxes, lying on the bed (supine
 //!   or turned on a bolster) or sitting in the wheelchair, with named [`BodyFrame`]s for goals.
+//! - [`room`]: a triangle mesh (a scan, a CAD room) read from OBJ, STL, PLY or glTF and made
+//!   solid ([`room::RoomSolid`]: voxels, flood fill from the room's air, distance fields,
+//!   exact triangle tests near surfaces), for the `Mesh` object kind.
+//! - [`room_gen`]: test rooms: a scene's fixed furniture as a triangle mesh (optionally
+//!   subdivided, noisy and holed like a scan) and the scene that reads it.
 //! - [`collision`]: [`CollisionWorld`] (environment + person, inflated by a safety margin) and
 //!   [`Collider`] (a prebuilt query shape).
 //! - [`robot_collision`]: [`RobotCollision`], the robot's links against the world and itself.
@@ -25,6 +30,9 @@ pub mod furniture;
 mod instance;
 pub mod person;
 pub mod robot_collision;
+pub mod room;
+mod room_file;
+pub mod room_gen;
 pub mod scene;
 mod scene_check;
 mod scene_file;

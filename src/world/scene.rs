@@ -509,6 +509,24 @@ impl Scene {
         let mut out = self.clone();
         for o in &mut out.objects {
             o.pose = move_pose(&o.pose);
+            if let ObjectKind::Mesh { seed, exclude, .. } = &mut o.kind {
+                if let Some(p) = seed {
+                    (p[0], p[1]) = map(p[0], p[1]);
+                }
+                // World-axis boxes: the box around each turned box.
+                for b in exclude.iter_mut() {
+                    let (bx, by) = bounds_of(
+                        [
+                            (b.min[0], b.min[1]),
+                            (b.max[0], b.min[1]),
+                            (b.max[0], b.max[1]),
+                            (b.min[0], b.max[1]),
+                        ]
+                        .map(|(x, y)| map(x, y)),
+                    );
+                    (b.min[0], b.max[0], b.min[1], b.max[1]) = (bx[0], bx[1], by[0], by[1]);
+                }
+            }
             if let Control::Uncontrollable { poses } = &mut o.control {
                 for p in poses.iter_mut() {
                     *p = move_pose(p);

@@ -44,6 +44,13 @@ impl Scene {
             names.push(&o.name);
             floor_pose_ok(&format!("{at}: pose"), &o.pose).map_err(err)?;
             kind_ok(&at, &o.kind).map_err(err)?;
+            if matches!(o.kind, ObjectKind::Mesh { .. })
+                && (o.control != Control::Fixed || !o.placement.is_fixed())
+            {
+                return Err(err(format!(
+                    "{at}: a Mesh stays where it is: control and placement must be Fixed"
+                )));
+            }
             match &o.control {
                 Control::Fixed => {}
                 Control::Controllable {
@@ -437,6 +444,42 @@ fn kind_ok(at: &str, kind: &ObjectKind) -> Result<(), String> {
             )
         }
         ObjectKind::Wheelchair { .. } => Ok(()),
+        ObjectKind::Mesh {
+            file,
+            scale,
+            exclude,
+            seed,
+            voxel,
+            ..
+        } => {
+            if file.trim().is_empty() {
+                return Err(format!(
+                    "{at}: file is empty (name a .obj, .stl, .ply, .glb or .gltf)"
+                ));
+            }
+            if !(scale.is_finite() && *scale > 0.0) {
+                return Err(format!("{at}: scale = {scale} must be a positive number"));
+            }
+            if !(voxel.is_finite() && (0.005..=0.2).contains(voxel)) {
+                return Err(format!("{at}: voxel = {voxel} m must be within 0.005…0.2"));
+            }
+            for (k, b) in exclude.iter().enumerate() {
+                let ok = (0..3)
+                    .all(|j| b.min[j].is_finite() && b.max[j].is_finite() && b.min[j] < b.max[j]);
+                if !ok {
+                    return Err(format!(
+                        "{at}: exclude[{k}]: min {:?} must be finite and below max {:?}",
+                        b.min, b.max
+                    ));
+                }
+            }
+            if let Some(p) = seed
+                && !p.iter().all(|v| v.is_finite())
+            {
+                return Err(format!("{at}: seed = {p:?} must be finite"));
+            }
+            Ok(())
+        }
     }
 }
 

@@ -16,7 +16,17 @@ impl Scene {
             file: file.clone(),
             source,
         })?;
-        let scene = Scene::from_ron_str(&text, &file)?;
+        let mut scene = Scene::from_ron_str(&text, &file)?;
+        scene.resolve_mesh_files(path);
+        // Mesh rooms are read and made solid now, so that their errors name the scene.
+        for i in 0..scene.objects.len() {
+            if let Some(params) = scene.room_params(i) {
+                crate::world::room::load(&params).map_err(|message| SceneError::Invalid {
+                    file: file.clone(),
+                    message: format!("objects[{i}] \"{}\": {message}", scene.objects[i].name),
+                })?;
+            }
+        }
         if let Some(urdf) = scene.urdf_path(path)
             && !urdf.is_file()
         {
