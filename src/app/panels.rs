@@ -19,6 +19,7 @@ fn kind_icon(kind: &ObjectKind) -> (&'static str, Color32) {
         ObjectKind::Nightstand { .. } => ("N", Color32::from_rgb(160, 112, 70)),
         ObjectKind::Dresser { .. } => ("D", Color32::from_rgb(128, 90, 60)),
         ObjectKind::Box { .. } => ("X", Color32::from_rgb(150, 132, 100)),
+        ObjectKind::Mesh { .. } => ("M", Color32::from_rgb(120, 128, 120)),
     }
 }
 
@@ -504,6 +505,23 @@ fn object_inspector(
                     }
                 });
             }
+            ui.end_row();
+        }
+        ObjectKind::Mesh {
+            ref file,
+            units,
+            up,
+            voxel,
+            ..
+        } => {
+            ui.label("Mesh file");
+            ui.label(file.as_str());
+            ui.end_row();
+            ui.label("Units, up");
+            ui.label(format!("{units:?}, {up:?}"));
+            ui.end_row();
+            ui.label("Voxel");
+            ui.label(format!("{:.0} mm", voxel * 1000.0));
             ui.end_row();
         }
     });

@@ -42,7 +42,7 @@ pub enum Command {
     Fk(robot_cmds::FkArgs),
     /// Inverse kinematics: tool pose → every joint solution (the PR2's left arm, a URDF chain, or a profile's arm with --robot).
     Ik(robot_cmds::IkArgs),
-    /// Benchmarks: `bench ik`, `bench collision`, `bench toc`, `bench render`, `bench grid`, `bench frames`, `bench fuzz`, `bench live`, `bench paths`, `bench tasks`.
+    /// Benchmarks: `bench ik`, `bench collision`, `bench toc`, `bench render`, `bench grid`, `bench frames`, `bench fuzz`, `bench live`, `bench paths`, `bench tasks`, `bench rooms`.
     Bench(BenchArgs),
     /// Validate a scene file and print a summary of its objects, DoF and body frames.
     Check(world_cmds::CheckArgs),
@@ -108,6 +108,8 @@ pub struct BenchArgs {
     pub fuzz: fuzz::BenchFuzzArgs,
     #[command(flatten)]
     pub paths: motion_cmds::BenchPathsArgs,
+    #[command(flatten)]
+    pub rooms: room_cmds::BenchRoomsArgs,
 }
 
 #[derive(clap::ValueEnum, Clone, Copy, Debug)]
@@ -130,6 +132,10 @@ pub enum BenchKind {
     /// Goals with freedom: scoring one candidate for a task with a free roll (15° steps) and
     /// with cone goals, against its 6-DoF version.
     Tasks,
+    /// Mesh rooms: a 100k- and a 1M-triangle room (load, build, memory, collision-checked
+    /// candidates per second against the primitive scene, heatmap, optimize);
+    /// `--equivalence`: the shipped scenes with their furniture as a mesh, same answers.
+    Rooms,
 }
 
 /// Entry point: parses arguments, runs the command, returns the process exit code.
@@ -153,6 +159,7 @@ pub fn main() -> i32 {
             BenchKind::Live => toc_cmds::bench_live(&b.toc),
             BenchKind::Tasks => toc_cmds::bench_tasks(&b.toc),
             BenchKind::Paths => motion_cmds::bench_paths(&b.paths, &b.toc.scenes, &b.toc.tasks),
+            BenchKind::Rooms => room_cmds::bench_rooms(&b.rooms),
         },
         Some(Command::Optimize(a)) => toc_cmds::optimize_cmd(&a),
         Some(Command::Export(a)) => motion_cmds::export_cmd(&a),

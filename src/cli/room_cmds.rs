@@ -133,3 +133,289 @@ pub fn room_mesh_cmd(a: &RoomMeshArgs) -> Result<()> {
     );
     Ok(())
 }
+
+#[derive(clap::Args, Debug)]
+pub struct BenchRoomsArgs {
+    /// `bench rooms`: the scene whose furniture becomes the big rooms.
+    #[arg(long, default_value = "scenes/bedroom.ron")]
+    pub room_scene: PathBuf,
+    /// `bench rooms`: triangle counts of the generated rooms.
+    #[arg(long, value_delimiter = ',', default_value = "100000,1000000")]
+    pub room_triangles: Vec<usize>,
+    /// `bench rooms`: the task timed (heatmap, optimize).
+    #[arg(long, default_value = "shaving")]
+    pub room_task: String,
+    /// `bench rooms`: configurations scored per throughput measurement.
+    #[arg(long, default_value_t = 400)]
+    pub room_candidates: usize,
+    /// `bench rooms`: instead, every shipped scene with its fixed furniture as a mesh (clean,
+    /// and with 5 mm noise and 2 cm holes) against the primitive scene, for shaving and
+    /// cleaning-arms: same number of configurations, objective within 0.02 (exit ≠ 0 if not).
+    #[arg(long)]
+    pub equivalence: bool,
+}
+
+fn rss_mb() -> (f64, f64) {
+    let text = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
+    let field = |name: &str| {
+        text.lines()
+            .find(|l| l.starts_with(name))
+            .and_then(|l| l.split_whitespace().nth(1))
+            .and_then(|v| v.parse::<f64>().ok())
+            .map_or(0.0, |kb| kb / 1024.0)
+    };
+    (field("VmRSS:"), field("VmHWM:"))
+}
+
+fn problem_for(scene: &Scene, task: &str) -> Result<crate::toc::Problem> {
+    let engine = std::sync::Arc::new(crate::world::Engine::pr2()?);
+    let task = crate::task::Task::builtin(task).map_err(|e| anyhow::anyhow!("{e}"))?;
+    Ok(crate::toc::Problem::new(
+        engine,
+        scene.clone(),
+        task,
+        glam::DVec2::ZERO,
+        crate::toc::ScoringParams::default(),
+    )?)
+}
+
+/// Configurations scored per second (single thread) over the same random candidates.
+fn candidates_per_second(p: &crate::toc::Problem, n: usize) -> f64 {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(25);
+    let r = &p.scene.robot;
+    let configs: Vec<crate::toc::Config> = (0..n)
+        .map(|_| {
+            let u = rng.random_range(r.base_x[0]..=r.base_x[1]);
+            let v = rng.random_range(r.base_y[0]..=r.base_y[1]);
+            let (x, y) = r.region_to_world(u, v);
+            p.clamp_config(&crate::toc::Config {
+                x,
+                y,
+                yaw: rng.random_range(-std::f64::consts::PI..std::f64::consts::PI),
+                torso: rng.random_range(r.torso[0]..=r.torso[1]),
+                dofs: p.dofs.iter().map(|d| d.default).collect(),
+            })
+        })
+        .collect();
+    let t = std::time::Instant::now();
+    let mut reached = 0usize;
+    for c in &configs {
+        reached += p.score_config(c).reached.iter().filter(|&&r| r).count();
+    }
+    std::hint::black_box(reached);
+    n as f64 / t.elapsed().as_secs_f64()
+}
+
+fn optimize_once(p: &crate::toc::Problem) -> Result<(usize, f64, f64)> {
+    let t = std::time::Instant::now();
+    let r = crate::toc::optimize(
+        p,
+        &crate::toc::SearchParams::default(),
+        &std::sync::atomic::AtomicBool::new(false),
+        &mut |_| {},
+    )?;
+    Ok((r.configs.len(), r.objective, t.elapsed().as_secs_f64()))
+}
+
+fn heatmap_seconds(p: &crate::toc::Problem) -> Result<f64> {
+    let spec = crate::eval::heatmap::HeatmapSpec {
+        resolution: 0.1,
+        yaw_step_deg: 45.0,
+        torso: 0.15,
+        dofs: p.dofs.iter().map(|d| d.default).collect(),
+        x: None,
+        y: None,
+    };
+    let t = std::time::Instant::now();
+    crate::eval::heatmap::base_heatmap(
+        p,
+        &spec,
+        &std::sync::atomic::AtomicBool::new(false),
+        &|_, _| {},
+    )
+    .map_err(anyhow::Error::msg)?;
+    Ok(t.elapsed().as_secs_f64())
+}
+
+/// `bench rooms`: big generated rooms (load, build, memory, collision throughput against the
+/// primitive scene, heatmap and optimize), or `--equivalence` over the shipped scenes.
+pub fn bench_rooms(a: &BenchRoomsArgs) -> Result<()> {
+    if a.equivalence {
+        return bench_equivalence();
+    }
+    let scene = Scene::load(&a.room_scene)?;
+    let dir = tempfile_dir()?;
+    let prim = problem_for(&scene, &a.room_task)?;
+    let prim_rate = candidates_per_second(&prim, a.room_candidates);
+    let prim_heat = heatmap_seconds(&prim)?;
+    let (pn, pobj, psec) = optimize_once(&prim)?;
+    eprintln!(
+        "primitive {}: {prim_rate:.0} candidates/s, heatmap {prim_heat:.2} s, optimize {psec:.1} s",
+        a.room_scene.display()
+    );
+    // The clean mesh's area sets the grid cell for a triangle count.
+    let clean =
+        room_gen::furniture_mesh(&scene, &GenOptions::default()).map_err(anyhow::Error::msg)?;
+    let area: f64 = clean
+        .triangles
+        .iter()
+        .map(|t| {
+            let [p, q, r] = t.map(|i| clean.positions[i as usize]);
+            (q - p).cross(r - p).length() / 2.0
+        })
+        .sum();
+    let mut rows = Vec::new();
+    for &n in &a.room_triangles {
+        let cell = (2.0 * area / n.max(1) as f64).sqrt();
+        let opts = GenOptions {
+            max_edge: cell,
+            noise: 0.003f64.min(cell / 4.0),
+            ..GenOptions::default()
+        };
+        let mesh = room_gen::furniture_mesh(&scene, &opts).map_err(anyhow::Error::msg)?;
+        let file = dir.join(format!("room_{n}.glb"));
+        crate::world::room::write_mesh(&file, &mesh).map_err(anyhow::Error::msg)?;
+        let name = file.display().to_string();
+        let mscene_path = dir.join(format!("room_{n}.ron"));
+        room_gen::mesh_scene(&scene, &name, true).save(&mscene_path)?;
+        let tris = mesh.triangles.len();
+        drop(mesh);
+        let (rss0, _) = rss_mb();
+        let t = std::time::Instant::now();
+        let mscene = Scene::load(&mscene_path)?;
+        let load = t.elapsed().as_secs_f64();
+        let (rss1, hwm) = rss_mb();
+        let params = mscene
+            .room_params(0)
+            .ok_or_else(|| anyhow::anyhow!("the mesh scene has no mesh"))?;
+        let solid = crate::world::room::load(&params).map_err(anyhow::Error::msg)?;
+        let p = problem_for(&mscene, &a.room_task)?;
+        let rate = candidates_per_second(&p, a.room_candidates);
+        let heat = heatmap_seconds(&p)?;
+        let (mn, mobj, msec) = optimize_once(&p)?;
+        eprintln!(
+            "{tris} triangles: load {load:.2} s (read {:.2}, build {:.2}), +{:.0} MB, \
+             {rate:.0} candidates/s ({:.2}× primitive), heatmap {heat:.2} s, optimize {msec:.1} s",
+            solid.stats.read_seconds,
+            solid.stats.build_seconds,
+            rss1 - rss0,
+            rate / prim_rate
+        );
+        rows.push(json!({
+            "triangles": tris,
+            "cell_m": cell,
+            "file_mb": std::fs::metadata(&file).map(|m| m.len() as f64 / 1e6).unwrap_or(0.0),
+            "load_seconds": load,
+            "read_seconds": solid.stats.read_seconds,
+            "build_seconds": solid.stats.build_seconds,
+            "voxels": solid.stats.voxels,
+            "interior_voxels": solid.stats.interior_voxels,
+            "rss_added_mb": rss1 - rss0,
+            "peak_rss_mb": hwm,
+            "solid_mb": solid.stats.bytes as f64 / 1e6,
+            "candidates_per_second": rate,
+            "vs_primitive": rate / prim_rate,
+            "heatmap_seconds": heat,
+            "optimize": { "configs": mn, "objective": mobj, "seconds": msec },
+        }));
+        drop(p);
+        drop(solid);
+        let _ = std::fs::remove_file(&file);
+    }
+    println!(
+        "{}",
+        serde_json::to_string_pretty(&json!({
+            "scene": a.room_scene.display().to_string(),
+            "task": a.room_task,
+            "primitive": {
+                "candidates_per_second": prim_rate,
+                "heatmap_seconds": prim_heat,
+                "optimize": { "configs": pn, "objective": pobj, "seconds": psec },
+            },
+            "rooms": rows,
+        }))?
+    );
+    Ok(())
+}
+
+fn tempfile_dir() -> Result<PathBuf> {
+    let d = std::env::temp_dir().join(format!("toc-rooms-{}", std::process::id()));
+    std::fs::create_dir_all(&d).with_context(|| d.display().to_string())?;
+    Ok(d)
+}
+
+fn bench_equivalence() -> Result<()> {
+    let dir = tempfile_dir()?;
+    let mut rows = Vec::new();
+    let mut failures = Vec::new();
+    let mut scenes: Vec<PathBuf> = std::fs::read_dir("scenes")
+        .context("scenes/")?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "ron"))
+        .collect();
+    scenes.sort();
+    let variants = [
+        ("clean", GenOptions::default(), "obj"),
+        (
+            "scan: 2 cm grid, 5 mm noise, 2 cm holes",
+            GenOptions {
+                max_edge: 0.02,
+                noise: 0.005,
+                holes: 0.02,
+                seed: 3,
+                ..GenOptions::default()
+            },
+            "ply",
+        ),
+    ];
+    for path in &scenes {
+        let scene = Scene::load(path)?;
+        if room_gen::bakeable(&scene).is_empty() {
+            eprintln!("{}: no fixed furniture to mesh; skipped", path.display());
+            continue;
+        }
+        for task in ["shaving", "cleaning-arms"] {
+            let (n0, obj0, s0) = optimize_once(&problem_for(&scene, task)?)?;
+            for (label, opts, ext) in &variants {
+                let stem = path
+                    .file_stem()
+                    .map_or("scene".into(), |s| s.to_string_lossy());
+                let file = dir.join(format!("{stem}_{ext}.{ext}"));
+                let mesh = room_gen::furniture_mesh(&scene, opts).map_err(anyhow::Error::msg)?;
+                crate::world::room::write_mesh(&file, &mesh).map_err(anyhow::Error::msg)?;
+                let sp = dir.join(format!("{stem}_{ext}.ron"));
+                room_gen::mesh_scene(&scene, &file.display().to_string(), true).save(&sp)?;
+                let ms = Scene::load(&sp)?;
+                let (n1, obj1, s1) = optimize_once(&problem_for(&ms, task)?)?;
+                let ok = n1 == n0 && (obj1 - obj0).abs() <= 0.02;
+                eprintln!(
+                    "{} {task} {label} ({} triangles): {n0} → {n1} configurations, objective \
+                     {obj0:.4} → {obj1:.4} (Δ {:+.4}), {s0:.1} s → {s1:.1} s {}",
+                    path.display(),
+                    mesh.triangles.len(),
+                    obj1 - obj0,
+                    if ok { "ok" } else { "DIFFERENT" }
+                );
+                if !ok {
+                    failures.push(format!("{} {task} {label}", path.display()));
+                }
+                rows.push(json!({
+                    "scene": path.display().to_string(), "task": task, "mesh": label,
+                    "triangles": mesh.triangles.len(),
+                    "primitive": { "configs": n0, "objective": obj0, "seconds": s0 },
+                    "mesh_room": { "configs": n1, "objective": obj1, "seconds": s1 },
+                    "same": ok,
+                }));
+            }
+        }
+    }
+    println!(
+        "{}",
+        serde_json::to_string_pretty(&json!({ "cases": rows }))?
+    );
+    if !failures.is_empty() {
+        bail!("different answers on mesh rooms: {}", failures.join("; "));
+    }
+    Ok(())
+}

@@ -495,11 +495,12 @@ pub(crate) fn room_overlaps(room: &super::room::RoomSolid, q: &Placed, m: f64) -
     if near_interior && check_voxels {
         let half = room.voxel() / 2.0;
         let cube = Collider::new(&Shape::Cuboid {
-            half_extents: DVec3::splat(half + m),
+            half_extents: DVec3::splat(half),
         });
         let reach = r + half * 3f64.sqrt();
         return room.any_interior_in(lo, hi, |c| {
-            c.distance(q.center) <= reach && cube.placed(&Pose::from_translation(c)).overlaps(q)
+            c.distance(q.center) <= reach
+                && cube.placed(&Pose::from_translation(c)).distance(q) <= m
         });
     }
     false

@@ -940,6 +940,9 @@ fn cache() -> &'static Mutex<Cache> {
 /// The room solid for `params`, built on first use and shared afterwards (keyed by the
 /// canonical path, the file's size and modification time, and every parameter).
 pub fn load(params: &RoomParams) -> Result<Arc<RoomSolid>, String> {
+    if !params.file.is_file() {
+        return Err(format!("{}: no such file", params.file.display()));
+    }
     let canon = std::fs::canonicalize(&params.file)
         .map_err(|e| format!("{}: {e}", params.file.display()))?;
     let meta = std::fs::metadata(&canon).map_err(|e| format!("{}: {e}", params.file.display()))?;
