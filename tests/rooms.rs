@@ -88,7 +88,7 @@ fn params(seed: DVec3) -> RoomParams {
         exclude: Vec::new(),
         pose: [0.0, 0.0, 0.0],
         voxel: 0.02,
-        seeds: Seeds::Point(seed),
+        seeds: Seeds::Point(seed, Vec::new()),
     }
 }
 
@@ -455,8 +455,16 @@ fn bad_room_meshes_give_errors_that_name_the_file() {
         "v 0 0 0\nv 1 0 0\nv nan 1 0\nv 0 0 1\nf 1 2 3\nf 1 2 4\n",
     )
     .unwrap();
-    box_obj(&d.join("floating.obj"), [0.5, 0.5, 0.5], [1.5, 1.5, 1.5]);
-    // A room (floor and a closed box standing on it) for the seed test.
+    // A scan of the walls without its floor.
+    let scene = Scene::load(&root().join("scenes/bedroom.ron")).unwrap();
+    let no_floor = GenOptions {
+        floor: false,
+        ..GenOptions::default()
+    };
+    let walls = room_gen::furniture_mesh(&scene, &no_floor).unwrap();
+    room::write_mesh(&d.join("floorless.obj"), &walls).unwrap();
+    // A room with its wall for the seed test; a closed box for the bad seed.
+    box_obj(&d.join("box.obj"), [1.0, -1.0, 0.0], [2.0, 1.0, 1.0]);
     let scene = Scene::load(&root().join("scenes/bed_wall.ron")).unwrap();
     let room_mesh = room_gen::furniture_mesh(&scene, &GenOptions::default()).unwrap();
     room::write_mesh(&d.join("room.obj"), &room_mesh).unwrap();
@@ -467,19 +475,24 @@ fn bad_room_meshes_give_errors_that_name_the_file() {
     )
     .unwrap();
     std::fs::write(d.join("room.fbx"), "x").unwrap();
-    let cases: [(&str, &str, &[&str]); 7] = [
+    let cases: [(&str, &str, &[&str]); 8] = [
         ("missing.obj", "", &["missing.obj", "no such file"]),
         ("empty.obj", "", &["empty.obj", "no triangles"]),
         ("nan.obj", ", floor: Keep", &["nan.obj"]),
         (
-            "floating.obj",
+            "floorless.obj",
             "",
-            &["floating.obj", "no floor", "floor: Keep"],
+            &["floorless.obj", "no floor", "floor: Keep"],
         ),
         (
             "room.obj",
             ", seed: (-0.0925, 0.0, 1.0)",
             &["room.obj", "seed", "inside solid"],
+        ),
+        (
+            "box.obj",
+            ", floor: Keep, seed: (1.5, 0.0, 0.5)",
+            &["box.obj", "seed (1.500, 0.000, 0.500)", "inside solid"],
         ),
         (
             "draco.gltf",

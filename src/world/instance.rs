@@ -39,7 +39,9 @@ impl Scene {
             return None;
         };
         let seeds = match seed {
-            Some(p) => super::room::Seeds::Point(glam::DVec3::from_array(*p)),
+            Some(p) => {
+                super::room::Seeds::Point(glam::DVec3::from_array(*p), self.base_region_seeds())
+            }
             None => super::room::Seeds::Candidates(self.base_region_seeds()),
         };
         Some(super::room::RoomParams {

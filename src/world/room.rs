@@ -136,7 +136,9 @@ pub struct RoomParams {
 
 #[derive(Debug, Clone, PartialEq)]
 pub enum Seeds {
-    Point(DVec3),
+    /// A point of open air, and points of the robot's base region its air must reach (a
+    /// seed inside a closed object would make the object's inside the room).
+    Point(DVec3, Vec<DVec3>),
     Candidates(Vec<DVec3>),
 }
 
@@ -351,8 +353,8 @@ pub fn fit_floor(
     }
     let no_floor = || {
         format!(
-            "{file}: no floor found in the mesh (no large horizontal surface below everything \
-             else); if the mesh is one piece of furniture or its floor is z = 0 already, set \
+            "{file}: no floor found in the mesh (no horizontal surface below everything else \
+             covering a fifth of its footprint); if the mesh is one piece of furniture or its floor is z = 0 already, set \
              `floor: Keep`"
         )
     };
@@ -417,7 +419,14 @@ pub fn fit_floor(
             below += ar;
         }
     }
-    if area < 0.25 || below > 0.05 * total_area {
+    // ... and cover a good part of the mesh's footprint (a room's floor, not a table's top).
+    let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+    for p in pos {
+        lo = lo.min(*p);
+        hi = hi.max(*p);
+    }
+    let footprint = (hi.x - lo.x) * (hi.y - lo.y);
+    if area < 0.25 || area < 0.2 * footprint || below > 0.05 * total_area {
         return Err(no_floor());
     }
     let rot = DQuat::from_rotation_arc(n, DVec3::Z);
@@ -514,9 +523,9 @@ pub fn build_from(
         }
     }
     // The grid also covers the seeds (the robot's base region may reach past the mesh).
-    let seed_pts: &[DVec3] = match &params.seeds {
-        Seeds::Point(p) => std::slice::from_ref(p),
-        Seeds::Candidates(v) => v,
+    let seed_pts: Vec<DVec3> = match &params.seeds {
+        Seeds::Point(p, v) => std::iter::once(*p).chain(v.iter().copied()).collect(),
+        Seeds::Candidates(v) => v.clone(),
     };
     for p in seed_pts.iter().filter(|p| p.is_finite()) {
         lo = lo.min(*p);
@@ -605,7 +614,7 @@ pub fn build_from(
     // 3. Flood fill from the seeds.
     let seed_cells: Vec<(DVec3, usize)> = {
         let pts: Vec<DVec3> = match &params.seeds {
-            Seeds::Point(p) => vec![*p],
+            Seeds::Point(p, _) => vec![*p],
             Seeds::Candidates(v) => v.clone(),
         };
         pts.into_iter()
@@ -652,7 +661,7 @@ pub fn build_from(
     };
     let mut chosen: Option<usize> = None;
     match &params.seeds {
-        Seeds::Point(p) => {
+        Seeds::Point(p, _) => {
             let Some(&(_, c)) = seed_cells.first() else {
                 return Err(format!(
                     "{file}: seed ({:.3}, {:.3}, {:.3}) lies outside the mesh's grid",
@@ -732,6 +741,32 @@ pub fn build_from(
                     q.push(j);
                 }
             }
+        }
+    }
+    // A given seed's air must reach the robot's base region.
+    if let Seeds::Point(p, region) = &params.seeds {
+        let cells: Vec<usize> = region
+            .iter()
+            .filter_map(|&q| {
+                let c = cellf(q);
+                if c.x < 0.0 || c.y < 0.0 || c.z < 0.0 {
+                    return None;
+                }
+                let (x, y, z) = (c.x as usize, c.y as usize, c.z as usize);
+                (x < dims[0] && y < dims[1] && z < dims[2]).then(|| idx(x, y, z))
+            })
+            .filter(|&c| state[c] & B == 0)
+            .collect();
+        let reached = cells.iter().filter(|&&c| state[c] & F != 0).count();
+        if !cells.is_empty() && 2 * reached < cells.len() {
+            return Err(format!(
+                "{file}: seed ({:.3}, {:.3}, {:.3}) lies inside solid: its enclosed space holds \
+                 {reached} of the {} open points of the robot's base region; give a point in the room's open air",
+                p.x,
+                p.y,
+                p.z,
+                cells.len()
+            ));
         }
     }
     // Regrow by one voxel into non-surface voxels.
@@ -997,7 +1032,11 @@ pub fn load(params: &RoomParams) -> Result<Arc<RoomSolid>, String> {
 
 fn seeds_key(s: &Seeds) -> String {
     match s {
-        Seeds::Point(p) => format!("p{:?}", p.to_array()),
+        Seeds::Point(p, v) => format!(
+            "p{:?}{}",
+            p.to_array(),
+            seeds_key(&Seeds::Candidates(v.clone()))
+        ),
         Seeds::Candidates(v) => {
             let mut h: u64 = 1469598103934665603;
             for p in v {
