@@ -550,3 +550,42 @@ fn room_mesh_writes_a_mesh_and_a_scene_that_loads() {
     assert_ne!(code, 0);
     assert!(err.contains("none.ron"), "{err}");
 }
+
+#[test]
+fn base_region_from_room_is_the_floor_within_reach_and_turns_with_the_room() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = mesh_version("bedroom.ron", &GenOptions::default(), dir.path(), "obj");
+    let text = scene
+        .to_ron_string()
+        .unwrap()
+        .replace("base_x: (0.3, 3.5),", "")
+        .replace("base_y: (-1.9, 0.8),", "base_region: FromRoom,");
+    assert!(text.contains("FromRoom"), "{text}");
+    let path = dir.path().join("from_room.ron");
+    std::fs::write(&path, &text).unwrap();
+    let s = Scene::load(&path).expect("FromRoom resolves");
+    // The person lies at y ≈ 0.5 (x 0…2.2 along the bed); the room ends at the walls
+    // (x ≥ -0.1, y ≤ 1.16) and the floor's edges.
+    let (bx, by) = (s.robot.base_x, s.robot.base_y);
+    assert!(bx[0] >= -0.2 && bx[0] <= 0.0, "{bx:?}");
+    assert!(bx[1] > 3.0 && bx[1] <= 3.95, "{bx:?}");
+    assert!(by[1] <= 1.2 && by[1] > 1.0, "{by:?}");
+    assert!(by[0] < -0.5 && by[0] >= -2.45, "{by:?}");
+    // Turned with the room: the same box in the support's axes.
+    let turned = dir.path().join("turned.ron");
+    let t = s.transformed(1.0, 2.0, 30.0);
+    let mut t_text = t.to_ron_string().unwrap();
+    for k in ["base_x", "base_y"] {
+        let start = t_text.find(&format!("{k}: (")).unwrap();
+        let end = start + t_text[start..].find("),").unwrap() + 2;
+        t_text.replace_range(start..end, "");
+    }
+    std::fs::write(&turned, t_text).unwrap();
+    let t = Scene::load(&turned).expect("turned FromRoom resolves");
+    assert!((t.robot.base_region_yaw_deg - 30.0).abs() < 1e-9);
+    let w = t.robot.base_x[1] - t.robot.base_x[0];
+    assert!((w - (bx[1] - bx[0])).abs() < 0.05, "{w} vs {bx:?}");
+    // Without a mesh room FromRoom is refused.
+    let bad = text.replace("Mesh(", "Box(size: (1.0, 1.0, 1.0)), // ");
+    assert!(Scene::from_ron_str(&bad, "bad.ron").is_err());
+}

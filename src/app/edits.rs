@@ -204,6 +204,7 @@ pub fn empty_scene() -> Scene {
             base_y: [-1.7, 1.7],
             torso: [0.0, 0.3],
             base_region_yaw_deg: 0.0,
+            base_region: Default::default(),
         },
         free_neck_yaw: vec![0.0],
     }

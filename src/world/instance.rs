@@ -78,6 +78,58 @@ impl Scene {
         out
     }
 
+    /// With `base_region: FromRoom`: the base region in the support's axes, the person's
+    /// body (at the default state) grown by [`super::scene::FROM_ROOM_REACH`], cut to the mesh
+    /// rooms' extent. Other scenes are left as they are.
+    pub fn resolve_base_region(&mut self) -> Result<(), WorldError> {
+        use super::scene::BaseRegion;
+        if self.robot.base_region != BaseRegion::FromRoom {
+            return Ok(());
+        }
+        let yaw = self.support().map_or(0.0, |o| o.pose.yaw_deg);
+        // Seeds for the flood fill while the region is unknown: the room's floor box.
+        let mut provisional = self.clone();
+        provisional.robot.base_region_yaw_deg = 0.0;
+        provisional.robot.base_x = self.room.floor_x;
+        provisional.robot.base_y = self.room.floor_y;
+        let world = provisional.instantiate(&provisional.default_state())?;
+        self.robot.base_region_yaw_deg = yaw;
+        let to_region = |p: glam::DVec3| self.robot.world_to_region(p.x, p.y);
+        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        for (_, part) in &world.person.parts {
+            let (u, v) = to_region(part.pose.translation);
+            lo = [lo[0].min(u), lo[1].min(v)];
+            hi = [hi[0].max(u), hi[1].max(v)];
+        }
+        let reach = super::scene::FROM_ROOM_REACH;
+        let (mut rlo, mut rhi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        for o in &world.obstacles {
+            if let Some(m) = &o.mesh {
+                for t in &m.0.tris {
+                    for p in t {
+                        let (u, v) = to_region(*p);
+                        rlo = [rlo[0].min(u), rlo[1].min(v)];
+                        rhi = [rhi[0].max(u), rhi[1].max(v)];
+                    }
+                }
+            }
+        }
+        let bx = [(lo[0] - reach).max(rlo[0]), (hi[0] + reach).min(rhi[0])];
+        let by = [(lo[1] - reach).max(rlo[1]), (hi[1] + reach).min(rhi[1])];
+        if !(bx[0] < bx[1] && by[0] < by[1]) {
+            return Err(WorldError::Scene(SceneError::Invalid {
+                file: self.display_name(),
+                message: "robot.base_region = FromRoom: the room mesh leaves no floor within \
+                          reach of the person"
+                    .into(),
+            }));
+        }
+        let round = |v: f64| (v * 1000.0).round() / 1000.0;
+        self.robot.base_x = bx.map(round);
+        self.robot.base_y = by.map(round);
+        Ok(())
+    }
+
     /// Resolves mesh files against the scene file's folder.
     pub fn resolve_mesh_files(&mut self, scene_path: &std::path::Path) {
         for o in &mut self.objects {
@@ -285,8 +337,14 @@ impl Scene {
             };
             let pose = floor.pose();
             let mut obstacle = furniture::build(&o.name, &o.kind, &pose, height, headrest);
-            if let Some(params) = self.room_params(i) {
-                let solid = super::room::load(&params).map_err(|message| {
+            if matches!(o.kind, ObjectKind::Mesh { .. }) {
+                let r = &self.robot;
+                let key = format!(
+                    "{:?}|{:?}|{:?}|{:?}|{:?}|{}",
+                    o.kind, o.pose, r.base_x, r.base_y, r.mount, r.base_region_yaw_deg
+                );
+                let params = || self.room_params(i).expect("a mesh object");
+                let solid = super::room::load_keyed(&key, params).map_err(|message| {
                     WorldError::Scene(SceneError::Invalid {
                         file: self.display_name(),
                         message: format!("objects[{i}] \"{}\": {message}", o.name),

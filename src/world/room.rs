@@ -972,6 +972,26 @@ fn cache() -> &'static Mutex<Cache> {
     C.get_or_init(|| Mutex::new(HashMap::new()))
 }
 
+/// The solid under a cheap key (the scene's own fields, no file-system calls), else
+/// [`load`] of `params()`: instantiating a scene for every candidate stays cheap.
+pub fn load_keyed(
+    key: &str,
+    params: impl FnOnce() -> RoomParams,
+) -> Result<Arc<RoomSolid>, String> {
+    static L1: OnceLock<Mutex<HashMap<String, Arc<RoomSolid>>>> = OnceLock::new();
+    let l1 = L1.get_or_init(|| Mutex::new(HashMap::new()));
+    if let Some(s) = l1.lock().unwrap_or_else(|p| p.into_inner()).get(key) {
+        return Ok(s.clone());
+    }
+    let solid = load(&params())?;
+    let mut m = l1.lock().unwrap_or_else(|p| p.into_inner());
+    if m.len() >= 8 {
+        m.clear();
+    }
+    m.insert(key.to_string(), solid.clone());
+    Ok(solid)
+}
+
 /// The room solid for `params`, built on first use and shared afterwards (keyed by the
 /// canonical path, the file's size and modification time, and every parameter).
 pub fn load(params: &RoomParams) -> Result<Arc<RoomSolid>, String> {

@@ -377,8 +377,17 @@ pub struct RobotPlacement {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mount: Option<String>,
     /// base_footprint x and y bounds (m), in the region's axes (see `base_region_yaw_deg`).
+    /// With `base_region: FromRoom` they may be left out: they are computed on loading.
+    #[serde(default = "unset_range")]
     pub base_x: [f64; 2],
+    #[serde(default = "unset_range")]
     pub base_y: [f64; 2],
+    /// `Box` (the default): `base_x` × `base_y` as written. `FromRoom`: the floor of the
+    /// scene's mesh room within the robot's reach (1.25 m, the PR2's) of the person, in the
+    /// axes of the person's support (so the region turns with the room), computed when the
+    /// scene is loaded.
+    #[serde(default, skip_serializing_if = "BaseRegion::is_box")]
+    pub base_region: BaseRegion,
     /// Torso lift bounds (m).
     pub torso: [f64; 2],
     /// The `base_x` × `base_y` box is drawn in axes turned by this angle (degrees) about the
@@ -391,6 +400,28 @@ pub struct RobotPlacement {
 fn is_zero(v: &f64) -> bool {
     *v == 0.0
 }
+
+fn unset_range() -> [f64; 2] {
+    [f64::NAN, f64::NAN]
+}
+
+/// Where the robot's base region comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum BaseRegion {
+    #[default]
+    Box,
+    FromRoom,
+}
+
+impl BaseRegion {
+    pub fn is_box(&self) -> bool {
+        *self == BaseRegion::Box
+    }
+}
+
+/// The robot's reach (m) from its base centre that `base_region: FromRoom` allows around
+/// the person (the PR2's arm reach plus its shoulder offset, with room to spare).
+pub const FROM_ROOM_REACH: f64 = 1.25;
 
 impl RobotPlacement {
     fn region_rotation(&self) -> (f64, f64) {

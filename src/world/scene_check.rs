@@ -250,8 +250,32 @@ impl Scene {
                 r.base_region_yaw_deg
             )));
         }
-        range_ok("robot.base_x", r.base_x, false).map_err(err)?;
-        range_ok("robot.base_y", r.base_y, false).map_err(err)?;
+        let from_room = r.base_region == super::scene::BaseRegion::FromRoom;
+        let unset = |v: [f64; 2]| v[0].is_nan() && v[1].is_nan();
+        for (field, v) in [("robot.base_x", r.base_x), ("robot.base_y", r.base_y)] {
+            if unset(v) && !from_room {
+                return Err(err(format!(
+                    "{field} is missing: give the base region's bounds, or `base_region: \
+                     FromRoom` with a Mesh room"
+                )));
+            }
+        }
+        if from_room
+            && !self
+                .objects
+                .iter()
+                .any(|o| matches!(o.kind, ObjectKind::Mesh { .. }))
+        {
+            return Err(err(
+                "robot.base_region = FromRoom needs a Mesh object (the room) in the scene".into(),
+            ));
+        }
+        if !(from_room && unset(r.base_x)) {
+            range_ok("robot.base_x", r.base_x, false).map_err(err)?;
+        }
+        if !(from_room && unset(r.base_y)) {
+            range_ok("robot.base_y", r.base_y, false).map_err(err)?;
+        }
         range_ok("robot.torso", r.torso, false).map_err(err)?;
         // As for object poses: beyond a kilometre is a typing error, and the search's
         // distances from such bounds overflow to infinity.
@@ -260,6 +284,9 @@ impl Scene {
             ("robot.base_y", r.base_y),
             ("robot.torso", r.torso),
         ] {
+            if v[0].is_nan() {
+                continue;
+            }
             if v[0].abs() > 1000.0 || v[1].abs() > 1000.0 {
                 return Err(err(format!(
                     "{field} = ({}, {}) reaches more than 1 km away",

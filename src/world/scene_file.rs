@@ -18,6 +18,12 @@ impl Scene {
         })?;
         let mut scene = Scene::from_ron_str(&text, &file)?;
         scene.resolve_mesh_files(path);
+        scene
+            .resolve_base_region()
+            .map_err(|e| SceneError::Invalid {
+                file: file.clone(),
+                message: e.to_string(),
+            })?;
         // Mesh rooms are read and made solid now, so that their errors name the scene.
         for i in 0..scene.objects.len() {
             if let Some(params) = scene.room_params(i) {
