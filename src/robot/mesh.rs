@@ -129,6 +129,17 @@ pub struct TriMesh {
 
 static NEXT_MESH_ID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
 
+impl TriMesh {
+    /// A mesh with a fresh id.
+    pub fn new(positions: Vec<[f32; 3]>, triangles: Vec<[u32; 3]>) -> TriMesh {
+        TriMesh {
+            id: NEXT_MESH_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
+            positions,
+            triangles,
+        }
+    }
+}
+
 /// Reads a mesh file (STL, COLLADA, OBJ), scaled; errors name the file.
 pub fn load_mesh(path: &Path, scale: [f64; 3]) -> Result<TriMesh, String> {
     let scene = mesh_loader::Loader::default()

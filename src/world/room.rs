@@ -190,9 +190,9 @@ pub struct RoomSolid {
     pub max: DVec3,
     pub floor: Option<FloorFit>,
     pub stats: RoomStats,
-    /// The placed mesh for drawing: world positions, triangles (all, including the floor),
-    /// colours.
-    pub draw: MeshData,
+    /// Linear RGB for drawing: the mean of the vertex colours, or the base colour.
+    pub color: [f32; 3],
+    draw_mesh: OnceLock<Arc<crate::robot::mesh::TriMesh>>,
 }
 
 impl std::fmt::Debug for RoomSolid {
@@ -213,6 +213,23 @@ pub fn sealed_hole_width(voxel: f64) -> f64 {
 }
 
 impl RoomSolid {
+    /// The kept triangles (world frame, the floor left out) as a mesh for drawing, built on
+    /// first use.
+    pub fn draw_mesh(&self) -> Arc<crate::robot::mesh::TriMesh> {
+        self.draw_mesh
+            .get_or_init(|| {
+                let mut positions = Vec::with_capacity(self.tris.len() * 3);
+                let mut triangles = Vec::with_capacity(self.tris.len());
+                for t in &self.tris {
+                    let base = positions.len() as u32;
+                    positions.extend(t.iter().map(|p| [p.x as f32, p.y as f32, p.z as f32]));
+                    triangles.push([base, base + 1, base + 2]);
+                }
+                Arc::new(crate::robot::mesh::TriMesh::new(positions, triangles))
+            })
+            .clone()
+    }
+
     /// The voxel edge (m).
     pub fn voxel(&self) -> f64 {
         self.h
@@ -818,14 +835,21 @@ pub fn build_from(
     let bvh = Bvh::from_leaves(BvhBuildStrategy::Binned, &aabbs);
     let min = lo.min(origin);
     let max = hi.max(origin + DVec3::new(dims[0] as f64, dims[1] as f64, dims[2] as f64) * h);
-    let draw = MeshData {
-        positions: pos,
-        triangles: draw_tris,
-        colors: data.colors,
-        base_color: data.base_color,
+    let color = match &data.colors {
+        Some(c) if !c.is_empty() => {
+            let mut sum = [0f64; 3];
+            for v in c {
+                for k in 0..3 {
+                    sum[k] += v[k] as f64;
+                }
+            }
+            sum.map(|s| (s / c.len() as f64) as f32)
+        }
+        _ => data.base_color,
     };
-    let bytes =
-        tris.len() * (72 + 2 * 64) + n * 9 + draw.positions.len() * 24 + draw.triangles.len() * 12;
+    drop(draw_tris);
+    drop(pos);
+    let bytes = tris.len() * (72 + 2 * 64) + n * 9;
     let stats = RoomStats {
         triangles_read: data.triangles.len(),
         triangles_kept: tris.len(),
@@ -850,7 +874,8 @@ pub fn build_from(
         max,
         floor,
         stats,
-        draw,
+        color,
+        draw_mesh: OnceLock::new(),
     })
 }
 
