@@ -589,3 +589,86 @@ fn base_region_from_room_is_the_floor_within_reach_and_turns_with_the_room() {
     let bad = text.replace("Mesh(", "Box(size: (1.0, 1.0, 1.0)), // ");
     assert!(Scene::from_ron_str(&bad, "bad.ron").is_err());
 }
+
+#[cfg(feature = "gui")]
+mod app {
+    use super::*;
+    use egui_kittest::Harness;
+    use egui_kittest::kittest::Queryable;
+    use toc_studio::app::{Dialogs, StudioApp};
+    use toc_studio::world::ObjectKind;
+
+    struct MeshDialog(PathBuf);
+
+    impl Dialogs for MeshDialog {
+        fn open_scene(&mut self) -> Option<PathBuf> {
+            None
+        }
+        fn save_scene(&mut self, _: &str) -> Option<PathBuf> {
+            None
+        }
+        fn save_png(&mut self, _: &str) -> Option<PathBuf> {
+            None
+        }
+        fn save_json(&mut self, _: &str) -> Option<PathBuf> {
+            None
+        }
+        fn open_json(&mut self) -> Option<PathBuf> {
+            None
+        }
+        fn open_mesh(&mut self) -> Option<PathBuf> {
+            Some(self.0.clone())
+        }
+    }
+
+    /// File → Import room mesh… adds the room; the bed still moves inside it, and a bad mesh
+    /// is refused with a message naming it.
+    #[test]
+    fn the_app_imports_a_room_mesh_and_the_bed_moves_inside_it() {
+        let _ = std::fs::create_dir_all("/tmp/xdg-rooms");
+        let dir = tempfile::tempdir().unwrap();
+        let scene = Scene::load(&root().join("scenes/bedroom.ron")).unwrap();
+        let mesh = room_gen::furniture_mesh(&scene, &GenOptions::default()).unwrap();
+        let file = dir.path().join("bedroom.glb");
+        room::write_mesh(&file, &mesh).unwrap();
+        let app = StudioApp::new(
+            Some(&root().join("scenes/bed_no_wall.ron")),
+            None,
+            Box::new(MeshDialog(file.clone())),
+        );
+        let mut h = Harness::builder()
+            .with_size(egui::vec2(1280.0, 800.0))
+            .build_ui_state(|ui, app: &mut StudioApp| app.ui(ui), app);
+        h.run();
+        h.get_by_label("File").click();
+        h.run();
+        h.get_by_label("Import room mesh…").click();
+        h.run();
+        let doc = &h.state().state.layout().doc;
+        let mesh_obj = doc
+            .scene
+            .objects
+            .iter()
+            .find(|o| matches!(o.kind, ObjectKind::Mesh { .. }))
+            .expect("a Mesh object was added");
+        assert_eq!(mesh_obj.name, "room");
+        let bed = doc
+            .scene
+            .objects
+            .iter()
+            .position(|o| o.name == "bed")
+            .unwrap();
+        let moved = h.state_mut().state.edit("Move bed", None, |d| {
+            d.scene.objects[bed].pose.x += 0.2;
+        });
+        assert!(moved, "the bed moves inside the mesh room");
+        // A missing mesh is refused, the scene unchanged.
+        let n = h.state().state.layout().doc.scene.objects.len();
+        assert!(
+            !h.state_mut()
+                .state
+                .import_room_mesh(&dir.path().join("gone.obj"))
+        );
+        assert_eq!(h.state().state.layout().doc.scene.objects.len(), n);
+    }
+}

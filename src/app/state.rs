@@ -552,6 +552,59 @@ impl AppState {
 
     // ----- editing -----
 
+    /// File → Import room mesh…: a Mesh object reading `path` (relative to the scene's folder
+    /// when the scene has been saved next to it), at the origin, its floor fitted. The room
+    /// is made solid at once (a large scan takes a second or two); errors name the file.
+    pub fn import_room_mesh(&mut self, path: &Path) -> bool {
+        let abs = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
+        let file = match self.layout().path.as_ref().and_then(|p| {
+            let dir = std::path::absolute(p).ok()?.parent()?.to_path_buf();
+            abs.strip_prefix(&dir).ok().map(|r| r.display().to_string())
+        }) {
+            Some(rel) => rel,
+            None => abs.display().to_string(),
+        };
+        let label = abs
+            .file_name()
+            .map_or("room".to_string(), |f| f.to_string_lossy().into_owned());
+        let ok = self.edit(&format!("Import room mesh {label}"), None, |d| {
+            let mut name = "room".to_string();
+            while d.scene.objects.iter().any(|o| o.name == name) {
+                name.push('_');
+            }
+            d.scene.objects.insert(
+                0,
+                crate::world::SceneObject {
+                    name,
+                    kind: crate::world::ObjectKind::Mesh {
+                        file,
+                        units: Default::default(),
+                        up: Default::default(),
+                        scale: 1.0,
+                        floor: Default::default(),
+                        exclude: Vec::new(),
+                        seed: None,
+                        voxel: crate::world::room::DEFAULT_VOXEL,
+                        resolved: Some(abs.clone()),
+                    },
+                    pose: crate::world::FloorPose {
+                        x: 0.0,
+                        y: 0.0,
+                        yaw_deg: 0.0,
+                    },
+                    control: crate::world::Control::Fixed,
+                    placement: Default::default(),
+                },
+            );
+        });
+        if ok {
+            self.info(format!(
+                "Imported {label}: the room mesh is solid (hollow furniture and holes under 4 cm closed)"
+            ));
+        }
+        ok
+    }
+
     /// Applies an edit to a copy of the document; keeps it only if the scene still validates
     /// and instantiates, otherwise refuses with a message. `merge` groups continuous edits
     /// (a drag, a slider) into one undo step. Returns whether the edit was applied.

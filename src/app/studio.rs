@@ -33,6 +33,10 @@ pub trait Dialogs {
     fn save_html(&mut self, _suggested: &str) -> Option<PathBuf> {
         None
     }
+    /// File → Import room mesh… (cancelled unless a desktop dialog answers).
+    fn open_mesh(&mut self) -> Option<PathBuf> {
+        None
+    }
 }
 
 /// No dialogs: every request is cancelled (tests, headless runs).
@@ -89,6 +93,12 @@ impl Dialogs for NativeDialogs {
     }
     fn open_json(&mut self) -> Option<PathBuf> {
         dialog("Load result JSON", "JSON", "json").pick_file()
+    }
+    fn open_mesh(&mut self) -> Option<PathBuf> {
+        rfd::FileDialog::new()
+            .set_title("Import room mesh")
+            .add_filter("Room mesh", &["glb", "gltf", "obj", "ply", "stl"])
+            .pick_file()
     }
     fn save_html(&mut self, suggested: &str) -> Option<PathBuf> {
         save_dialog(
@@ -756,6 +766,14 @@ impl StudioApp {
                     }
                     if ui.button("Save as…").clicked() {
                         self.save_as();
+                    }
+                    if ui
+                        .button("Import room mesh…")
+                        .on_hover_text("A scanned or CAD room (GLB, glTF, OBJ, PLY, STL) as the world the robot is placed in")
+                        .clicked()
+                        && let Some(p) = self.dialogs.open_mesh()
+                    {
+                        self.state.import_room_mesh(&p);
                     }
                     ui.separator();
                     if ui.button("Export view as PNG…").clicked() {
