@@ -102,6 +102,10 @@ pub fn floor_outlines(world: &WorldInstance) -> Vec<Outline> {
             Category::Wheelchair => [255, 255, 255],
             Category::Furniture | Category::Room => [255, 200, 140],
         };
+        // A mesh room has no parts: a floor plan of a scan is not one outline.
+        if pts.len() < 2 {
+            continue;
+        }
         out.push(Outline {
             points: convex_hull(pts),
             label: Some(o.name.clone()),
