@@ -507,14 +507,12 @@ pub fn build_from(
         );
     }
     let mut tris: Vec<[DVec3; 3]> = Vec::with_capacity(data.triangles.len());
-    let mut draw_tris = Vec::with_capacity(data.triangles.len());
     for t in &data.triangles {
         let v = t.map(|i| pos[i as usize]);
         let centroid = (v[0] + v[1] + v[2]) / 3.0;
         if params.exclude.iter().any(|b| b.contains(centroid)) {
             continue;
         }
-        draw_tris.push(*t);
         if v.iter().all(|p| p.z < FLOOR_CLEARANCE) {
             continue;
         }
@@ -847,7 +845,6 @@ pub fn build_from(
         }
         _ => data.base_color,
     };
-    drop(draw_tris);
     drop(pos);
     let bytes = tris.len() * (72 + 2 * 64) + n * 9;
     let stats = RoomStats {

@@ -442,7 +442,7 @@ pub fn write_glb(path: &Path, mesh: &MeshData) -> Result<(), String> {
         }
     }
     let idx_len = bin.len() - idx_off;
-    while bin.len() % 4 != 0 {
+    while !bin.len().is_multiple_of(4) {
         bin.push(0);
     }
     let n = mesh.positions.len();
@@ -458,18 +458,17 @@ pub fn write_glb(path: &Path, mesh: &MeshData) -> Result<(), String> {
          \"min\":[{},{},{}],\"max\":[{},{},{}]}}",
         lo[0], lo[1], lo[2], hi[0], hi[1], hi[2]
     );
-    let idx_view;
-    if mesh.colors.is_some() {
+    let idx_view = if mesh.colors.is_some() {
         views.push_str(&format!(
             ",{{\"buffer\":0,\"byteOffset\":{col_off},\"byteLength\":{col_len},\"target\":34962}}"
         ));
         accessors.push_str(&format!(
             ",{{\"bufferView\":1,\"componentType\":5126,\"count\":{n},\"type\":\"VEC3\"}}"
         ));
-        idx_view = 2;
+        2
     } else {
-        idx_view = 1;
-    }
+        1
+    };
     views.push_str(&format!(
         ",{{\"buffer\":0,\"byteOffset\":{idx_off},\"byteLength\":{idx_len},\"target\":34963}}"
     ));
@@ -493,7 +492,7 @@ pub fn write_glb(path: &Path, mesh: &MeshData) -> Result<(), String> {
         bin.len()
     );
     let mut json = json.into_bytes();
-    while json.len() % 4 != 0 {
+    while !json.len().is_multiple_of(4) {
         json.push(b' ');
     }
     let total = 12 + 8 + json.len() + 8 + bin.len();
