@@ -51,7 +51,25 @@ pub fn scene_summary(scene: &Scene, path: &Path) -> Result<Value> {
                 Control::Controllable { .. } => ("Controllable", 1),
                 Control::Uncontrollable { poses } => ("Uncontrollable", poses.len() + 1),
             };
+            let mesh = obs.mesh.as_ref().map(|m| {
+                let m = &m.0;
+                json!({
+                    "file": m.file,
+                    "triangles_read": m.stats.triangles_read,
+                    "triangles_kept": m.stats.triangles_kept,
+                    "voxel_m": m.voxel(),
+                    "voxels": m.stats.voxels,
+                    "interior_voxels": m.stats.interior_voxels,
+                    "sealed_hole_width_m": crate::world::room::sealed_hole_width(m.voxel()),
+                    "floor": m.floor.map(|f| json!({
+                        "tilt_deg": f.tilt_deg, "height_m": f.height, "area_m2": f.area,
+                    })),
+                    "bounds": [m.min.to_array(), m.max.to_array()],
+                    "build_seconds": m.stats.build_seconds,
+                })
+            });
             json!({
+                "mesh": mesh,
                 "name": o.name,
                 "kind": o.kind.kind_name(),
                 "pose": { "x": o.pose.x, "y": o.pose.y, "yaw_deg": o.pose.yaw_deg },

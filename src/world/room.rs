@@ -346,11 +346,9 @@ pub fn fit_floor(
     tris: &[[u32; 3]],
     file: &str,
 ) -> Result<(DQuat, f64, FloorFit), String> {
-    let cos_tol = 12f64.to_radians().cos();
-    // Near-horizontal triangles: (area, unit normal facing up, centroid).
-    let mut flat: Vec<(f64, DVec3, DVec3)> = Vec::new();
+    // Every triangle: (area, unit normal facing up, centroid).
+    let mut all: Vec<(f64, DVec3, DVec3)> = Vec::with_capacity(tris.len());
     let mut total_area = 0.0;
-    let mut mean_n = DVec3::ZERO;
     for t in tris {
         let [a, b, c] = t.map(|i| pos[i as usize]);
         let n = (b - a).cross(c - a);
@@ -363,33 +361,38 @@ pub fn fit_floor(
         if n.z < 0.0 {
             n = -n;
         }
-        if n.z >= cos_tol {
-            flat.push((area2 * 0.5, n, (a + b + c) / 3.0));
-            mean_n += n * area2 * 0.5;
-        }
+        all.push((area2 * 0.5, n, (a + b + c) / 3.0));
     }
     let no_floor = || {
         format!(
             "{file}: no floor found in the mesh (no horizontal surface below everything else \
-             covering a fifth of its footprint); if the mesh is one piece of furniture or its floor is z = 0 already, set \
-             `floor: Keep`"
+             covering a fifth of its footprint); if the mesh is one piece of furniture or its \
+             floor is z = 0 already, set `floor: Keep`"
         )
     };
-    if flat.is_empty() || mean_n.length() == 0.0 {
-        return Err(no_floor());
-    }
-    let mut n = mean_n.normalize();
+    let mut n = DVec3::Z;
     let bin = 0.02;
     let mut height = 0.0;
     let mut area = 0.0;
-    for iteration in 0..3 {
-        // Heights along the normal, binned by area.
+    for iteration in 0..4 {
+        // Near-horizontal (about the current estimate; scan noise tilts small triangles a
+        // lot, so the cone is wide), their heights along the normal binned by area.
+        let cos_tol = if iteration == 0 { 15f64 } else { 30f64 }
+            .to_radians()
+            .cos();
+        let flat: Vec<&(f64, DVec3, DVec3)> = all
+            .iter()
+            .filter(|(_, tn, _)| tn.dot(n) >= cos_tol)
+            .collect();
+        if flat.is_empty() {
+            return Err(no_floor());
+        }
         let hs: Vec<f64> = flat.iter().map(|(_, _, c)| n.dot(*c)).collect();
         let lo = hs.iter().copied().fold(f64::INFINITY, f64::min);
         let hi = hs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         let nb = (((hi - lo) / bin) as usize + 1).min(100_000);
         let mut bins = vec![0.0; nb + 2];
-        for ((a, _, _), h) in flat.iter().zip(&hs) {
+        for ((a, _, _), h) in flat.iter().map(|t| **t).zip(&hs) {
             let k = (((h - lo) / bin) as usize).min(nb);
             bins[k] += a;
         }
@@ -406,25 +409,35 @@ pub fn fit_floor(
             return Err(no_floor());
         };
         let h0 = lo + (k as f64 + 0.5) * bin;
-        // Refine on the triangles within 4 cm of it.
-        let band = if iteration == 0 { 0.06 } else { 0.03 };
-        let mut sn = DVec3::ZERO;
-        let mut sh = 0.0;
+        // Least-squares plane through the centroids within the band (centroid noise averages
+        // out; normals of noisy triangles do not), in axes where the estimate is vertical.
+        let band = if iteration == 0 { 0.08 } else { 0.03 };
+        let r = DQuat::from_rotation_arc(n, DVec3::Z);
+        let mut m = glam::DMat3::ZERO;
+        let mut v = DVec3::ZERO;
         let mut sa = 0.0;
-        for ((a, tn, _), h) in flat.iter().zip(&hs) {
+        for ((a, _, c), h) in flat.iter().map(|t| **t).zip(&hs) {
             if (h - h0).abs() <= band {
-                sn += *tn * *a;
-                sh += h * a;
+                let p = r * c;
+                let x = DVec3::new(p.x, p.y, 1.0);
+                m += glam::DMat3::from_cols(x * x.x, x * x.y, x * x.z) * a;
+                v += x * (p.z * a);
                 sa += a;
             }
         }
-        if sa <= 0.0 {
+        if sa <= 0.0 || m.determinant().abs() < 1e-12 {
             return Err(no_floor());
         }
-        n = sn.normalize();
+        let abc = m.inverse() * v;
+        n = (r.inverse() * DVec3::new(-abc.x, -abc.y, 1.0)).normalize();
+        let mut sh = 0.0;
+        for ((a, _, c), h) in flat.iter().map(|t| **t).zip(&hs) {
+            if (h - h0).abs() <= band {
+                sh += n.dot(c) * a;
+            }
+        }
         height = sh / sa;
         area = sa;
-        let _ = iteration;
     }
     // The floor must be at the bottom: little of the mesh below it.
     let mut below = 0.0;
