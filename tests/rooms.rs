@@ -672,3 +672,26 @@ mod app {
         assert_eq!(h.state().state.layout().doc.scene.objects.len(), n);
     }
 }
+
+/// A noisy, holed scan tilted by 2° and raised by 30 cm: the floor is found (tilt and
+/// height) although the noise tilts its small triangles by far more than 2°.
+#[test]
+fn the_floor_of_a_noisy_tilted_scan_is_fitted() {
+    let scene = Scene::load(&root().join("scenes/bed_wall.ron")).unwrap();
+    let opts = GenOptions {
+        max_edge: 0.05,
+        noise: 0.005,
+        holes: 0.02,
+        tilt_deg: 2.0,
+        lift: 0.3,
+        ..GenOptions::default()
+    };
+    let mesh = room_gen::furniture_mesh(&scene, &opts).unwrap();
+    let mut p = params(DVec3::new(1.5, 1.0, 0.8));
+    p.floor = FloorMode::Fit;
+    let r = room::build_from(mesh, &p, "noisy", 0.0).unwrap();
+    let fit = r.floor.expect("a floor was fitted");
+    assert!((fit.tilt_deg - 2.0).abs() < 0.05, "{fit:?}");
+    assert!((fit.height - 0.3 * 2f64.to_radians().cos()).abs() < 0.003, "{fit:?}");
+    assert!(fit.area > 12.0, "{fit:?}");
+}
