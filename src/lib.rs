@@ -5,6 +5,8 @@
 //! ```text
 //!  scenes/*.ron ──► world::Scene ──instantiate(EnvState)──► world::WorldInstance
 //!                                                          (obstacles, person + body frames)
+//!  room meshes (OBJ/STL/PLY/glTF) ──► world::room::RoomSolid (voxels, flood fill, distance
+//!      fields, triangles) ── a scene's `Mesh` objects, checked by world::CollisionWorld
 //!  assets/tasks/*.ron ──► task::Task (goals relative to body frames)
 //!  assets/robots/<name>/robot.ron ──► robot::Robot (profile, RobotModel from its URDF and
 //!      meshes, ArmChain, ArmSolver: PR2 analytic | closed-form 6R | sampled 7R |
@@ -33,7 +35,8 @@
 //!   the arm of any profile, and its IK: the PR2's analytic solver, closed-form subproblem
 //!   solvers (`ik`), the seeded multi-start numerical solver.
 //! - [`world`]: scene files, the bed, the wheelchair, the person and its body dimensions
-//!   (presets from ANSUR II, measurements), collision checking (parry), and the robot engine
+//!   (presets from ANSUR II, measurements), scanned or CAD rooms as solids (`room`, and
+//!   `room_gen` for test rooms), collision checking (parry), and the robot engine
 //!   ([`world::Engine`]: a robot profile ready for IK, FK and collision queries).
 //! - [`motion`]: arm motions on the engine alone (no tasks or scores): edges checked so that no
 //!   point moves more than 1 cm between checked states, RRT-Connect with goal sets, a
