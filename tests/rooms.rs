@@ -692,6 +692,9 @@ fn the_floor_of_a_noisy_tilted_scan_is_fitted() {
     let r = room::build_from(mesh, &p, "noisy", 0.0).unwrap();
     let fit = r.floor.expect("a floor was fitted");
     assert!((fit.tilt_deg - 2.0).abs() < 0.05, "{fit:?}");
-    assert!((fit.height - 0.3 * 2f64.to_radians().cos()).abs() < 0.003, "{fit:?}");
+    assert!(
+        (fit.height - 0.3 * 2f64.to_radians().cos()).abs() < 0.003,
+        "{fit:?}"
+    );
     assert!(fit.area > 12.0, "{fit:?}");
 }

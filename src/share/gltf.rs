@@ -986,6 +986,38 @@ pub fn write_glb(scene: &ShareScene, opts: &GlbOptions) -> Result<Vec<u8>, Share
                 (&format!("room: {:?}", o.category).to_lowercase(), c),
             )?);
         }
+        if let Some(r) = &o.mesh {
+            // A mesh room: its kept triangles (world frame) in its colour.
+            let tri = r.0.draw_mesh();
+            let key = GeomKey::Mesh(tri.id);
+            let geom = match b.geoms.get(&key) {
+                Some(g) => *g,
+                None => {
+                    let (positions, tris) = weld(&tri.positions, &tri.triangles);
+                    let t = Tess {
+                        positions,
+                        normals: Vec::new(),
+                        uv: Vec::new(),
+                        tris,
+                    };
+                    b.store(key, &t)
+                }
+            };
+            let srgb = |c: f32| {
+                let c = c.clamp(0.0, 1.0);
+                if c <= 0.003_130_8 {
+                    c * 12.92
+                } else {
+                    1.055 * c.powf(1.0 / 2.4) - 0.055
+                }
+            };
+            let c = r.0.color;
+            let mat = b.material("room: mesh", [srgb(c[0]), srgb(c[1]), srgb(c[2]), 1.0]);
+            let m = b.mesh(key, geom, mat, "room: mesh");
+            let mut n = node(format!("{} mesh", o.name));
+            n.mesh = Some(m);
+            parts.push(b.root.push(n));
+        }
         room.push(b.group(&o.name, &Pose::IDENTITY, parts));
     }
     top.push(b.group("room", &Pose::IDENTITY, room));
