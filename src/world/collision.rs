@@ -138,6 +138,7 @@ impl Collider {
             max: c + e,
             seg_a,
             seg_b,
+            local_half: self.local_half,
         }
     }
 }
@@ -156,6 +157,8 @@ pub(crate) struct Placed {
     /// Core segment of a sphere (a point) or capsule; axis of a cylinder (cap to cap).
     seg_a: DVec3,
     seg_b: DVec3,
+    /// Half extents of the shape's box in its own frame (rotated by `rot_t`'s transpose).
+    local_half: DVec3,
 }
 
 /// A shape reduced for closed-form tests: a swept sphere or a box.
@@ -472,9 +475,9 @@ pub(crate) fn room_overlaps(room: &super::room::RoomSolid, q: &Placed, m: f64) -
         return false;
     }
     let hit = room.any_triangle_near(lo, hi, |t| {
-        let c = (t[0] + t[1] + t[2]) / 3.0;
-        let tr = t.iter().map(|p| p.distance(c)).fold(0.0, f64::max);
-        if c.distance(q.center) > tr + r {
+        // Outside the shape's box grown by m along one of its axes, or farther from its
+        // centre than its bounding radius: not within m.
+        if triangle_outside_box(q, t, m) || point_triangle_distance_squared(q.center, t) > r * r {
             return false;
         }
         let tri = pshape::Triangle::new(t[0], t[1], t[2]);
@@ -506,6 +509,59 @@ pub(crate) fn room_overlaps(room: &super::room::RoomSolid, q: &Placed, m: f64) -
     false
 }
 
+/// Do all three corners of `t` lie beyond one face of `q`'s box grown by `grow` (a separating
+/// axis: the triangle is farther than `grow` from the shape)?
+#[inline]
+fn triangle_outside_box(q: &Placed, t: &[DVec3; 3], grow: f64) -> bool {
+    let h = q.local_half + DVec3::splat(grow);
+    let a = q.rot_t * (t[0] - q.center);
+    let b = q.rot_t * (t[1] - q.center);
+    let c = q.rot_t * (t[2] - q.center);
+    let lo = a.min(b).min(c);
+    let hi = a.max(b).max(c);
+    lo.cmpgt(h).any() || hi.cmplt(-h).any()
+}
+
+/// Squared distance from `p` to the triangle `t` (Ericson, Real-Time Collision Detection
+/// 5.1.5: the closest point by Voronoi regions).
+#[inline]
+pub(crate) fn point_triangle_distance_squared(p: DVec3, t: &[DVec3; 3]) -> f64 {
+    let [a, b, c] = *t;
+    let (ab, ac, ap) = (b - a, c - a, p - a);
+    let (d1, d2) = (ab.dot(ap), ac.dot(ap));
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return ap.length_squared();
+    }
+    let bp = p - b;
+    let (d3, d4) = (ab.dot(bp), ac.dot(bp));
+    if d3 >= 0.0 && d4 <= d3 {
+        return bp.length_squared();
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        let v = d1 / (d1 - d3);
+        return (p - (a + ab * v)).length_squared();
+    }
+    let cp = p - c;
+    let (d5, d6) = (ab.dot(cp), ac.dot(cp));
+    if d6 >= 0.0 && d5 <= d6 {
+        return cp.length_squared();
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        let w = d2 / (d2 - d6);
+        return (p - (a + ac * w)).length_squared();
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+        let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+        return (p - (b + (c - b) * w)).length_squared();
+    }
+    let denom = 1.0 / (va + vb + vc);
+    let (v, w) = (vb * denom, vc * denom);
+    (p - (a + ab * v + ac * w)).length_squared()
+}
+
 /// Distance (m) from `q` to the room's surface grown by `m`, or `cap` if nothing is nearer.
 fn room_distance(room: &super::room::RoomSolid, q: &Placed, m: f64, cap: f64) -> f64 {
     let r = q.radius + m;
@@ -524,9 +580,10 @@ fn room_distance(room: &super::room::RoomSolid, q: &Placed, m: f64, cap: f64) ->
     }
     let mut best = cap;
     room.any_triangle_near(lo, hi, |t| {
-        let c = (t[0] + t[1] + t[2]) / 3.0;
-        let tr = t.iter().map(|p| p.distance(c)).fold(0.0, f64::max);
-        if c.distance(q.center) - tr - r >= best {
+        let reach = r + best;
+        if triangle_outside_box(q, t, m + best)
+            || point_triangle_distance_squared(q.center, t) >= reach * reach
+        {
             return false;
         }
         let tri = pshape::Triangle::new(t[0], t[1], t[2]);
@@ -892,6 +949,30 @@ mod tests {
                     d * 100.0
                 );
             }
+        }
+    }
+
+    #[test]
+    fn point_triangle_distance_matches_parry() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let v = |rng: &mut rand_chacha::ChaCha8Rng| {
+            DVec3::new(
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+            )
+        };
+        for _ in 0..3000 {
+            let t = [v(&mut rng), v(&mut rng), v(&mut rng)];
+            let p = v(&mut rng) * 1.5;
+            let ours = point_triangle_distance_squared(p, &t).sqrt();
+            let tri = pshape::Triangle::new(t[0], t[1], t[2]);
+            let ball = pshape::Ball::new(0.0);
+            let theirs = query::distance(&Iso::from_translation(p), &ball, &Iso::IDENTITY, &tri)
+                .unwrap()
+                .distance;
+            assert!((ours - theirs).abs() < 1e-7, "ours {ours} parry {theirs}");
         }
     }
 
