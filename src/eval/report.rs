@@ -100,8 +100,12 @@ pub fn floor_outlines(world: &WorldInstance) -> Vec<Outline> {
             Category::Wall => [250, 250, 250],
             Category::Bed => [255, 255, 255],
             Category::Wheelchair => [255, 255, 255],
-            Category::Furniture => [255, 200, 140],
+            Category::Furniture | Category::Room => [255, 200, 140],
         };
+        // A mesh room has no parts: a floor plan of a scan is not one outline.
+        if pts.len() < 2 {
+            continue;
+        }
         out.push(Outline {
             points: convex_hull(pts),
             label: Some(o.name.clone()),

@@ -44,6 +44,13 @@ impl Scene {
             names.push(&o.name);
             floor_pose_ok(&format!("{at}: pose"), &o.pose).map_err(err)?;
             kind_ok(&at, &o.kind).map_err(err)?;
+            if matches!(o.kind, ObjectKind::Mesh { .. })
+                && (o.control != Control::Fixed || !o.placement.is_fixed())
+            {
+                return Err(err(format!(
+                    "{at}: a Mesh stays where it is: control and placement must be Fixed"
+                )));
+            }
             match &o.control {
                 Control::Fixed => {}
                 Control::Controllable {
@@ -243,8 +250,32 @@ impl Scene {
                 r.base_region_yaw_deg
             )));
         }
-        range_ok("robot.base_x", r.base_x, false).map_err(err)?;
-        range_ok("robot.base_y", r.base_y, false).map_err(err)?;
+        let from_room = r.base_region == super::scene::BaseRegion::FromRoom;
+        let unset = |v: [f64; 2]| v[0].is_nan() && v[1].is_nan();
+        for (field, v) in [("robot.base_x", r.base_x), ("robot.base_y", r.base_y)] {
+            if unset(v) && !from_room {
+                return Err(err(format!(
+                    "{field} is missing: give the base region's bounds, or `base_region: \
+                     FromRoom` with a Mesh room"
+                )));
+            }
+        }
+        if from_room
+            && !self
+                .objects
+                .iter()
+                .any(|o| matches!(o.kind, ObjectKind::Mesh { .. }))
+        {
+            return Err(err(
+                "robot.base_region = FromRoom needs a Mesh object (the room) in the scene".into(),
+            ));
+        }
+        if !(from_room && unset(r.base_x)) {
+            range_ok("robot.base_x", r.base_x, false).map_err(err)?;
+        }
+        if !(from_room && unset(r.base_y)) {
+            range_ok("robot.base_y", r.base_y, false).map_err(err)?;
+        }
         range_ok("robot.torso", r.torso, false).map_err(err)?;
         // As for object poses: beyond a kilometre is a typing error, and the search's
         // distances from such bounds overflow to infinity.
@@ -253,6 +284,9 @@ impl Scene {
             ("robot.base_y", r.base_y),
             ("robot.torso", r.torso),
         ] {
+            if v[0].is_nan() {
+                continue;
+            }
             if v[0].abs() > 1000.0 || v[1].abs() > 1000.0 {
                 return Err(err(format!(
                     "{field} = ({}, {}) reaches more than 1 km away",
@@ -437,6 +471,42 @@ fn kind_ok(at: &str, kind: &ObjectKind) -> Result<(), String> {
             )
         }
         ObjectKind::Wheelchair { .. } => Ok(()),
+        ObjectKind::Mesh {
+            file,
+            scale,
+            exclude,
+            seed,
+            voxel,
+            ..
+        } => {
+            if file.trim().is_empty() {
+                return Err(format!(
+                    "{at}: file is empty (name a .obj, .stl, .ply, .glb or .gltf)"
+                ));
+            }
+            if !(scale.is_finite() && *scale > 0.0) {
+                return Err(format!("{at}: scale = {scale} must be a positive number"));
+            }
+            if !(voxel.is_finite() && (0.005..=0.2).contains(voxel)) {
+                return Err(format!("{at}: voxel = {voxel} m must be within 0.005…0.2"));
+            }
+            for (k, b) in exclude.iter().enumerate() {
+                let ok = (0..3)
+                    .all(|j| b.min[j].is_finite() && b.max[j].is_finite() && b.min[j] < b.max[j]);
+                if !ok {
+                    return Err(format!(
+                        "{at}: exclude[{k}]: min {:?} must be finite and below max {:?}",
+                        b.min, b.max
+                    ));
+                }
+            }
+            if let Some(p) = seed
+                && !p.iter().all(|v| v.is_finite())
+            {
+                return Err(format!("{at}: seed = {p:?} must be finite"));
+            }
+            Ok(())
+        }
     }
 }
 
