@@ -160,7 +160,7 @@ fn train_then_query_returns_the_nearest_sample_fast() {
 }
 
 #[test]
-fn tasks_lists_the_nine_shipped_tasks_then_the_sponge_baths() {
+fn tasks_lists_the_nine_shipped_tasks_then_the_sponge_baths_and_the_strokes() {
     let o = run(&["tasks", "--json"]);
     assert!(o.status.success());
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
@@ -183,19 +183,35 @@ fn tasks_lists_the_nine_shipped_tasks_then_the_sponge_baths() {
             "scratch-left-knee",
             "scratch-right-knee",
             "sponge-bath-forearms",
-            "sponge-bath-shins"
+            "sponge-bath-shins",
+            "wiping-forearms",
+            "pulling-sleeves"
         ]
     );
     // The tasks beyond the paper say what their goals leave free.
     let arr = v.as_array().unwrap();
     assert!(arr[..9].iter().all(|t| t.get("freedom").is_none()));
-    for (t, goals) in arr[9..].iter().zip([6, 4]) {
+    assert!(arr.iter().take(11).all(|t| t["strokes"] == 0));
+    for (t, goals) in arr[9..11].iter().zip([6, 4]) {
         assert_eq!(t["goals"], goals, "{t}");
         let f = t["freedom"].as_str().unwrap();
         assert!(
             f.contains("axis within 15°, free roll (384 samples)"),
             "{f}"
         );
+    }
+    // And the stroke tasks their strokes: no goals, two strokes each, with length and frames.
+    for (t, (len, frames)) in arr[11..].iter().zip([(0.20, 1), (0.62, 3)]) {
+        assert_eq!(
+            (t["goals"].as_u64(), t["strokes"].as_u64()),
+            (Some(0), Some(2)),
+            "{t}"
+        );
+        for s in t["stroke_list"].as_array().unwrap() {
+            let l = s["length_m"].as_f64().unwrap();
+            assert!((l - len).abs() < 0.01, "{s}");
+            assert_eq!(s["frames"].as_array().unwrap().len(), frames, "{s}");
+        }
     }
 }
 
