@@ -88,6 +88,7 @@ fn params(seed: DVec3) -> RoomParams {
         exclude: Vec::new(),
         pose: [0.0, 0.0, 0.0],
         voxel: 0.02,
+        simplify: 0.0,
         seeds: Seeds::Point(seed, Vec::new()),
     }
 }
@@ -697,4 +698,60 @@ fn the_floor_of_a_noisy_tilted_scan_is_fitted() {
         "{fit:?}"
     );
     assert!(fit.area > 12.0, "{fit:?}");
+}
+
+/// Simplified triangles (vertex clustering) with their error added to the margin never miss
+/// a collision of the full mesh, cut the triangle count, and keep probes well clear free.
+#[test]
+fn a_simplified_room_is_conservative_and_smaller() {
+    use rand::{Rng, SeedableRng};
+    let margin = 0.03;
+    // A noisy 1 cm-gridded box: what a scan gives.
+    let mut mesh = box_shell(LO, HI, 0.01, &|_, _, _| false);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+    for p in &mut mesh.positions {
+        *p += DVec3::new(
+            rng.random_range(-0.003..0.003),
+            rng.random_range(-0.003..0.003),
+            rng.random_range(-0.003..0.003),
+        );
+    }
+    let full = solid(mesh.clone(), OUTSIDE);
+    let mut p = params(OUTSIDE);
+    p.simplify = 0.03;
+    let simple = Arc::new(room::build_from(mesh, &p, "test-box", 0.0).expect("builds"));
+    assert!(
+        simple.tris.len() * 5 < full.tris.len(),
+        "{} → {} triangles",
+        full.tris.len(),
+        simple.tris.len()
+    );
+    let err = simple.simplify_error;
+    assert!((err - 3f64.sqrt() * 0.03).abs() < 1e-12);
+    let (wf, ws) = (world_of(&full, margin), world_of(&simple, margin));
+    let (mut both, mut only_simple, mut free_far) = (0, 0, 0);
+    for _ in 0..3000 {
+        let r = rng.random_range(0.01..0.08);
+        let c = sphere(r);
+        let q = at(DVec3::new(
+            rng.random_range(0.2..1.8),
+            rng.random_range(0.2..1.6),
+            rng.random_range(0.1..1.5),
+        ));
+        let (a, b) = (wf.intersects(&c, &q), ws.intersects(&c, &q));
+        assert!(!a || b, "a collision of the full mesh is kept");
+        match (a, b) {
+            (true, true) => both += 1,
+            (false, true) => only_simple += 1,
+            _ => {}
+        }
+        // Well clear of the full mesh (by the margin, the error twice and the noise): free.
+        if wf.distance(&c, &q, 1.0) > 2.0 * err + 0.01 {
+            assert!(!b, "a probe well clear stays free");
+            free_far += 1;
+        }
+    }
+    assert!(both > 100 && free_far > 100, "{both} {free_far}");
+    // The extra margin costs some free space near the walls, not most of it.
+    assert!(only_simple < both, "{only_simple} vs {both}");
 }

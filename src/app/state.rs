@@ -585,6 +585,7 @@ impl AppState {
                         exclude: Vec::new(),
                         seed: None,
                         voxel: crate::world::room::DEFAULT_VOXEL,
+                        simplify: 0.0,
                         resolved: Some(abs.clone()),
                     },
                     pose: crate::world::FloorPose {

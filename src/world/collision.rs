@@ -800,7 +800,7 @@ impl CollisionWorld {
         }
         self.rooms
             .iter()
-            .position(|(_, r)| room_overlaps(r, q, self.margin))
+            .position(|(_, r)| room_overlaps(r, q, self.margin + r.simplify_error))
             .map(|k| self.items.len() + k)
     }
 
@@ -829,7 +829,7 @@ impl CollisionWorld {
             }
         }
         for (_, r) in &self.rooms {
-            best = best.min(room_distance(r, q, self.margin, best));
+            best = best.min(room_distance(r, q, self.margin + r.simplify_error, best));
             if best <= 0.0 {
                 return 0.0;
             }

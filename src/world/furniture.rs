@@ -54,7 +54,9 @@ pub enum ObjectKind {
     /// and levelled to z = 0 (`floor: Keep` uses the file's z = 0); `exclude` drops the
     /// triangles whose centres fall in world-frame boxes (the scan's own bed where the
     /// parametric one replaces it); `seed` is a point of open air (default: the robot's base
-    /// region); `voxel` the grid's edge (m).
+    /// region); `voxel` the grid's edge (m); `simplify` (m, 0 = off) merges the vertices
+    /// within cells of that edge before the exact tests, the error it makes added to the
+    /// margin (the solid itself is built from every triangle).
     Mesh {
         file: String,
         #[serde(default)]
@@ -71,6 +73,8 @@ pub enum ObjectKind {
         seed: Option<[f64; 3]>,
         #[serde(default = "default_voxel")]
         voxel: f64,
+        #[serde(default, skip_serializing_if = "is_zero")]
+        simplify: f64,
         /// The file's path resolved against the scene file (set when the scene is loaded).
         #[serde(skip)]
         resolved: Option<std::path::PathBuf>,
@@ -83,6 +87,10 @@ fn default_one() -> f64 {
 
 fn is_one(v: &f64) -> bool {
     *v == 1.0
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 fn is_fit(f: &FloorMode) -> bool {

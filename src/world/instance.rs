@@ -33,6 +33,7 @@ impl Scene {
             exclude,
             seed,
             voxel,
+            simplify,
             resolved,
         } = &o.kind
         else {
@@ -55,6 +56,7 @@ impl Scene {
             exclude: exclude.clone(),
             pose: [o.pose.x, o.pose.y, o.pose.yaw_deg.to_radians()],
             voxel: *voxel,
+            simplify: *simplify,
             seeds,
         })
     }

@@ -129,6 +129,9 @@ pub struct RoomParams {
     /// The object's pose on the floor: x, y, yaw (rad).
     pub pose: [f64; 3],
     pub voxel: f64,
+    /// Cell edge (m) of the vertex clustering that simplifies the triangles of the exact
+    /// tests; 0 keeps them all. See [`simplify`].
+    pub simplify: f64,
     /// Flood-fill seeds: one given point, or candidate points (the largest free component
     /// among them is the room's air).
     pub seeds: Seeds,
@@ -185,6 +188,9 @@ pub struct RoomSolid {
     state: Vec<u8>,
     d_any: Vec<f32>,
     d_int: Vec<f32>,
+    /// How far (m) the simplified triangles may lie from the file's ([`simplify`]; 0 when
+    /// not simplified): added to the margin of the exact tests.
+    pub simplify_error: f64,
     /// Bounds of the triangles and the grid.
     pub min: DVec3,
     pub max: DVec3,
@@ -838,7 +844,14 @@ pub fn build_from(
     // 4. Distance fields.
     let d_any = edt(&state, dims, h, |s| s & F == 0);
     let d_int = edt(&state, dims, h, |s| s & I != 0);
-    // 5. Triangle BVH.
+    // 5. The exact tests' triangles, simplified (the solid above used them all), and their BVH.
+    let simplify_error = if params.simplify > 0.0 {
+        let (kept, err) = simplify(&tris, params.simplify);
+        tris = kept;
+        err
+    } else {
+        0.0
+    };
     let aabbs: Vec<Aabb> = tris
         .iter()
         .map(|t| Aabb::new(t[0].min(t[1]).min(t[2]), t[0].max(t[1]).max(t[2])))
@@ -886,7 +899,55 @@ pub fn build_from(
         stats,
         color,
         draw_mesh: OnceLock::new(),
+        simplify_error,
     })
+}
+
+/// Vertex clustering: every vertex moved to the mean of the vertices in its cell of edge
+/// `cell` (so by at most the cell's diagonal, `√3·cell`) and repeats dropped. Every point of
+/// a moved triangle lies within `√3·cell` of its original (same barycentric weights), so the
+/// exact tests stay conservative when that bound is added to the margin (returned with the
+/// triangles). A triangle whose image is a segment or a point is dropped: its points lie
+/// within `√3·cell` of that image, an edge or corner of its neighbours' images where the mesh
+/// is connected. Only a strip or speck narrower than a cell with no neighbours can leave the
+/// exact tests, and the solid (built from every triangle) still holds what it encloses.
+pub fn simplify(tris: &[[DVec3; 3]], cell: f64) -> (Vec<[DVec3; 3]>, f64) {
+    use std::collections::{HashMap, HashSet};
+    let key = |p: DVec3| {
+        let c = (p / cell).floor();
+        (c.x as i64, c.y as i64, c.z as i64)
+    };
+    let mut sums: HashMap<(i64, i64, i64), (DVec3, u32, u32)> = HashMap::new();
+    for t in tris {
+        for p in t {
+            let n = sums.len() as u32;
+            let e = sums.entry(key(*p)).or_insert((DVec3::ZERO, 0, n));
+            e.0 += *p;
+            e.1 += 1;
+        }
+    }
+    let mut seen = HashSet::new();
+    let mut out = Vec::new();
+    for t in tris {
+        let ids = t.map(|p| sums[&key(p)].2);
+        if ids[0] == ids[1] || ids[1] == ids[2] || ids[0] == ids[2] {
+            continue;
+        }
+        let mut sorted = ids;
+        sorted.sort_unstable();
+        if !seen.insert(sorted) {
+            continue;
+        }
+        let v = t.map(|p| {
+            let (s, n, _) = sums[&key(p)];
+            s / n as f64
+        });
+        if (v[1] - v[0]).cross(v[2] - v[0]).length_squared() == 0.0 {
+            continue;
+        }
+        out.push(v);
+    }
+    (out, 3f64.sqrt() * cell)
 }
 
 /// Exact Euclidean distance (m) from each voxel centre to the nearest voxel where `target`
@@ -1053,7 +1114,7 @@ pub fn load(params: &RoomParams) -> Result<Arc<RoomSolid>, String> {
         params.pose,
         params.voxel,
         seeds_key(&params.seeds)
-    );
+    ) + &format!("|{}", params.simplify);
     let mut c = cache().lock().unwrap_or_else(|p| p.into_inner());
     if let Some(s) = c.get(&key) {
         return Ok(s.clone());

@@ -265,6 +265,7 @@ pub fn mesh_scene(scene: &Scene, file: &str, fit_floor: bool) -> Scene {
                 exclude: Vec::new(),
                 seed: None,
                 voxel: super::room::DEFAULT_VOXEL,
+                simplify: 0.0,
                 resolved: None,
             },
             pose: FloorPose {

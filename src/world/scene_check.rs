@@ -477,8 +477,14 @@ fn kind_ok(at: &str, kind: &ObjectKind) -> Result<(), String> {
             exclude,
             seed,
             voxel,
+            simplify,
             ..
         } => {
+            if !(simplify.is_finite() && (0.0..=0.05).contains(simplify)) {
+                return Err(format!(
+                    "{at}: simplify = {simplify} m must be within 0…0.05 (0: keep every triangle)"
+                ));
+            }
             if file.trim().is_empty() {
                 return Err(format!(
                     "{at}: file is empty (name a .obj, .stl, .ply, .glb or .gltf)"
