@@ -735,16 +735,21 @@ fn the_glb_passes_the_khronos_validator() {
         return;
     }
     let dir = tempfile::tempdir().unwrap();
-    for (name, extra) in [
-        ("full", vec!["--heatmap", HEATMAP]),
-        ("boxes", vec!["--boxes-only"]),
+    for (name, result, extra) in [
+        ("full", PATHS_RESULT, vec!["--heatmap", HEATMAP]),
+        ("boxes", PATHS_RESULT, vec!["--boxes-only"]),
+        (
+            "strokes",
+            "screenshots/data/bed_wall_wiping_forearms_motions.json",
+            vec![],
+        ),
     ] {
         let glb = dir.path().join(format!("{name}.glb"));
         let mut args = vec![
             "export",
             BED_WALL,
             "--result",
-            PATHS_RESULT,
+            result,
             "--glb",
             glb.to_str().unwrap(),
         ];

@@ -348,3 +348,37 @@ fn evaluate_and_survey_take_stroke_tasks() {
     let md = std::fs::read_to_string(survey_dir.join("survey.md")).expect("survey.md");
     assert!(md.contains("| wiping-forearms | 2 | 1.000 |"), "{md}");
 }
+
+#[test]
+fn the_shared_scene_draws_each_stroke_on_the_body() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let glb = dir.path().join("wipe.glb");
+    let out = Command::new(env!("CARGO_BIN_EXE_toc-studio"))
+        .arg("export")
+        .arg(root.join("scenes/bed_wall.ron"))
+        .arg("--result")
+        .arg(root.join("screenshots/data/bed_wall_wiping_forearms_motions.json"))
+        .arg("--glb")
+        .arg(&glb)
+        .output()
+        .expect("runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let g = gltf::Gltf::from_slice(&std::fs::read(&glb).expect("glb")).expect("a GLB");
+    for k in 0..2 {
+        let steps = g
+            .nodes()
+            .filter(|n| {
+                n.name().is_some_and(|s| {
+                    s.starts_with(&format!("goal {k} (")) && s.contains("stroke step")
+                })
+            })
+            .count();
+        // 0.20 m at 1 cm: about twenty steps.
+        assert!((18..=22).contains(&steps), "goal {k}: {steps} steps");
+    }
+}

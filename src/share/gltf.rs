@@ -1071,6 +1071,38 @@ pub fn write_glb(scene: &ShareScene, opts: &GlbOptions) -> Result<Vec<u8>, Share
         cone.scale = Some([0.014, 0.014, (head / 2.0) as f32]);
         cone.mesh = Some(cone_mesh);
         let cone = b.root.push(cone);
+        let mut parts = vec![s, cone];
+        // A stroke: its path on the body, one thin cylinder per step (at most 40).
+        let n = g.stroke.len();
+        let every = n.div_ceil(40).max(1);
+        let pts: Vec<DVec3> = g
+            .stroke
+            .iter()
+            .step_by(every)
+            .chain(g.stroke.last().filter(|_| (n - 1) % every != 0))
+            .map(|p| p.translation)
+            .collect();
+        for (j, w) in pts.windows(2).enumerate() {
+            let d = w[1] - w[0];
+            let len = d.length();
+            if len < 1e-6 {
+                continue;
+            }
+            parts.push(b.shape_node(
+                format!(
+                    "goal {} ({}) stroke step {}",
+                    g.index,
+                    g.frame.name(),
+                    j + 1
+                ),
+                &Shape::Cylinder {
+                    radius: 0.004,
+                    half_height: len / 2.0,
+                },
+                &Pose::new(0.5 * (w[0] + w[1]), z_to(d / len)),
+                (mat_name, color),
+            )?);
+        }
         let label = match g.reached_by {
             Some(k) => format!(
                 "goal {} ({}), reached from configuration {}",
@@ -1080,7 +1112,7 @@ pub fn write_glb(scene: &ShareScene, opts: &GlbOptions) -> Result<Vec<u8>, Share
             ),
             None => format!("goal {} ({}), not reached", g.index, g.frame.name()),
         };
-        goals.push(b.group(&label, &Pose::IDENTITY, vec![s, cone]));
+        goals.push(b.group(&label, &Pose::IDENTITY, parts));
     }
     top.push(b.group("goals", &Pose::IDENTITY, goals));
     if let Some(h) = &scene.heatmap {

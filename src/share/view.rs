@@ -45,6 +45,8 @@ pub struct GoalView {
     pub pose: Pose,
     /// The first configuration that reaches it, if any.
     pub reached_by: Option<usize>,
+    /// For a stroke: its waypoints in the world (empty for a goal).
+    pub stroke: Vec<Pose>,
 }
 
 /// One configuration's arm motion as joint vectors over time.
@@ -293,6 +295,10 @@ impl ShareScene {
                 frame: g.frame,
                 pose: world.person.place(g.frame, &g.pose),
                 reached_by: configs.iter().position(|c| c.goals_reached.contains(&i)),
+                stroke: g
+                    .stroke
+                    .map(|si| problem.task.strokes[si].place(&world.person))
+                    .unwrap_or_default(),
             })
             .collect();
         let mut motions = Vec::new();
