@@ -101,6 +101,9 @@ impl Loader {
                 include_str!("../../assets/tasks/feeding.ron"),
                 include_str!("../../assets/tasks/cleaning-legs.ron"),
                 include_str!("../../assets/tasks/scratch-left-knee.ron"),
+                include_str!("../../assets/tasks/sponge-bath-shins.ron"),
+                include_str!("../../assets/tasks/wiping-forearms.ron"),
+                include_str!("../../assets/tasks/pulling-sleeves.ron"),
                 include_str!("../../tests/data/render/goals.ron"),
             ],
             Loader::Urdf => vec![
