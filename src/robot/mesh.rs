@@ -141,6 +141,28 @@ impl TriMesh {
 }
 
 /// Reads a mesh file (STL, COLLADA, OBJ), scaled; errors name the file.
+/// Appends a loaded mesh's faces, their vertex indices shifted by `base`, after checking each
+/// names one of the mesh's `n` vertices (the error names the file).
+pub(crate) fn push_faces(
+    path: &Path,
+    faces: &[[u32; 3]],
+    n: u32,
+    base: u32,
+    out: &mut Vec<[u32; 3]>,
+) -> Result<(), String> {
+    for f in faces {
+        if f.iter().any(|&i| i >= n) {
+            return Err(format!(
+                "{}: a face names vertex {} of {n}",
+                path.display(),
+                f.iter().max().copied().unwrap_or(0)
+            ));
+        }
+        out.push([f[0] + base, f[1] + base, f[2] + base]);
+    }
+    Ok(())
+}
+
 pub fn load_mesh(path: &Path, scale: [f64; 3]) -> Result<TriMesh, String> {
     let scene = mesh_loader::Loader::default()
         .merge_meshes(true)
@@ -156,17 +178,13 @@ pub fn load_mesh(path: &Path, scale: [f64; 3]) -> Result<TriMesh, String> {
                 .iter()
                 .map(|v| [v[0] * s[0], v[1] * s[1], v[2] * s[2]]),
         );
-        let n = m.vertices.len() as u32;
-        for f in &m.faces {
-            if f.iter().any(|&i| i >= n) {
-                return Err(format!(
-                    "{}: a face names vertex {} of {n}",
-                    path.display(),
-                    f.iter().max().copied().unwrap_or(0)
-                ));
-            }
-            triangles.push([f[0] + base, f[1] + base, f[2] + base]);
-        }
+        push_faces(
+            path,
+            &m.faces,
+            m.vertices.len() as u32,
+            base,
+            &mut triangles,
+        )?;
     }
     if positions.is_empty() {
         return Err(format!("{}: the mesh has no vertices", path.display()));

@@ -103,17 +103,13 @@ fn read_with_mesh_loader(path: &Path) -> Result<MeshData, String> {
         } else {
             all_colored = false;
         }
-        let n = m.vertices.len() as u32;
-        for f in &m.faces {
-            if f.iter().any(|&i| i >= n) {
-                return Err(format!(
-                    "{}: a face names vertex {} of {n}",
-                    path.display(),
-                    f.iter().max().copied().unwrap_or(0)
-                ));
-            }
-            out.triangles.push([f[0] + base, f[1] + base, f[2] + base]);
-        }
+        crate::robot::mesh::push_faces(
+            path,
+            &m.faces,
+            m.vertices.len() as u32,
+            base,
+            &mut out.triangles,
+        )?;
     }
     if all_colored && !colors.is_empty() && colors.len() == out.positions.len() {
         out.colors = Some(colors);
@@ -403,7 +399,9 @@ pub fn write_ply(path: &Path, mesh: &MeshData) -> Result<(), String> {
     crate::util::write_atomic(path, &out).map_err(|e| format!("{}: {e}", path.display()))
 }
 
-fn linear_to_srgb(c: f32) -> f32 {
+/// Linear to sRGB (the transfer curve), clamped to 0…1.
+pub(crate) fn linear_to_srgb(c: f32) -> f32 {
+    let c = c.clamp(0.0, 1.0);
     if c <= 0.0031308 {
         c * 12.92
     } else {
