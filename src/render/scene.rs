@@ -262,19 +262,11 @@ pub fn add_obstacle(list: &mut DrawList, o: &Obstacle) {
         // A mesh room: its triangles in its own colour (the mean vertex colour or the base
         // colour), sRGB.
         let r = &room.0;
-        let srgb = |c: f32| {
-            let c = c.clamp(0.0, 1.0);
-            if c <= 0.003_130_8 {
-                c * 12.92
-            } else {
-                1.055 * c.powf(1.0 / 2.4) - 0.055
-            }
-        };
         let half = (r.max - r.min) * 0.5;
         list.meshes.push(crate::render::MeshItem {
             mesh: r.draw_mesh(),
             pose: Pose::IDENTITY,
-            color: [srgb(r.color[0]), srgb(r.color[1]), srgb(r.color[2]), 1.0],
+            color: r.display_color(),
             bounds: crate::geometry::PlacedShape {
                 pose: Pose::from_translation((r.min + r.max) * 0.5),
                 shape: Shape::Cuboid { half_extents: half },

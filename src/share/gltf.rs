@@ -247,6 +247,22 @@ impl Builder {
         Ok(self.store(key, &t))
     }
 
+    /// A triangle mesh's geometry (vertices welded), stored once per mesh.
+    fn mesh_geom(&mut self, mesh: &crate::robot::mesh::TriMesh) -> Geom {
+        let key = GeomKey::Mesh(mesh.id);
+        if let Some(g) = self.geoms.get(&key) {
+            return *g;
+        }
+        let (positions, tris) = weld(&mesh.positions, &mesh.triangles);
+        let t = Tess {
+            positions,
+            normals: Vec::new(),
+            uv: Vec::new(),
+            tris,
+        };
+        self.store(key, &t)
+    }
+
     fn store(&mut self, key: GeomKey, t: &Tess) -> Geom {
         use json::accessor::Type;
         use json::buffer::Target::ArrayBuffer;
@@ -685,19 +701,7 @@ fn robot_nodes(
                 let node = match &v.mesh {
                     Some((mesh, at)) => {
                         let key = GeomKey::Mesh(mesh.id);
-                        let geom = match b.geoms.get(&key) {
-                            Some(g) => *g,
-                            None => {
-                                let (positions, tris) = weld(&mesh.positions, &mesh.triangles);
-                                let t = Tess {
-                                    positions,
-                                    normals: Vec::new(),
-                                    uv: Vec::new(),
-                                    tris,
-                                };
-                                b.store(key, &t)
-                            }
-                        };
+                        let geom = b.mesh_geom(mesh);
                         let mat = b.material(&material, v.color);
                         let m = b.mesh(key, geom, mat, &material);
                         let mut n = node(name);
@@ -990,29 +994,8 @@ pub fn write_glb(scene: &ShareScene, opts: &GlbOptions) -> Result<Vec<u8>, Share
             // A mesh room: its kept triangles (world frame) in its colour.
             let tri = r.0.draw_mesh();
             let key = GeomKey::Mesh(tri.id);
-            let geom = match b.geoms.get(&key) {
-                Some(g) => *g,
-                None => {
-                    let (positions, tris) = weld(&tri.positions, &tri.triangles);
-                    let t = Tess {
-                        positions,
-                        normals: Vec::new(),
-                        uv: Vec::new(),
-                        tris,
-                    };
-                    b.store(key, &t)
-                }
-            };
-            let srgb = |c: f32| {
-                let c = c.clamp(0.0, 1.0);
-                if c <= 0.003_130_8 {
-                    c * 12.92
-                } else {
-                    1.055 * c.powf(1.0 / 2.4) - 0.055
-                }
-            };
-            let c = r.0.color;
-            let mat = b.material("room: mesh", [srgb(c[0]), srgb(c[1]), srgb(c[2]), 1.0]);
+            let geom = b.mesh_geom(&tri);
+            let mat = b.material("room: mesh", r.0.display_color());
             let m = b.mesh(key, geom, mat, "room: mesh");
             let mut n = node(format!("{} mesh", o.name));
             n.mesh = Some(m);

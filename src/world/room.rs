@@ -237,6 +237,12 @@ impl RoomSolid {
     }
 
     /// The voxel edge (m).
+    /// [`RoomSolid::color`] as sRGB RGBA, the form the renderer and the glTF export draw.
+    pub fn display_color(&self) -> [f32; 4] {
+        let c = self.color.map(super::room_file::linear_to_srgb);
+        [c[0], c[1], c[2], 1.0]
+    }
+
     pub fn voxel(&self) -> f64 {
         self.h
     }
