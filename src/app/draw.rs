@@ -371,10 +371,7 @@ fn add_strokes(
                     .iter()
                     .flat_map(|o| o.result.configs.iter())
                     .flat_map(|c| c.strokes.iter().filter(|p| p.goal == k))
-                    .map(|p| {
-                        let of = p.waypoints.saturating_sub(1).max(1);
-                        (p.followed.saturating_sub(1) * steps).div_ceil(of)
-                    })
+                    .map(|p| p.steps_followed_of(steps))
                     .max()
                     .unwrap_or(0),
             ),

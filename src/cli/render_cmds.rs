@@ -299,10 +299,7 @@ fn stroke_lines(
                 r.configs
                     .iter()
                     .flat_map(|c| c.strokes.iter().filter(|p| p.goal == k))
-                    .map(|p| {
-                        let of = p.waypoints.saturating_sub(1).max(1);
-                        (p.followed.saturating_sub(1) * steps).div_ceil(of)
-                    })
+                    .map(|p| p.steps_followed_of(steps))
                     .max()
                     .unwrap_or(0)
             });

@@ -78,6 +78,15 @@ pub struct StrokeProgress {
     pub followed: usize,
 }
 
+impl StrokeProgress {
+    /// The steps followed, scaled to a placing of the same stroke in `steps` steps (a
+    /// picture's placing may round to one more or fewer): rounded up.
+    pub fn steps_followed_of(&self, steps: usize) -> usize {
+        let of = self.waypoints.saturating_sub(1).max(1);
+        (self.followed.saturating_sub(1) * steps).div_ceil(of)
+    }
+}
+
 impl ConfigResult {
     /// Back to a configuration of `problem` (DoF values in the problem's order; a DoF the
     /// result does not name keeps its default).
