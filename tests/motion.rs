@@ -245,6 +245,156 @@ fn swept_edge_checks_agree_with_dense_states() {
     });
 }
 
+/// A polyline checked as one ([`ArmSpace::first_blocked_along`], runs of states cleared by
+/// one sweep) agrees with its edges checked one by one at every state: a blocked answer names
+/// a colliding state, a free one has no run of ten colliding states at a tenth of the
+/// resolution along any edge, and no state of a free one collides. It fails when the runs'
+/// growth is left out (a shape near something cleared over a whole run).
+#[test]
+fn polylines_checked_as_one_agree_with_dense_states() {
+    use rand::{Rng, SeedableRng};
+    let p = problem_in(scene("bed_wall.ron"), "shaving");
+    let e = &*p.engine;
+    let c = shaving_config(&p);
+    let score = p.score_config(&c);
+    let mut starts: Vec<[f64; 7]> = score.solutions.iter().flatten().map(|s| s.0).collect();
+    starts.push(e.ready());
+    let base = e.root_pose(c.x, c.y, c.yaw, c.torso);
+    let torso = e.torso_joint_value(c.torso);
+    p.with_worlds(&c.dofs, |worlds| {
+        let space = ArmSpace::new(e, worlds[0].0, base, torso, 0.01);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(23);
+        let limits = *e.limits();
+        let lerp = |a: &[f64; 7], b: &[f64; 7], s: f64| {
+            let mut q = *a;
+            for k in 0..7 {
+                q[k] = a[k] + s * (b[k] - a[k]);
+            }
+            q
+        };
+        let (mut free, mut blocked) = (0, 0);
+        for _ in 0..200 {
+            let a = starts[rng.random_range(0..starts.len())];
+            if !space.state_free(&a) {
+                continue;
+            }
+            // 2 to 12 short steps of a random walk, as an approach or a stroke is.
+            let mut path = vec![a];
+            let step = rng.random_range(0.01..0.12);
+            for _ in 0..rng.random_range(2..=12) {
+                let mut q = *path.last().unwrap();
+                for k in 0..7 {
+                    q[k] = (q[k] + rng.random_range(-step..=step)).clamp(limits[k].0, limits[k].1);
+                }
+                path.push(q);
+            }
+            match space.first_blocked_along(&path) {
+                Some((i, s)) => {
+                    blocked += 1;
+                    let q = lerp(&path[i], &path[i + 1], s);
+                    assert!(!space.state_free(&q), "the blocked state {i} + {s} is free");
+                }
+                None => {
+                    free += 1;
+                    assert!(
+                        path.iter().all(|q| space.state_free(q)),
+                        "a free polyline passes through a colliding state"
+                    );
+                    for w in path.windows(2) {
+                        let n = space.steps(&w[0], &w[1]) * 10;
+                        let mut run = 0;
+                        for i in 1..=n {
+                            run = if space.state_free(&lerp(&w[0], &w[1], i as f64 / n as f64)) {
+                                0
+                            } else {
+                                run + 1
+                            };
+                            assert!(
+                                run < 10,
+                                "a polyline found free collides over {run}/{n} of an edge"
+                            );
+                        }
+                    }
+                }
+            }
+        }
+        assert!(free > 20 && blocked > 20, "free {free}, blocked {blocked}");
+    });
+}
+
+/// One planner run from several starts: a start in collision is passed over, the path leaves
+/// from a start of the set (as given, or whole turns of a continuous joint away), ends at a
+/// goal of the set, and every edge of it is free; the same seed gives the same path.
+#[test]
+fn a_planner_run_from_several_starts_leaves_from_a_free_one() {
+    use rand::{Rng, SeedableRng};
+    use toc_studio::motion::{PlannerParams, plan};
+    let p = problem_in(scene("bed_wall.ron"), "shaving");
+    let e = &*p.engine;
+    let c = shaving_config(&p);
+    let score = p.score_config(&c);
+    let goals: Vec<[f64; 7]> = score.solutions.iter().flatten().map(|s| s.0).collect();
+    let base = e.root_pose(c.x, c.y, c.yaw, c.torso);
+    let torso = e.torso_joint_value(c.torso);
+    p.with_worlds(&c.dofs, |worlds| {
+        let space = ArmSpace::new(e, worlds[0].0, base, torso, 0.01);
+        let goals: Vec<[f64; 7]> = goals
+            .iter()
+            .copied()
+            .filter(|g| space.state_free(g))
+            .collect();
+        assert!(!goals.is_empty());
+        // A colliding state and a free one (found by seeded sampling).
+        let limits = *e.limits();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let mut draw = |free: bool| loop {
+            let mut q = [0.0; 7];
+            for k in 0..7 {
+                q[k] = rng.random_range(limits[k].0.max(-3.0)..=limits[k].1.min(3.0));
+            }
+            if space.state_free(&q) == free {
+                return q;
+            }
+        };
+        let (bad, good) = (draw(false), draw(true));
+        let params = PlannerParams::default();
+        let planned = plan(&space, &[bad, good], &goals, &params, 7).expect("a path");
+        assert_eq!(planned.start, 1, "the colliding start is passed over");
+        let first = planned.path[0];
+        for k in 0..7 {
+            let d = first[k] - good[k];
+            let turns = d / std::f64::consts::TAU;
+            assert!(
+                (turns - turns.round()).abs() < 1e-9 && (e.continuous()[k] || d.abs() < 1e-12),
+                "the path leaves from the start (joint {k}: {d})"
+            );
+        }
+        let last = *planned.path.last().unwrap();
+        assert!(
+            goals.iter().any(|g| (0..7).all(|k| {
+                let d = (last[k] - g[k]) / std::f64::consts::TAU;
+                (d - d.round()).abs() * std::f64::consts::TAU < 1e-9
+            })),
+            "the path ends at a goal of the set"
+        );
+        for w in planned.path.windows(2) {
+            assert!(
+                space.edge_free(&w[0], &w[1]),
+                "an edge of the path is blocked"
+            );
+        }
+        assert_eq!(
+            plan(&space, &[bad, good], &goals, &params, 7),
+            Some(planned)
+        );
+        assert_eq!(
+            plan(&space, &[bad], &goals, &params, 7),
+            None,
+            "no free start"
+        );
+    });
+}
+
 /// The longest straight piece of a goal-to-goal leg of a free motion, and the tool's world
 /// position halfway along it.
 fn transit_piece(p: &Problem, c: &Config, m: &ConfigMotion) -> ([f64; 7], [f64; 7], glam::DVec3) {

@@ -202,6 +202,90 @@ impl<'a> ArmSpace<'a> {
         None
     }
 
+    /// The first blocked place along a polyline of states (each consecutive pair a straight
+    /// edge), with the guarantee of [`ArmSpace::first_blocked`]. Its swept bounds are taken
+    /// over runs of states: the states are split in halves, and at a run's middle state a
+    /// shape that, grown by the larger of the two halves' point travel, touches nothing is
+    /// clear over the whole run; so a shape away from everything costs one check for the
+    /// whole path, and only the shapes near something are checked state by state (and within
+    /// an edge longer than the resolution). `path[0]` is taken as checked; the last state is
+    /// checked exactly. Returns the edge's index and the fraction along it.
+    pub fn first_blocked_along(&self, path: &[[f64; 7]]) -> Option<(usize, f64)> {
+        let m = path.len();
+        if m < 2 {
+            return None;
+        }
+        if !self.state_free(&path[m - 1]) {
+            return Some((m - 2, 1.0));
+        }
+        let Some(mask) = self.engine.sweep_mask() else {
+            return (0..m - 1)
+                .find_map(|i| self.first_blocked(&path[i], &path[i + 1]).map(|s| (i, s)));
+        };
+        let mut cum = Vec::with_capacity(m);
+        cum.push(0.0);
+        for w in path.windows(2) {
+            let last = cum[cum.len() - 1];
+            cum.push(last + self.point_travel(&w[0], &w[1]));
+        }
+        if !cum[m - 1].is_finite() {
+            return Some((0, 1.0));
+        }
+        // Runs of edges i..j whose end states are checked for the shapes still open.
+        let mut runs = std::collections::VecDeque::with_capacity(16);
+        runs.push_back((0usize, m - 1, mask));
+        while let Some((i, j, open)) = runs.pop_front() {
+            if j == i + 1 {
+                if cum[j] - cum[i] > self.resolution
+                    && let Some(s) = self.first_blocked_swept(&path[i], &path[j], open)
+                {
+                    return Some((i, s));
+                }
+                continue;
+            }
+            let k = (i + j) / 2;
+            let grow = (cum[k] - cum[i]).max(cum[j] - cum[k]);
+            match self
+                .engine
+                .arm_sweep(self.world, &self.base, self.torso, &path[k], open, grow)
+            {
+                None => return Some((k - 1, 1.0)),
+                Some(0) => {}
+                Some(rest) => {
+                    runs.push_back((i, k, rest));
+                    runs.push_back((k, j, rest));
+                }
+            }
+        }
+        None
+    }
+
+    /// [`ArmSpace::first_blocked`] with what blocks it: the robot link and what it touches at
+    /// the blocked state found (coarse to fine, so not always the one nearest to `a`). As
+    /// fast as [`ArmSpace::edge_free`] when the edge is free: for checks whose failure needs words.
+    pub fn edge_block(&self, a: &[f64; 7], b: &[f64; 7]) -> Option<EdgeHit> {
+        let at = self.first_blocked(a, b)?;
+        Some(self.hit_at(a, b, at))
+    }
+
+    /// [`ArmSpace::first_blocked_along`] with what blocks it, as [`ArmSpace::edge_block`]:
+    /// the edge's index and the hit.
+    pub fn path_block(&self, path: &[[f64; 7]]) -> Option<(usize, EdgeHit)> {
+        let (i, at) = self.first_blocked_along(path)?;
+        Some((i, self.hit_at(&path[i], &path[i + 1], at)))
+    }
+
+    /// What the state at fraction `at` along a → b touches, in words.
+    fn hit_at(&self, a: &[f64; 7], b: &[f64; 7], at: f64) -> EdgeHit {
+        let q = self.lerp(a, b, at);
+        let (link, what) = self
+            .state_hit(&q)
+            // A piece blocked by its sweep alone is checked exactly at its middle state, which
+            // touches: this names the edge when even that cannot be said.
+            .unwrap_or_else(|| ("arm".into(), "something along the way".into()));
+        EdgeHit { at, link, what }
+    }
+
     /// Where and on what a → b is blocked: the blocked state nearest to `a`, found by
     /// checking every state in order (for messages; slower than [`ArmSpace::edge_free`]).
     pub fn edge_hit(&self, a: &[f64; 7], b: &[f64; 7]) -> Option<EdgeHit> {

@@ -3,8 +3,9 @@
 //! - [`edge`]: an arm at a fixed base in one world ([`ArmSpace`]), its states and straight
 //!   joint-space edges, checked densely enough that no point of the robot moves more than the
 //!   resolution (1 cm) between two checked states (the bound is derived in the module docs).
-//! - [`plan`](mod@plan): RRT-Connect with a goal set (every IK solution of the next goal is a target), a
-//!   straight edge first, then shortcutting; seeded.
+//! - [`plan`](mod@plan): RRT-Connect between a start set and a goal set (the solutions of the
+//!   goal left and every IK solution of the next goal), a straight edge first, then
+//!   shortcutting; seeded.
 //! - [`sequence`](mod@sequence): a configuration's motion ready → goals → ready, the solutions chosen over
 //!   the whole sequence by a lazy layered graph, with a straight Cartesian approach into each goal.
 //! - [`trajectory`]: time from each joint's velocity limit and a speed scale, and the motion as

@@ -1,6 +1,8 @@
-//! RRT-Connect in joint space with a goal set: a straight edge to the nearest goal first,
-//! then two trees, one grown from the start and one from every goal at once, each extension
-//! checked as an edge ([`super::edge`]); then shortcutting.
+//! RRT-Connect in joint space between two sets: a straight edge from the first start to the
+//! nearest goal first, then two trees, one grown from every start at once and one from every
+//! goal at once, each extension checked as an edge ([`super::edge`]); then shortcutting. One
+//! run with every start costs one sample budget where a run per start would cost one each,
+//! and a goal that no start reaches (walled in) is given up after that one budget.
 //!
 //! Distances are the edges' point-travel bound (metres any point of the robot may move), so a
 //! step means the same on the shoulder as on the wrist. Seeded: the same seed gives the same
@@ -32,11 +34,14 @@ impl Default for PlannerParams {
     }
 }
 
-/// A path from the start to one goal of the set.
+/// A path from one start of the set to one goal of the set.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Planned {
-    /// Start, ..., goal (the goal's continuous values turned the short way from its neighbour).
+    /// Start, ..., goal (continuous values turned the short way from the first start; the
+    /// path may begin at its start shifted by whole turns).
     pub path: Vec<[f64; 7]>,
+    /// Index of the start it leaves from.
+    pub start: usize,
     /// Index of the goal reached.
     pub goal: usize,
     /// Whether the straight edge sufficed.
@@ -48,7 +53,7 @@ pub struct Planned {
 struct Tree {
     nodes: Vec<[f64; 7]>,
     parent: Vec<usize>,
-    /// The goal a node's branch starts from (the goal tree), or 0.
+    /// The root a node's branch starts from (a start or a goal of the set).
     root: Vec<usize>,
 }
 
@@ -114,35 +119,45 @@ fn extend(space: &ArmSpace, tree: &mut Tree, q: &[f64; 7], extend: f64) -> Grow 
     }
 }
 
-/// Plans from `start` to any of `goals` (states already checked free). `None`: no path within
-/// the sample budget.
+/// Plans from any of `starts` (in order of preference) to any of `goals` (states already
+/// checked free). `None`: no path within the sample budget.
 pub fn plan(
     space: &ArmSpace,
-    start: &[f64; 7],
+    starts: &[[f64; 7]],
     goals: &[[f64; 7]],
     params: &PlannerParams,
     seed: u64,
 ) -> Option<Planned> {
-    if goals.is_empty() || !space.state_free(start) {
-        return None;
-    }
     let n = space.dof();
     let continuous = *space.engine.continuous();
+    let first = *starts.first()?;
+    // Every state turned the short way from the first start: one frame for both trees.
+    let starts: Vec<(usize, [f64; 7])> = starts
+        .iter()
+        .enumerate()
+        .map(|(i, s)| (i, nearest_turn(&first, s, &continuous, n)))
+        .filter(|(_, s)| space.state_free(s))
+        .collect();
+    if goals.is_empty() || starts.is_empty() {
+        return None;
+    }
+    let start = starts[0].1;
     let goals: Vec<[f64; 7]> = goals
         .iter()
-        .map(|g| nearest_turn(start, g, &continuous, n))
+        .map(|g| nearest_turn(&first, g, &continuous, n))
         .collect();
-    // The straight edge to the nearest goal.
+    // The straight edge from the first start to the nearest goal.
     let mut order: Vec<usize> = (0..goals.len()).collect();
     order.sort_by(|&a, &b| {
         space
-            .point_travel(start, &goals[a])
-            .total_cmp(&space.point_travel(start, &goals[b]))
+            .point_travel(&start, &goals[a])
+            .total_cmp(&space.point_travel(&start, &goals[b]))
             .then(a.cmp(&b))
     });
-    if space.edge_free(start, &goals[order[0]]) {
+    if space.edge_free(&start, &goals[order[0]]) {
         return Some(Planned {
-            path: vec![*start, goals[order[0]]],
+            path: vec![start, goals[order[0]]],
+            start: starts[0].0,
             goal: order[0],
             straight: true,
             samples: 0,
@@ -151,9 +166,9 @@ pub fn plan(
     let limits = *space.engine.limits();
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut a = Tree {
-        nodes: vec![*start],
-        parent: vec![0],
-        root: vec![0],
+        nodes: starts.iter().map(|s| s.1).collect(),
+        parent: (0..starts.len()).collect(),
+        root: starts.iter().map(|s| s.0).collect(),
     };
     let mut b = Tree {
         nodes: goals.clone(),
@@ -191,6 +206,7 @@ pub fn plan(
                         let to_goal = g.branch(gi);
                         path.extend(to_goal.into_iter().skip(1));
                         let goal = g.root[gi];
+                        let from = s.root[si];
                         let mut path = shortcut(space, path, params.shortcuts, &mut rng);
                         // The goal's exact state ends the path.
                         if let Some(last) = path.last_mut() {
@@ -198,6 +214,7 @@ pub fn plan(
                         }
                         return Some(Planned {
                             path,
+                            start: from,
                             goal,
                             straight: false,
                             samples: sample,

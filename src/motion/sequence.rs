@@ -7,13 +7,14 @@
 //! found by dynamic programming over the layers. The search is lazy: a solution is checked
 //! (its state and its approach) and an edge is checked (a straight joint-space edge, see
 //! [`super::edge`]) only when it lies on the current best path; a blocked straight edge is
-//! handed to the planner ([`super::plan`](mod@super::plan)) with every solution of the next layer as its goal
-//! set, and the path is searched again with what was learnt. A goal no solution of which can be
+//! handed to the planner ([`super::plan`](mod@super::plan)) with the solutions of the layer
+//! before that the best path could come through as its start set and every solution of the
+//! next layer as its goal set, and the path is searched again with what was learnt. A goal no solution of which can be
 //! reached is left out of the sequence with the reason, and the motion goes on to the next.
 //!
 //! Into each goal the last `approach` metres (5 cm by default) are a straight Cartesian line
-//! along the tool's x axis, tracked by damped least squares in 5 mm steps and checked as edges;
-//! leaving a goal retraces it.
+//! along the tool's x axis, tracked by damped least squares in 5 mm steps and checked as one
+//! polyline ([`ArmSpace::first_blocked_along`]); leaving a goal retraces it.
 
 use std::collections::{HashMap, HashSet};
 use std::time::Instant;
@@ -27,9 +28,13 @@ use crate::geometry::Pose;
 /// Cartesian step (m) of the straight approach.
 pub const APPROACH_STEP: f64 = 0.005;
 
-/// Planner runs into one goal (from different solutions of the goal before) before the goal
-/// is given up: a goal the planner cannot reach from the best few solutions is walled in.
+/// Planner runs into one goal before the goal is given up. A run starts from every solution
+/// of the goal before that the best path could come through (up to [`MAX_PLANNER_STARTS`]),
+/// so a second run happens only from solutions that were not reachable at the first.
 pub const MAX_PLANNER_RUNS_PER_LEG: usize = 3;
+
+/// Solutions of the goal before that one planner run starts from at once.
+pub const MAX_PLANNER_STARTS: usize = 16;
 
 /// One goal of the sequence.
 #[derive(Debug, Clone)]
@@ -146,6 +151,8 @@ pub fn sequence(
     let mut edges: HashMap<(usize, usize, usize, usize), EdgeState> = HashMap::new();
     // (layer, solution, next layer) the planner has run from.
     let mut planned_from: HashSet<(usize, usize, usize)> = HashSet::new();
+    // Planner runs into each layer.
+    let mut runs_into: HashMap<usize, usize> = HashMap::new();
     let mut failures: HashMap<usize, String> = HashMap::new();
     // Per layer, the first straight edge into it found blocked (from, to, world): its reason.
     let mut blocked_into: HashMap<usize, ([f64; 7], [f64; 7], usize)> = HashMap::new();
@@ -313,14 +320,35 @@ pub fn sequence(
                 } else {
                     changed = true;
                     blocked_into.entry(lv).or_insert((from, to, w));
-                    let runs_into = planned_from.iter().filter(|k| k.2 == lv).count();
-                    if planned_from.contains(&(lu, u, lv)) || runs_into >= MAX_PLANNER_RUNS_PER_LEG
-                    {
+                    let runs = runs_into.get(&lv).copied().unwrap_or(0);
+                    if planned_from.contains(&(lu, u, lv)) || runs >= MAX_PLANNER_RUNS_PER_LEG {
                         // Straight edges from other solutions into the goal are still tried.
                         edges.insert((lu, u, lv, v), EdgeState::Blocked);
                     } else {
-                        planned_from.insert((lu, u, lv));
-                        // Every solution of the next layer that checks out is a target.
+                        *runs_into.entry(lv).or_default() += 1;
+                        // One run from this solution and every other of its layer the best
+                        // path could come through (nearest first), to every solution of the
+                        // next layer that checks out.
+                        let mut from_nodes: Vec<usize> = (0..layers[lu].nodes.len())
+                            .filter(|&o| {
+                                o != u
+                                    && dist[ai - 1][o].is_finite()
+                                    && !planned_from.contains(&(lu, o, lv))
+                            })
+                            .collect();
+                        from_nodes.sort_by(|&a, &b| {
+                            dist[ai - 1][a].total_cmp(&dist[ai - 1][b]).then(a.cmp(&b))
+                        });
+                        from_nodes.truncate(MAX_PLANNER_STARTS - 1);
+                        from_nodes.insert(0, u);
+                        let mut sources = Vec::new();
+                        for &o in &from_nodes {
+                            check_solution(&mut layers[lu], o, stops, spaces, params);
+                            if o == u || matches!(layers[lu].state[o], NodeState::Ok(..)) {
+                                planned_from.insert((lu, o, lv));
+                                sources.push((o, post(&layers, lu, o)));
+                            }
+                        }
                         let mut targets = Vec::new();
                         for t in 0..layers[lv].nodes.len() {
                             check_solution(&mut layers[lv], t, stops, spaces, params);
@@ -334,25 +362,28 @@ pub fn sequence(
                                 targets.push((t, a[0]));
                             }
                         }
+                        let starts: Vec<[f64; 7]> = sources.iter().map(|s| s.1).collect();
                         let goals: Vec<[f64; 7]> = targets.iter().map(|t| t.1).collect();
                         let seed = crate::util::mix_seed(params.seed, (lu * 100_003 + u) as u64);
-                        match plan(space, &from, &goals, &params.planner, seed) {
+                        match plan(space, &starts, &goals, &params.planner, seed) {
                             Some(p) => {
-                                let t = targets[p.goal].0;
+                                let (o, t) = (sources[p.start].0, targets[p.goal].0);
                                 let travel = path_travel(&p.path, n);
-                                edges.insert((lu, u, lv, t), EdgeState::Planned(p.path, travel));
+                                edges.insert((lu, o, lv, t), EdgeState::Planned(p.path, travel));
                                 // The planner's straight try covered the nearest target; the
-                                // others from here are judged by its answer.
+                                // others from its start are judged by its answer.
                                 for (other, _) in &targets {
                                     edges
-                                        .entry((lu, u, lv, *other))
+                                        .entry((lu, o, lv, *other))
                                         .or_insert(EdgeState::Blocked);
                                 }
                                 edges.entry((lu, u, lv, v)).or_insert(EdgeState::Blocked);
                             }
                             None => {
-                                for (other, _) in &targets {
-                                    edges.insert((lu, u, lv, *other), EdgeState::Blocked);
+                                for (o, _) in &sources {
+                                    for (other, _) in &targets {
+                                        edges.insert((lu, *o, lv, *other), EdgeState::Blocked);
+                                    }
                                 }
                                 edges.insert((lu, u, lv, v), EdgeState::Blocked);
                             }
@@ -378,7 +409,7 @@ pub fn sequence(
             stops,
             &continuous,
             n,
-            planned_from.len(),
+            runs_into.values().sum(),
         );
     }
 }
@@ -424,16 +455,14 @@ fn check_node(space: &ArmSpace, stop: &Stop, q: &[f64; 7], params: &SequencePara
         }
     };
     if let Some(end) = stop.follow.last() {
-        // The stroke (its edges checked again at this space's resolution), then the retreat
-        // from its end along the tool axis.
-        for w in stop.follow.windows(2) {
-            if let Some(hit) = space.edge_hit(&w[0], &w[1]) {
-                return NodeState::Bad(format!(
-                    "along the stroke the {} would touch {}",
-                    hit.link,
-                    robot_or_world(&hit.what)
-                ));
-            }
+        // The stroke (checked again at this space's resolution, as one polyline), then the
+        // retreat from its end along the tool axis.
+        if let Some((_, hit)) = space.path_block(&stop.follow) {
+            return NodeState::Bad(format!(
+                "along the stroke the {} would touch {}",
+                hit.link,
+                robot_or_world(&hit.what)
+            ));
         }
         visit.extend_from_slice(&stop.follow[1..]);
         let approach = visit.len() - stop.follow.len();
@@ -459,7 +488,8 @@ fn check_node(space: &ArmSpace, stop: &Stop, q: &[f64; 7], params: &SequencePara
 }
 
 /// The straight approach into `goal` along its tool x axis, from `distance` back: the states
-/// from the approach's start to `q_goal`, each edge checked.
+/// from the approach's start to `q_goal`, tracked in [`APPROACH_STEP`]s and checked as one
+/// polyline ([`ArmSpace::first_blocked_along`]; `q_goal` itself is taken as checked).
 pub fn approach_path(
     space: &ArmSpace,
     goal: &Pose,
@@ -470,28 +500,38 @@ pub fn approach_path(
     let steps = (distance / APPROACH_STEP).ceil().max(1.0) as usize;
     let mut q = *q_goal;
     let mut states = vec![q];
+    let mut out_of_reach = None;
     for i in 1..=steps {
         let back = distance * i as f64 / steps as f64;
         let target = Pose::new(goal.translation - axis * back, goal.rotation);
-        let next = track(space, &q, &target).ok_or_else(|| {
-            format!(
-                "the straight approach along the tool axis leaves the arm's reach or its joint limits {:.0} mm out",
-                back * 1000.0
-            )
-        })?;
-        if let Some(hit) = space.edge_hit(&next, &q) {
-            return Err(if hit.what == "a joint limit" {
-                "the straight approach along the tool axis leaves the joint limits".into()
-            } else {
-                format!(
-                    "the straight approach along the tool axis: the {} would touch {}",
-                    hit.link,
-                    robot_or_world(&hit.what)
-                )
-            });
+        match track(space, &q, &target) {
+            Some(next) => {
+                q = next;
+                states.push(q);
+            }
+            None => {
+                out_of_reach = Some(back);
+                break;
+            }
         }
-        q = next;
-        states.push(q);
+    }
+    // What blocks the part tracked comes first: nearer the goal than where reach ends.
+    if let Some((_, hit)) = space.path_block(&states) {
+        return Err(if hit.what == "a joint limit" {
+            "the straight approach along the tool axis leaves the joint limits".into()
+        } else {
+            format!(
+                "the straight approach along the tool axis: the {} would touch {}",
+                hit.link,
+                robot_or_world(&hit.what)
+            )
+        });
+    }
+    if let Some(back) = out_of_reach {
+        return Err(format!(
+            "the straight approach along the tool axis leaves the arm's reach or its joint limits {:.0} mm out",
+            back * 1000.0
+        ));
     }
     states.reverse();
     Ok(states)
