@@ -225,24 +225,31 @@ fn swept_edge_checks_agree_with_dense_states() {
                 }
                 None => {
                     free += 1;
-                    // Every state at a tenth of the resolution: a shape not cleared by its
-                    // sweep is checked at states at most δ apart, so only a graze shorter
-                    // than δ can lie between them (a run of under ten fine states).
-                    let n = space.steps(&a, &b) * 10;
-                    let mut run = 0;
-                    for i in 1..=n {
-                        run = if space.state_free(&lerp(&a, &b, i as f64 / n as f64)) {
-                            0
-                        } else {
-                            run + 1
-                        };
-                        assert!(run < 10, "a swept-free edge collides over {run}/{n} of it");
-                    }
+                    let (run, n) = longest_contact_run(&space, &a, &b);
+                    assert!(run < 10, "a swept-free edge collides over {run}/{n} of it");
                 }
             }
         }
         assert!(free > 20 && blocked > 20, "free {free}, blocked {blocked}");
     });
+}
+
+/// The longest run of colliding states along a → b at a tenth of the space's resolution, and
+/// the number of states: a shape not cleared by a sweep is checked at states at most δ apart,
+/// so only a graze shorter than δ (a run of under ten fine states) can lie between them.
+fn longest_contact_run(space: &ArmSpace, a: &[f64; 7], b: &[f64; 7]) -> (usize, usize) {
+    let n = space.steps(a, b) * 10;
+    let (mut run, mut longest) = (0, 0);
+    for i in 1..=n {
+        let s = i as f64 / n as f64;
+        let mut q = *a;
+        for k in 0..7 {
+            q[k] = a[k] + s * (b[k] - a[k]);
+        }
+        run = if space.state_free(&q) { 0 } else { run + 1 };
+        longest = longest.max(run);
+    }
+    (longest, n)
 }
 
 /// A polyline checked as one ([`ArmSpace::first_blocked_along`], runs of states cleared by
@@ -301,19 +308,11 @@ fn polylines_checked_as_one_agree_with_dense_states() {
                         "a free polyline passes through a colliding state"
                     );
                     for w in path.windows(2) {
-                        let n = space.steps(&w[0], &w[1]) * 10;
-                        let mut run = 0;
-                        for i in 1..=n {
-                            run = if space.state_free(&lerp(&w[0], &w[1], i as f64 / n as f64)) {
-                                0
-                            } else {
-                                run + 1
-                            };
-                            assert!(
-                                run < 10,
-                                "a polyline found free collides over {run}/{n} of an edge"
-                            );
-                        }
+                        let (run, n) = longest_contact_run(&space, &w[0], &w[1]);
+                        assert!(
+                            run < 10,
+                            "a polyline found free collides over {run}/{n} of an edge"
+                        );
                     }
                 }
             }
