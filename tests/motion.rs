@@ -394,6 +394,79 @@ fn a_planner_run_from_several_starts_leaves_from_a_free_one() {
     });
 }
 
+/// A failed run's goal tree is remembered: a later run from the same starts to a goal in that
+/// region gives up, from other starts the same goal is planned, and a goal elsewhere is
+/// planned from the same starts; a run that finds its path leaves nothing behind.
+#[test]
+fn a_region_no_start_reached_is_given_up_by_later_runs_from_the_same_starts() {
+    use toc_studio::motion::{PlannerParams, Unreached, plan, plan_remembering};
+    let p = problem_in(scene("bed_wall.ron"), "shaving");
+    let e = &*p.engine;
+    let c = shaving_config(&p);
+    let score = p.score_config(&c);
+    let base = e.root_pose(c.x, c.y, c.yaw, c.torso);
+    let torso = e.torso_joint_value(c.torso);
+    let goals: Vec<[f64; 7]> = score.solutions.iter().flatten().map(|s| s.0).collect();
+    p.with_worlds(&c.dofs, |worlds| {
+        let space = ArmSpace::new(e, worlds[0].0, base, torso, 0.01);
+        let goals: Vec<[f64; 7]> = goals
+            .iter()
+            .copied()
+            .filter(|g| space.state_free(g))
+            .collect();
+        let ready = e.ready();
+        let full = PlannerParams::default();
+        // A goal the straight edge from ready does not reach, and one far from it in joint
+        // space (more than two extensions away) that the planner reaches from ready.
+        let blocked: Vec<[f64; 7]> = goals
+            .iter()
+            .copied()
+            .filter(|g| {
+                !space.edge_free(&ready, g) && plan(&space, &[ready], &[*g], &full, 3).is_some()
+            })
+            .collect();
+        assert!(!blocked.is_empty(), "a goal the planner goes around to");
+        let g = blocked[0];
+        let far = goals
+            .iter()
+            .copied()
+            .find(|h| {
+                space.point_travel(&g, h) > 4.0 * full.extend
+                    && plan(&space, &[ready], &[*h], &full, 3).is_some()
+            })
+            .expect("a second goal far from the first");
+        // A run with a one-sample budget fails and leaves its goal tree.
+        let mut unreached = Unreached::default();
+        let tiny = PlannerParams {
+            max_samples: 1,
+            ..full
+        };
+        assert_eq!(
+            plan_remembering(&space, &[ready], &[g], &tiny, 3, &mut unreached),
+            None
+        );
+        assert_eq!(unreached.len(), 1, "the failed run's region is kept");
+        // The same goal from the same start, with the whole budget: given up at once.
+        assert_eq!(
+            plan_remembering(&space, &[ready], &[g], &full, 3, &mut unreached),
+            None
+        );
+        // From another start (a free state of the far goal), the goal is planned.
+        assert!(
+            plan_remembering(&space, &[far], &[g], &full, 3, &mut unreached).is_some(),
+            "other starts are not held back by the region"
+        );
+        // A goal away from the region, from the same start, is planned, and a found path
+        // leaves no region behind.
+        let before = unreached.len();
+        assert!(
+            plan_remembering(&space, &[ready], &[far], &full, 3, &mut unreached).is_some(),
+            "a goal outside the region is planned"
+        );
+        assert_eq!(unreached.len(), before);
+    });
+}
+
 /// The longest straight piece of a goal-to-goal leg of a free motion, and the tool's world
 /// position halfway along it.
 fn transit_piece(p: &Problem, c: &Config, m: &ConfigMotion) -> ([f64; 7], [f64; 7], glam::DVec3) {

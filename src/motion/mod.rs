@@ -21,7 +21,7 @@ pub mod stroke;
 pub mod trajectory;
 
 pub use edge::{ArmSpace, DEFAULT_RESOLUTION, EdgeHit};
-pub use plan::{Planned, PlannerParams, plan};
+pub use plan::{Planned, PlannerParams, Unreached, plan, plan_remembering};
 pub use sequence::{Leg, Sequence, SequenceParams, Stop, sequence};
 pub use stroke::{MAX_JOINT_STEP, StrokeFollow, StrokeLoss, StrokeScratch};
 pub use trajectory::{ConfigMotion, TrajectoryPoint, waypoint_times};

@@ -4,6 +4,12 @@
 //! run with every start costs one sample budget where a run per start would cost one each,
 //! and a goal that no start reaches (walled in) is given up after that one budget.
 //!
+//! A run that fails leaves its goal tree behind ([`Unreached`]): a region of free states that
+//! the starts did not reach within a whole budget. A later run from the same starts whose goal
+//! tree grows into such a region (a free edge of at most one extension joins them) gives up
+//! there, so goals in one walled-in pocket (the arm's places on one limb, say) cost one budget
+//! between them instead of one each.
+//!
 //! Distances are the edges' point-travel bound (metres any point of the robot may move), so a
 //! step means the same on the shoulder as on the wrist. Seeded: the same seed gives the same
 //! path, whatever else runs in parallel.
@@ -48,6 +54,60 @@ pub struct Planned {
     pub straight: bool,
     /// Samples drawn.
     pub samples: usize,
+}
+
+/// Goal trees of failed runs in one arm space, each with the starts it was grown against.
+#[derive(Debug, Default)]
+pub struct Unreached {
+    regions: Vec<UnreachedRegion>,
+}
+
+#[derive(Debug)]
+struct UnreachedRegion {
+    /// The starts of the run, turned as the run turned them (from the first).
+    starts: Vec<[f64; 7]>,
+    nodes: Vec<[f64; 7]>,
+}
+
+impl Unreached {
+    /// Regions no start of `starts` reached (every one of `starts` was a start of their run,
+    /// the first the same state).
+    fn against<'u>(&'u self, starts: &[[f64; 7]]) -> Vec<&'u [[f64; 7]]> {
+        self.regions
+            .iter()
+            .filter(|r| {
+                r.starts.first() == starts.first() && starts.iter().all(|s| r.starts.contains(s))
+            })
+            .map(|r| &r.nodes[..])
+            .collect()
+    }
+
+    /// Number of regions remembered.
+    pub fn len(&self) -> usize {
+        self.regions.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.regions.is_empty()
+    }
+}
+
+/// Does the state join one of the regions: a region node within one extension whose edge to
+/// it is free?
+fn joins(space: &ArmSpace, q: &[f64; 7], regions: &[&[[f64; 7]]], extend: f64) -> bool {
+    regions.iter().any(|nodes| {
+        let mut best = (f64::INFINITY, None);
+        for n in nodes.iter() {
+            let d = space.point_travel(n, q);
+            if d < best.0 {
+                best = (d, Some(n));
+            }
+        }
+        match best {
+            (d, Some(n)) if d <= extend => space.edge_free(q, n),
+            _ => false,
+        }
+    })
 }
 
 struct Tree {
@@ -128,6 +188,27 @@ pub fn plan(
     params: &PlannerParams,
     seed: u64,
 ) -> Option<Planned> {
+    plan_remembering(
+        space,
+        starts,
+        goals,
+        params,
+        seed,
+        &mut Unreached::default(),
+    )
+}
+
+/// [`plan`] that gives up where the goal tree grows into a region an earlier run from the
+/// same starts in the same space did not reach (see the module docs), and remembers its own
+/// goal tree when it fails. `unreached` must belong to this `space`.
+pub fn plan_remembering(
+    space: &ArmSpace,
+    starts: &[[f64; 7]],
+    goals: &[[f64; 7]],
+    params: &PlannerParams,
+    seed: u64,
+    unreached: &mut Unreached,
+) -> Option<Planned> {
     let n = space.dof();
     let continuous = *space.engine.continuous();
     let first = *starts.first()?;
@@ -163,6 +244,12 @@ pub fn plan(
             samples: 0,
         });
     }
+    let turned_starts: Vec<[f64; 7]> = starts.iter().map(|s| s.1).collect();
+    let dead = unreached.against(&turned_starts);
+    // A goal already in a region no start reached is given up at once.
+    if !dead.is_empty() && goals.iter().any(|g| joins(space, g, &dead, params.extend)) {
+        return None;
+    }
     let limits = *space.engine.limits();
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut a = Tree {
@@ -195,6 +282,9 @@ pub fn plan(
         }
         if let Grow::Reached(i) | Grow::Advanced(i) = extend(space, &mut a, &q, params.extend) {
             let target = a.nodes[i];
+            if !a_is_start && !dead.is_empty() && joins(space, &target, &dead, params.extend) {
+                break;
+            }
             // Connect: grow the other tree toward the new node until it gets there or stops.
             loop {
                 match extend(space, &mut b, &target, params.extend) {
@@ -228,6 +318,11 @@ pub fn plan(
         std::mem::swap(&mut a, &mut b);
         a_is_start = !a_is_start;
     }
+    let goal_tree = if a_is_start { b } else { a };
+    unreached.regions.push(UnreachedRegion {
+        starts: turned_starts,
+        nodes: goal_tree.nodes,
+    });
     None
 }
 

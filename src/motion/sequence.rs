@@ -22,7 +22,7 @@ use std::time::Instant;
 use glam::DVec3;
 
 use super::edge::{ArmSpace, joint_travel, nearest_turn};
-use super::plan::{PlannerParams, plan};
+use super::plan::{PlannerParams, Unreached, plan_remembering};
 use crate::geometry::Pose;
 
 /// Cartesian step (m) of the straight approach.
@@ -157,6 +157,8 @@ pub fn sequence(
     // Per layer, the first straight edge into it found blocked (from, to, world): its reason.
     let mut blocked_into: HashMap<usize, ([f64; 7], [f64; 7], usize)> = HashMap::new();
     let mut leg_time: HashMap<usize, f64> = HashMap::new();
+    // Per world, the regions the planner's failed runs could not leave.
+    let mut unreached: HashMap<usize, Unreached> = HashMap::new();
     let world_of = |layers: &[Layer], li: usize| layers[li].stop.map(|s| stops[s].world);
     let is_stroke =
         |layers: &[Layer], li: usize| layers[li].stop.is_some_and(|s| !stops[s].follow.is_empty());
@@ -365,7 +367,14 @@ pub fn sequence(
                         let starts: Vec<[f64; 7]> = sources.iter().map(|s| s.1).collect();
                         let goals: Vec<[f64; 7]> = targets.iter().map(|t| t.1).collect();
                         let seed = crate::util::mix_seed(params.seed, (lu * 100_003 + u) as u64);
-                        match plan(space, &starts, &goals, &params.planner, seed) {
+                        match plan_remembering(
+                            space,
+                            &starts,
+                            &goals,
+                            &params.planner,
+                            seed,
+                            unreached.entry(w).or_default(),
+                        ) {
                             Some(p) => {
                                 let (o, t) = (sources[p.start].0, targets[p.goal].0);
                                 let travel = path_travel(&p.path, n);
