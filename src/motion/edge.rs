@@ -17,14 +17,18 @@
 //!
 //! # Swept bounds
 //! Most of an arm is far from everything most of the time, so when the base stays put (every
-//! arm but one that drives its base per goal) the edge is bisected instead: for a piece of
-//! edge whose points move at most `D_p`, a shape that, at the piece's middle state and grown
-//! by `D_p / 2` (a box, cylinder, sphere or capsule grown as itself, a mesh hull as its box),
-//! touches nothing is clear over the **whole** piece (every point of it stays within `D_p / 2`
-//! of where it is at the middle) and is not checked again inside it. The shapes not cleared are tested exactly at the middle state and the two halves are
-//! taken in turn, until a piece's `D_p` is at most δ. A shape near an obstacle is so checked at
-//! states no more than δ of point travel apart, as above; a shape away from everything is
-//! proven clear along the continuous edge, which the dense states alone do not do.
+//! arm but one that drives its base per goal) the edge is bisected instead, shape by shape.
+//! Each shape has levers of its own (the joints after its link do not move it, and the
+//! joints before it reach it from nearer than the tool tip), so over a piece of edge its
+//! points move at most `D_p = Σ_k L_{s,k}·|Δq_k|` for that piece. A shape that, at the piece's
+//! middle state and grown by `D_p / 2` (a box, cylinder, sphere or capsule grown as itself, a
+//! mesh hull as its box), touches nothing is clear over the **whole** piece (every point of it
+//! stays within `D_p / 2` of where it is at the middle) and is not checked again inside it.
+//! The shapes not cleared are tested exactly at the middle state and the two halves are taken
+//! in turn, each shape until its own `D_p` is at most δ. A shape near an obstacle is so
+//! checked at states no more than δ of its own point travel apart, as above; a shape away
+//! from everything is proven clear along the continuous edge, which the dense states alone do
+//! not do.
 
 use crate::geometry::Pose;
 use crate::world::{CollisionWorld, Engine};
@@ -149,20 +153,26 @@ impl<'a> ArmSpace<'a> {
     /// Bisection with swept bounds (see the module docs): pieces of the edge, coarse to fine,
     /// each with the shapes not yet cleared over it.
     fn first_blocked_swept(&self, a: &[f64; 7], b: &[f64; 7], mask: u64) -> Option<f64> {
-        let total = self.point_travel(a, b);
+        let mut delta = [0.0f64; 7];
+        for k in 0..self.n {
+            delta[k] = (b[k] - a[k]).abs();
+        }
         let mut pieces = std::collections::VecDeque::with_capacity(32);
         pieces.push_back((0.0f64, 1.0f64, mask));
         while let Some((s0, s1, open)) = pieces.pop_front() {
-            let travel = total * (s1 - s0);
-            if travel <= self.resolution {
-                continue;
-            }
             let sm = 0.5 * (s0 + s1);
             let q = self.lerp(a, b, sm);
-            match self
-                .engine
-                .arm_sweep(self.world, &self.base, self.torso, &q, open, 0.5 * travel)
-            {
+            // Each value stays within half the piece's change of its middle value.
+            let half = delta.map(|d| 0.5 * (s1 - s0) * d);
+            match self.engine.arm_sweep(
+                self.world,
+                &self.base,
+                self.torso,
+                &q,
+                open,
+                &half,
+                self.resolution,
+            ) {
                 None => return Some(sm),
                 Some(0) => {}
                 Some(rest) => {
@@ -222,13 +232,17 @@ impl<'a> ArmSpace<'a> {
             return (0..m - 1)
                 .find_map(|i| self.first_blocked(&path[i], &path[i + 1]).map(|s| (i, s)));
         };
-        let mut cum = Vec::with_capacity(m);
-        cum.push(0.0);
+        // Per value, the cumulative change along the path.
+        let mut cum: Vec<[f64; 7]> = Vec::with_capacity(m);
+        cum.push([0.0; 7]);
         for w in path.windows(2) {
-            let last = cum[cum.len() - 1];
-            cum.push(last + self.point_travel(&w[0], &w[1]));
+            let mut next = cum[cum.len() - 1];
+            for k in 0..self.n {
+                next[k] += (w[1][k] - w[0][k]).abs();
+            }
+            cum.push(next);
         }
-        if !cum[m - 1].is_finite() {
+        if !cum[m - 1].iter().all(|c| c.is_finite()) {
             return Some((0, 1.0));
         }
         // Runs of edges i..j whose end states are checked for the shapes still open.
@@ -236,19 +250,20 @@ impl<'a> ArmSpace<'a> {
         runs.push_back((0usize, m - 1, mask));
         while let Some((i, j, open)) = runs.pop_front() {
             if j == i + 1 {
-                if cum[j] - cum[i] > self.resolution
-                    && let Some(s) = self.first_blocked_swept(&path[i], &path[j], open)
-                {
+                if let Some(s) = self.first_blocked_swept(&path[i], &path[j], open) {
                     return Some((i, s));
                 }
                 continue;
             }
             let k = (i + j) / 2;
-            let grow = (cum[k] - cum[i]).max(cum[j] - cum[k]);
-            match self
-                .engine
-                .arm_sweep(self.world, &self.base, self.torso, &path[k], open, grow)
-            {
+            // Each value stays within the larger half's change of its value at state k.
+            let mut reach = [0.0f64; 7];
+            for v in 0..self.n {
+                reach[v] = (cum[k][v] - cum[i][v]).max(cum[j][v] - cum[k][v]);
+            }
+            match self.engine.arm_sweep(
+                self.world, &self.base, self.torso, &path[k], open, &reach, 0.0,
+            ) {
                 None => return Some((k - 1, 1.0)),
                 Some(0) => {}
                 Some(rest) => {

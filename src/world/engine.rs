@@ -286,8 +286,10 @@ impl Engine {
 
     /// One state of a swept edge check (see [`RobotCollision::arm_sweep`]): `None` when the
     /// arm touches something at `q`, else the shapes of `mask` not cleared for a piece of
-    /// edge whose points move at most `grow` from their place at `q`.
+    /// edge in which arm value `k` stays within `reach[k]` of `q`; shapes whose points move
+    /// at most `dense` over the piece leave the mask unchecked (`dense = 0`: none do).
     #[inline]
+    #[allow(clippy::too_many_arguments)]
     pub fn arm_sweep(
         &self,
         world: &CollisionWorld,
@@ -295,9 +297,11 @@ impl Engine {
         torso: f64,
         q: &[f64; 7],
         mask: u64,
-        grow: f64,
+        reach: &[f64; 7],
+        dense: f64,
     ) -> Option<u64> {
-        self.body.arm_sweep(world, base, torso, q, mask, grow)
+        self.body
+            .arm_sweep(world, base, torso, q, mask, reach, dense)
     }
 
     /// What the arm at `q` touches (see [`Engine::solution_collides`]).

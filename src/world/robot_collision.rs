@@ -70,6 +70,9 @@ struct ArmShape {
     torso_box: (DVec3, DVec3),
     base_pairs: Vec<usize>,
     base_box: (DVec3, DVec3),
+    /// Per arm value: how far (m) a point of this shape can move per unit of the value
+    /// (0 for the joints after its segment): its swept bound.
+    levers: [f64; 7],
 }
 
 /// An empty box (min > max), grown by [`grow`].
@@ -373,6 +376,7 @@ impl RobotCollision {
                         torso_box: EMPTY_BOX,
                         base_pairs: Vec::new(),
                         base_box: EMPTY_BOX,
+                        levers: [0.0; 7],
                     });
                 } else {
                     let on_torso = is_descendant(l, torso_link);
@@ -439,7 +443,11 @@ impl RobotCollision {
             levers: [0.0; 7],
             extent: 0.0,
         };
-        (rc.levers, rc.extent) = rc.lever_bounds(&spec.value_limits);
+        let (levers, extent, shape_levers) = rc.lever_bounds(&spec.value_limits);
+        (rc.levers, rc.extent) = (levers, extent);
+        for (shape, l) in rc.arm_shapes.iter_mut().zip(shape_levers) {
+            shape.levers = l;
+        }
 
         // Candidate self-collision pairs: more than two movable joints apart.
         let candidates: Vec<Vec<usize>> = rc
@@ -556,20 +564,30 @@ impl RobotCollision {
         self.extent
     }
 
-    fn lever_bounds(&self, value_limits: &[(f64, f64)]) -> ([f64; 7], f64) {
+    /// The arm values' levers (the largest over the arm's shapes), the robot's extent, and
+    /// each arm shape's own levers. A point of a shape on segment `s` is, from joint `j ≤ s`'s
+    /// origin (on its axis), at most the lengths of the fixed offsets between them (and the
+    /// travel of a prismatic joint between) plus its distance from its own frame: so it moves
+    /// at most that far per radian of joint `j`, and not at all with the joints after `s`.
+    fn lever_bounds(&self, value_limits: &[(f64, f64)]) -> ([f64; 7], f64, Vec<[f64; 7]>) {
         let travel = |a: &ArmJoint| {
             let (lo, hi) = value_limits.get(a.slot).copied().unwrap_or((0.0, 0.0));
             (lo.abs().max(hi.abs()) * a.share.abs()).min(10.0)
         };
         // reach[j]: distance bound from joint j's origin to every shape after it.
         let mut reach = [0.0f64; MAX_ARM_JOINTS];
-        for (j, r) in reach.iter_mut().enumerate().take(self.n_arm) {
-            for shape in self.arm_shapes.iter().filter(|s| s.segment >= j) {
+        let mut shape_levers = vec![[0.0f64; 7]; self.arm_shapes.len()];
+        for (shape, levers) in self.arm_shapes.iter().zip(shape_levers.iter_mut()) {
+            let last = shape.segment.min(self.n_arm.saturating_sub(1));
+            for (j, (r, a)) in reach.iter_mut().zip(&self.arm).enumerate().take(last + 1) {
                 let mut d = shape.rel.translation.length() + shape.collider.bounding_radius();
                 for a in &self.arm[j + 1..=shape.segment] {
                     d += a.pre.translation.length() + if a.prismatic { travel(a) } else { 0.0 };
                 }
                 *r = r.max(d);
+                if a.slot < 7 {
+                    levers[a.slot] += a.share.abs() * if a.prismatic { 1.0 } else { d };
+                }
             }
         }
         let mut levers = [0.0f64; 7];
@@ -600,7 +618,7 @@ impl RobotCollision {
                 torso + b.rel.translation.length() + b.collider.bounding_radius()
             })
             .fold(0.0, f64::max);
-        (levers, arm_extent.max(body_extent))
+        (levers, arm_extent.max(body_extent), shape_levers)
     }
 
     /// Torso link in the root (base_footprint) frame.
@@ -777,12 +795,16 @@ impl RobotCollision {
         self.arm_shapes.len()
     }
 
-    /// One state of a swept edge check. For each arm shape in `mask`: if the shape at `q`,
-    /// grown by `grow` (the farthest any of its points moves over the piece of edge around
-    /// `q`; [`Shape::inflated`], a hull as its box), touches nothing (the world, the robot's
-    /// own body), it is clear over that whole piece and leaves the mask; the others are
-    /// tested exactly at `q`.
+    /// One state of a swept edge check over a piece of edge around `q` in which arm value
+    /// `k` stays within `reach[k]` of its value at `q`. For each arm shape in `mask`, its
+    /// points move at most `grow = Σ_k levers_k · reach[k]` (the shape's own levers) over the
+    /// piece: a shape with `2·grow ≤ dense` leaves the mask unchecked (the piece's ends,
+    /// checked already, are close enough for it); a shape that, at `q` grown by `grow`
+    /// ([`Shape::inflated`], a hull as its box), touches nothing (the world, the robot's own
+    /// body) is clear over the whole piece and leaves the mask; the others are tested exactly
+    /// at `q`. `dense = 0` tests every shape of the mask at `q`.
     /// Returns `None` when a shape touches something at `q`, else the shapes still open.
+    #[allow(clippy::too_many_arguments)]
     pub fn arm_sweep(
         &self,
         world: &CollisionWorld,
@@ -790,7 +812,8 @@ impl RobotCollision {
         torso: f64,
         q: &[f64; 7],
         mask: u64,
-        grow: f64,
+        reach: &[f64; 7],
+        dense: f64,
     ) -> Option<u64> {
         let torso_pose = self.torso_pose(torso);
         let torso_world = base.mul_pose(&torso_pose);
@@ -798,6 +821,10 @@ impl RobotCollision {
         let mut open = 0u64;
         for (i, shape) in self.arm_shapes.iter().enumerate().take(64) {
             if mask & (1 << i) == 0 {
+                continue;
+            }
+            let grow: f64 = (0..7).map(|k| shape.levers[k] * reach[k]).sum();
+            if dense > 0.0 && 2.0 * grow <= dense {
                 continue;
             }
             let local = seg[shape.segment].mul_pose(&shape.rel);
@@ -915,4 +942,74 @@ impl RobotCollision {
 enum Contact {
     World(usize),
     Robot(usize),
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand_chacha::ChaCha8Rng;
+
+    /// Each arm shape's own levers bound how far its points move: over seeded random short
+    /// edges of every shipped arm, no point within a shape's bounding radius moves farther
+    /// than `Σ_k L_{s,k}·|Δq_k|`; the bound is no looser than the arm's overall levers and,
+    /// somewhere, within 3× of the true motion.
+    #[test]
+    fn each_shapes_levers_bound_its_points_motion() {
+        for name in ["pr2", "panda_base", "jaco2_wheelchair"] {
+            let robot = crate::robot::Robot::load(name, None).unwrap_or_else(|e| {
+                panic!("robot '{name}' does not load: {e} (scripts/fetch-robots.sh fetches it)")
+            });
+            let engine = crate::world::Engine::from_robot(robot).expect("engine");
+            let rc = &engine.body;
+            let limits = *engine.limits();
+            let n = engine.arm_dof();
+            let mut rng = ChaCha8Rng::seed_from_u64(11);
+            let mut tightest = 0.0f64;
+            for _ in 0..200 {
+                let mut a = [0.0; 7];
+                let mut b = [0.0; 7];
+                for k in 0..n {
+                    let (lo, hi) = limits[k];
+                    let (lo, hi) = (lo.max(-3.0), hi.min(3.0));
+                    a[k] = rng.random_range(lo..=hi);
+                    b[k] = (a[k] + rng.random_range(-0.05..=0.05)).clamp(lo, hi);
+                }
+                let (sa, sb) = (rc.segments(&a), rc.segments(&b));
+                for shape in &rc.arm_shapes {
+                    let bound: f64 = (0..n).map(|k| shape.levers[k] * (b[k] - a[k]).abs()).sum();
+                    for k in 0..n {
+                        assert!(shape.levers[k] <= rc.levers[k] + 1e-12, "{name}: lever {k}");
+                    }
+                    let r = shape.collider.bounding_radius();
+                    let (pa, pb) = (
+                        sa[shape.segment].mul_pose(&shape.rel),
+                        sb[shape.segment].mul_pose(&shape.rel),
+                    );
+                    for p in [
+                        DVec3::ZERO,
+                        DVec3::X * r,
+                        DVec3::NEG_X * r,
+                        DVec3::Y * r,
+                        DVec3::NEG_Y * r,
+                        DVec3::Z * r,
+                        DVec3::NEG_Z * r,
+                    ] {
+                        let moved = (pb.transform_point(p) - pa.transform_point(p)).length();
+                        assert!(
+                            moved <= bound + 1e-9,
+                            "{name}: a point of {} moved {moved} m, bound {bound}",
+                            rc.link_names[shape.link]
+                        );
+                        if bound > 1e-6 {
+                            tightest = tightest.max(moved / bound);
+                        }
+                    }
+                }
+            }
+            assert!(
+                tightest > 1.0 / 3.0,
+                "{name}: bounds far from tight ({tightest})"
+            );
+        }
+    }
 }
