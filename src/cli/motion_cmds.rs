@@ -25,6 +25,10 @@ pub struct BenchPathsArgs {
     /// the paper's TOC answer have a motion to each of its goals? Which fail, and why?
     #[arg(long)]
     pub census: bool,
+    /// Plan each configuration this many times and keep the fastest run's times (the motion
+    /// is the same every time): takes the machine's noise out of the figures.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
+    pub repeat: u32,
     /// Write the figures (or the census) as Markdown to this file too.
     #[arg(long = "paths-out")]
     pub out: Option<PathBuf>,
@@ -61,6 +65,8 @@ pub fn bench_paths(a: &BenchPathsArgs, scenes: &[PathBuf], tasks: &TaskListOpts)
     )?;
     writeln!(report, "|---|---|---|---|---|---|---|---|---|---|---|")?;
     let mut legs_all: Vec<f64> = Vec::new();
+    // Goal to goal, and from or back to the ready pose.
+    let (mut legs_between, mut legs_ready): (Vec<f64>, Vec<f64>) = (Vec::new(), Vec::new());
     let mut per_config: Vec<f64> = Vec::new();
     let (mut planner_legs, mut failed_legs, mut total_legs) = (0usize, 0usize, 0usize);
     let mut ratios = Vec::new();
@@ -91,9 +97,18 @@ pub fn bench_paths(a: &BenchPathsArgs, scenes: &[PathBuf], tasks: &TaskListOpts)
                     configs.len(),
                 );
                 for (i, (c, goals)) in configs.iter().zip(&served).enumerate() {
-                    let t = Instant::now();
-                    let p = crate::toc::paths::plan_config(&problem, c, goals, &motion, i)?;
-                    let dt = t.elapsed().as_secs_f64();
+                    let mut fastest = None;
+                    for _ in 0..a.repeat {
+                        let t = Instant::now();
+                        let p = crate::toc::paths::plan_config(&problem, c, goals, &motion, i)?;
+                        let dt = t.elapsed().as_secs_f64();
+                        if fastest.as_ref().is_none_or(|(best, _)| dt < *best) {
+                            fastest = Some((dt, p));
+                        }
+                    }
+                    let Some((dt, p)) = fastest else {
+                        continue;
+                    };
                     ms += dt * 1e3;
                     // Each leg's own checks and planning, plus an even share of the
                     // configuration's setup (IK sets, worlds): all the time is counted.
@@ -101,8 +116,13 @@ pub fn bench_paths(a: &BenchPathsArgs, scenes: &[PathBuf], tasks: &TaskListOpts)
                     let own: f64 = p.leg_seconds.iter().sum();
                     let setup = (dt - own).max(0.0) / legs as f64;
                     per_config.push(dt);
-                    for s in &p.leg_seconds {
+                    for (l, s) in p.motion.legs.iter().zip(&p.leg_seconds) {
                         legs_all.push(s + setup);
+                        if l.from_goal.is_some() && l.to_goal.is_some() {
+                            legs_between.push(s + setup);
+                        } else {
+                            legs_ready.push(s + setup);
+                        }
                     }
                     planned.push(p);
                 }
@@ -142,6 +162,8 @@ pub fn bench_paths(a: &BenchPathsArgs, scenes: &[PathBuf], tasks: &TaskListOpts)
         }
     }
     legs_all.sort_by(f64::total_cmp);
+    legs_between.sort_by(f64::total_cmp);
+    legs_ready.sort_by(f64::total_cmp);
     per_config.sort_by(f64::total_cmp);
     ratios.sort_by(f64::total_cmp);
     writeln!(report)?;
@@ -153,6 +175,18 @@ pub fn bench_paths(a: &BenchPathsArgs, scenes: &[PathBuf], tasks: &TaskListOpts)
         1e3 * legs_all.last().copied().unwrap_or(f64::NAN),
         legs_all.len()
     )?;
+    for (what, legs) in [
+        ("goal to goal", &legs_between),
+        ("from or back to the ready pose", &legs_ready),
+    ] {
+        writeln!(
+            report,
+            "  {what}: median {:.3} ms, 95th percentile {:.3} ms over {} legs",
+            1e3 * percentile(legs, 0.5),
+            1e3 * percentile(legs, 0.95),
+            legs.len()
+        )?;
+    }
     writeln!(
         report,
         "per configuration: median {:.2} ms, 95th percentile {:.2} ms",
