@@ -6,7 +6,7 @@
 //!
 //! A run that fails leaves its goal tree behind ([`Unreached`]): a region of free states that
 //! the starts did not reach within a whole budget. A later run from the same starts whose goal
-//! tree grows into such a region (a free edge of at most one extension joins them) gives up
+//! tree grows into such a region (a free edge of at most two extensions joins them) gives up
 //! there, so goals in one walled-in pocket (the arm's places on one limb, say) cost one budget
 //! between them instead of one each.
 //!
@@ -56,6 +56,11 @@ pub struct Planned {
     pub samples: usize,
 }
 
+/// How near (in extensions) a goal tree's node must come to a region no start reached for a
+/// free edge between them to be tried: a node of the same pocket is rarely within one
+/// extension of the region's few hundred nodes.
+const JOIN_REACH: f64 = 2.0;
+
 /// Goal trees of failed runs in one arm space, each with the starts it was grown against.
 #[derive(Debug, Default)]
 pub struct Unreached {
@@ -92,9 +97,9 @@ impl Unreached {
     }
 }
 
-/// Does the state join one of the regions: a region node within one extension whose edge to
-/// it is free?
-fn joins(space: &ArmSpace, q: &[f64; 7], regions: &[&[[f64; 7]]], extend: f64) -> bool {
+/// Does the state join one of the regions: its nearest node in a region within `reach`
+/// (point travel), and the edge to it free?
+fn joins(space: &ArmSpace, q: &[f64; 7], regions: &[&[[f64; 7]]], reach: f64) -> bool {
     regions.iter().any(|nodes| {
         let mut best = (f64::INFINITY, None);
         for n in nodes.iter() {
@@ -104,7 +109,7 @@ fn joins(space: &ArmSpace, q: &[f64; 7], regions: &[&[[f64; 7]]], extend: f64) -
             }
         }
         match best {
-            (d, Some(n)) if d <= extend => space.edge_free(q, n),
+            (d, Some(n)) if d <= reach => space.edge_free(q, n),
             _ => false,
         }
     })
@@ -247,7 +252,11 @@ pub fn plan_remembering(
     let turned_starts: Vec<[f64; 7]> = starts.iter().map(|s| s.1).collect();
     let dead = unreached.against(&turned_starts);
     // A goal already in a region no start reached is given up at once.
-    if !dead.is_empty() && goals.iter().any(|g| joins(space, g, &dead, params.extend)) {
+    if !dead.is_empty()
+        && goals
+            .iter()
+            .any(|g| joins(space, g, &dead, JOIN_REACH * params.extend))
+    {
         return None;
     }
     let limits = *space.engine.limits();
@@ -263,7 +272,9 @@ pub fn plan_remembering(
         root: (0..goals.len()).collect(),
     };
     let mut a_is_start = true;
-    for sample in 1..=params.max_samples {
+    let joins_dead =
+        |q: &[f64; 7]| !dead.is_empty() && joins(space, q, &dead, JOIN_REACH * params.extend);
+    'samples: for sample in 1..=params.max_samples {
         let mut q = [0.0; 7];
         for k in 0..n {
             let (lo, hi) = if continuous[k] {
@@ -282,8 +293,8 @@ pub fn plan_remembering(
         }
         if let Grow::Reached(i) | Grow::Advanced(i) = extend(space, &mut a, &q, params.extend) {
             let target = a.nodes[i];
-            if !a_is_start && !dead.is_empty() && joins(space, &target, &dead, params.extend) {
-                break;
+            if !a_is_start && joins_dead(&target) {
+                break 'samples;
             }
             // Connect: grow the other tree toward the new node until it gets there or stops.
             loop {
@@ -310,7 +321,11 @@ pub fn plan_remembering(
                             samples: sample,
                         });
                     }
-                    Grow::Advanced(_) => continue,
+                    Grow::Advanced(j) => {
+                        if a_is_start && joins_dead(&b.nodes[j]) {
+                            break 'samples;
+                        }
+                    }
                     Grow::Trapped => break,
                 }
             }
