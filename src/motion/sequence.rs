@@ -16,7 +16,9 @@
 //! along the tool's x axis, tracked by damped least squares in 5 mm steps and checked as one
 //! polyline ([`ArmSpace::first_blocked_along`]); leaving a goal retraces it.
 
-use std::collections::{HashMap, HashSet};
+// The layered graph's maps are keyed by small integers and looked up in the DP's inner loop:
+// a fast hash, not a DoS-resistant one.
+use rustc_hash::{FxHashMap as HashMap, FxHashSet as HashSet};
 use std::time::Instant;
 
 use glam::DVec3;
@@ -148,17 +150,17 @@ pub fn sequence(
         state: vec![NodeState::Ok(vec![*ready], 0.0)],
     });
     let mut active: Vec<usize> = (0..layers.len()).collect();
-    let mut edges: HashMap<(usize, usize, usize, usize), EdgeState> = HashMap::new();
+    let mut edges: HashMap<(usize, usize, usize, usize), EdgeState> = HashMap::default();
     // (layer, solution, next layer) the planner has run from.
-    let mut planned_from: HashSet<(usize, usize, usize)> = HashSet::new();
+    let mut planned_from: HashSet<(usize, usize, usize)> = HashSet::default();
     // Planner runs into each layer.
-    let mut runs_into: HashMap<usize, usize> = HashMap::new();
-    let mut failures: HashMap<usize, String> = HashMap::new();
+    let mut runs_into: HashMap<usize, usize> = HashMap::default();
+    let mut failures: HashMap<usize, String> = HashMap::default();
     // Per layer, the first straight edge into it found blocked (from, to, world): its reason.
-    let mut blocked_into: HashMap<usize, ([f64; 7], [f64; 7], usize)> = HashMap::new();
-    let mut leg_time: HashMap<usize, f64> = HashMap::new();
+    let mut blocked_into: HashMap<usize, ([f64; 7], [f64; 7], usize)> = HashMap::default();
+    let mut leg_time: HashMap<usize, f64> = HashMap::default();
     // Per world, the regions the planner's failed runs could not leave.
-    let mut unreached: HashMap<usize, Unreached> = HashMap::new();
+    let mut unreached: HashMap<usize, Unreached> = HashMap::default();
     let world_of = |layers: &[Layer], li: usize| layers[li].stop.map(|s| stops[s].world);
     let is_stroke =
         |layers: &[Layer], li: usize| layers[li].stop.is_some_and(|s| !stops[s].follow.is_empty());
