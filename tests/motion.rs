@@ -50,6 +50,27 @@ fn shaving_config(p: &Problem) -> Config {
     }
 }
 
+/// The arm at shaving's first configuration on bed_wall, in its first world (1 cm resolution),
+/// with the IK solutions TOC found for its goals there that are free in that world: what the
+/// planner tests move in.
+fn in_shaving_space(f: impl FnOnce(&Engine, &ArmSpace, Vec<[f64; 7]>)) {
+    let p = problem_in(scene("bed_wall.ron"), "shaving");
+    let e = &*p.engine;
+    let c = shaving_config(&p);
+    let score = p.score_config(&c);
+    let solutions: Vec<[f64; 7]> = score.solutions.iter().flatten().map(|s| s.0).collect();
+    let base = e.root_pose(c.x, c.y, c.yaw, c.torso);
+    let torso = e.torso_joint_value(c.torso);
+    p.with_worlds(&c.dofs, |worlds| {
+        let space = ArmSpace::new(e, worlds[0].0, base, torso, 0.01);
+        let free = solutions
+            .into_iter()
+            .filter(|q| space.state_free(q))
+            .collect();
+        f(e, &space, free)
+    });
+}
+
 fn reached(p: &Problem, c: &Config) -> Vec<usize> {
     let s = p.score_config(c);
     (0..s.reached.len()).filter(|&k| s.reached[k]).collect()
@@ -260,16 +281,8 @@ fn longest_contact_run(space: &ArmSpace, a: &[f64; 7], b: &[f64; 7]) -> (usize, 
 #[test]
 fn polylines_checked_as_one_agree_with_dense_states() {
     use rand::{Rng, SeedableRng};
-    let p = problem_in(scene("bed_wall.ron"), "shaving");
-    let e = &*p.engine;
-    let c = shaving_config(&p);
-    let score = p.score_config(&c);
-    let mut starts: Vec<[f64; 7]> = score.solutions.iter().flatten().map(|s| s.0).collect();
-    starts.push(e.ready());
-    let base = e.root_pose(c.x, c.y, c.yaw, c.torso);
-    let torso = e.torso_joint_value(c.torso);
-    p.with_worlds(&c.dofs, |worlds| {
-        let space = ArmSpace::new(e, worlds[0].0, base, torso, 0.01);
+    in_shaving_space(|e, space, mut starts| {
+        starts.push(e.ready());
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(23);
         let limits = *e.limits();
         let lerp = |a: &[f64; 7], b: &[f64; 7], s: f64| {
@@ -308,7 +321,7 @@ fn polylines_checked_as_one_agree_with_dense_states() {
                         "a free polyline passes through a colliding state"
                     );
                     for w in path.windows(2) {
-                        let (run, n) = longest_contact_run(&space, &w[0], &w[1]);
+                        let (run, n) = longest_contact_run(space, &w[0], &w[1]);
                         assert!(
                             run < 10,
                             "a polyline found free collides over {run}/{n} of an edge"
@@ -328,20 +341,7 @@ fn polylines_checked_as_one_agree_with_dense_states() {
 fn a_planner_run_from_several_starts_leaves_from_a_free_one() {
     use rand::{Rng, SeedableRng};
     use toc_studio::motion::{PlannerParams, plan};
-    let p = problem_in(scene("bed_wall.ron"), "shaving");
-    let e = &*p.engine;
-    let c = shaving_config(&p);
-    let score = p.score_config(&c);
-    let goals: Vec<[f64; 7]> = score.solutions.iter().flatten().map(|s| s.0).collect();
-    let base = e.root_pose(c.x, c.y, c.yaw, c.torso);
-    let torso = e.torso_joint_value(c.torso);
-    p.with_worlds(&c.dofs, |worlds| {
-        let space = ArmSpace::new(e, worlds[0].0, base, torso, 0.01);
-        let goals: Vec<[f64; 7]> = goals
-            .iter()
-            .copied()
-            .filter(|g| space.state_free(g))
-            .collect();
+    in_shaving_space(|e, space, goals| {
         assert!(!goals.is_empty());
         // A colliding state and a free one (found by seeded sampling).
         let limits = *e.limits();
@@ -357,7 +357,7 @@ fn a_planner_run_from_several_starts_leaves_from_a_free_one() {
         };
         let (bad, good) = (draw(false), draw(true));
         let params = PlannerParams::default();
-        let planned = plan(&space, &[bad, good], &goals, &params, 7).expect("a path");
+        let planned = plan(space, &[bad, good], &goals, &params, 7).expect("a path");
         assert_eq!(planned.start, 1, "the colliding start is passed over");
         let first = planned.path[0];
         for k in 0..7 {
@@ -382,12 +382,9 @@ fn a_planner_run_from_several_starts_leaves_from_a_free_one() {
                 "an edge of the path is blocked"
             );
         }
+        assert_eq!(plan(space, &[bad, good], &goals, &params, 7), Some(planned));
         assert_eq!(
-            plan(&space, &[bad, good], &goals, &params, 7),
-            Some(planned)
-        );
-        assert_eq!(
-            plan(&space, &[bad], &goals, &params, 7),
+            plan(space, &[bad], &goals, &params, 7),
             None,
             "no free start"
         );
@@ -400,20 +397,7 @@ fn a_planner_run_from_several_starts_leaves_from_a_free_one() {
 #[test]
 fn a_region_no_start_reached_is_given_up_by_later_runs_from_the_same_starts() {
     use toc_studio::motion::{PlannerParams, Unreached, plan, plan_remembering};
-    let p = problem_in(scene("bed_wall.ron"), "shaving");
-    let e = &*p.engine;
-    let c = shaving_config(&p);
-    let score = p.score_config(&c);
-    let base = e.root_pose(c.x, c.y, c.yaw, c.torso);
-    let torso = e.torso_joint_value(c.torso);
-    let goals: Vec<[f64; 7]> = score.solutions.iter().flatten().map(|s| s.0).collect();
-    p.with_worlds(&c.dofs, |worlds| {
-        let space = ArmSpace::new(e, worlds[0].0, base, torso, 0.01);
-        let goals: Vec<[f64; 7]> = goals
-            .iter()
-            .copied()
-            .filter(|g| space.state_free(g))
-            .collect();
+    in_shaving_space(|e, space, goals| {
         let ready = e.ready();
         let full = PlannerParams::default();
         // A goal the straight edge from ready does not reach, and one far from it in joint
@@ -422,7 +406,7 @@ fn a_region_no_start_reached_is_given_up_by_later_runs_from_the_same_starts() {
             .iter()
             .copied()
             .filter(|g| {
-                !space.edge_free(&ready, g) && plan(&space, &[ready], &[*g], &full, 3).is_some()
+                !space.edge_free(&ready, g) && plan(space, &[ready], &[*g], &full, 3).is_some()
             })
             .collect();
         assert!(!blocked.is_empty(), "a goal the planner goes around to");
@@ -432,7 +416,7 @@ fn a_region_no_start_reached_is_given_up_by_later_runs_from_the_same_starts() {
             .copied()
             .find(|h| {
                 space.point_travel(&g, h) > 4.0 * full.extend
-                    && plan(&space, &[ready], &[*h], &full, 3).is_some()
+                    && plan(space, &[ready], &[*h], &full, 3).is_some()
             })
             .expect("a second goal far from the first");
         // A run with a one-sample budget fails and leaves its goal tree.
@@ -442,25 +426,25 @@ fn a_region_no_start_reached_is_given_up_by_later_runs_from_the_same_starts() {
             ..full
         };
         assert_eq!(
-            plan_remembering(&space, &[ready], &[g], &tiny, 3, &mut unreached),
+            plan_remembering(space, &[ready], &[g], &tiny, 3, &mut unreached),
             None
         );
         assert_eq!(unreached.len(), 1, "the failed run's region is kept");
         // The same goal from the same start, with the whole budget: given up at once.
         assert_eq!(
-            plan_remembering(&space, &[ready], &[g], &full, 3, &mut unreached),
+            plan_remembering(space, &[ready], &[g], &full, 3, &mut unreached),
             None
         );
         // From another start (a free state of the far goal), the goal is planned.
         assert!(
-            plan_remembering(&space, &[far], &[g], &full, 3, &mut unreached).is_some(),
+            plan_remembering(space, &[far], &[g], &full, 3, &mut unreached).is_some(),
             "other starts are not held back by the region"
         );
         // A goal away from the region, from the same start, is planned, and a found path
         // leaves no region behind.
         let before = unreached.len();
         assert!(
-            plan_remembering(&space, &[ready], &[far], &full, 3, &mut unreached).is_some(),
+            plan_remembering(space, &[ready], &[far], &full, 3, &mut unreached).is_some(),
             "a goal outside the region is planned"
         );
         assert_eq!(unreached.len(), before);
