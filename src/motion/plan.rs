@@ -101,18 +101,22 @@ impl Unreached {
 /// (point travel), and the edge to it free?
 fn joins(space: &ArmSpace, q: &[f64; 7], regions: &[&[[f64; 7]]], reach: f64) -> bool {
     regions.iter().any(|nodes| {
-        let mut best = (f64::INFINITY, None);
-        for n in nodes.iter() {
-            let d = space.point_travel(n, q);
-            if d < best.0 {
-                best = (d, Some(n));
-            }
-        }
-        match best {
-            (d, Some(n)) if d <= reach => space.edge_free(q, n),
-            _ => false,
-        }
+        let (i, d) = nearest(space, nodes, q);
+        d <= reach && space.edge_free(q, &nodes[i])
     })
+}
+
+/// The node nearest to `q` in point travel (the first on ties) and its distance;
+/// `(0, ∞)` for no nodes.
+fn nearest(space: &ArmSpace, nodes: &[[f64; 7]], q: &[f64; 7]) -> (usize, f64) {
+    let mut best = (0, f64::INFINITY);
+    for (i, n) in nodes.iter().enumerate() {
+        let d = space.point_travel(n, q);
+        if d < best.1 {
+            best = (i, d);
+        }
+    }
+    best
 }
 
 struct Tree {
@@ -124,14 +128,7 @@ struct Tree {
 
 impl Tree {
     fn nearest(&self, space: &ArmSpace, q: &[f64; 7]) -> usize {
-        let mut best = (f64::INFINITY, 0);
-        for (i, n) in self.nodes.iter().enumerate() {
-            let d = space.point_travel(n, q);
-            if d < best.0 {
-                best = (d, i);
-            }
-        }
-        best.1
+        nearest(space, &self.nodes, q).0
     }
 
     fn push(&mut self, q: [f64; 7], parent: usize) -> usize {
@@ -251,18 +248,16 @@ pub fn plan_remembering(
     }
     let turned_starts: Vec<[f64; 7]> = starts.iter().map(|s| s.1).collect();
     let dead = unreached.against(&turned_starts);
+    let joins_dead =
+        |q: &[f64; 7]| !dead.is_empty() && joins(space, q, &dead, JOIN_REACH * params.extend);
     // A goal already in a region no start reached is given up at once.
-    if !dead.is_empty()
-        && goals
-            .iter()
-            .any(|g| joins(space, g, &dead, JOIN_REACH * params.extend))
-    {
+    if goals.iter().any(joins_dead) {
         return None;
     }
     let limits = *space.engine.limits();
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut a = Tree {
-        nodes: starts.iter().map(|s| s.1).collect(),
+        nodes: turned_starts.clone(),
         parent: (0..starts.len()).collect(),
         root: starts.iter().map(|s| s.0).collect(),
     };
@@ -272,8 +267,6 @@ pub fn plan_remembering(
         root: (0..goals.len()).collect(),
     };
     let mut a_is_start = true;
-    let joins_dead =
-        |q: &[f64; 7]| !dead.is_empty() && joins(space, q, &dead, JOIN_REACH * params.extend);
     'samples: for sample in 1..=params.max_samples {
         let mut q = [0.0; 7];
         for k in 0..n {
